@@ -1,0 +1,1 @@
+"""The ``ibso`` command: a dispatcher over the command faces of each layer."""
