@@ -1,0 +1,297 @@
+"""2-opt and Or-opt local search with neighbour lists and don't-look bits; double-bridge kicks.
+
+References: G. A. Croes (1958) for 2-opt; I. Or (1976) for moving segments of 1-3 cities; J. L.
+Bentley, "Fast algorithms for geometric traveling salesman problems", ORSA J. Comput. 4 (1992)
+for neighbour lists and don't-look bits; O. Martin, S. Otto, E. Felten (1991) for the double-bridge
+kick of iterated local search.
+
+The tour is an array (Python lists ``t`` of cities and ``pos`` of positions, kept in step).  A
+queue of "dirty" cities replaces don't-look bits: a city is looked at again only when one of its
+tour edges changed.  For a city ``a`` the search tries, first improvement:
+
+* 2-opt: a new edge ``(a, c)`` for ``c`` among the ``k_2opt`` nearest neighbours of ``a`` with
+  ``d(a, c) < d(a, succ a)`` (resp. ``pred a``), the neighbour-list gain criterion;
+* Or-opt: the segments of 1..``max_segment`` cities that start or end at ``a``, removed and
+  re-inserted (either orientation) next to one of the ``k_or`` nearest neighbours of an end.
+
+A 2-opt move reverses the shorter side of the tour; an Or-opt move rewrites the shorter of the two
+stretches the segment can travel.  The inner loops are scalar Python over an integer
+list-of-lists matrix (numpy scalar indexing is slower there); the search is per tour, so swarms
+call it once per candidate tour, and their populations are measured with vectorized
+:func:`planner.tours.validate.tour_lengths`.
+"""
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+__all__ = ["LocalSearch", "neighbour_lists", "nearest_neighbour_tour"]
+
+
+def neighbour_lists(D: np.ndarray, k: int) -> np.ndarray:
+    """The ``k`` nearest other cities of each city, nearest first (ties by index).
+
+    Parameters
+    ----------
+    D : ndarray, shape (n, n)
+    k : int
+
+    Returns
+    -------
+    ndarray of int, shape (n, min(k, n - 1))
+    """
+    n = len(D)
+    k = min(k, n - 1)
+    W = D.astype(float).copy()
+    np.fill_diagonal(W, np.inf)
+    return np.argsort(W, axis=1, kind="stable")[:, :k]
+
+
+def nearest_neighbour_tour(D: np.ndarray, start: int) -> np.ndarray:
+    """Greedy nearest-neighbour tour from ``start`` (each step vectorized over the cities).
+
+    Returns
+    -------
+    ndarray of int, shape (n,)
+    """
+    n = len(D)
+    W = D.astype(float)
+    visited = np.zeros(n, dtype=bool)
+    tour = np.empty(n, dtype=np.intp)
+    cur = start
+    for k in range(n):
+        tour[k] = cur
+        visited[cur] = True
+        if k + 1 < n:
+            row = np.where(visited, np.inf, W[cur])
+            cur = int(np.argmin(row))
+    return tour
+
+
+class LocalSearch:
+    """2-opt + Or-opt local search over one distance matrix.
+
+    Parameters
+    ----------
+    D : ndarray of int, shape (n, n)
+        Symmetric integer distances.
+    k_2opt, k_or : int
+        Neighbour-list lengths for 2-opt and for Or-opt insertions.
+    max_segment : int
+        Longest segment Or-opt moves (3 = the classical Or-opt).
+    """
+
+    def __init__(self, D: np.ndarray, k_2opt: int = 8, k_or: int = 6, max_segment: int = 3):
+        self.n = n = len(D)
+        self.D = np.asarray(D).astype(np.int64).tolist()
+        k = max(k_2opt, k_or)
+        nb = neighbour_lists(np.asarray(D), k)
+        self.neigh2 = nb[:, :k_2opt].tolist()
+        self.neigh_or = nb[:, :k_or].tolist()
+        self.max_segment = max(0, min(max_segment, n - 4))
+
+    # ------------------------------------------------------------------ primitives
+    def _reverse(self, t, pos, i, j):
+        """Reverse the cyclic stretch of positions ``i .. j`` (the shorter side of the tour)."""
+        n = self.n
+        length = (j - i) % n + 1
+        if 2 * length > n:
+            i, j, length = (j + 1) % n, (i - 1) % n, n - length
+        for _ in range(length // 2):
+            ci, cj = t[i], t[j]
+            t[i] = cj
+            pos[cj] = i
+            t[j] = ci
+            pos[ci] = j
+            i += 1
+            if i == n:
+                i = 0
+            j -= 1
+            if j < 0:
+                j = n - 1
+
+    def _move_segment(self, t, pos, i, length, x, reverse):
+        """Move the segment at positions ``i .. i+length-1`` between ``x`` and ``succ x``."""
+        n = self.n
+        seg = [t[(i + q) % n] for q in range(length)]
+        if reverse:
+            seg.reverse()
+        start = (i + length) % n
+        k = (pos[x] - start) % n  # index of x in the rest of the tour
+        if k + 1 <= n - length - k - 1:
+            vals = [t[(start + q) % n] for q in range(k + 1)] + seg
+            base = i
+        else:
+            vals = seg + [t[(start + q) % n] for q in range(k + 1, n - length)]
+            base = (start + k + 1) % n
+        for q, v in enumerate(vals):
+            p = base + q
+            if p >= n:
+                p -= n
+            t[p] = v
+            pos[v] = p
+
+    # ------------------------------------------------------------------ moves at one city
+    def _two_opt(self, t, pos, a):
+        D, n = self.D, self.n
+        Da = D[a]
+        ia = pos[a]
+        b = t[ia + 1 if ia + 1 < n else 0]
+        dab = Da[b]
+        for c in self.neigh2[a]:
+            g1 = dab - Da[c]
+            if g1 <= 0:
+                break
+            ic = pos[c]
+            d = t[ic + 1 if ic + 1 < n else 0]
+            if c == b or d == a:
+                continue
+            gain = g1 + D[c][d] - D[b][d]
+            if gain > 0:
+                self._reverse(t, pos, pos[b], ic)
+                return gain, (a, b, c, d)
+        b = t[ia - 1]
+        dab = Da[b]
+        for c in self.neigh2[a]:
+            g1 = dab - Da[c]
+            if g1 <= 0:
+                break
+            ic = pos[c]
+            d = t[ic - 1]
+            if c == b or d == a:
+                continue
+            gain = g1 + D[c][d] - D[b][d]
+            if gain > 0:
+                self._reverse(t, pos, ia, pos[d])
+                return gain, (a, b, c, d)
+        return 0, ()
+
+    def _or_opt(self, t, pos, a):
+        D, n, NO = self.D, self.n, self.neigh_or
+        ia = pos[a]
+        for length in range(1, self.max_segment + 1):
+            for first in ((ia,) if length == 1 else (ia, (ia - length + 1) % n)):
+                s1 = t[first]
+                last = (first + length - 1) % n
+                s2 = t[last]
+                p = t[first - 1]
+                nx = t[last + 1 if last + 1 < n else 0]
+                g0 = D[p][s1] + D[s2][nx] - D[p][nx]
+                if g0 <= 0:
+                    continue
+                Ds1, Ds2 = D[s1], D[s2]
+                for c in NO[s1]:
+                    dcs = Ds1[c]
+                    if dcs >= g0:
+                        break
+                    ic = pos[c]
+                    if (ic - first) % n < length:
+                        continue
+                    y = t[ic + 1 if ic + 1 < n else 0]  # forward insertion between c and succ c
+                    if (pos[y] - first) % n >= length:
+                        gain = g0 + D[c][y] - dcs - Ds2[y]
+                        if gain > 0:
+                            self._move_segment(t, pos, first, length, c, False)
+                            return gain, (p, nx, s1, s2, c, y)
+                    x = t[ic - 1]  # reversed insertion between pred c and c
+                    if (pos[x] - first) % n >= length:
+                        gain = g0 + D[x][c] - dcs - Ds2[x]
+                        if gain > 0:
+                            self._move_segment(t, pos, first, length, x, True)
+                            return gain, (p, nx, s1, s2, c, x)
+                for c in NO[s2]:
+                    dcs = Ds2[c]
+                    if dcs >= g0:
+                        break
+                    ic = pos[c]
+                    if (ic - first) % n < length:
+                        continue
+                    x = t[ic - 1]  # forward insertion between pred c and c
+                    if (pos[x] - first) % n >= length:
+                        gain = g0 + D[x][c] - Ds1[x] - dcs
+                        if gain > 0:
+                            self._move_segment(t, pos, first, length, x, False)
+                            return gain, (p, nx, s1, s2, c, x)
+                    y = t[ic + 1 if ic + 1 < n else 0]  # reversed insertion between c and succ c
+                    if (pos[y] - first) % n >= length:
+                        gain = g0 + D[c][y] - dcs - Ds1[y]
+                        if gain > 0:
+                            self._move_segment(t, pos, first, length, c, True)
+                            return gain, (p, nx, s1, s2, c, y)
+        return 0, ()
+
+    # ------------------------------------------------------------------ drivers
+    def improve(self, t: list, pos: list, dirty=None, use_or_opt: bool = True) -> int:
+        """Run 2-opt (+ Or-opt) to a local optimum, in place.
+
+        Parameters
+        ----------
+        t, pos : list of int, length n
+            The tour and the position of each city (``t[pos[c]] == c``); both are updated.
+        dirty : iterable of int, optional
+            Cities to look at first (default all); others are looked at only once one of their
+            edges changes.
+        use_or_opt : bool
+
+        Returns
+        -------
+        int
+            The total gain (old length - new length), >= 0.
+        """
+        if self.n < 5:
+            return 0
+        queue = deque(range(self.n) if dirty is None else dirty)
+        inq = bytearray(self.n)
+        for c in queue:
+            inq[c] = 1
+        total = 0
+        two_opt, or_opt = self._two_opt, self._or_opt
+        while queue:
+            a = queue.popleft()
+            inq[a] = 0
+            gain, touched = two_opt(t, pos, a)
+            if not gain and use_or_opt and self.max_segment:
+                gain, touched = or_opt(t, pos, a)
+            if gain:
+                total += gain
+                for c in touched:
+                    if not inq[c]:
+                        inq[c] = 1
+                        queue.append(c)
+        return total
+
+    def segment_swap(self, t: list, pos: list, rng: np.random.Generator, max_len: int) -> tuple:
+        """One double-bridge kick, local form: swap two adjacent segments ``A B C D -> A C B D``.
+
+        Segment lengths are uniform in ``1 .. max_len`` (capped so both fit); returns the six
+        cities whose edges changed.
+        """
+        n = self.n
+        cap = max(1, min(max_len, (n - 2) // 2))
+        l1, l2 = (int(v) for v in rng.integers(1, cap + 1, size=2))
+        i = int(rng.integers(n))
+        first = (i + 1) % n
+        x = t[(first + l1 + l2 - 1) % n]  # last city of C
+        touched = (t[i], t[first], t[(first + l1 - 1) % n], t[(first + l1) % n], x,
+                   t[(first + l1 + l2) % n])
+        self._move_segment(t, pos, first, l1, x, False)
+        return touched
+
+    def kick(self, t: list, pos: list, rng: np.random.Generator, n_kicks: int,
+             max_len: int) -> list:
+        """``n_kicks`` segment swaps; returns the cities to re-examine."""
+        dirty = []
+        for _ in range(n_kicks):
+            dirty.extend(self.segment_swap(t, pos, rng, max_len))
+        return dirty
+
+    def make_pos(self, t) -> list:
+        pos = [0] * self.n
+        for k, c in enumerate(t):
+            pos[c] = k
+        return pos
+
+    def length(self, t) -> int:
+        D = self.D
+        return sum(D[t[k - 1]][t[k]] for k in range(self.n))
