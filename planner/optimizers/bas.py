@@ -157,7 +157,7 @@ class BASSwarm(_BeetleBase):
     parameters as :class:`BAS`, plus ``pop_size``.
     """
 
-    def __init__(self, pop_size: int = 50, **kwargs):
+    def __init__(self, pop_size: int = 10, **kwargs):
         super().__init__(**kwargs)
         if pop_size < 1:
             raise ValueError("bas-swarm: pop_size must be >= 1")

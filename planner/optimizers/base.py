@@ -121,7 +121,7 @@ class Optimizer:
         X = self._pending
         if F.size:
             i = int(np.argmin(F))
-            if F[i] < self.best_f:
+            if F[i] < self.best_f or self.best_x is None:  # all-infinite costs still give a best
                 self.best_f = float(F[i])
                 self.best_x = X[i].copy()
                 self.evals_to_best = self.n_evals + i + 1
