@@ -187,7 +187,10 @@ def _covered_intervals(i: int, centers: np.ndarray, radii: np.ndarray):
             continue
         v = centers[j] - centers[i]
         d = float(np.hypot(*v))
-        if d + radii[i] <= radii[j] * (1 + REL_TOL):              # circle i inside disk j
+        tol = REL_TOL * max(radii[i], radii[j])
+        if d <= tol and abs(radii[i] - radii[j]) <= tol:           # the same circle twice
+            continue
+        if d + radii[i] <= radii[j] + tol:                         # circle i inside disk j
             cov.append((0.0, np.pi + 1.0))
         elif abs(radii[i] - radii[j]) < d < radii[i] + radii[j]:
             cg = (d * d + radii[i] ** 2 - radii[j] ** 2) / (2 * d * radii[i])
