@@ -1,0 +1,143 @@
+"""The paper's TSP baselines: a discrete swap-sequence PSO and a MAX-MIN ant system.
+
+* PSO: K.-P. Wang, L. Huang, C.-G. Zhou, W. Pang, "Particle swarm optimization for traveling
+  salesman problem", ICMLC 2003.  A velocity is a list of swaps; ``x - y`` is the swap sequence
+  that turns ``y`` into ``x``; ``v <- w.v (+) a (pbest - x) (+) b (gbest - x)`` keeps each swap of
+  the inertia with probability ``w`` and of the two attractions with random probabilities
+  ``a, b ~ U(0, c1), U(0, c2)`` (capped at 1), truncated to ``v_max`` swaps; ``x <- x + v``.
+* ACO: T. Stuetzle, H. Hoos, "MAX-MIN ant system", Future Gener. Comput. Syst. 16 (2000).
+  Random-proportional construction ``p ~ tau^alpha eta^beta`` (``eta = 1/d``), evaporation
+  ``rho``, deposit ``1/L`` by the iteration-best ant (every ``gb_every``-th iteration the best so
+  far), trail limits ``tau_max = 1/(rho L_best)``, ``tau_min`` from ``p_best``; all ants build
+  their tours together, one vectorized step per city.
+
+Both are plain (no local search), as the paper's comparison uses them.  They take ``cost(P)``
+mapping a population ``(S, N)`` to costs ``(S,)`` so that the same code serves TSP and MTSP.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from .budget import Budget, Tracker
+
+__all__ = ["pso_search", "aco_search", "swap_sequence", "apply_swaps"]
+
+
+def swap_sequence(a: np.ndarray, b: np.ndarray) -> list[tuple[int, int]]:
+    """The swaps (position pairs) that turn permutation ``a`` into ``b``, applied in order."""
+    a = list(a)
+    pos = {v: k for k, v in enumerate(a)}
+    out = []
+    for k, v in enumerate(b):
+        if a[k] != v:
+            j = pos[v]
+            out.append((k, j))
+            pos[a[k]], pos[v] = j, k
+            a[k], a[j] = a[j], a[k]
+    return out
+
+
+def apply_swaps(x: np.ndarray, swaps) -> None:
+    """Apply position swaps to ``x`` in place."""
+    for i, j in swaps:
+        x[i], x[j] = x[j], x[i]
+
+
+def _evaluate(cost, P, budget: Budget, tracker: Tracker):
+    """Evaluate as many rows of ``P`` as the budget allows; the rest cost +inf."""
+    left = budget.remaining()
+    k = len(P) if left is None else min(len(P), left)
+    F = np.full(len(P), np.inf)
+    if k:
+        F[:k] = cost(P[:k])
+        budget.spend(k)
+        i = int(np.argmin(F))
+        tracker.offer(F[i], lambda: P[i].copy())
+    return F
+
+
+def pso_search(cost: Callable[[np.ndarray], np.ndarray], N: int, rng: np.random.Generator,
+               budget: Budget, tracker: Tracker, pop_size: int = 50, w: float = 0.5,
+               c1: float = 1.0, c2: float = 1.0, v_max: int | None = None) -> np.ndarray:
+    """Swap-sequence PSO over permutations of ``0 .. N-1``; returns the best permutation."""
+    v_max = v_max or max(2, N // 2)
+    X = np.stack([rng.permutation(N) for _ in range(pop_size)])
+    F = _evaluate(cost, X, budget, tracker)
+    Pb, PF = X.copy(), F.copy()
+    V = [[] for _ in range(pop_size)]
+    tracker.end_iteration(float(np.mean(F[np.isfinite(F)])))
+    while not budget.exhausted():
+        g = int(np.argmin(PF))
+        for i in range(pop_size):
+            a, b = min(1.0, c1 * rng.random()), min(1.0, c2 * rng.random())
+            keep = [s for s in V[i] if rng.random() < w]
+            to_p = [s for s in swap_sequence(X[i], Pb[i]) if rng.random() < a]
+            x = X[i].copy()
+            apply_swaps(x, to_p)
+            to_g = [s for s in swap_sequence(x, Pb[g]) if rng.random() < b]
+            V[i] = (keep + to_p + to_g)[:v_max]
+            apply_swaps(X[i], V[i])
+        F = _evaluate(cost, X, budget, tracker)
+        better = F < PF
+        Pb[better], PF[better] = X[better], F[better]
+        tracker.end_iteration(float(np.mean(F[np.isfinite(F)])) if np.isfinite(F).any() else np.inf)
+    return tracker.best
+
+
+def aco_search(cost: Callable[[np.ndarray], np.ndarray], D: np.ndarray, rng: np.random.Generator,
+               budget: Budget, tracker: Tracker, n_ants: int | None = None, alpha: float = 1.0,
+               beta: float = 3.0, rho: float = 0.02, p_best: float = 0.05,
+               gb_every: int = 5) -> np.ndarray:
+    """MAX-MIN ant system on the matrix ``D`` (heuristic ``1/d``); returns the best tour."""
+    N = len(D)
+    n_ants = n_ants or min(N, 50)
+    Df = D.astype(float)
+    eta = 1.0 / np.where(Df > 0, Df, np.inf)
+    np.fill_diagonal(eta, 0.0)
+    heur = eta ** beta
+    tau_max = None
+    tau = np.ones((N, N))
+    rows = np.arange(n_ants)
+    best_tour, best_cost = None, np.inf
+    it = 0
+    while not budget.exhausted():
+        T = np.empty((n_ants, N), dtype=np.intp)
+        cur = rng.integers(N, size=n_ants)
+        T[:, 0] = cur
+        free = np.ones((n_ants, N), dtype=bool)
+        free[rows, cur] = False
+        weight = tau ** alpha * heur
+        for k in range(1, N):
+            W = weight[cur] * free
+            cum = np.cumsum(W, axis=1)
+            total = cum[:, -1]
+            r = rng.random(n_ants) * total
+            nxt = np.minimum((cum <= r[:, None]).sum(axis=1), N - 1)
+            dead = (total <= 0) | ~free[rows, nxt]
+            if dead.any():  # numerical corner: take the first free city
+                nxt[dead] = np.argmax(free[dead], axis=1)
+            T[:, k] = nxt
+            free[rows, nxt] = False
+            cur = nxt
+        F = _evaluate(cost, T, budget, tracker)
+        i = int(np.argmin(F))
+        if F[i] < best_cost:
+            best_tour, best_cost = T[i].copy(), F[i]
+        dep_tour, dep_cost = (best_tour, best_cost) if it % gb_every == gb_every - 1 else (T[i], F[i])
+        tau_max = 1.0 / (rho * best_cost)
+        pdec = p_best ** (1.0 / N)
+        tau_min = tau_max * (1 - pdec) / ((N / 2 - 1) * pdec)
+        if it == 0:
+            tau[:] = tau_max
+        tau *= 1 - rho
+        if np.isfinite(dep_cost):
+            a, b = dep_tour, np.roll(dep_tour, -1)
+            tau[a, b] += 1.0 / dep_cost
+            tau[b, a] += 1.0 / dep_cost
+        np.clip(tau, tau_min, tau_max, out=tau)
+        it += 1
+        fin = np.isfinite(F)
+        tracker.end_iteration(float(np.mean(F[fin])) if fin.any() else np.inf)
+    return tracker.best
