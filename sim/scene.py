@@ -1,0 +1,351 @@
+"""PyBullet scenes built from worlds: terrain collision meshes, threat primitives, 2D obstacles.
+
+PyBullet runs only in DIRECT mode here (no display, ever); every call names its
+``physicsClientId``.  :class:`Simulation` is a context manager that connects, owns a temporary
+directory (generated URDF and OBJ files) and disconnects on exit.
+
+Terrain is the :func:`worlds.mesh.terrain_mesh` of the world at a grid spacing (chosen from a
+requested accuracy through :func:`worlds.mesh.height_error_bound` when not given), loaded as one
+static concave triangle mesh (``GEOM_MESH`` + ``GEOM_FORCE_CONCAVE_TRIMESH``).  PyBullet accepts at
+most 131,072 vertices and 524,288 indices through ``vertices=``/``indices=``; a larger mesh goes
+through an OBJ file written to the temporary directory.  A heightfield (``GEOM_HEIGHTFIELD``) of the
+same grid is the option ``heightfield=True``.  Threats are primitives: vertical cylinders
+(``GEOM_CYLINDER`` from ``z_min`` to ``z_max``) and spheres; they are exact, so the only geometric
+error of a 3D scene is the terrain mesh's height error bound (a vertical bound ``e`` on
+``|mesh - terrain|`` also bounds the difference of Euclidean distances to the two surfaces by ``e``).
+A 2D world becomes a ground plane and one cylinder per circle (``obstacle_height_m`` tall).
+
+Clearance probes (:meth:`Simulation.closest_distance`, :meth:`Simulation.ray_clearance`):
+``getClosestPoints`` returns nothing beyond its distance cap and degrades when very many triangles
+are in range (measured: a 0.05 m sphere 15 m above a 1 m mesh with a 120 m cap got ~95,000 pairs
+and a minimum of 0.0, while a 20 m cap gave the right 15.47 m), so the cap stays a few metres
+above the distances of interest and a result with too many pairs is rejected; ray casts
+(``rayTestBatch``) are the fallback beyond the cap.
+"""
+from __future__ import annotations
+
+import logging
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pybullet as pb
+
+from worlds.model import Cylinder, Sphere, World2D, World3D
+
+__all__ = ["Simulation", "SceneInfo", "spacing_for_accuracy", "MAX_VERTICES", "MAX_INDICES",
+           "DEFAULT_ACCURACY_M"]
+
+log = logging.getLogger(__name__)
+
+MAX_VERTICES = 131_072  # PyBullet's limit for createCollisionShape(vertices=...)
+MAX_INDICES = 524_288  # ... and for indices=
+MAX_CLOSEST_PAIRS = 4_000  # more pairs than this from one getClosestPoints call: distrust it
+DEFAULT_ACCURACY_M = 0.1
+
+
+@dataclass(frozen=True)
+class SceneInfo:
+    """What :meth:`Simulation.add_world` built.
+
+    Attributes
+    ----------
+    obstacle_bodies : tuple of int
+        Terrain and threat bodies (3D) or obstacle cylinders (2D): everything clearance and
+        contacts are measured against.
+    terrain_body : int or None
+    ground_body : int or None
+        The 2D ground plane (not an obstacle).
+    spacing_m : float or None
+        Terrain grid spacing.
+    mesh_error_bound_m : float
+        Bound on ``|mesh - analytic terrain|`` (0 for 2D worlds: the cylinders are exact).
+    terrain_method : str or None
+        ``"vertices"``, ``"obj"`` or ``"heightfield"``.
+    n_vertices, n_triangles : int
+    build_time_s : float
+    """
+
+    obstacle_bodies: tuple[int, ...]
+    terrain_body: int | None
+    ground_body: int | None
+    spacing_m: float | None
+    mesh_error_bound_m: float
+    terrain_method: str | None
+    n_vertices: int
+    n_triangles: int
+    build_time_s: float
+
+
+def spacing_for_accuracy(world: World3D, accuracy_m: float, min_spacing_m: float = 0.25) -> float:
+    """The largest grid spacing whose terrain height error bound is at most ``accuracy_m``.
+
+    Bisection on :func:`worlds.mesh.height_error_bound` (non-decreasing in the spacing) between
+    ``min_spacing_m`` and a quarter of the smaller horizontal box side.
+    """
+    from worlds.mesh import height_error_bound
+
+    if not accuracy_m > 0:
+        raise ValueError(f"accuracy_m must be positive, got {accuracy_m}")
+    extent = min(world.bounds_max[0] - world.bounds_min[0], world.bounds_max[1] - world.bounds_min[1])
+    lo, hi = float(min_spacing_m), max(float(min_spacing_m), extent / 4.0)
+    if height_error_bound(world, hi) <= accuracy_m:
+        return hi
+    if height_error_bound(world, lo) > accuracy_m:
+        return lo
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        if height_error_bound(world, mid) <= accuracy_m:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo < 1e-3:
+            break
+    return lo
+
+
+def _fibonacci_sphere(n: int) -> np.ndarray:
+    """``n`` nearly uniform unit vectors, shape ``(n, 3)``."""
+    i = np.arange(n) + 0.5
+    z = 1 - 2 * i / n
+    phi = np.pi * (1 + 5**0.5) * i
+    r = np.sqrt(1 - z**2)
+    return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
+
+
+class Simulation:
+    """A PyBullet DIRECT client with a fixed time step.
+
+    Parameters
+    ----------
+    dt_s : float
+        Physics step (default 1/240 s, PyBullet's native rate).
+    gravity_mps2 : float
+        Gravity along -z.
+
+    Examples
+    --------
+    >>> with Simulation() as sim:          # doctest: +SKIP
+    ...     info = sim.add_world(world, spacing_m=5.0)
+    ...     sim.step()
+    """
+
+    def __init__(self, dt_s: float = 1.0 / 240.0, gravity_mps2: float = 9.81):
+        if not dt_s > 0:
+            raise ValueError(f"dt_s must be positive, got {dt_s}")
+        self.dt_s = float(dt_s)
+        self.gravity_mps2 = float(gravity_mps2)
+        self.client: int | None = None
+        self._tmp: tempfile.TemporaryDirectory | None = None
+
+    # -- lifetime ---------------------------------------------------------------------------
+    def __enter__(self) -> "Simulation":
+        self.client = pb.connect(pb.DIRECT)
+        if self.client < 0:  # pragma: no cover - PyBullet failure
+            raise RuntimeError("pybullet: could not connect in DIRECT mode")
+        self._tmp = tempfile.TemporaryDirectory(prefix="ibso-sim-")
+        pb.setTimeStep(self.dt_s, physicsClientId=self.client)
+        pb.setGravity(0, 0, -self.gravity_mps2, physicsClientId=self.client)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.client is not None:
+            pb.disconnect(physicsClientId=self.client)
+            self.client = None
+        if self._tmp is not None:
+            self._tmp.cleanup()
+            self._tmp = None
+
+    @property
+    def tmp_dir(self) -> Path:
+        """A temporary directory that lives as long as the connection."""
+        if self._tmp is None:
+            raise RuntimeError("Simulation is not open (use it as a context manager)")
+        return Path(self._tmp.name)
+
+    @property
+    def cid(self) -> int:
+        if self.client is None:
+            raise RuntimeError("Simulation is not open (use it as a context manager)")
+        return self.client
+
+    def step(self) -> None:
+        pb.stepSimulation(physicsClientId=self.cid)
+
+    # -- building ---------------------------------------------------------------------------
+    def add_mesh(self, vertices, faces, position=(0.0, 0.0, 0.0)) -> tuple[int, str]:
+        """A static concave triangle mesh.
+
+        Parameters
+        ----------
+        vertices : array_like, shape (V, 3)
+        faces : array_like of int, shape (F, 3)
+
+        Returns
+        -------
+        body : int
+        method : str
+            ``"vertices"`` (passed directly) or ``"obj"`` (above PyBullet's direct limits).
+        """
+        vertices = np.asarray(vertices, dtype=float)
+        faces = np.asarray(faces, dtype=np.int64)
+        if len(vertices) <= MAX_VERTICES and faces.size <= MAX_INDICES:
+            shape = pb.createCollisionShape(pb.GEOM_MESH, vertices=vertices.tolist(),
+                                            indices=faces.ravel().tolist(),
+                                            flags=pb.GEOM_FORCE_CONCAVE_TRIMESH,
+                                            physicsClientId=self.cid)
+            method = "vertices"
+        else:
+            path = self.tmp_dir / f"mesh_{len(vertices)}_{len(faces)}.obj"
+            with open(path, "w", encoding="ascii") as fh:
+                np.savetxt(fh, vertices, fmt="v %.6f %.6f %.6f")
+                np.savetxt(fh, faces + 1, fmt="f %d %d %d")
+            shape = pb.createCollisionShape(pb.GEOM_MESH, fileName=str(path),
+                                            flags=pb.GEOM_FORCE_CONCAVE_TRIMESH,
+                                            physicsClientId=self.cid)
+            method = "obj"
+        if shape < 0:  # pragma: no cover - PyBullet failure
+            raise RuntimeError(f"pybullet: could not create a mesh of {len(vertices)} vertices")
+        body = pb.createMultiBody(baseMass=0, baseCollisionShapeIndex=shape,
+                                  basePosition=list(position), physicsClientId=self.cid)
+        return body, method
+
+    def add_heightfield(self, heights: np.ndarray, x0: float, y0: float, spacing_m: float) -> int:
+        """A static heightfield; ``heights[i, j]`` is the height at ``(x0 + i dx, y0 + j dy)``."""
+        heights = np.asarray(heights, dtype=float)
+        nx, ny = heights.shape
+        shape = pb.createCollisionShape(pb.GEOM_HEIGHTFIELD, meshScale=[spacing_m, spacing_m, 1.0],
+                                        heightfieldData=heights.ravel(order="F").tolist(),
+                                        numHeightfieldRows=nx, numHeightfieldColumns=ny,
+                                        physicsClientId=self.cid)
+        # Bullet centres the field on its origin, in z on the middle of its height range
+        centre = [x0 + 0.5 * (nx - 1) * spacing_m, y0 + 0.5 * (ny - 1) * spacing_m,
+                  0.5 * (heights.min() + heights.max())]
+        return pb.createMultiBody(baseMass=0, baseCollisionShapeIndex=shape, basePosition=centre,
+                                  physicsClientId=self.cid)
+
+    def add_threat(self, threat) -> int:
+        """A static cylinder (``z_min`` .. ``z_max``) or sphere threat."""
+        if isinstance(threat, Cylinder):
+            shape = pb.createCollisionShape(pb.GEOM_CYLINDER, radius=threat.r,
+                                            height=threat.z_max - threat.z_min,
+                                            physicsClientId=self.cid)
+            pos = [threat.x, threat.y, 0.5 * (threat.z_min + threat.z_max)]
+        elif isinstance(threat, Sphere):
+            shape = pb.createCollisionShape(pb.GEOM_SPHERE, radius=threat.r,
+                                            physicsClientId=self.cid)
+            pos = [threat.x, threat.y, threat.z]
+        else:
+            raise ValueError(f"world: unknown threat type {type(threat).__name__}")
+        return pb.createMultiBody(baseMass=0, baseCollisionShapeIndex=shape, basePosition=pos,
+                                  physicsClientId=self.cid)
+
+    def add_world(self, world, spacing_m: float | None = None,
+                  accuracy_m: float = DEFAULT_ACCURACY_M, heightfield: bool = False,
+                  obstacle_height_m: float = 2.0) -> SceneInfo:
+        """Build ``world`` into this simulation.
+
+        Parameters
+        ----------
+        world : World3D or World2D
+        spacing_m : float, optional
+            Terrain grid spacing; by default the largest spacing whose height error bound is at
+            most ``accuracy_m``.
+        accuracy_m : float
+        heightfield : bool
+            Terrain as a ``GEOM_HEIGHTFIELD`` instead of a triangle mesh.
+        obstacle_height_m : float
+            Height of the cylinders of a 2D world.
+        """
+        t0 = time.perf_counter()
+        if isinstance(world, World2D):
+            plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=self.cid)
+            ground = pb.createMultiBody(0, plane, physicsClientId=self.cid)
+            bodies = tuple(self.add_threat(Cylinder(c.x, c.y, c.r, 0.0, obstacle_height_m))
+                           for c in world.obstacles)
+            return SceneInfo(bodies, None, ground, None, 0.0, None, 0, 0,
+                             time.perf_counter() - t0)
+        if not isinstance(world, World3D):
+            raise ValueError(f"world: expected a World3D or World2D, got {type(world).__name__}")
+        from worlds.mesh import height_error_bound, terrain_mesh
+
+        if spacing_m is None:
+            spacing_m = spacing_for_accuracy(world, accuracy_m)
+        if not spacing_m > 0:
+            raise ValueError(f"spacing_m must be positive, got {spacing_m}")
+        mesh = terrain_mesh(world, spacing_m)
+        vertices, faces = np.asarray(mesh.vertices), np.asarray(mesh.faces)
+        if heightfield:
+            xs, ys = np.unique(vertices[:, 0]), np.unique(vertices[:, 1])
+            if len(xs) * len(ys) != len(vertices):
+                raise ValueError("heightfield: the terrain mesh is not a regular grid")
+            order = np.lexsort((vertices[:, 1], vertices[:, 0]))
+            heights = vertices[order, 2].reshape(len(xs), len(ys))
+            terrain = self.add_heightfield(heights, xs[0], ys[0], float(xs[1] - xs[0]))
+            method = "heightfield"
+        else:
+            terrain, method = self.add_mesh(vertices, faces)
+        threats = tuple(self.add_threat(t) for t in world.threats)
+        bound = float(height_error_bound(world, spacing_m))
+        info = SceneInfo((terrain,) + threats, terrain, None, float(spacing_m), bound, method,
+                         len(vertices), len(faces), time.perf_counter() - t0)
+        log.info("scene: %s terrain %d vertices at %.3g m (%s), bound %.3g m, %d threats, %.2f s",
+                 world.name, len(vertices), spacing_m, method, bound, len(threats),
+                 info.build_time_s)
+        return info
+
+    # -- measuring --------------------------------------------------------------------------
+    def closest_distance(self, body: int, others, cap_m: float) -> float:
+        """Smallest surface distance from ``body`` to any of ``others``.
+
+        Returns ``inf`` when nothing is within ``cap_m`` and ``nan`` when a query returned more
+        than ``MAX_CLOSEST_PAIRS`` pairs (a result PyBullet does not compute reliably).
+        """
+        best = np.inf
+        for other in others:
+            pts = pb.getClosestPoints(body, other, cap_m, physicsClientId=self.cid)
+            if len(pts) > MAX_CLOSEST_PAIRS:
+                return float("nan")
+            for p in pts:
+                if p[8] < best:
+                    best = p[8]
+        return float(best)
+
+    def ray_clearance(self, position, others, max_range_m: float, n_rays: int = 400,
+                      start_offset_m: float = 0.0) -> float:
+        """Distance from ``position`` to the nearest hit among ``others`` by ray casts.
+
+        A first batch of ``n_rays`` directions over the sphere, then a second batch in a cone
+        around the best direction.  An upper bound on the true distance (a ray that misses the
+        exact closest point hits farther away); ``inf`` when no ray hits within ``max_range_m``.
+        Rays start ``start_offset_m`` out from the centre (outside the vehicle's own body).
+        """
+        others = set(others)
+        position = np.asarray(position, dtype=float)
+
+        def cast(dirs):
+            origin = position + dirs * start_offset_m
+            hits = pb.rayTestBatch(origin.tolist(), (position + dirs * max_range_m).tolist(),
+                                   physicsClientId=self.cid)
+            frac = np.array([h[2] if h[0] in others else np.inf for h in hits])
+            dist = start_offset_m + frac * (max_range_m - start_offset_m)
+            return dist
+
+        dirs = _fibonacci_sphere(n_rays)
+        dist = cast(dirs)
+        k = int(np.argmin(dist))
+        if not np.isfinite(dist[k]):
+            return float("inf")
+        # refine: a cone of half-angle ~ 1.5x the first batch's angular spacing
+        spread = 1.5 * np.sqrt(4 * np.pi / n_rays)
+        local = _fibonacci_sphere(16 * n_rays)
+        local = local[local[:, 2] > np.cos(spread)]
+        axis = dirs[k]
+        helper = np.array([1.0, 0, 0]) if abs(axis[0]) < 0.9 else np.array([0, 1.0, 0])
+        e1 = np.cross(axis, helper)
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(axis, e1)
+        fine = local[:, :1] * e1 + local[:, 1:2] * e2 + local[:, 2:] * axis
+        return float(min(dist[k], cast(fine).min()))

@@ -1,0 +1,334 @@
+"""Flight verification: fly a plan in PyBullet and hold the measured clearance against the analytic.
+
+A plan (the ``plan.json`` dict of ``planner.path3d`` or ``planner.path2d``) is time-parameterised
+(:mod:`sim.trajectory`), flown by a follower (:mod:`sim.followers`) through the world's collision
+scene (:mod:`sim.scene`) at 240 Hz, and measured:
+
+* **contacts** - every physics step, PyBullet's contact points of the vehicle body with the
+  obstacle bodies (terrain, threats, 2D cylinders) at distance <= 0 (steps with contact counted);
+* **measured clearance** - at ``measure_hz``, the distance from the vehicle's centre to the nearest
+  obstacle surface: ``getClosestPoints`` of the vehicle's sphere (radius r) with a distance cap
+  ``probe_range_m`` (then centre clearance = surface distance + r).  Nothing within the cap means
+  "at least the cap"; a query with too many triangle pairs in range is distrusted and replaced by
+  ray casts (:meth:`sim.scene.Simulation.ray_clearance`), as is the whole measurement when the
+  flight never comes within the cap;
+* **analytic clearance** of the same flown positions (:func:`worlds.geometry.clearance`, or
+  :func:`worlds.geometry.clearance_2d` for 2D), and ``max_discrepancy_m`` between the two;
+* **planned clearance** - the analytic d_min of the planned path itself (densely sampled 3D
+  curve, exact per segment for a 2D polyline);
+* **tracking** - the distance of the vehicle from its reference at every step.
+
+Pass rule: no contact, and ``min_clearance_sim_m >= d_s - r - mesh_error_bound_m``.  All
+clearances are centre clearances (the quantity the planner constrains to be at least d_s), so the
+vehicle's safety radius r is the allowance for tracking (and, in 2D, corner smoothing), and the
+mesh error bound is the allowance for the terrain mesh standing in for the analytic terrain.
+"""
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+import pybullet as pb
+
+from worlds.model import World2D, World3D
+
+from .followers import GroundRobot, make_follower
+from .scene import DEFAULT_ACCURACY_M, Simulation
+from .trajectory import RoundedPolyline, Trajectory, path_from_plan
+
+__all__ = ["verify", "FlightReport", "FlightLog", "DEFAULT_RADIUS_M"]
+
+log = logging.getLogger(__name__)
+
+DEFAULT_RADIUS_M = {"pointmass": 0.5, "quadrotor": 0.5, "ground": 0.25}
+ANALYTIC_TOLERANCE_M = 2e-3  # worlds.geometry's terrain distance accuracy (1e-3) and float slack
+
+
+@dataclass(frozen=True)
+class FlightLog:
+    """Time series of one flight.
+
+    Attributes
+    ----------
+    t : ndarray, shape (K,)
+        Step times (s).
+    position, reference : ndarray, shape (K, 3)
+        Vehicle centre and reference position.
+    tracking_error : ndarray, shape (K,)
+    sample_t : ndarray, shape (M,)
+        Times of the clearance measurements.
+    sample_position : ndarray, shape (M, 3)
+    clearance_sim, clearance_analytic : ndarray, shape (M,)
+        Measured (``inf`` = beyond the probe range) and analytic centre clearances.
+    """
+
+    t: np.ndarray
+    position: np.ndarray
+    reference: np.ndarray
+    tracking_error: np.ndarray
+    sample_t: np.ndarray
+    sample_position: np.ndarray
+    clearance_sim: np.ndarray
+    clearance_analytic: np.ndarray
+
+
+@dataclass(frozen=True)
+class FlightReport:
+    """The verdict and the measurements of one verification flight (see the module docstring).
+
+    ``to_dict()`` gives the JSON report (without the time series in ``log``).
+    """
+
+    passed: bool
+    reason: str
+    follower: str
+    plan_kind: str
+    world: str
+    speed_mps: float
+    vehicle_radius_m: float
+    safe_distance_m: float
+    required_clearance_m: float
+    min_clearance_sim_m: float
+    min_clearance_analytic_m: float
+    planned_min_clearance_m: float
+    max_discrepancy_m: float
+    discrepancy_bound_m: float
+    mesh_error_bound_m: float
+    spacing_m: float | None
+    terrain_method: str | None
+    contacts: int
+    first_violation: dict | None
+    tracking_rms_m: float
+    tracking_max_m: float
+    duration_s: float
+    wall_time_s: float
+    real_time_factor: float
+    build_time_s: float
+    path_length_m: float
+    n_steps: int
+    n_samples: int
+    n_beyond_probe: int
+    n_ray_fallbacks: int
+    probe_range_m: float
+    log: FlightLog | None = field(default=None, repr=False, compare=False)
+
+    def to_dict(self) -> dict:
+        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "log"}
+        return {k: (float(v) if isinstance(v, (np.floating, float)) else v) for k, v in out.items()}
+
+
+def _plan_world(world, plan: dict, source: str):
+    if world is None:
+        if "world" not in plan:
+            raise ValueError(f"{source}: missing field 'world' (and no world was given)")
+        from worlds.io import from_dict
+
+        world = from_dict(plan["world"], source=f"{source}: world")
+    kind = plan.get("kind")
+    if kind == "path3d" and not isinstance(world, World3D):
+        raise ValueError(f"{source}: a path3d plan needs a 3D world, got {type(world).__name__}")
+    if kind == "path2d" and not isinstance(world, World2D):
+        raise ValueError(f"{source}: a path2d plan needs a 2D world, got {type(world).__name__}")
+    return world
+
+
+def _planned_min_clearance(world, path, spacing_m: float = 0.25) -> float:
+    """Analytic d_min of the planned path: exact per segment for a 2D polyline's waypoints, the
+    minimum over a dense sampling (every ``spacing_m``) for a 3D curve."""
+    from worlds import geometry
+
+    if isinstance(path, RoundedPolyline):
+        wp = path.waypoints
+        return float(geometry.segment_clearance_2d(world, wp[:-1], wp[1:]).min())
+    s = np.linspace(0.0, path.length_m, max(int(path.length_m / spacing_m), 2) + 1)
+    pos, _, _ = path.evaluate(s)
+    return float(np.min(geometry.clearance(world, pos, max_distance=4 * world.safe_distance_m + 50)))
+
+
+def _analytic_clearance(world, points: np.ndarray) -> np.ndarray:
+    from worlds import geometry
+
+    if isinstance(world, World2D):
+        return geometry.clearance_2d(world, points[:, :2])
+    return geometry.clearance(world, points)
+
+
+def verify(world, plan: dict, follower: str = "pointmass", speed_mps: float = 10.0,
+           accel_mps2: float = 3.0, lateral_accel_mps2: float | None = 4.0,
+           vehicle_radius_m: float | None = None, spacing_m: float | None = None,
+           accuracy_m: float = DEFAULT_ACCURACY_M, heightfield: bool = False,
+           measure_hz: float = 60.0, probe_range_m: float | None = None, settle_s: float = 1.0,
+           corner_deviation_m: float = 0.05, follower_params: dict | None = None,
+           keep_log: bool = True, source: str = "plan") -> FlightReport:
+    """Fly ``plan`` over ``world`` with a follower and report the measured clearance.
+
+    Parameters
+    ----------
+    world : World3D, World2D or None
+        None: the world stored in ``plan["world"]``.
+    plan : dict
+        A ``plan.json`` dict: ``kind`` ``"path3d"`` (``knots``, ``control_points``, ``degree``)
+        or ``"path2d"`` (``waypoints``).
+    follower : {"pointmass", "quadrotor", "ground"}
+        2D plans are always flown by the ground robot (``pointmass`` is accepted and mapped).
+    speed_mps, accel_mps2, lateral_accel_mps2 : float
+        Trajectory limits (see :class:`sim.trajectory.Trajectory`).
+    vehicle_radius_m : float, optional
+        Safety radius r (default per follower, at most half of d_s when d_s > 0).
+    spacing_m, accuracy_m, heightfield
+        Terrain mesh (see :meth:`sim.scene.Simulation.add_world`).
+    measure_hz : float
+        Rate of the clearance measurements (at most the physics rate).
+    probe_range_m : float, optional
+        Distance cap of the closest-point queries, centre to surface (default d_s + 2.5 m for
+        terrain worlds, 1000 m for 2D worlds whose cylinders are cheap primitives).
+    settle_s : float
+        Extra time flown holding the goal after the trajectory ends.
+    corner_deviation_m : float
+        Corner rounding of 2D polylines.
+    follower_params : dict, optional
+        Keyword arguments of the follower's class.
+    keep_log : bool
+        Attach the time series (``report.log``) for plots.
+
+    Returns
+    -------
+    FlightReport
+    """
+    world = _plan_world(world, plan, source)
+    is_2d = isinstance(world, World2D)
+    if is_2d and follower in ("pointmass", "ground"):
+        follower = "ground"
+    elif is_2d:
+        raise ValueError(f"follower: a 2D plan is flown by the ground robot, not {follower!r}")
+    elif follower == "ground":
+        raise ValueError("follower: the ground robot flies 2D plans only; use pointmass or "
+                         "quadrotor for a 3D plan")
+    d_s = float(world.safe_distance_m)
+    if vehicle_radius_m is None:
+        vehicle_radius_m = DEFAULT_RADIUS_M.get(follower, 0.5)
+        if d_s > 0:
+            vehicle_radius_m = min(vehicle_radius_m, 0.5 * d_s)
+    if not measure_hz > 0:
+        raise ValueError(f"measure_hz must be positive, got {measure_hz}")
+    path = path_from_plan(plan, corner_deviation_m, source)
+    traj = Trajectory(path, speed_mps, accel_mps2, lateral_accel_mps2)
+    vehicle = make_follower(follower, vehicle_radius_m, **(follower_params or {}))
+    r = vehicle.radius_m
+    if probe_range_m is None:
+        probe_range_m = 1000.0 if is_2d else d_s + 2.5
+    planned = _planned_min_clearance(world, path)
+
+    with Simulation() as sim:
+        scene = sim.add_world(world, spacing_m=spacing_m, accuracy_m=accuracy_m,
+                              heightfield=heightfield)
+        dt = sim.dt_s
+        n_steps = int(math.ceil((traj.duration_s + settle_s) / dt)) + 1
+        ref = traj.sample(np.arange(n_steps) * dt)
+        ref_pos = ref.position
+        ref_vel, ref_acc = ref.velocity, ref.acceleration
+        if is_2d:  # the plane of the ground robot
+            z = np.full((n_steps, 1), vehicle.height_m if isinstance(vehicle, GroundRobot) else r)
+            ref_pos = np.hstack([ref_pos, z])
+            ref_vel = np.hstack([ref_vel, np.zeros((n_steps, 1))])
+            ref_acc = np.hstack([ref_acc, np.zeros((n_steps, 1))])
+        body = vehicle.spawn(sim, ref_pos[0])
+        obstacles = scene.obstacle_bodies
+        obstacle_set = set(obstacles)
+        every = max(1, int(round(1.0 / (dt * measure_hz))))
+        rp, rv, ra = ref_pos.tolist(), ref_vel.tolist(), ref_acc.tolist()
+        positions = np.empty((n_steps, 3))
+        sample_idx, sample_sim = [], []
+        contact_steps = 0
+        first_contact = None
+        cid = sim.cid
+        cap = max(probe_range_m - r, 1e-3)
+        wall0 = time.perf_counter()
+        for k in range(n_steps):
+            st = vehicle.state()
+            positions[k] = st.position
+            if k % every == 0:
+                sample_idx.append(k)
+                sample_sim.append(sim.closest_distance(body, obstacles, cap) + r)
+            vehicle.apply_control(st, rp[k], rv[k], ra[k])
+            vehicle.advance()
+            touching = [c for c in pb.getContactPoints(bodyA=body, physicsClientId=cid)
+                        if c[2] in obstacle_set and c[8] <= 0.0]
+            if touching:
+                contact_steps += 1
+                if first_contact is None:
+                    first_contact = ((k + 1) * dt, np.array(touching[0][5]))
+        wall = time.perf_counter() - wall0
+        sample_idx = np.array(sample_idx)
+        sample_pos = positions[sample_idx]
+        sim_c = np.array(sample_sim)
+        # distrusted closest-point results (nan): ray casts from the same positions (static scene)
+        bad = np.flatnonzero(np.isnan(sim_c))
+        for i in bad:
+            sim_c[i] = sim.ray_clearance(sample_pos[i], obstacles, max_range_m=10 * probe_range_m,
+                                         start_offset_m=r + 1e-3)
+        analytic = _analytic_clearance(world, sample_pos)
+        n_rays = len(bad)
+        finite = np.isfinite(sim_c)
+        if not finite.any():  # never within the probe range: measure at the closest approach
+            i = int(np.argmin(analytic))
+            sim_c[i] = sim.ray_clearance(sample_pos[i], obstacles, max_range_m=1e4,
+                                         start_offset_m=r + 1e-3)
+            n_rays += 1
+            finite = np.isfinite(sim_c)
+
+    bound = scene.mesh_error_bound_m
+    disc_bound = bound + ANALYTIC_TOLERANCE_M
+    diffs = np.abs(sim_c[finite] - analytic[finite])
+    # beyond the probe range the measurement says "at least the range": a lower bound to check
+    beyond = ~finite
+    under = np.maximum(probe_range_m - analytic[beyond], 0.0)
+    max_disc = float(max(diffs.max(initial=0.0), under.max(initial=0.0)))
+    min_sim = float(sim_c[finite].min()) if finite.any() else float("inf")
+    required = d_s - r - bound
+    t_steps = np.arange(n_steps) * dt
+    err = np.linalg.norm(positions - ref_pos, axis=1)
+    violations = np.flatnonzero(sim_c < required)
+    candidates = []
+    if violations.size:
+        i = violations[0]
+        candidates.append((t_steps[sample_idx[i]], sample_pos[i], "clearance"))
+    if first_contact is not None:
+        candidates.append((first_contact[0], first_contact[1], "contact"))
+    first = None
+    if candidates:
+        t_v, p_v, what = min(candidates, key=lambda c: c[0])
+        first = {"t": float(t_v), "position": [float(v) for v in p_v], "cause": what}
+    passed = contact_steps == 0 and min_sim >= required
+    if passed:
+        reason = (f"no contact; measured clearance {min_sim:.3f} m >= required {required:.3f} m "
+                  f"(d_s {d_s:g} - r {r:g} - mesh bound {bound:.3g})")
+    else:
+        parts = []
+        if contact_steps:
+            parts.append(f"contact in {contact_steps} steps")
+        if min_sim < required:
+            parts.append(f"measured clearance {min_sim:.3f} m < required {required:.3f} m")
+        reason = "; ".join(parts)
+    duration = n_steps * dt
+    report = FlightReport(
+        passed=bool(passed), reason=reason, follower=follower, plan_kind=str(plan.get("kind")),
+        world=world.name, speed_mps=float(speed_mps), vehicle_radius_m=r, safe_distance_m=d_s,
+        required_clearance_m=float(required), min_clearance_sim_m=min_sim,
+        min_clearance_analytic_m=float(analytic.min()), planned_min_clearance_m=planned,
+        max_discrepancy_m=max_disc, discrepancy_bound_m=float(disc_bound),
+        mesh_error_bound_m=float(bound), spacing_m=scene.spacing_m,
+        terrain_method=scene.terrain_method, contacts=int(contact_steps), first_violation=first,
+        tracking_rms_m=float(np.sqrt(np.mean(err**2))), tracking_max_m=float(err.max()),
+        duration_s=float(duration), wall_time_s=float(wall),
+        real_time_factor=float(duration / wall) if wall > 0 else float("inf"),
+        build_time_s=float(scene.build_time_s), path_length_m=float(path.length_m),
+        n_steps=int(n_steps), n_samples=int(len(sample_idx)), n_beyond_probe=int(beyond.sum()),
+        n_ray_fallbacks=int(n_rays), probe_range_m=float(probe_range_m),
+        log=FlightLog(t_steps, positions, ref_pos, err, t_steps[sample_idx], sample_pos, sim_c,
+                      analytic) if keep_log else None)
+    log.info("verify: %s %s: %s", follower, "PASS" if passed else "FAIL", reason)
+    return report
