@@ -51,6 +51,26 @@ def random_directions(rng: np.random.Generator, n: int, dim: int) -> np.ndarray:
     return U / np.maximum(norm, 1e-300)
 
 
+def difference_directions(X: np.ndarray, rng: np.random.Generator):
+    """Unit directions along differences of two other random beetles, and their lengths.
+
+    Returns
+    -------
+    B : ndarray, shape (N, D)
+    length : ndarray, shape (N, 1)
+        ``||x_r1 - x_r2||``, the swarm's spread along ``B``.
+    """
+    n = X.shape[0]
+    r1 = rng.integers(0, n, size=n)
+    r2 = (r1 + rng.integers(1, n, size=n)) % n  # r2 != r1
+    U = X[r1] - X[r2]
+    length = np.linalg.norm(U, axis=1, keepdims=True)
+    bad = length[:, 0] <= 0
+    if bad.any():  # coincident beetles: a random direction of zero length
+        U[bad] = random_directions(rng, int(bad.sum()), X.shape[1])
+    return U / np.maximum(np.linalg.norm(U, axis=1, keepdims=True), 1e-300), length
+
+
 def antennae(X: np.ndarray, B: np.ndarray, d) -> tuple[np.ndarray, np.ndarray]:
     """Left and right antennae ``X + (d/2) B`` and ``X - (d/2) B``.
 
@@ -180,14 +200,16 @@ def repair(Xn: np.ndarray, Xold: np.ndarray, lb: np.ndarray, ub: np.ndarray,
 #: (N = 100, step 1, d0 = 3, eta = 0.95 per iteration, omega = 2, absolute units, plain
 #: moves, employed bees only) with its beta = 2 read as the Gaussian limit.
 PRESETS: dict[str, dict] = {
-    "tuned": dict(pop_size=30, step0=0.2, d0=0.4, step_min=1e-8, eta=0.95, relative=True,
+    "tuned": dict(pop_size=20, step0=0.2, d0=0.4, step_min=1e-8, eta=0.95, relative=True,
                   beta=1.5, omega=2.0, levy=True, disturbance=True, bee_search=True,
-                  onlooker=False, scout=False, limit=None, greedy=True, elite=True,
-                  antenna_select=True, repair="midpoint"),
+                  onlooker=True, scout=False, limit=None, greedy=True, elite=True,
+                  antenna_select=True, repair="midpoint", adapt_step=False, adapt_up=1.5,
+                  diff_direction=True, diff_scale=0.5),
     "paper": dict(pop_size=100, step0=1.0, d0=3.0, step_min=None, eta=0.95, relative=False,
                   beta=2.0, omega=2.0, levy=True, disturbance=True, bee_search=True,
                   onlooker=False, scout=False, limit=None, greedy=False, elite=False,
-                  antenna_select=False, repair="clip"),
+                  antenna_select=False, repair="clip", adapt_step=False, adapt_up=1.5,
+                  diff_direction=False, diff_scale=0.5),
 }
 
 
@@ -255,12 +277,16 @@ class IBSO(Optimizer):
         self.beta = check_beta(p["beta"])
         self.omega = _positive("omega", p["omega"])
         for flag in ("levy", "disturbance", "bee_search", "onlooker", "scout", "greedy", "elite",
-                     "antenna_select"):
+                     "antenna_select", "adapt_step", "diff_direction"):
             setattr(self, flag, bool(p[flag]))
         self.limit = None if p["limit"] is None else _int_at_least("limit", p["limit"], 1)
         if p["repair"] not in ("clip", "midpoint"):
             raise ValueError(f"ibso: repair must be 'clip' or 'midpoint', got {p['repair']!r}")
         self.repair = p["repair"]
+        self.diff_scale = _positive("diff_scale", p["diff_scale"])
+        self.adapt_up = float(p["adapt_up"])
+        if not (math.isfinite(self.adapt_up) and self.adapt_up > 1.0):
+            raise ValueError(f"ibso: adapt_up must be > 1, got {p['adapt_up']!r}")
 
     def evals_per_iteration(self) -> int:
         """Evaluations one full iteration costs (scouts excluded)."""
@@ -280,20 +306,30 @@ class IBSO(Optimizer):
         X = uniform_population(problem, n, rng)
         F = yield X
         trials = np.zeros(n, dtype=int)
+        mult = np.ones((n, 1))  # per-beetle step multipliers (adapt_step)
+        max_mult = 1.0 / self.step0 if self.relative else np.max(problem.width) / self.step0
         while True:
             p = self.progress()
             step = step_schedule(self.step0, p, self.n_iter, self.step_min, self.eta)
+            if self.adapt_step:
+                step = step * mult
             d = self.d0 * step / self.step0
             # 1. antennae
-            B = random_directions(rng, n, dim)
-            XL, XR = antennae(X, B, d * scale)
+            if self.diff_direction:  # directions and lengths from the swarm's own spread
+                B, length = difference_directions(X, rng)
+                step_v = self.diff_scale * length * (mult if self.adapt_step else 1.0)
+                d_v = step_v * (self.d0 / self.step0)
+            else:
+                B = random_directions(rng, n, dim)
+                step_v, d_v = step * scale, d * scale
+            XL, XR = antennae(X, B, d_v)
             FLR = yield np.concatenate([XL, XR])
             FL, FR = FLR[:n], FLR[n:]
             # 2. the beetle move (Levy, disturbance)
             L = levy(rng, (n, dim), self.beta) if self.levy else None
             r = (rng.standard_normal(n) * disturbance_amplitude(p, self.omega)
                  if self.disturbance else None)
-            Xm = repair(bas_move(X, B, FL, FR, step * scale, L, r), X, lb, ub, self.repair)
+            Xm = repair(bas_move(X, B, FL, FR, step_v, L, r), X, lb, ub, self.repair)
             FM = yield Xm
             if self.antenna_select:
                 left = FL <= FR
@@ -306,6 +342,9 @@ class IBSO(Optimizer):
                 better = FM < F
                 X, F = Xm, FM
             trials = np.where(better, 0, trials + 1)
+            if self.adapt_step:  # 1/5th success rule per beetle
+                up = self.adapt_up
+                mult = np.clip(mult * np.where(better, up, up ** -0.25)[:, None], 1e-12, max_mult)
             # 3. employed bees around every beetle
             if self.bee_search:
                 X, F, trials = yield from self._bees(X, F, trials, np.arange(n), rng)
