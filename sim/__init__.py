@@ -1,0 +1,13 @@
+"""sim: PyBullet scenes built from worlds, followers (point mass, quadrotor, ground robot), flight
+verification.  The only layer that imports pybullet (always in DIRECT mode).
+
+    from sim import verify
+    report = verify(world, plan_dict, follower="quadrotor", speed_mps=10)
+"""
+from .followers import Follower, GroundRobot, PointMass, Quadrotor, State
+from .scene import SceneInfo, Simulation
+from .trajectory import RoundedPolyline, SplinePath, Trajectory
+from .verify import FlightReport, verify
+
+__all__ = ["Simulation", "SceneInfo", "State", "Follower", "PointMass", "Quadrotor",
+           "GroundRobot", "SplinePath", "RoundedPolyline", "Trajectory", "verify", "FlightReport"]

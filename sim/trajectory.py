@@ -12,7 +12,8 @@ array of ``s``, its positions, unit tangents ``r'(s)`` and curvature vectors ``r
   on ``|C'(u)|``, inverted by linear interpolation);
 * :class:`RoundedPolyline` - a 2D plan's polyline with every corner replaced by the circular arc
   tangent to both segments whose midpoint lies ``corner_deviation_m`` inside the corner (less when
-  the segments are short: each arc uses at most half of each adjacent segment).  Every point of the
+  the segments are short: each arc uses at most half of each adjacent segment); a reversal (or
+  every corner when ``corner_deviation_m = 0``) stays sharp and the trajectory stops there.  Every point of the
   smoothed path is within ``corner_deviation_m`` of the polyline, so its clearance is at least the
   polyline's minus that deviation; the curvature is bounded, so a follower can track it at speed.
 
@@ -147,20 +148,24 @@ class RoundedPolyline:
         # per interior vertex: tangent length T, radius R (0 means a sharp/collinear corner)
         cut = np.zeros(n_seg + 1)
         radius = np.zeros(n_seg + 1)
+        stop = np.zeros(n_seg + 1, dtype=bool)  # sharp corners: the trajectory halts there
         for i in range(1, n_seg):
             cos_phi = float(np.clip(direc[i - 1] @ direc[i], -1.0, 1.0))
             phi = np.arccos(cos_phi)  # turning angle
-            if phi < 1e-6 or corner_deviation_m == 0:
+            if phi < 1e-6:
+                continue
+            if corner_deviation_m == 0 or phi > np.pi - 1e-3:  # not rounded (or a reversal)
+                stop[i] = True
                 continue
             half = 0.5 * phi
-            r = corner_deviation_m / (1.0 / np.cos(half) - 1.0) if half < np.pi / 2 - 1e-9 else 0.0
+            r = corner_deviation_m / (1.0 / np.cos(half) - 1.0)
             t_len = r * np.tan(half)
             t_max = 0.5 * min(seg_len[i - 1], seg_len[i])
             if t_len > t_max:
                 t_len, r = t_max, t_max / np.tan(half)
             cut[i], radius[i] = t_len, r
         # elements: lines and arcs, in order
-        kinds, starts, lengths, params = [], [], [], []
+        kinds, starts, lengths, params, stops = [], [], [], [], []
         s = 0.0
         for i in range(n_seg):
             a = pts[i] + direc[i] * cut[i]
@@ -172,6 +177,8 @@ class RoundedPolyline:
                 lengths.append(line_len)
                 params.append((a, direc[i], np.zeros(self.dim), 0.0))
                 s += line_len
+            if stop[i + 1] and i + 1 < n_seg:
+                stops.append(s)
             if i + 1 < n_seg and radius[i + 1] > 0:
                 d0, d1 = direc[i], direc[i + 1]
                 phi = np.arccos(np.clip(d0 @ d1, -1.0, 1.0))
@@ -194,10 +201,12 @@ class RoundedPolyline:
         self._r = np.array([p[3] for p in params])
         self.length_m = float(s)
         self.waypoints = pts
+        self.stops = np.array(stops)
 
     @property
     def breakpoints(self) -> np.ndarray:
-        """Arc lengths where elements (lines, arcs) begin, plus the total length."""
+        """Arc lengths where elements (lines, arcs) begin, plus the total length.  Sharp
+        corners (``stops``: not rounded, or reversals) are among them."""
         return np.concatenate([self._start, [self.length_m]])
 
     def evaluate(self, s):
@@ -275,6 +284,8 @@ class Trajectory:
                 cell_lim = np.minimum(cell_lim, np.sqrt(lateral_accel_mps2 / kappa))
         node_lim = np.minimum(np.r_[cell_lim[0], cell_lim], np.r_[cell_lim, cell_lim[-1]])
         node_lim[0] = node_lim[-1] = 0.0
+        for s_stop in getattr(path, "stops", ()):  # a sharp corner: come to rest there
+            node_lim[np.argmin(np.abs(grid - s_stop))] = 0.0
         v2 = self._profile(node_lim**2, np.diff(grid), self.accel_mps2)
         v = np.sqrt(v2)
         self.v_grid = v

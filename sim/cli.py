@@ -1,0 +1,220 @@
+"""``ibso verify`` and ``ibso run``: the simulation layer's command face.
+
+* ``ibso verify PLAN.json --follower pointmass|quadrotor|ground --speed 10 --out DIR`` flies a
+  3D or 2D plan and writes ``report.json``, ``clearance.png``, ``tracking.png`` and
+  ``manifest.json`` into DIR.  Exit 0 when the verification passes, 1 when it fails, 2 on bad
+  input.
+* ``ibso run [--world case2] [--out DIR] [--seed 1] [--evals N]`` plans with IBSO
+  (:func:`planner.path3d.plan_path`), writes the plan, verifies it with the point mass and the
+  quadrotor and prints one summary.  Without ``--out`` it writes into a fresh temporary directory
+  and prints its path.  Exit 0 when the plan is feasible and both flights pass, 1 otherwise.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from worlds.cliutil import guarded, setup_logging, write_manifest
+from worlds.fileutil import InputError, atomic_write, atomic_write_json
+
+__all__ = ["verify_main", "run_main", "write_report", "load_plan_file"]
+
+log = logging.getLogger(__name__)
+
+EXIT_FAILED = 1
+RUN_DEFAULT_WORLD = "case2"
+RUN_DEFAULT_EVALS = 6000
+
+
+def load_plan_file(path) -> dict:
+    """Read a ``plan.json`` (3D or 2D); :class:`InputError` naming the file and field."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (FileNotFoundError, IsADirectoryError, PermissionError) as exc:
+        raise InputError(f"{path}: cannot read the plan ({exc.strerror})") from None
+    try:
+        plan = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
+    if not isinstance(plan, dict):
+        raise InputError(f"{path}: a plan must be a JSON object")
+    if plan.get("kind") not in ("path3d", "path2d"):
+        raise InputError(f"{path}: field 'kind' must be 'path3d' or 'path2d', "
+                         f"got {plan.get('kind')!r}")
+    if "world" not in plan:
+        raise InputError(f"{path}: missing field 'world'")
+    return plan
+
+
+def _save_figure(fig, path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    atomic_write(path, lambda p: fig.savefig(p, dpi=110, format="png"))
+    plt.close(fig)
+
+
+def write_report(report, out_dir) -> list[Path]:
+    """``report.json``, ``clearance.png`` and ``tracking.png`` into ``out_dir``."""
+    from .plotting import plot_clearance, plot_tracking
+
+    out_dir = Path(out_dir)
+    paths = [atomic_write_json(out_dir / "report.json", report.to_dict())]
+    if report.log is not None:
+        for name, plot in (("clearance.png", plot_clearance), ("tracking.png", plot_tracking)):
+            _save_figure(plot(report), out_dir / name)
+            paths.append(out_dir / name)
+    return paths
+
+
+def _summary_line(report) -> str:
+    verdict = "PASS" if report.passed else "FAIL"
+    return (f"{report.follower:<9} {verdict}  clearance sim {report.min_clearance_sim_m:8.3f} m  "
+            f"analytic {report.min_clearance_analytic_m:8.3f} m  planned "
+            f"{report.planned_min_clearance_m:8.3f} m  need >= {report.required_clearance_m:.3f} m  "
+            f"|sim-analytic| <= {report.max_discrepancy_m:.3f} m (bound "
+            f"{report.discrepancy_bound_m:.3f})  contacts {report.contacts}  tracking RMS "
+            f"{report.tracking_rms_m * 100:.2f} cm  {report.real_time_factor:.0f}x real time")
+
+
+def _add_flight_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--speed", type=float, default=10.0, help="cruise speed (m/s), default 10")
+    p.add_argument("--accel", type=float, default=3.0, help="acceleration limit (m/s^2), default 3")
+    p.add_argument("--spacing", type=float, default=None,
+                   help="terrain mesh spacing (m); default from --accuracy")
+    p.add_argument("--accuracy", type=float, default=None,
+                   help="terrain mesh height error bound to aim for (m), default 0.1")
+    p.add_argument("--heightfield", action="store_true", help="terrain as a heightfield")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+
+def _flight_kwargs(args) -> dict:
+    kw = {"speed_mps": args.speed, "accel_mps2": args.accel, "spacing_m": args.spacing,
+          "heightfield": args.heightfield}
+    if args.accuracy is not None:
+        kw["accuracy_m"] = args.accuracy
+    for name in ("speed", "accel", "spacing", "accuracy"):
+        value = getattr(args, name)
+        if value is not None and not value > 0:
+            raise InputError(f"--{name} must be positive, got {value}")
+    return kw
+
+
+def build_verify_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="ibso verify", description=__doc__.split("\n")[0])
+    p.add_argument("plan", type=Path, help="plan.json of ibso plan path3d / path2d")
+    p.add_argument("--follower", choices=("pointmass", "quadrotor", "ground"), default=None,
+                   help="vehicle (default pointmass for 3D plans, ground for 2D plans)")
+    p.add_argument("--radius", type=float, default=None, help="vehicle safety radius (m)")
+    p.add_argument("--out", type=Path, default=None,
+                   help="folder for report.json, PNGs and manifest.json (nothing written without)")
+    _add_flight_options(p)
+    return p
+
+
+@guarded
+def verify_main(argv=None) -> int:
+    from .verify import verify
+
+    args = build_verify_parser().parse_args(argv)
+    setup_logging(args.quiet)
+    plan = load_plan_file(args.plan)
+    follower = args.follower or ("ground" if plan["kind"] == "path2d" else "pointmass")
+    if args.radius is not None and not args.radius > 0:
+        raise InputError(f"--radius must be positive, got {args.radius}")
+    report = verify(None, plan, follower, vehicle_radius_m=args.radius, source=str(args.plan),
+                    **_flight_kwargs(args))
+    if args.out is not None:
+        write_report(report, args.out)
+        write_manifest(args.out, "ibso verify", vars(args), extra={"passed": report.passed})
+    print(_summary_line(report))
+    if not report.passed:
+        print(f"verification FAILED: {report.reason}; first violation "
+              f"{report.first_violation}")
+    return 0 if report.passed else EXIT_FAILED
+
+
+def build_run_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="ibso run",
+                                description="plan a 3D path with IBSO, then fly it with the point "
+                                            "mass and the quadrotor in PyBullet")
+    p.add_argument("--world", default=RUN_DEFAULT_WORLD,
+                   help=f"built-in case name or world file (default {RUN_DEFAULT_WORLD})")
+    p.add_argument("--out", type=Path, default=None,
+                   help="output folder (default: a fresh temporary directory, printed)")
+    p.add_argument("--seed", type=int, default=1, help="planner seed (default 1)")
+    p.add_argument("--evals", type=int, default=RUN_DEFAULT_EVALS,
+                   help=f"planner evaluation budget (default {RUN_DEFAULT_EVALS})")
+    p.add_argument("--followers", default="pointmass,quadrotor",
+                   help="comma-separated followers (default pointmass,quadrotor)")
+    _add_flight_options(p)
+    return p
+
+
+def _load_world(spec: str):
+    from worlds import cases, io
+
+    if spec in cases.CASE_NAMES:
+        return cases.case(spec)
+    path = Path(spec)
+    if not path.exists():
+        raise InputError(f"--world: {spec!r} is neither a built-in case "
+                         f"({', '.join(cases.CASE_NAMES)}) nor an existing file")
+    return io.load(path)
+
+
+@guarded
+def run_main(argv=None) -> int:
+    from planner.path3d import plan_path, write_plan
+    from worlds.model import World3D
+
+    from .verify import verify
+
+    args = build_run_parser().parse_args(argv)
+    setup_logging(args.quiet)
+    if args.evals < 1:
+        raise InputError(f"--evals must be a positive integer, got {args.evals}")
+    followers = [f.strip() for f in args.followers.split(",") if f.strip()]
+    for f in followers:
+        if f not in ("pointmass", "quadrotor"):
+            raise InputError(f"--followers: unknown follower {f!r} (pointmass, quadrotor)")
+    flight = _flight_kwargs(args)
+    world = _load_world(args.world)
+    if not isinstance(world, World3D):
+        raise InputError(f"--world: {args.world!r} is a 2D world; ibso run plans 3D paths "
+                         "(use ibso plan path2d, then ibso verify)")
+    out = args.out if args.out is not None else Path(tempfile.mkdtemp(prefix="ibso-run-"))
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    log.info("run: planning %s with IBSO, %d evaluations, seed %d", world.name, args.evals,
+             args.seed)
+    plan = plan_path(world, "ibso", evals=args.evals, rng=args.seed)
+    plan_file = write_plan(plan, out / "plan")
+    plan_dict = plan.to_dict()
+    reports = []
+    for f in followers:
+        log.info("run: flying the plan with the %s", f)
+        rep = verify(world, plan_dict, f, **flight)
+        write_report(rep, out / f"verify-{f}")
+        reports.append(rep)
+    ok = bool(plan.feasible) and all(r.passed for r in reports)
+    write_manifest(out, "ibso run", vars(args), seed=args.seed,
+                   extra={"passed": ok, "plan": str(plan_file.relative_to(out)),
+                          "reports": [f"verify-{r.follower}/report.json" for r in reports]})
+    print(f"ibso run: {world.name}, IBSO {plan.n_evals} evaluations (seed {args.seed}): length "
+          f"{plan.length_m:.2f} m, min clearance {plan.min_clearance_m:.3f} m "
+          f"(d_s {world.safe_distance_m:g} m), {'feasible' if plan.feasible else 'INFEASIBLE'}, "
+          f"planned in {plan.wall_time_s:.2f} s")
+    for r in reports:
+        print("  " + _summary_line(r))
+    print(f"{'OK' if ok else 'FAILED'} in {time.perf_counter() - t0:.1f} s; outputs in {out}")
+    return 0 if ok else EXIT_FAILED
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(verify_main())

@@ -1,0 +1,66 @@
+"""Plots of a verification flight, drawn from a :class:`sim.verify.FlightReport` with its log.
+
+matplotlib is imported inside the functions (Agg backend); each returns a Figure.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["plot_clearance", "plot_tracking"]
+
+
+def _figure(ax):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(8, 3.6), constrained_layout=True)
+    else:
+        fig = ax.figure
+    return fig, ax
+
+
+def _need_log(report):
+    if report.log is None:
+        raise ValueError("report: no flight log (verify(..., keep_log=True) keeps it)")
+    return report.log
+
+
+def plot_clearance(report, ax=None):
+    """Measured and analytic centre clearance over time, with d_s and the pass threshold."""
+    lg = _need_log(report)
+    fig, ax = _figure(ax)
+    sim_c = np.where(np.isfinite(lg.clearance_sim), lg.clearance_sim, np.nan)
+    ax.plot(lg.sample_t, lg.clearance_analytic, color="0.55", lw=2.2, label="analytic (same positions)")
+    ax.plot(lg.sample_t, sim_c, color="tab:blue", lw=1.0,
+            label=f"PyBullet (probe range {report.probe_range_m:g} m)")
+    ax.axhline(report.safe_distance_m, color="tab:green", ls="--", lw=1, label="d_s")
+    ax.axhline(report.required_clearance_m, color="tab:red", ls=":", lw=1.2,
+               label="pass threshold d_s - r - mesh bound")
+    if report.first_violation is not None:
+        ax.axvline(report.first_violation["t"], color="tab:red", lw=0.8)
+    top = max(report.probe_range_m, report.safe_distance_m) * 1.6
+    finite = lg.clearance_analytic[np.isfinite(lg.clearance_analytic)]
+    low = min(0.0, float(finite.min()) if finite.size else 0.0)
+    ax.set_ylim(low - 0.5, top)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("clearance (m)")
+    verdict = "PASS" if report.passed else "FAIL"
+    ax.set_title(f"{report.world}, {report.follower} at {report.speed_mps:g} m/s: {verdict}")
+    ax.legend(fontsize=7, loc="upper right")
+    return fig
+
+
+def plot_tracking(report, ax=None):
+    """Distance of the vehicle from its reference over time."""
+    lg = _need_log(report)
+    fig, ax = _figure(ax)
+    ax.plot(lg.t, lg.tracking_error * 100.0, color="tab:purple", lw=0.9)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("tracking error (cm)")
+    ax.set_title(f"{report.follower}: RMS {report.tracking_rms_m * 100:.2f} cm, "
+                 f"max {report.tracking_max_m * 100:.2f} cm")
+    ax.grid(alpha=0.3)
+    return fig
