@@ -66,6 +66,18 @@ def curve_band(runs: Sequence[tuple[np.ndarray, np.ndarray]], n_points: int = 20
     return grid, median, q25, q75
 
 
+def _figure(ax):
+    """(Figure, Axes): ``ax``'s figure, or a new Agg figure."""
+    if ax is not None:
+        return ax.figure, ax
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt.subplots(figsize=(6.4, 4.2))
+
+
 def plot_convergence(curves: Mapping[str, Sequence[tuple[np.ndarray, np.ndarray]]],
                      title: str = "", ax=None, log_x: bool = False):
     """Median best-so-far against evaluations with an IQR band, one line per optimizer.
@@ -83,15 +95,7 @@ def plot_convergence(curves: Mapping[str, Sequence[tuple[np.ndarray, np.ndarray]
     -------
     matplotlib.figure.Figure
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    else:
-        fig = ax.figure
+    fig, ax = _figure(ax)
     for label, runs in curves.items():
         if not runs:
             continue
@@ -124,15 +128,7 @@ def plot_final_boxes(finals: Mapping[str, Sequence[float]], title: str = "", ax=
     -------
     matplotlib.figure.Figure
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    else:
-        fig = ax.figure
+    fig, ax = _figure(ax)
     labels = [k for k, v in finals.items() if len(v)]
     data = [np.maximum(np.asarray(finals[k], dtype=float), LOG_FLOOR) for k in labels]
     ax.boxplot(data, tick_labels=labels, showfliers=True)
