@@ -1,0 +1,10 @@
+NAME: ceil3
+COMMENT: CEIL_2D: d(1,2)=ceil(1.414)=2, d(1,3)=ceil(3)=3, d(2,3)=ceil(sqrt(1+4)=2.236)=3
+TYPE: TSP
+DIMENSION: 3
+EDGE_WEIGHT_TYPE: CEIL_2D
+NODE_COORD_SECTION
+ 1 0 0
+ 2 1 1
+ 3 0 3
+EOF
