@@ -180,45 +180,28 @@ class LocalSearch:
                 g0 = D[p][s1] + D[s2][nx] - D[p][nx]
                 if g0 <= 0:
                     continue
-                Ds1, Ds2 = D[s1], D[s2]
-                for c in NO[s1]:
-                    dcs = Ds1[c]
-                    if dcs >= g0:
-                        break
-                    ic = pos[c]
-                    if (ic - first) % n < length:
-                        continue
-                    y = t[ic + 1 if ic + 1 < n else 0]  # forward insertion between c and succ c
-                    if (pos[y] - first) % n >= length:
-                        gain = g0 + D[c][y] - dcs - Ds2[y]
-                        if gain > 0:
-                            self._move_segment(t, pos, first, length, c, False)
-                            return gain, (p, nx, s1, s2, c, y)
-                    x = t[ic - 1]  # reversed insertion between pred c and c
-                    if (pos[x] - first) % n >= length:
-                        gain = g0 + D[x][c] - dcs - Ds2[x]
-                        if gain > 0:
-                            self._move_segment(t, pos, first, length, x, True)
-                            return gain, (p, nx, s1, s2, c, x)
-                for c in NO[s2]:
-                    dcs = Ds2[c]
-                    if dcs >= g0:
-                        break
-                    ic = pos[c]
-                    if (ic - first) % n < length:
-                        continue
-                    x = t[ic - 1]  # forward insertion between pred c and c
-                    if (pos[x] - first) % n >= length:
-                        gain = g0 + D[x][c] - Ds1[x] - dcs
-                        if gain > 0:
-                            self._move_segment(t, pos, first, length, x, False)
-                            return gain, (p, nx, s1, s2, c, x)
-                    y = t[ic + 1 if ic + 1 < n else 0]  # reversed insertion between c and succ c
-                    if (pos[y] - first) % n >= length:
-                        gain = g0 + D[c][y] - dcs - Ds1[y]
-                        if gain > 0:
-                            self._move_segment(t, pos, first, length, c, True)
-                            return gain, (p, nx, s1, s2, c, y)
+                # insert next to a near neighbour c of one end u; w is the other end
+                for u, w, rev in ((s1, s2, False), (s2, s1, True)):
+                    Du, Dw = D[u], D[w]
+                    for c in NO[u]:
+                        dcs = Du[c]
+                        if dcs >= g0:
+                            break
+                        ic = pos[c]
+                        if (ic - first) % n < length:
+                            continue
+                        y = t[ic + 1 if ic + 1 < n else 0]  # between c and succ c: (c,u), (w,y)
+                        if (pos[y] - first) % n >= length:
+                            gain = g0 + D[c][y] - dcs - Dw[y]
+                            if gain > 0:
+                                self._move_segment(t, pos, first, length, c, rev)
+                                return gain, (p, nx, s1, s2, c, y)
+                        x = t[ic - 1]  # between pred c and c: (x,w), (u,c)
+                        if (pos[x] - first) % n >= length:
+                            gain = g0 + D[x][c] - dcs - Dw[x]
+                            if gain > 0:
+                                self._move_segment(t, pos, first, length, x, not rev)
+                                return gain, (p, nx, s1, s2, c, x)
         return 0, ()
 
     # ------------------------------------------------------------------ drivers
