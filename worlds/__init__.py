@@ -4,5 +4,16 @@ Imports numpy/scipy/trimesh only; never planner, sim, pybullet or matplotlib at
 module level.
 """
 from .model import Circle, Cylinder, Peak, Sphere, Threat, World2D, World3D
+from .io import from_dict, load, save, to_dict
 
-__all__ = ["Circle", "Cylinder", "Peak", "Sphere", "Threat", "World2D", "World3D"]
+__all__ = ["Circle", "Cylinder", "Peak", "Sphere", "Threat", "World2D", "World3D",
+           "load", "save", "to_dict", "from_dict", "case", "CASE_NAMES"]
+
+CASE_NAMES = ("case1", "case2", "2d-a", "2d-b")
+
+
+def case(name: str):
+    """A built-in world by name (see :mod:`worlds.cases`)."""
+    from .cases import case as _case
+
+    return _case(name)
