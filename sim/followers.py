@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pybullet as pb
@@ -37,16 +37,16 @@ __all__ = ["State", "Follower", "PointMass", "Quadrotor", "GroundRobot", "FOLLOW
            "make_follower"]
 
 
-@dataclass(frozen=True)
-class State:
-    """A vehicle's state: ``position`` (3,), ``velocity`` (3,) in the world frame, ``attitude``
-    quaternion (4,) as PyBullet's (x, y, z, w), ``angular_velocity`` (3,) in the world frame, and
-    the time ``t`` (s)."""
+class State(NamedTuple):
+    """A vehicle's state: ``position`` (x, y, z), ``velocity`` (3 floats, world frame),
+    ``attitude`` quaternion as PyBullet's (x, y, z, w), ``angular_velocity`` (3 floats, world
+    frame) and the time ``t`` (s).  Tuples of floats, as PyBullet returns them (a named tuple is
+    cheap to build 240 times per simulated second; ``numpy.asarray`` turns a field into an array)."""
 
-    position: np.ndarray
-    velocity: np.ndarray
-    attitude: np.ndarray
-    angular_velocity: np.ndarray
+    position: tuple[float, float, float]
+    velocity: tuple[float, float, float]
+    attitude: tuple[float, float, float, float]
+    angular_velocity: tuple[float, float, float]
     t: float
 
 
@@ -95,7 +95,7 @@ class Follower(ABC):
         cid = self.sim.cid
         pos, orn = pb.getBasePositionAndOrientation(self.body, physicsClientId=cid)
         vel, ang = pb.getBaseVelocity(self.body, physicsClientId=cid)
-        return State(np.array(pos), np.array(vel), np.array(orn), np.array(ang), self._t)
+        return State(pos, vel, orn, ang, self._t)
 
     def advance(self) -> None:
         """Step the simulation once and the follower's clock by ``dt``."""
@@ -147,8 +147,8 @@ class PointMass(Follower):
         faster than numpy on 3-vectors)."""
         kp, kd = self.kp, self.kd
         acc = [float(a) + kp * (float(r) - p) + kd * (float(w) - v)
-               for a, r, p, w, v in zip(ref_acc, ref_pos, state.position.tolist(), ref_vel,
-                                        state.velocity.tolist())]
+               for a, r, p, w, v in zip(ref_acc, ref_pos, state.position, ref_vel,
+                                        state.velocity)]
         norm = math.sqrt(acc[0] ** 2 + acc[1] ** 2 + acc[2] ** 2)
         if norm > self.max_accel_mps2:
             acc = [a * self.max_accel_mps2 / norm for a in acc]
@@ -157,7 +157,7 @@ class PointMass(Follower):
     def apply_control(self, state, ref_pos, ref_vel, ref_acc) -> None:
         acc = self._command(state, ref_pos, ref_vel, ref_acc)
         acc[2] += self.sim.gravity_mps2
-        pb.applyExternalForce(self.body, -1, [self.mass_kg * a for a in acc], state.position.tolist(),
+        pb.applyExternalForce(self.body, -1, [self.mass_kg * a for a in acc], state.position,
                               pb.WORLD_FRAME, physicsClientId=self.sim.cid)
 
 
@@ -189,7 +189,7 @@ class GroundRobot(PointMass):
         acc = self._command(state, ref_pos, ref_vel, ref_acc)
         acc[2] = (self.kp_z * (self.height_m - state.position[2]) - self.kd_z * state.velocity[2]
                   + self.sim.gravity_mps2)
-        pb.applyExternalForce(self.body, -1, [self.mass_kg * a for a in acc], state.position.tolist(),
+        pb.applyExternalForce(self.body, -1, [self.mass_kg * a for a in acc], state.position,
                               pb.WORLD_FRAME, physicsClientId=self.sim.cid)
         # keep it from rolling: a ground robot has no business spinning
         pb.resetBaseVelocity(self.body, angularVelocity=[0, 0, 0], physicsClientId=self.sim.cid)
@@ -309,9 +309,9 @@ class Quadrotor(Follower):
         the controller runs 240 times per simulated second.
         """
         g = self.sim.gravity_mps2 if self.sim is not None else 9.81
-        R = _quat_rows(*state.attitude.tolist())
-        px, py, pz = state.position.tolist()
-        vx, vy, vz = state.velocity.tolist()
+        R = _quat_rows(*state.attitude)
+        px, py, pz = state.position
+        vx, vy, vz = state.velocity
         rx, ry, rz = (float(c) for c in ref_pos)
         wx, wy, wz = (float(c) for c in ref_vel)
         ax, ay, az = (float(c) for c in ref_acc)
@@ -343,7 +343,7 @@ class Quadrotor(Follower):
         # e_R = 0.5 vee(Rd^T R - R^T Rd); (Rd^T R)_ij = Rd_i . R_j
         a = [[_dot(Rd[i], Rc[j]) for j in range(3)] for i in range(3)]
         eR = (0.5 * (a[2][1] - a[1][2]), 0.5 * (a[0][2] - a[2][0]), 0.5 * (a[1][0] - a[0][1]))
-        wxw, wyw, wzw = state.angular_velocity.tolist()
+        wxw, wyw, wzw = state.angular_velocity
         om = (Rc[0][0] * wxw + Rc[0][1] * wyw + Rc[0][2] * wzw,
               Rc[1][0] * wxw + Rc[1][1] * wyw + Rc[1][2] * wzw,
               Rc[2][0] * wxw + Rc[2][1] * wyw + Rc[2][2] * wzw)  # body rates R^T w
@@ -365,9 +365,9 @@ class Quadrotor(Follower):
         yaw = sum(si * fi for si, fi in zip(self._spin, f)) * self.yaw_moment_m
         pb.applyExternalTorque(self.body, -1, [0.0, 0.0, yaw],
                                pb.LINK_FRAME, physicsClientId=cid)
-        v = state.velocity.tolist()
+        v = state.velocity
         c = -(self.drag_linear + self.drag_quadratic * math.sqrt(v[0] ** 2 + v[1] ** 2 + v[2] ** 2))
-        pb.applyExternalForce(self.body, -1, [c * vi for vi in v], state.position.tolist(),
+        pb.applyExternalForce(self.body, -1, [c * vi for vi in v], state.position,
                               pb.WORLD_FRAME, physicsClientId=cid)
 
 
