@@ -58,6 +58,10 @@ MU_DEFAULT = 1.0
 DEPTH_WEIGHT_DEFAULT = 10.0
 #: default evaluation budget of :func:`plan_path2d`
 DEFAULT_EVALS = 20_000
+#: where optimizers start: "smooth" random paths (see SELineProblem.initial_population)
+INIT_DEFAULT = "smooth"
+#: harmonics of the smooth initial paths
+SMOOTH_HARMONICS = 4
 #: feasibility tolerance on the clearance (m)
 FEAS_TOL_M = 1e-9
 
@@ -181,10 +185,13 @@ class SELineProblem(Problem):
         paper's fitness alone.
     depth_weight : float
         Cost per metre of penetration (``penalty="depth"``).
+    init : "smooth" or "uniform"
+        Where every optimizer starts (:meth:`initial_population`): smooth random paths, or
+        offsets uniform in the box (white-noise zigzags, the plain reading of the paper).
     """
 
     def __init__(self, world, n_lines: int = 30, mu: float = MU_DEFAULT, penalty: str = "depth",
-                 depth_weight: float = DEPTH_WEIGHT_DEFAULT):
+                 depth_weight: float = DEPTH_WEIGHT_DEFAULT, init: str = INIT_DEFAULT):
         if int(n_lines) != n_lines or n_lines < 1:
             raise InputError(f"path2d: n_lines must be a positive integer, got {n_lines!r}")
         if not (np.isfinite(mu) and mu >= 0):
@@ -193,7 +200,10 @@ class SELineProblem(Problem):
             raise InputError(f"path2d: penalty must be 'depth' or 'paper', got {penalty!r}")
         if not (np.isfinite(depth_weight) and depth_weight >= 0):
             raise InputError(f"path2d: depth_weight must be finite and >= 0, got {depth_weight!r}")
+        if init not in ("smooth", "uniform"):
+            raise InputError(f"path2d: init must be 'smooth' or 'uniform', got {init!r}")
         self.world = world
+        self.init = init
         self.n_lines = int(n_lines)
         self.mu = float(mu)
         self.penalty = penalty
@@ -251,6 +261,23 @@ class SELineProblem(Problem):
             f = 0.0 if dx == 0 else (xi - x[k]) / dx
             out[i] = y[k] + f * (y[k + 1] - y[k])
         return np.clip(out, self.lb, self.ub)
+
+    # ---------------------------------------------------------------- seeding
+    def initial_population(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """Starting points of every optimizer, shape ``(n, D)``, inside the bounds.
+
+        ``init="smooth"``: ``y'(s) = sum_{m=1..M} a_m sin(m pi s)`` at ``s = x' / |SE|`` with
+        ``M = SMOOTH_HARMONICS`` and ``a_m ~ U(-1, 1) A / m``, ``A`` = half the mean width of
+        the lines' bounds, then clipped: short, smooth paths on both sides of every obstacle
+        instead of zigzags whose length is many times |SE|.  ``init="uniform"``: the box.
+        """
+        if self.init == "uniform":
+            return self.lb + rng.random((n, self.n_var)) * self.width
+        m = np.arange(1, SMOOTH_HARMONICS + 1)
+        s = self.x_local / self.frame.length_m
+        amp = 0.5 * float(np.mean(self.width)) / m
+        A = rng.uniform(-1.0, 1.0, (n, m.size)) * amp
+        return np.clip(A @ np.sin(np.pi * m[:, None] * s[None, :]), self.lb, self.ub)
 
     # ---------------------------------------------------------------------- cost
     def _terms(self, X: np.ndarray, full: bool = True) -> dict[str, np.ndarray]:
@@ -452,7 +479,7 @@ class Path2DPlan:
 
     def to_dict(self) -> dict[str, Any]:
         """The agreed ``plan.json`` content (``kind = "path2d"``)."""
-        from worlds import to_dict as world_to_dict
+        from worlds.io import to_dict as world_to_dict
 
         r = self.result
         enc = self.encoding

@@ -55,7 +55,15 @@ def clip_to_bounds(X: np.ndarray, problem: Problem) -> np.ndarray:
 
 
 def uniform_population(problem: Problem, n: int, rng: np.random.Generator) -> np.ndarray:
-    """``n`` points uniform in the problem's box, shape ``(n, n_var)``."""
+    """``n`` points uniform in the problem's box, shape ``(n, n_var)``.
+
+    A problem that knows better where to start defines ``initial_population(n, rng)``
+    (in the box, shape ``(n, n_var)``), and every algorithm then starts from it (the 2D
+    SE-line model draws smooth paths, :mod:`planner.path2d`).
+    """
+    init = getattr(problem, "initial_population", None)
+    if init is not None:
+        return np.asarray(init(n, rng), dtype=float).reshape(n, problem.n_var)
     return problem.lb + rng.random((n, problem.n_var)) * problem.width
 
 
