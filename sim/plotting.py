@@ -57,10 +57,12 @@ def plot_tracking(report, ax=None):
     """Distance of the vehicle from its reference over time."""
     lg = _need_log(report)
     fig, ax = _figure(ax)
-    ax.plot(lg.t, lg.tracking_error * 100.0, color="tab:purple", lw=0.9)
+    big = float(np.max(lg.tracking_error, initial=0.0)) > 1.0
+    scale, unit = (1.0, "m") if big else (100.0, "cm")
+    ax.plot(lg.t, lg.tracking_error * scale, color="tab:purple", lw=0.9)
     ax.set_xlabel("t (s)")
-    ax.set_ylabel("tracking error (cm)")
-    ax.set_title(f"{report.follower}: RMS {report.tracking_rms_m * 100:.2f} cm, "
-                 f"max {report.tracking_max_m * 100:.2f} cm")
+    ax.set_ylabel(f"tracking error ({unit})")
+    ax.set_title(f"{report.follower}: RMS {report.tracking_rms_m * scale:.2f} {unit}, "
+                 f"max {report.tracking_max_m * scale:.2f} {unit}")
     ax.grid(alpha=0.3)
     return fig
