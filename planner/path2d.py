@@ -442,7 +442,7 @@ class Path2DPlan:
     n_intersections : int
     result : Result
         The optimizer run (history, evaluations, time, seed).
-    n_lines, mu, penalty : the model's settings
+    n_lines, mu, penalty, depth_weight, init : the model's settings
     optimum : ExactPath2D or None
         The exact shortest path among the grown circles.
     encoding : EncodingOptimum or None
@@ -463,6 +463,7 @@ class Path2DPlan:
     mu: float
     penalty: str
     depth_weight: float
+    init: str
     optimum: ExactPath2D | None = None
     encoding: EncodingOptimum | None = None
     hyper: dict = field(default_factory=dict)
@@ -499,15 +500,15 @@ class Path2DPlan:
                 "optimum_path": None if opt is None else opt.to_dict(),
                 "fitness_paper": self.fitness_paper, "n_intersections": self.n_intersections,
                 "model": {"n_lines": self.n_lines, "mu": self.mu, "penalty": self.penalty,
-                          "depth_weight": self.depth_weight,
+                          "depth_weight": self.depth_weight, "init": self.init,
                           "safe_distance_m": self.world.safe_distance_m},
                 "hyper": self.hyper}
 
 
 def plan_path2d(world, optimizer="ibso", evals: int | None = None, rng=None, n_lines: int = 30,
                 *, mu: float = MU_DEFAULT, penalty: str = "depth",
-                depth_weight: float = DEPTH_WEIGHT_DEFAULT, reference: bool = True,
-                **hyper) -> Path2DPlan:
+                depth_weight: float = DEPTH_WEIGHT_DEFAULT, init: str = INIT_DEFAULT,
+                reference: bool = True, **hyper) -> Path2DPlan:
     """Plan a 2D path with the SE-line model.
 
     Parameters
@@ -521,7 +522,7 @@ def plan_path2d(world, optimizer="ibso", evals: int | None = None, rng=None, n_l
         Same seed, same plan.
     n_lines : int
         D, the number of perpendicular lines.
-    mu, penalty, depth_weight
+    mu, penalty, depth_weight, init
         See :class:`SELineProblem`.
     reference : bool
         Also compute the exact optimum and the encoding optimum (not counted in the run's time).
@@ -535,7 +536,8 @@ def plan_path2d(world, optimizer="ibso", evals: int | None = None, rng=None, n_l
     if int(evals) != evals or evals < 1:
         raise InputError(f"path2d: evals must be a positive integer, got {evals!r}")
     gen, seed = normalize_rng(rng)
-    problem = SELineProblem(world, n_lines, mu=mu, penalty=penalty, depth_weight=depth_weight)
+    problem = SELineProblem(world, n_lines, mu=mu, penalty=penalty, depth_weight=depth_weight,
+                            init=init)
     t0 = time.perf_counter()
     res = minimize(problem, optimizer, int(evals), rng=gen, **hyper)
     if seed is not None:  # minimize saw a Generator; record the integer seed the user gave
@@ -554,7 +556,7 @@ def plan_path2d(world, optimizer="ibso", evals: int | None = None, rng=None, n_l
                       fitness_paper=float(terms["fitness_paper"][0]),
                       n_intersections=int(check["n_intersections"]), result=res,
                       n_lines=problem.n_lines, mu=problem.mu, penalty=penalty,
-                      depth_weight=problem.depth_weight, optimum=optimum, encoding=enc,
+                      depth_weight=problem.depth_weight, init=init, optimum=optimum, encoding=enc,
                       hyper=dict(hyper))
 
 

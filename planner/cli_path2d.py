@@ -1,0 +1,110 @@
+"""``ibso plan path2d``: plan a 2D obstacle-avoidance path with the paper's SE-line model.
+
+    ibso plan path2d --world 2d-a --optimizer ibso --evals 20000 --seed 1 --out DIR
+
+writes ``DIR/plan.json`` (the agreed 2D plan format, with the exact optimum, the gap and the
+encoding optimum), ``DIR/path2d.png`` (map, path, exact optimum, perpendicular lines),
+``DIR/convergence.png`` and ``DIR/manifest.json``.  A thin layer over
+:func:`planner.path2d.plan_path2d`.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+from pathlib import Path
+
+from worlds.fileutil import InputError
+
+from .path2d import (DEFAULT_EVALS, DEPTH_WEIGHT_DEFAULT, INIT_DEFAULT, MU_DEFAULT, plan_path2d,
+                     write_plan2d)
+
+log = logging.getLogger(__name__)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--world", required=True,
+                   help="a built-in 2D case (2d-a, 2d-b) or a world JSON file (kind circles2d)")
+    p.add_argument("--optimizer", default="ibso", help="registry name (default: ibso)")
+    p.add_argument("--evals", type=int, default=DEFAULT_EVALS,
+                   help=f"exact evaluation budget (default: {DEFAULT_EVALS})")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    p.add_argument("--out", required=True, type=Path, help="output folder")
+    p.add_argument("--n-lines", type=int, default=30, help="perpendicular lines D (default: 30)")
+    p.add_argument("--mu", type=float, default=MU_DEFAULT,
+                   help=f"intersection penalty of L (1 + mu sum alpha) (default: {MU_DEFAULT})")
+    p.add_argument("--penalty", choices=("depth", "paper"), default="depth",
+                   help="optimizer cost: paper fitness plus a penetration-depth term (depth, "
+                        "default) or the paper fitness alone")
+    p.add_argument("--depth-weight", type=float, default=DEPTH_WEIGHT_DEFAULT,
+                   help=f"cost per metre of penetration (default: {DEPTH_WEIGHT_DEFAULT})")
+    p.add_argument("--init", choices=("smooth", "uniform"), default=INIT_DEFAULT,
+                   help=f"optimizers' starting paths (default: {INIT_DEFAULT})")
+    p.add_argument("--hyper", action="append", default=[], metavar="KEY=VALUE",
+                   help="optimizer hyper-parameter, repeatable (e.g. pop_size=50, preset=paper)")
+    p.add_argument("--no-plots", action="store_true", help="write plan.json and manifest only")
+
+
+def parse_hyper(items: list[str]) -> dict:
+    """``["pop_size=50", "preset=paper"]`` -> ``{"pop_size": 50, "preset": "paper"}``."""
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise InputError(f"--hyper: expected KEY=VALUE, got {item!r}")
+        try:
+            out[key.strip()] = json.loads(value)
+        except json.JSONDecodeError:
+            out[key.strip()] = value
+    return out
+
+
+def load_world2d(spec: str):
+    """A built-in case name or a world file -> World2D (InputError otherwise)."""
+    from worlds.model import World2D
+
+    path = Path(spec)
+    if path.suffix or path.exists():
+        from worlds.io import load
+        if not path.exists():
+            raise InputError(f"--world: file {spec} does not exist")
+        world = load(path)
+    else:
+        from worlds.cases import CASE_NAMES, case
+        if spec not in CASE_NAMES:
+            raise InputError(f"--world: {spec!r} is neither a file nor a case "
+                             f"({', '.join(CASE_NAMES)})")
+        world = case(spec)
+    if not isinstance(world, World2D):
+        raise InputError(f"--world: {spec} is a {world.kind} world; path2d needs circles2d")
+    return world
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.evals < 1:
+        raise InputError(f"--evals must be >= 1, got {args.evals}")
+    if args.seed < 0:
+        raise InputError(f"--seed must be >= 0, got {args.seed}")
+    out = args.out
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out: {out} exists and is not a folder")
+    world = load_world2d(args.world)
+    hyper = parse_hyper(args.hyper)
+    log.info("path2d: planning on %s with %s, %d evaluations", world.name, args.optimizer,
+             args.evals)
+    try:
+        plan = plan_path2d(world, args.optimizer, args.evals, args.seed, args.n_lines, mu=args.mu,
+                           penalty=args.penalty, depth_weight=args.depth_weight, init=args.init,
+                           **hyper)
+    except TypeError as exc:  # an unknown hyper-parameter of the optimizer class
+        raise InputError(f"--hyper: {exc}") from None
+    cmd_args = {k: v for k, v in vars(args).items() if not k.startswith("_")}
+    path = write_plan2d(plan, out, plots=not args.no_plots, command_args=cmd_args)
+    gap = plan.gap_percent
+    print(f"{path}: length {plan.length_m:.3f} m, "
+          f"optimum {plan.optimum_length_m:.3f} m (gap {gap:.3f} %), "
+          f"encoding optimum {plan.encoding.length_m:.3f} m, "
+          f"min clearance {plan.min_clearance_m:.3f} m, "
+          f"{'feasible' if plan.feasible else 'COLLIDES'}, {plan.result.n_evals} evaluations, "
+          f"{plan.result.wall_time_s:.2f} s")
+    return 0

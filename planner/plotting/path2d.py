@@ -1,0 +1,140 @@
+"""Plots of 2D plans, drawn from a saved ``plan.json`` dict (matplotlib imported inside, Agg).
+
+* :func:`plot_plan2d` - the map: obstacles and their d_s margins, the perpendicular lines of the
+  SE-line model, the planned path, the exact optimum and the encoding optimum;
+* :func:`plot_convergence2d` - best cost against evaluations, with the two references;
+* :func:`save_plan_figures` - both as PNG files, written atomically.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["plot_plan2d", "plot_convergence2d", "save_plan_figures"]
+
+
+def _figure(ax, size):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        fig, ax = plt.subplots(figsize=size)
+    return ax.figure, ax
+
+
+def plot_plan2d(plan: dict, ax=None, show_lines: bool = True):
+    """The map of a 2D plan.
+
+    Parameters
+    ----------
+    plan : dict
+        A ``plan.json`` content (``kind = "path2d"``).
+    ax : matplotlib Axes, optional
+        Draw onto it; otherwise a new figure.
+    show_lines : bool
+        Draw the perpendicular lines l_i (the part inside the world rectangle).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from matplotlib.patches import Circle as CirclePatch
+
+    from worlds.io import from_dict
+
+    from ..path2d import SELineProblem
+
+    fig, ax = _figure(ax, (7, 7))
+    world = from_dict(plan["world"], source="plan.json:world")
+    ds = float(world.safe_distance_m)
+    for o in world.obstacles:
+        ax.add_patch(CirclePatch((o.x, o.y), o.r, facecolor="0.55", edgecolor="0.3", lw=0.8))
+        if ds > 0:
+            ax.add_patch(CirclePatch((o.x, o.y), o.r + ds, fill=False, edgecolor="0.45", lw=0.6,
+                                     ls="--"))
+    model = plan.get("model", {})
+    if show_lines:
+        prob = SELineProblem(world, int(model.get("n_lines", len(plan["waypoints"]) - 2)))
+        lo = prob.decode(prob.lb)[1:-1]
+        hi = prob.decode(prob.ub)[1:-1]
+        for a, b in zip(lo, hi):
+            ax.plot([a[0], b[0]], [a[1], b[1]], color="tab:blue", lw=0.4, alpha=0.35)
+    opt = plan.get("optimum_path")
+    if opt and opt.get("polyline"):
+        P = np.asarray(opt["polyline"])
+        ax.plot(P[:, 0], P[:, 1], color="tab:green", lw=2.2, alpha=0.8,
+                label=f"exact optimum {opt['length_m']:.2f} m")
+    enc = plan.get("encoding_optimum_waypoints")
+    if enc:
+        P = np.asarray(enc)
+        ax.plot(P[:, 0], P[:, 1], color="tab:purple", lw=1.0, ls=":",
+                label=f"encoding optimum {plan['encoding_optimum_m']:.2f} m")
+    W = np.asarray(plan["waypoints"])
+    gap = plan.get("gap_percent")
+    label = f"{plan.get('optimizer', 'plan')} {plan['length_m']:.2f} m"
+    if gap is not None:
+        label += f" (+{gap:.2f} %)"
+    if not plan.get("feasible", True):
+        label += ", COLLIDES"
+    ax.plot(W[:, 0], W[:, 1], "-o", color="tab:red", lw=1.4, ms=2.5, label=label)
+    ax.plot(*world.start, "k^", ms=8)
+    ax.plot(*world.goal, "k*", ms=11)
+    ax.set_xlim(world.bounds_min[0], world.bounds_max[0])
+    ax.set_ylim(world.bounds_min[1], world.bounds_max[1])
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(f"{world.name}: SE-line model, D = {model.get('n_lines', len(W) - 2)}")
+    ax.legend(loc="best", fontsize=8)
+    return fig
+
+
+def plot_convergence2d(plan: dict, ax=None):
+    """Best optimizer cost against evaluations, with the exact and encoding optima.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig, ax = _figure(ax, (7, 4))
+    h = plan["history"]
+    n = np.asarray(h["n_evals"], dtype=float)
+    best = np.array([np.nan if v is None else v for v in h["best"]], dtype=float)
+    ax.plot(n, best, color="tab:red", label=f"{plan.get('optimizer', '')} best cost")
+    if plan.get("optimum_length_m") is not None:
+        ax.axhline(plan["optimum_length_m"], color="tab:green", ls="--", label="exact optimum")
+    if plan.get("encoding_optimum_m") is not None:
+        ax.axhline(plan["encoding_optimum_m"], color="tab:purple", ls=":",
+                   label="encoding optimum")
+    finite = best[np.isfinite(best)]
+    if finite.size:
+        ref = plan.get("optimum_length_m") or finite[-1]
+        ax.set_ylim(0.98 * min(ref, finite.min()), min(finite.max(), 1.6 * ref))
+    ax.set_xlabel("evaluations")
+    ax.set_ylabel("cost (m)")
+    ax.set_title("convergence")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def save_plan_figures(plan: dict, out_dir) -> list[Path]:
+    """Write ``path2d.png`` and ``convergence.png`` into ``out_dir``; returns the paths."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from worlds.fileutil import atomic_write
+
+    out = Path(out_dir)
+    paths = []
+    for name, draw in (("path2d.png", plot_plan2d), ("convergence.png", plot_convergence2d)):
+        fig = draw(plan)
+        try:
+            paths.append(atomic_write(out / name,
+                                      lambda p: fig.savefig(p, format="png", dpi=120)))
+        finally:
+            plt.close(fig)
+    return paths
