@@ -4,8 +4,10 @@ A plan (the ``plan.json`` dict of ``planner.path3d`` or ``planner.path2d``) is t
 (:mod:`sim.trajectory`), flown by a follower (:mod:`sim.followers`) through the world's collision
 scene (:mod:`sim.scene`) at 240 Hz, and measured:
 
-* **contacts** - every physics step, PyBullet's contact points of the vehicle body with the
-  obstacle bodies (terrain, threats, 2D cylinders) at distance <= 0 (steps with contact counted);
+* **contacts** - after every physics step, PyBullet's contact points of the vehicle body with the
+  obstacle bodies (terrain, threats, 2D cylinders) at distance <= 0 (steps with contact counted).
+  A step is skipped only when the last measured surface distance minus the distance travelled
+  since (less 5 cm) proves that the body cannot touch anything;
 * **measured clearance** - at ``measure_hz``, the distance from the vehicle's centre to the nearest
   obstacle surface: ``getClosestPoints`` of the vehicle's sphere (radius r) with a distance cap
   ``probe_range_m`` (then centre clearance = surface distance + r).  Nothing within the cap means
@@ -44,7 +46,8 @@ __all__ = ["verify", "FlightReport", "FlightLog", "DEFAULT_RADIUS_M"]
 log = logging.getLogger(__name__)
 
 DEFAULT_RADIUS_M = {"pointmass": 0.5, "quadrotor": 0.5, "ground": 0.25}
-ANALYTIC_TOLERANCE_M = 2e-3  # worlds.geometry's terrain distance accuracy (1e-3) and float slack
+ANALYTIC_TOLERANCE_M = 2e-3
+CONTACT_SLACK_M = 0.05  # contact checks resume this far before a measured surface distance  # worlds.geometry's terrain distance accuracy (1e-3) and float slack
 
 
 @dataclass(frozen=True)
@@ -247,20 +250,36 @@ def verify(world, plan: dict, follower: str = "pointmass", speed_mps: float = 10
         cid = sim.cid
         cap = max(probe_range_m - r, 1e-3)
         wall0 = time.perf_counter()
-        for k in range(n_steps):
-            st = vehicle.state()
-            positions[k] = st.position
-            if k % every == 0:
-                sample_idx.append(k)
-                sample_sim.append(sim.closest_distance(body, obstacles, cap) + r)
-            vehicle.apply_control(st, rp[k], rv[k], ra[k])
-            vehicle.advance()
+        free = 0.0  # distance the body can surely move before it could touch anything
+
+        def contacts_at(k):
+            nonlocal contact_steps, first_contact
             touching = [c for c in pb.getContactPoints(bodyA=body, physicsClientId=cid)
                         if c[2] in obstacle_set and c[8] <= 0.0]
             if touching:
                 contact_steps += 1
                 if first_contact is None:
-                    first_contact = ((k + 1) * dt, np.array(touching[0][5]))
+                    first_contact = (k * dt, np.array(touching[0][5]))
+
+        prev = None
+        for k in range(n_steps):
+            st = vehicle.state()
+            positions[k] = st.position
+            if prev is not None:
+                # contacts of the last step; skipped while the last measured surface distance
+                # minus the distance travelled since proves that nothing can be touched
+                free -= math.dist(st.position, prev)
+                if free <= 0.0:
+                    contacts_at(k)
+            prev = st.position
+            if k % every == 0:
+                d = sim.closest_distance(body, obstacles, cap)
+                sample_idx.append(k)
+                sample_sim.append(d + r)
+                free = (cap if d == np.inf else d if d == d else 0.0) - CONTACT_SLACK_M
+            vehicle.apply_control(st, rp[k], rv[k], ra[k])
+            vehicle.advance()
+        contacts_at(n_steps)
         wall = time.perf_counter() - wall0
         sample_idx = np.array(sample_idx)
         sample_pos = positions[sample_idx]
