@@ -186,8 +186,10 @@ def verify(world, plan: dict, follower: str = "pointmass", speed_mps: float = 10
     measure_hz : float
         Rate of the clearance measurements (at most the physics rate).
     probe_range_m : float, optional
-        Distance cap of the closest-point queries, centre to surface (default d_s + 2.5 m for
-        terrain worlds, 1000 m for 2D worlds whose cylinders are cheap primitives).
+        Distance cap of the closest-point queries, centre to surface (default
+        ``min(max(d_s, planned d_min), 2 d_s) + 2.5 m`` for terrain worlds, so the flight's
+        closest approach is measured by closest points; 1000 m for 2D worlds, whose cylinders are
+        cheap primitives).
     settle_s : float
         Extra time flown holding the goal after the trajectory ends.
     corner_deviation_m : float
@@ -221,9 +223,9 @@ def verify(world, plan: dict, follower: str = "pointmass", speed_mps: float = 10
     traj = Trajectory(path, speed_mps, accel_mps2, lateral_accel_mps2)
     vehicle = make_follower(follower, vehicle_radius_m, **(follower_params or {}))
     r = vehicle.radius_m
-    if probe_range_m is None:
-        probe_range_m = 1000.0 if is_2d else d_s + 2.5
     planned = _planned_min_clearance(world, path)
+    if probe_range_m is None:  # a few metres above the distances of interest, never huge
+        probe_range_m = 1000.0 if is_2d else min(max(d_s, planned), 2 * d_s) + 2.5
 
     with Simulation() as sim:
         scene = sim.add_world(world, spacing_m=spacing_m, accuracy_m=accuracy_m,
