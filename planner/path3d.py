@@ -1,0 +1,490 @@
+"""3D UAV paths as cubic B-splines over peak/threat worlds: encoding, cost, certification, plans.
+
+Reference: Lyu, Mo, Yue, Hong, "An improved beetle swarm optimization algorithm for path
+planning", J. Intelligent & Fuzzy Systems (DOI 10.3233/JIFS-224163), section on 3D path planning
+(Eq. 16-18, 32-34): the path is a cubic clamped uniform B-spline, ``f_v`` the length of the sampled
+curve, ``d_min`` the minimum distance to terrain and threats, the cost infinite when
+``d_min < d_s``.
+
+Encoding
+    The decision vector holds ``n`` interior control points ``(x_1, y_1, z_1, ..., x_n, y_n, z_n)``
+    inside the world box; start and goal are pinned as the first and last control points.  By the
+    convex-hull property the whole curve stays in the box.  :meth:`Path3DProblem.encode` is the
+    inverse map (control polygon -> decision vector) used for seeding and round trips.
+
+Cost (what optimizers see)
+    ``F = L + w_area * A / d_s + w_max * V_max (+ w_alt * altitude + w_smooth * smoothness)``
+    where ``L`` is the length of the sampled curve, and with ``c_j`` a per-interval clearance
+    estimate on the optimizer's sampling (``c_j = min(d_j, d_{j+1}) - ell_j^2 / (8 R)``, a
+    second-order allowance for the dip between two samples ``ell_j`` apart with curvature radius
+    ``R``), the violation ``v_j = max(0, d_s + margin - c_j)``, ``A = sum_j v_j ell_j`` and
+    ``V_max = max_j v_j``.  The max term is an exact penalty: with ``w_max`` above the Lagrange
+    multiplier of the clearance constraint the penalised optimum is feasible.
+
+Feasibility (what may be reported as feasible: the paper's "infinite when d_min < d_s")
+    :func:`certify` proves ``clearance >= d_s`` for *every* point of the curve.  Clearance is
+    1-Lipschitz in space, so a point at arc distance ``a`` from sample ``j`` and ``ell - a`` from
+    sample ``j + 1`` has clearance ``>= max(d_j - a, d_{j+1} - (ell - a)) >= (d_j + d_{j+1} - ell)
+    / 2``.  The arc length ``ell`` of the piece between parameters ``u_j`` and ``u_{j+1}`` is
+    bounded by ``(u_{j+1} - u_j) max |Q_i|`` over the derivative control points ``Q_i`` active on
+    that knot span (convex hull of the derivative curve).  Intervals whose bound is below ``d_s``
+    are bisected until proven, or until a sample below ``d_s`` disproves feasibility (or a depth
+    limit is hit: then the path is *not* reported feasible).
+"""
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from worlds.fileutil import InputError, atomic_write_json
+from worlds.model import World3D
+
+from .bspline import ClampedBSpline, basis_matrix, polyline_length
+from .problem import Problem
+from .result import History
+
+__all__ = ["Path3DProblem", "Certificate", "certify", "PathPlan", "plan_path", "write_plan",
+           "load_plan", "DEFAULT_N_CTRL", "DEFAULT_EVALS", "plan_curve"]
+
+log = logging.getLogger(__name__)
+
+#: interior control points (chosen by measurement, see scripts/bench_path3d.py, README section)
+DEFAULT_N_CTRL = 6
+#: default evaluation budget of :func:`plan_path`
+DEFAULT_EVALS = 6000
+DEGREE = 3
+CLEARANCE_TOL_M = 1e-3  # accuracy of worlds.geometry.clearance for terrain
+
+
+def _clearance(world, points: np.ndarray, max_distance: float | None = None) -> np.ndarray:
+    """Signed clearance ``(N,)`` of ``points (N, 3)``; values ``>= max_distance`` may be lower
+    bounds of the true clearance (never above it), values below it are exact."""
+    from worlds import geometry
+
+    return geometry.clearance(world, points, max_distance=max_distance)
+
+
+def _check_world(world) -> World3D:
+    if not isinstance(world, World3D):
+        raise InputError(f"path3d: world must be a World3D, got {type(world).__name__}")
+    lo, hi = np.asarray(world.bounds_min, float), np.asarray(world.bounds_max, float)
+    for name in ("start", "goal"):
+        p = np.asarray(getattr(world, name), float)
+        if np.any(p < lo) or np.any(p > hi):
+            raise InputError(f"world {world.name!r}: field {name} {tuple(p)} lies outside the box")
+    return world
+
+
+class Path3DProblem(Problem):
+    """The 3D B-spline path problem over one world.
+
+    Parameters
+    ----------
+    world : World3D
+    n_ctrl : int or None
+        Interior control points ``n`` (``n_var = 3 n``); default :data:`DEFAULT_N_CTRL`.
+    spacing_m : float or None
+        Target sample spacing along the curve during optimization (default ``d_s / 2``, at most
+        5 m); the number of samples is fixed per problem from ``1.3 |goal - start| / spacing``.
+    margin_m : float
+        Extra clearance the optimizer aims for beyond ``d_s``.
+    curvature_radius_m : float
+        ``R`` of the second-order dip allowance between samples.
+    w_area, w_max : float
+        Penalty weights of the violation terms.
+    w_altitude, w_smooth : float
+        Weights of the optional terms (off by default): mean altitude above the box floor (m)
+        and the integral of squared curvature ``int |C''|^2 du / L^3`` scaled to metres.
+    seeding : {"lifted", "uniform"}
+        Initial populations: ``lifted`` puts half of them on the start-goal line bent sideways
+        and lifted above the terrain at random (the optimizer still does the work), the other
+        half uniform in the box; ``uniform`` samples the box only.
+    """
+
+    def __init__(self, world: World3D, n_ctrl: int | None = None, spacing_m: float | None = None,
+                 margin_m: float = 0.1, curvature_radius_m: float = 20.0, w_area: float = 10.0,
+                 w_max: float = 100.0, w_altitude: float = 0.0, w_smooth: float = 0.0,
+                 seeding: str = "lifted"):
+        self.world = _check_world(world)
+        n = DEFAULT_N_CTRL if n_ctrl is None else int(n_ctrl)
+        if n < 2:
+            raise InputError(f"path3d: n_ctrl must be >= 2 interior control points, got {n}")
+        if seeding not in ("lifted", "uniform"):
+            raise InputError(f"path3d: seeding must be 'lifted' or 'uniform', got {seeding!r}")
+        self.n_ctrl = n
+        self.lo = np.asarray(world.bounds_min, float)
+        self.hi = np.asarray(world.bounds_max, float)
+        super().__init__(np.tile(self.lo, n), np.tile(self.hi, n), name=f"path3d-{world.name}")
+        self.start = np.asarray(world.start, float)
+        self.goal = np.asarray(world.goal, float)
+        self.d_s = float(world.safe_distance_m)
+        self.spline = ClampedBSpline(n + 2, DEGREE)
+        d_line = float(np.linalg.norm(self.goal - self.start))
+        self.spacing_m = float(spacing_m) if spacing_m else min(5.0, max(self.d_s / 2, 1.0))
+        per_span = max(2, int(np.ceil(1.3 * d_line / self.spacing_m / self.spline.n_spans)))
+        self.u = self.spline.params(per_span)
+        self.B = self.spline.design(self.u)
+        self.B2 = self.spline.design(self.u, deriv=2)
+        self.margin_m = float(margin_m)
+        self.curvature_radius_m = float(curvature_radius_m)
+        self.w_area, self.w_max = float(w_area), float(w_max)
+        self.w_altitude, self.w_smooth = float(w_altitude), float(w_smooth)
+        self.seeding = seeding
+
+    # ------------------------------------------------------------------ encoding
+    def decode(self, X) -> np.ndarray:
+        """Control polygons, start and goal included.
+
+        Parameters
+        ----------
+        X : array_like, shape (S, 3 n) or (3 n,)
+
+        Returns
+        -------
+        ctrl : ndarray, shape (S, n + 2, 3) or (n + 2, 3)
+        """
+        X = np.asarray(X, dtype=float)
+        single = X.ndim == 1
+        X = np.atleast_2d(X)
+        inner = X.reshape(X.shape[0], self.n_ctrl, 3)
+        S = X.shape[0]
+        ctrl = np.concatenate([np.broadcast_to(self.start, (S, 1, 3)), inner,
+                               np.broadcast_to(self.goal, (S, 1, 3))], axis=1)
+        return ctrl[0] if single else ctrl
+
+    def encode(self, ctrl) -> np.ndarray:
+        """Inverse of :meth:`decode`: interior control points, clipped into the box.
+
+        Parameters
+        ----------
+        ctrl : array_like, shape (S, n + 2, 3) or (n + 2, 3)
+
+        Returns
+        -------
+        X : ndarray, shape (S, 3 n) or (3 n,)
+        """
+        ctrl = np.asarray(ctrl, dtype=float)
+        if ctrl.shape[-2:] != (self.n_ctrl + 2, 3):
+            raise ValueError(f"{self.name}: expected control polygons of shape "
+                             f"(..., {self.n_ctrl + 2}, 3), got {ctrl.shape}")
+        inner = np.clip(ctrl[..., 1:-1, :], self.lo, self.hi)
+        return inner.reshape(ctrl.shape[:-2] + (3 * self.n_ctrl,))
+
+    def sample_initial(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """An initial population, shape ``(n, n_var)`` (see ``seeding``)."""
+        U = self.lb + rng.random((n, self.n_var)) * self.width
+        if self.seeding == "uniform" or n < 2:
+            return U
+        k = n // 2
+        s = np.linspace(0.0, 1.0, self.n_ctrl + 2)[1:-1]
+        line = self.start + s[:, None] * (self.goal - self.start)          # (n, 3)
+        d = self.goal - self.start
+        side = np.array([-d[1], d[0], 0.0])
+        side /= max(np.linalg.norm(side), 1e-12)
+        span = float(np.linalg.norm(d))
+        bend = rng.normal(0.0, 0.25 * span, (k, 1)) * np.sin(np.pi * s)[None, :]
+        wiggle = rng.normal(0.0, 0.05 * span, (k, self.n_ctrl, 3))
+        P = line[None] + bend[..., None] * side + wiggle
+        from worlds import geometry
+        ground = geometry.terrain_height(self.world, np.clip(P[..., :2].reshape(-1, 2),
+                                                             self.lo[:2], self.hi[:2]))
+        lift = rng.uniform(0.0, 1.0, (k, 1)) * (self.hi[2] - ground.reshape(k, self.n_ctrl))
+        P[..., 2] = np.maximum(P[..., 2], ground.reshape(k, self.n_ctrl) + self.d_s) + \
+            rng.uniform(0.0, 0.3, (k, 1)) * lift
+        U[:k] = np.clip(P, self.lo, self.hi).reshape(k, -1)
+        return U
+
+    # ---------------------------------------------------------------------- cost
+    def _evaluate(self, X: np.ndarray) -> np.ndarray:
+        return self._terms(X)["cost"]
+
+    def _evaluate_terms(self, X: np.ndarray) -> dict[str, np.ndarray]:
+        return self._terms(X)
+
+    def _terms(self, X: np.ndarray) -> dict[str, np.ndarray]:
+        ctrl = self.decode(X)                       # (S, n + 2, 3)
+        pts = self.B @ ctrl                         # (S, m, 3)
+        S, m, _ = pts.shape
+        seg = np.linalg.norm(np.diff(pts, axis=1), axis=2)   # (S, m - 1)
+        length = seg.sum(axis=1)
+        dip = seg ** 2 / (8.0 * self.curvature_radius_m)
+        # clearance matters only below the violation threshold plus the largest dip allowance
+        cap = self.d_s + self.margin_m + float(dip.max(initial=0.0)) + 1.0
+        d = _clearance(self.world, pts.reshape(-1, 3), max_distance=cap).reshape(S, m)
+        c = np.minimum(d[:, 1:], d[:, :-1]) - dip
+        v = np.maximum(0.0, self.d_s + self.margin_m - c)
+        area = (v * seg).sum(axis=1)
+        vmax = v.max(axis=1)
+        cost = length + self.w_area * area / max(self.d_s, 1.0) + self.w_max * vmax
+        terms = {"length": length, "violation": np.maximum(0.0, self.d_s - d.min(axis=1)),
+                 "violation_area": area, "min_clearance": d.min(axis=1)}
+        if self.w_altitude or self.w_smooth:
+            altitude = (pts[..., 2] - self.lo[2]).mean(axis=1)
+            acc = self.B2 @ ctrl
+            smooth = (np.einsum("smk,smk->sm", acc, acc).mean(axis=1)
+                      / np.maximum(length, 1e-9) ** 3)
+            cost = cost + self.w_altitude * altitude + self.w_smooth * smooth
+            terms["altitude"], terms["smoothness"] = altitude, smooth
+        terms["cost"] = cost
+        return terms
+
+
+# --------------------------------------------------------------------------- certification
+@dataclass(frozen=True)
+class Certificate:
+    """Dense clearance check of one curve.
+
+    Attributes
+    ----------
+    feasible : bool
+        ``True`` only when every point of the curve is proven to have clearance ``>= d_s``.
+    min_clearance_m : float
+        Smallest clearance at the final samples (an upper bound of the true minimum).
+    lower_bound_m : float
+        Proven lower bound of the clearance along the whole curve.
+    u : ndarray, shape (m,)
+        Final parameters (sorted).
+    points : ndarray, shape (m, 3)
+    clearance : ndarray, shape (m,)
+    length_m : float
+        Length of the final sampled curve.
+    n_refine : int
+        Bisection levels used.
+    """
+
+    feasible: bool
+    min_clearance_m: float
+    lower_bound_m: float
+    u: np.ndarray
+    points: np.ndarray
+    clearance: np.ndarray
+    length_m: float
+    n_refine: int
+
+
+def certify(world: World3D, ctrl, spacing_m: float = 2.0, max_levels: int = 40,
+            tol_m: float = CLEARANCE_TOL_M) -> Certificate:
+    """Prove (or disprove) ``clearance >= d_s`` along the whole B-spline (see the module text).
+
+    Parameters
+    ----------
+    world : World3D
+    ctrl : array_like, shape (n_ctrl, 3)
+        Control polygon, start and goal included.
+    spacing_m : float
+        Initial sample spacing bound along the curve.
+    max_levels : int
+        Bisection depth limit.
+    tol_m : float
+        Accuracy of the clearance function (subtracted from every bound).
+
+    Returns
+    -------
+    Certificate
+    """
+    ctrl = np.asarray(ctrl, dtype=float)
+    spline = ClampedBSpline(ctrl.shape[0], DEGREE)
+    d_s = float(world.safe_distance_m)
+    speed = spline.speed_bound_per_span(ctrl)                    # (n_spans,)
+    per_span = max(1, int(np.ceil(speed.max() / spline.n_spans / spacing_m)))
+    u = spline.params(per_span)
+    d = _clearance(world, spline.evaluate(ctrl, u))
+    level = 0
+    while True:
+        du = np.diff(u)
+        span = np.minimum((u[:-1] * spline.n_spans).astype(int), spline.n_spans - 1)
+        arc = du * speed[span]
+        lb = (d[:-1] + d[1:] - arc) / 2 - tol_m
+        bad = lb < d_s
+        if not bad.any() or d.min() < d_s or level >= max_levels:
+            break
+        mid = (u[:-1][bad] + u[1:][bad]) / 2
+        d_mid = _clearance(world, spline.evaluate(ctrl, mid))
+        u = np.concatenate([u, mid])
+        d = np.concatenate([d, d_mid])
+        order = np.argsort(u, kind="stable")
+        u, d = u[order], d[order]
+        level += 1
+    pts = spline.evaluate(ctrl, u)
+    feasible = bool(d.min() >= d_s and not bad.any())
+    return Certificate(feasible=feasible, min_clearance_m=float(d.min()),
+                       lower_bound_m=float(min(lb.min(), d.min())), u=u, points=pts, clearance=d,
+                       length_m=float(polyline_length(pts)), n_refine=level)
+
+
+# ---------------------------------------------------------------------------------- plans
+@dataclass(frozen=True)
+class PathPlan:
+    """A planned 3D path and how it was obtained.
+
+    Attributes
+    ----------
+    world : World3D
+    control_points : ndarray, shape (n_ctrl + 2, 3)
+        Start and goal included.
+    knots : ndarray, shape (n_ctrl + 6,)
+    degree : int
+    length_m : float
+        Arc length (Gauss-Legendre on every span).
+    min_clearance_m, clearance_lower_bound_m : float
+        From :func:`certify`.
+    feasible : bool
+        Proven clearance ``>= d_s`` along the whole curve.
+    optimizer : str
+    seed : int or None
+    n_evals : int
+    wall_time_s : float
+    history : History
+    terms : dict
+        Named cost terms of the best decision vector (optimizer's sampling).
+    extra : dict
+        Hyper-parameters, evaluations to best, stop reason, sampling.
+    """
+
+    world: World3D
+    control_points: np.ndarray
+    knots: np.ndarray
+    degree: int
+    length_m: float
+    min_clearance_m: float
+    clearance_lower_bound_m: float
+    feasible: bool
+    optimizer: str
+    seed: int | None
+    n_evals: int
+    wall_time_s: float
+    history: History
+    terms: dict[str, float] = field(default_factory=dict)
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def curve(self, u) -> np.ndarray:
+        """Points of the path at parameters ``u (m,)`` -> ``(m, 3)``."""
+        return plan_curve(self.to_dict(), u)
+
+    def to_dict(self) -> dict[str, Any]:
+        from worlds import io as wio
+
+        return {"kind": "path3d", "world": wio.to_dict(self.world), "degree": int(self.degree),
+                "knots": np.asarray(self.knots, float).tolist(),
+                "control_points": np.asarray(self.control_points, float).tolist(),
+                "length_m": float(self.length_m), "min_clearance_m": float(self.min_clearance_m),
+                "clearance_lower_bound_m": float(self.clearance_lower_bound_m),
+                "safe_distance_m": float(self.world.safe_distance_m),
+                "feasible": bool(self.feasible), "optimizer": self.optimizer, "seed": self.seed,
+                "n_evals": int(self.n_evals), "wall_time_s": float(self.wall_time_s),
+                "history": self.history.to_dict(),
+                "terms": {k: float(v) for k, v in self.terms.items()}, **self.extra}
+
+
+def plan_curve(plan: dict, u) -> np.ndarray:
+    """Points of a plan dictionary's curve at ``u (m,)`` in [0, 1] -> ``(m, 3)``."""
+    ctrl = np.asarray(plan["control_points"], float)
+    return basis_matrix(u, np.asarray(plan["knots"], float), int(plan["degree"])) @ ctrl
+
+
+def plan_path(world: World3D, optimizer="ibso", evals: int | None = None, rng=None,
+              n_ctrl: int | None = None, problem_options: dict | None = None,
+              **hyper) -> PathPlan:
+    """Plan a 3D path over ``world`` with a registry optimizer.
+
+    Parameters
+    ----------
+    world : World3D
+    optimizer : str
+        Registry name (``ibso``, ``pso``, ``aco-r``, ...).
+    evals : int or None
+        Exact evaluation budget (default :data:`DEFAULT_EVALS`).
+    rng : int, numpy.random.Generator or None
+        Same seed, same plan.
+    n_ctrl : int or None
+        Interior control points.
+    problem_options : dict or None
+        Keyword arguments of :class:`Path3DProblem` (spacing, margin, weights, seeding).
+    **hyper
+        Optimizer hyper-parameters (``pop_size``, ``preset``, ...).
+
+    Returns
+    -------
+    PathPlan
+    """
+    from . import minimize
+    from .optimizers.base import normalize_rng
+
+    evals = DEFAULT_EVALS if evals is None else evals
+    if isinstance(evals, bool) or not isinstance(evals, (int, np.integer)) or evals < 1:
+        raise InputError(f"path3d: evals must be a positive integer, got {evals!r}")
+    t0 = time.perf_counter()
+    problem = Path3DProblem(world, n_ctrl=n_ctrl, **(problem_options or {}))
+    gen, seed = normalize_rng(rng)
+    res = minimize(problem, optimizer, int(evals), rng=gen, **hyper)
+    ctrl = problem.decode(res.x)
+    cert = certify(world, ctrl)
+    wall = time.perf_counter() - t0
+    if not cert.feasible:
+        log.warning("path3d: the best path is NOT feasible: clearance %.3f m < d_s = %.3f m "
+                    "(or not provable)", cert.min_clearance_m, problem.d_s)
+    return PathPlan(world=world, control_points=ctrl, knots=problem.spline.knots.copy(),
+                    degree=DEGREE, length_m=float(problem.spline.arc_length(ctrl, 16)),
+                    min_clearance_m=cert.min_clearance_m,
+                    clearance_lower_bound_m=cert.lower_bound_m, feasible=cert.feasible,
+                    optimizer=res.optimizer or str(optimizer), seed=seed, n_evals=res.n_evals,
+                    wall_time_s=wall, history=res.history, terms=dict(res.terms),
+                    extra={"n_ctrl": problem.n_ctrl, "hyper": dict(hyper),
+                           "problem_options": dict(problem_options or {}),
+                           "evals_to_best": int(res.evals_to_best),
+                           "iter_to_best": int(res.iter_to_best), "n_iter": int(res.n_iter),
+                           "stop_reason": res.stop_reason, "best_cost": float(res.f),
+                           "optimizer_samples": int(problem.u.size),
+                           "certificate_samples": int(cert.u.size),
+                           "sampled_length_m": cert.length_m})
+
+
+def write_plan(plan: PathPlan, out_dir, plots: bool = True) -> Path:
+    """Write ``out_dir/plan.json`` (and, with ``plots``, ``path3d.png``, ``top.png``,
+    ``convergence.png``); returns the path of ``plan.json``."""
+    out_dir = Path(out_dir)
+    d = plan.to_dict()
+    path = atomic_write_json(out_dir / "plan.json", d)
+    if plots:
+        from .plotting import path3d as p3plot
+
+        p3plot.save_plan_figures(d, out_dir)
+    return path
+
+
+_REQUIRED = ("world", "degree", "knots", "control_points", "length_m", "min_clearance_m",
+             "feasible")
+
+
+def load_plan(path) -> dict:
+    """Read and check a ``plan.json`` written by :func:`write_plan`.
+
+    Raises
+    ------
+    InputError
+        Naming the file and the field when the file is not a valid 3D plan.
+    """
+    import json
+
+    path = Path(path)
+    try:
+        d = json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
+    if not isinstance(d, dict) or d.get("kind") != "path3d":
+        raise InputError(f"{path}: field kind must be 'path3d'")
+    for key in _REQUIRED:
+        if key not in d:
+            raise InputError(f"{path}: missing field {key!r}")
+    ctrl = np.asarray(d["control_points"], dtype=float)
+    if ctrl.ndim != 2 or ctrl.shape[1] != 3 or ctrl.shape[0] < d["degree"] + 1:
+        raise InputError(f"{path}: field control_points must be a list of at least "
+                         f"{d['degree'] + 1} [x, y, z] points")
+    if len(d["knots"]) != ctrl.shape[0] + d["degree"] + 1:
+        raise InputError(f"{path}: field knots must have len(control_points) + degree + 1 values")
+    return d

@@ -1,0 +1,131 @@
+"""Figures of 3D plans, drawn from plan dictionaries (``plan.json``): the 3D view, the top-down
+route over terrain contours with threats, and convergence against evaluations.
+
+matplotlib is imported inside the functions (Agg backend); each returns a Figure.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+
+__all__ = ["plot_plan_3d", "plot_plan_top", "plot_plan_convergence", "plot_routes_top", "plot_length_boxes",
+           "save_plan_figures"]
+
+
+def _world(plan: dict):
+    from worlds import from_dict
+
+    return from_dict(plan["world"], source="plan.json")
+
+
+def _curve(plan: dict, n: int = 400) -> np.ndarray:
+    from ..path3d import plan_curve
+
+    return plan_curve(plan, np.linspace(0.0, 1.0, n))
+
+
+def _label(plan: dict) -> str:
+    ok = "feasible" if plan.get("feasible") else "INFEASIBLE"
+    return (f"{plan.get('optimizer', '?')} seed {plan.get('seed')}: {plan['length_m']:.1f} m, "
+            f"d_min {plan['min_clearance_m']:.2f} m ({ok})")
+
+
+def plot_plan_3d(plan: dict, ax=None):
+    """The world in 3D with the planned curve and its control polygon."""
+    from worlds.plotting import plot_world_3d
+
+    fig = plot_world_3d(_world(plan), ax=ax)
+    ax = fig.axes[0] if ax is None else ax
+    C = _curve(plan)
+    P = np.asarray(plan["control_points"], float)
+    ax.plot(C[:, 0], C[:, 1], C[:, 2], color="b", lw=2, label="path")
+    ax.plot(P[:, 0], P[:, 1], P[:, 2], "k--o", ms=3, lw=0.7, label="control polygon")
+    ax.legend(loc="upper left", fontsize=7)
+    ax.set_title(_label(plan), fontsize=8)
+    return fig
+
+
+def plot_plan_top(plan: dict, ax=None):
+    """Top-down route over the terrain contours with threats, start and goal."""
+    return plot_routes_top(_world(plan), {_label(plan): _curve(plan)}, ax=ax,
+                           ctrl=np.asarray(plan["control_points"], float))
+
+
+def plot_routes_top(world, routes: Mapping[str, np.ndarray], ax=None, ctrl=None):
+    """Several routes ``label -> points (m, 3)`` over one world's contour map."""
+    from worlds.plotting import plot_world_top
+
+    fig = plot_world_top(world, ax=ax)
+    ax = fig.axes[0] if ax is None else ax
+    for label, C in routes.items():
+        C = np.asarray(C, float)
+        ax.plot(C[:, 0], C[:, 1], lw=1.8, label=label)
+    if ctrl is not None:
+        ax.plot(ctrl[:, 0], ctrl[:, 1], "k--o", ms=3, lw=0.6, label="control polygon")
+    ax.legend(loc="lower right", fontsize=6)
+    return fig
+
+
+def plot_plan_convergence(plan: dict, ax=None):
+    """Best cost (and population mean) against evaluations for one plan."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    from matplotlib.figure import Figure
+
+    if ax is None:
+        fig = Figure(figsize=(6.4, 4.2))
+        ax = fig.add_subplot(111)
+    else:
+        fig = ax.figure
+    h = plan["history"]
+    n = np.asarray(h["n_evals"], float)
+    nan = lambda seq: np.array([np.nan if v is None else v for v in seq], float)
+    best, mean = nan(h["best"]), nan(h["mean"])
+    ax.plot(n, best, lw=1.6, label="best cost")
+    ax.plot(n, mean, lw=0.8, alpha=0.6, label="population mean")
+    finite = best[np.isfinite(best)]
+    if finite.size:
+        top = np.nanpercentile(np.r_[finite, mean[np.isfinite(mean)]], 90)
+        ax.set_ylim(finite.min() * 0.98, max(top, finite.min() * 1.2))
+    ax.axhline(plan["length_m"], color="k", lw=0.6, ls=":", label="final length")
+    ax.set_xlabel("function evaluations")
+    ax.set_ylabel("cost (m: length + penalty)")
+    ax.set_title(_label(plan), fontsize=8)
+    ax.legend(fontsize=7)
+    return fig
+
+
+def save_plan_figures(plan: dict, out_dir) -> list[Path]:
+    """Write ``path3d.png``, ``top.png`` and ``convergence.png`` into ``out_dir`` atomically."""
+    from worlds.fileutil import atomic_write
+
+    out_dir = Path(out_dir)
+    written = []
+    for name, draw in (("path3d.png", plot_plan_3d), ("top.png", plot_plan_top),
+                       ("convergence.png", plot_plan_convergence)):
+        fig = draw(plan)
+        written.append(atomic_write(out_dir / name,
+                                    lambda p, fig=fig: fig.savefig(p, format="png", dpi=110)))
+    return written
+
+
+def plot_length_boxes(finals: Mapping[str, Sequence[float]], title: str = "", ax=None):
+    """Box plot of final path lengths per optimizer (linear axis)."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    from matplotlib.figure import Figure
+
+    if ax is None:
+        fig = Figure(figsize=(6.4, 4.2))
+        ax = fig.add_subplot(111)
+    else:
+        fig = ax.figure
+    labels = [k for k, v in finals.items() if len(v)]
+    ax.boxplot([np.asarray(finals[k], float) for k in labels], labels=labels)
+    ax.set_ylabel("path length (m)")
+    ax.set_title(title, fontsize=9)
+    return fig
