@@ -23,6 +23,12 @@ One iteration (the reconstruction of ``IBSO-SPEC.md`` section 1), for a swarm ``
 4. optional onlooker bees (``N``) and a scout (abandon a beetle that has not improved
    for ``limit`` trials); step and antenna decay.
 
+The tuned default adds named extras, each ablated: directions and step lengths from
+differences of two other beetles (``diff_direction``), greedy acceptance of the move
+(``greedy``), moving to the better antenna when it beats the move (``antenna_select``),
+gbest guidance in the bee search (``elite``), onlookers (``onlooker``) and
+midpoint bound repair.
+
 Every mechanism is a named switch so the ablation (``scripts/ablation_ibso.py``) can
 turn each off.  Schedules use the base loop's ``progress()`` (fraction of the budget
 used) as ``t / T``, so the same code runs under an evaluation, iteration or time
@@ -204,12 +210,12 @@ PRESETS: dict[str, dict] = {
                   beta=1.5, omega=2.0, levy=True, disturbance=True, bee_search=True,
                   onlooker=True, scout=False, limit=None, greedy=True, elite=True,
                   antenna_select=True, repair="midpoint", adapt_step=False, adapt_up=1.5,
-                  diff_direction=True, diff_scale=0.5),
+                  diff_direction=True, diff_scale=0.5, levy_raw=False),
     "paper": dict(pop_size=100, step0=1.0, d0=3.0, step_min=None, eta=0.95, relative=False,
                   beta=2.0, omega=2.0, levy=True, disturbance=True, bee_search=True,
                   onlooker=False, scout=False, limit=None, greedy=False, elite=False,
                   antenna_select=False, repair="clip", adapt_step=False, adapt_up=1.5,
-                  diff_direction=False, diff_scale=0.5),
+                  diff_direction=False, diff_scale=0.5, levy_raw=False),
 }
 
 
@@ -255,6 +261,21 @@ class IBSO(Optimizer):
         (the antennae are evaluated anyway).
     repair : str
         ``clip`` or ``midpoint`` (see :func:`repair`).
+    adapt_step : bool
+        Per-beetle step multipliers by the 1/5th success rule (factor ``adapt_up`` up on
+        an improving move, ``adapt_up^-1/4`` down otherwise).
+    adapt_up : float
+        ``> 1``.
+    diff_direction : bool
+        Antenna directions along the difference of two other random beetles, with step
+        ``diff_scale`` times that difference's length and antenna ``d0 / step0`` times the
+        step (the swarm's spread sets the scale, as in differential evolution); off: the
+        spec's random unit directions with the scheduled relative step.
+    diff_scale : float
+        Step as a fraction of the difference length.
+    levy_raw : bool
+        Draw the Levy factors through Mantegna's raw formula even at ``beta = 2`` (factors
+        of about 1e-8, the paper's degeneracy; for the ablation only).
     """
 
     def __init__(self, preset: str = "tuned", **hyper):
@@ -274,10 +295,13 @@ class IBSO(Optimizer):
         if not (0.0 < self.eta <= 1.0):
             raise ValueError(f"ibso: eta must be in (0, 1], got {p['eta']!r}")
         self.relative = bool(p["relative"])
-        self.beta = check_beta(p["beta"])
+        try:
+            self.beta = check_beta(p["beta"])
+        except ValueError as exc:
+            raise ValueError(f"ibso: {exc}") from None
         self.omega = _positive("omega", p["omega"])
         for flag in ("levy", "disturbance", "bee_search", "onlooker", "scout", "greedy", "elite",
-                     "antenna_select", "adapt_step", "diff_direction"):
+                     "antenna_select", "adapt_step", "diff_direction", "levy_raw"):
             setattr(self, flag, bool(p[flag]))
         self.limit = None if p["limit"] is None else _int_at_least("limit", p["limit"], 1)
         if p["repair"] not in ("clip", "midpoint"):
@@ -323,10 +347,11 @@ class IBSO(Optimizer):
                 B = random_directions(rng, n, dim)
                 step_v, d_v = step * scale, d * scale
             XL, XR = antennae(X, B, d_v)
+            XL, XR = np.clip(XL, lb, ub), np.clip(XR, lb, ub)  # antennae are evaluated in the box
             FLR = yield np.concatenate([XL, XR])
             FL, FR = FLR[:n], FLR[n:]
             # 2. the beetle move (Levy, disturbance)
-            L = levy(rng, (n, dim), self.beta) if self.levy else None
+            L = levy(rng, (n, dim), self.beta, raw=self.levy_raw) if self.levy else None
             r = (rng.standard_normal(n) * disturbance_amplitude(p, self.omega)
                  if self.disturbance else None)
             Xm = repair(bas_move(X, B, FL, FR, step_v, L, r), X, lb, ub, self.repair)
@@ -368,6 +393,10 @@ class IBSO(Optimizer):
         best = X[int(np.argmin(F))] if self.elite else None
         V = np.clip(neighbour_search(X, rng, idx, best), self.problem.lb, self.problem.ub)
         FV = yield V
+        n = X.shape[0]
+        if idx.size == n and np.array_equal(idx, np.arange(n)):  # employed bees: one per source
+            X, F, better = greedy_select(X, F, V, FV)
+            return X, F, np.where(better, 0, trials + 1)
         # several onlookers may pick one source: keep the best candidate of each source
         order = np.lexsort((FV, idx))
         first = np.ones(order.size, dtype=bool)
@@ -375,9 +404,12 @@ class IBSO(Optimizer):
         sel = order[first]
         src = idx[sel]
         better = FV[sel] < F[src]
-        X, F, trials = X.copy(), F.copy(), trials.copy()
-        trials[np.setdiff1d(idx, src[better])] += 1
         win = src[better]
+        X, F, trials = X.copy(), F.copy(), trials.copy()
+        tried = np.zeros(n, dtype=bool)
+        tried[idx] = True
+        tried[win] = False
+        trials[tried] += 1
         X[win], F[win], trials[win] = V[sel][better], FV[sel][better], 0
         return X, F, trials
 

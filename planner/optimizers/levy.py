@@ -62,7 +62,7 @@ def mantegna_sigma(beta: float, raw: bool = False) -> float:
     return abs(num / den) ** (1.0 / b)
 
 
-def levy(rng: np.random.Generator, size, beta: float = 1.5) -> np.ndarray:
+def levy(rng: np.random.Generator, size, beta: float = 1.5, raw: bool = False) -> np.ndarray:
     """Levy-stable steps of stability index ``beta`` (Mantegna), any ``size``.
 
     Parameters
@@ -72,6 +72,9 @@ def levy(rng: np.random.Generator, size, beta: float = 1.5) -> np.ndarray:
         Output shape, e.g. ``(N, D)``.
     beta : float
         ``0 < beta <= 2``; ``beta = 2`` gives standard normal steps (the Gaussian limit).
+    raw : bool
+        Use Mantegna's formula even at ``beta = 2`` (steps of about 1e-8: only to
+        demonstrate the degeneracy, e.g. in the ablation).
 
     Returns
     -------
@@ -79,9 +82,9 @@ def levy(rng: np.random.Generator, size, beta: float = 1.5) -> np.ndarray:
         Finite steps.
     """
     b = check_beta(beta)
-    if b == 2.0:
+    if b == 2.0 and not raw:
         return rng.standard_normal(size)
-    u = rng.standard_normal(size) * mantegna_sigma(b)
+    u = rng.standard_normal(size) * mantegna_sigma(b, raw=raw)
     v = np.abs(rng.standard_normal(size))
     # v == 0 has probability 0 but would give inf; a tiny floor keeps every step finite
     with np.errstate(over="ignore", divide="ignore", invalid="ignore"):

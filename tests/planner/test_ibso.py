@@ -1,0 +1,177 @@
+"""IBSO: convergence on the sphere, every switch matters, schedules, presets, pure update rules."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from planner import Termination, minimize
+from planner.functions import get_function
+from planner.optimizers import create
+from planner.optimizers.ibso import (IBSO, PRESETS, antennae, bas_move, difference_directions,
+                                     disturbance_amplitude, greedy_select, neighbour_search,
+                                     random_directions, repair, step_schedule)
+from planner.optimizers.levy import levy
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_sphere_30d_below_1e6_within_80k_evaluations(seed):
+    res = minimize(get_function("sphere").problem(30), "ibso", 80_000, rng=seed)
+    assert res.n_evals == 80_000
+    assert res.f < 1e-6
+
+
+BOOL_SWITCHES = [k for k, v in PRESETS["tuned"].items() if isinstance(v, bool) and k != "relative"]
+
+
+@pytest.mark.parametrize("switch", BOOL_SWITCHES + ["relative"])
+def test_every_switch_changes_behaviour(switch):
+    problem = get_function("rastrigin").problem(10)
+    base = {"limit": 3}  # let the scout fire within a short run
+    if switch == "levy_raw":
+        base["beta"] = 2.0  # the raw formula only differs from the default at beta = 2
+    if switch == "relative":
+        base["diff_direction"] = False  # relative units scale the scheduled step
+    flipped = {**base, switch: not PRESETS["tuned"][switch]}
+    a = minimize(problem, "ibso", 3_000, rng=4, **base)
+    b = minimize(problem, "ibso", 3_000, rng=4, **flipped)
+    assert not np.array_equal(a.history.best, b.history.best) or not np.array_equal(a.x, b.x)
+
+
+def test_same_seed_same_result_and_seeds_differ():
+    p = get_function("ackley").problem(12)
+    a, b = (minimize(p, "ibso", 4_000, rng=7) for _ in range(2))
+    c = minimize(p, "ibso", 4_000, rng=8)
+    assert np.array_equal(a.x, b.x) and a.f == b.f
+    assert not np.array_equal(a.x, c.x)
+
+
+def test_budget_exact_and_population_in_bounds():
+    p = get_function("schwefel222").problem(8)
+    opt = create("ibso")
+    opt.setup(p, Termination(max_evals=1_237), rng=0)
+    while not opt.done:
+        X = opt.ask()
+        assert np.all(X >= p.lb) and np.all(X <= p.ub)
+        opt.tell(p.evaluate(X))
+    assert opt.n_evals == 1_237
+
+
+def test_disturbance_schedule_decays():
+    t = np.linspace(0, 1, 101)
+    for omega in (1.0, 2.0, 3.0):
+        a = disturbance_amplitude(t, omega)
+        assert a[0] == pytest.approx(1.0) and a[-1] == pytest.approx(0.0, abs=1e-15)
+        assert np.all(np.diff(a) <= 1e-15)
+    # a larger omega damps the middle of the run more (the paper's Fig. 7)
+    assert disturbance_amplitude(0.5, 3.0) < disturbance_amplitude(0.5, 2.0) < disturbance_amplitude(0.5, 1.0)
+
+
+def test_step_schedule_reaches_step_min_at_the_end_of_any_budget():
+    assert step_schedule(0.2, 0.0, 0, 1e-8, 0.95) == pytest.approx(0.2)
+    assert step_schedule(0.2, 1.0, 999, 1e-8, 0.95) == pytest.approx(1e-8)
+    assert step_schedule(1.0, 0.3, 10, None, 0.95) == pytest.approx(0.95 ** 10)  # the paper's decay
+
+
+def test_paper_preset_runs_with_its_values():
+    opt = create("ibso", preset="paper")
+    assert (opt.pop_size, opt.step0, opt.d0, opt.eta, opt.omega, opt.beta) == (100, 1.0, 3.0, 0.95, 2.0, 2.0)
+    assert not opt.relative and opt.evals_per_iteration() == 400
+    res = opt.run(get_function("sphere").problem(30), Termination(max_iter=200), rng=0)
+    assert res.n_iter == 200 and res.n_evals == 100 + 200 * 400
+    assert np.isfinite(res.f)
+
+
+def test_iteration_and_time_budgets_drive_the_schedules():
+    p = get_function("sphere").problem(5)
+    res = minimize(p, "ibso", Termination(max_iter=30), rng=0)
+    assert res.n_iter == 30 and res.n_evals == 20 + 30 * 100
+    res = minimize(p, "ibso", Termination(max_time_s=0.2), rng=0)
+    assert res.stop_reason == "max_time"
+
+
+@pytest.mark.parametrize("bad", [{"preset": "nope"}, {"foo": 1}, {"beta": 3.0}, {"pop_size": 1},
+                                 {"eta": 1.5}, {"step0": -1}, {"repair": "wrap"}, {"omega": 0}])
+def test_bad_hyper_parameters_rejected(bad):
+    with pytest.raises(ValueError, match="ibso"):
+        IBSO(**bad)
+
+
+# ------------------------------------------------------------------ pure update rules
+def test_random_directions_are_unit_and_cover_every_orthant():
+    B = random_directions(np.random.default_rng(0), 5_000, 3)
+    assert np.allclose(np.linalg.norm(B, axis=1), 1.0)
+    assert len({tuple(s) for s in np.sign(B).astype(int)}) == 8  # U(-1, 1), not U(0, 1)
+
+
+def test_antennae_are_symmetric_at_distance_d():
+    rng = np.random.default_rng(1)
+    X, B = rng.normal(size=(4, 6)), random_directions(rng, 4, 6)
+    XL, XR = antennae(X, B, 3.0)
+    assert np.allclose((XL + XR) / 2, X)
+    assert np.allclose(np.linalg.norm(XL - XR, axis=1), 3.0)
+
+
+def test_bas_move_goes_towards_the_lower_antenna():
+    X = np.zeros((2, 3))
+    B = np.tile([[1.0, 0.0, 0.0]], (2, 1))
+    FL, FR = np.array([1.0, 5.0]), np.array([2.0, 4.0])  # beetle 0: left better, beetle 1: right
+    Xn = bas_move(X, B, FL, FR, 0.5)
+    assert np.allclose(Xn, [[0.5, 0, 0], [-0.5, 0, 0]])
+    L = np.array([[2.0, 1.0, 1.0], [3.0, 1.0, 1.0]])
+    assert np.allclose(bas_move(X, B, FL, FR, 0.5, L=L), [[1.0, 0, 0], [-1.5, 0, 0]])
+    r = np.array([1.0, -1.0])
+    assert np.allclose(bas_move(X, B, FL, FR, 0.5, r=r), [[1.0, 0, 0], [-1.0, 0, 0]])
+    # equal antennae: no BAS move
+    assert np.allclose(bas_move(X, B, FL, FL, 0.5), 0.0)
+
+
+def test_raw_levy_at_beta_two_freezes_the_move():
+    rng = np.random.default_rng(0)
+    X, B = np.zeros((50, 30)), random_directions(rng, 50, 30)
+    FL, FR = np.zeros(50), np.ones(50)
+    Xn = bas_move(X, B, FL, FR, 1.0, L=levy(rng, (50, 30), 2.0, raw=True))
+    assert np.abs(Xn).max() < 1e-5
+    assert np.abs(bas_move(X, B, FL, FR, 1.0, L=levy(rng, (50, 30), 2.0))).max() > 0.1
+
+
+def test_neighbour_search_moves_one_coordinate_relative_to_another_source():
+    rng = np.random.default_rng(2)
+    X = np.array([[0.0, 0.0, 0.0, 0.0], [1.0, 2.0, 3.0, 4.0]])
+    for _ in range(20):
+        V = neighbour_search(X, rng)
+        changed = V != X
+        assert np.all(changed.sum(axis=1) == 1)  # exactly one coordinate, partner != self
+        j = np.argmax(changed, axis=1)
+        spread = np.abs(X[0] - X[1])[j]
+        assert np.all(np.abs(V[[0, 1], j] - X[[0, 1], j]) <= spread + 1e-12)
+    V = neighbour_search(X, rng, idx=np.array([1, 1, 1]))
+    assert V.shape == (3, 4)
+    # gbest guidance pulls towards best: with identical sources only the guidance term moves
+    Xs = np.ones((3, 2))
+    V = neighbour_search(Xs, rng, best=np.zeros(2))
+    assert np.all(V <= 1.0) and np.any(V < 1.0)
+
+
+def test_greedy_select_keeps_only_strict_improvements():
+    X, V = np.zeros((3, 2)), np.ones((3, 2))
+    Xn, Fn, better = greedy_select(X, np.array([1.0, 1.0, 1.0]), V, np.array([0.5, 1.0, 2.0]))
+    assert better.tolist() == [True, False, False]
+    assert Xn[:, 0].tolist() == [1.0, 0.0, 0.0] and Fn.tolist() == [0.5, 1.0, 1.0]
+
+
+def test_repair_stays_in_the_box():
+    lb, ub = np.array([-1.0, -1.0]), np.array([1.0, 1.0])
+    Xold = np.array([[0.0, 0.5]])
+    Xn = np.array([[3.0, -7.0]])
+    assert np.allclose(repair(Xn, Xold, lb, ub, "clip"), [[1.0, -1.0]])
+    assert np.allclose(repair(Xn, Xold, lb, ub, "midpoint"), [[0.5, -0.25]])
+
+
+def test_difference_directions_are_unit_with_the_pair_length():
+    rng = np.random.default_rng(3)
+    X = rng.normal(size=(6, 4))
+    B, length = difference_directions(X, rng)
+    assert np.allclose(np.linalg.norm(B, axis=1), 1.0) and length.shape == (6, 1)
+    assert np.all(length > 0)
+    B, length = difference_directions(np.ones((4, 3)), rng)  # a collapsed swarm
+    assert np.allclose(np.linalg.norm(B, axis=1), 1.0) and np.all(length == 0)
