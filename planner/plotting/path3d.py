@@ -32,6 +32,18 @@ def _label(plan: dict) -> str:
             f"d_min {plan['min_clearance_m']:.2f} m ({ok})")
 
 
+def _axes(ax):
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    from matplotlib.figure import Figure
+
+    if ax is not None:
+        return ax.figure, ax
+    fig = Figure(figsize=(6.4, 4.2))
+    return fig, fig.add_subplot(111)
+
+
 def plot_plan_3d(plan: dict, ax=None):
     """The world in 3D with the planned curve and its control polygon."""
     from worlds.plotting import plot_world_3d
@@ -70,16 +82,7 @@ def plot_routes_top(world, routes: Mapping[str, np.ndarray], ax=None, ctrl=None)
 
 def plot_plan_convergence(plan: dict, ax=None):
     """Best cost (and population mean) against evaluations for one plan."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    from matplotlib.figure import Figure
-
-    if ax is None:
-        fig = Figure(figsize=(6.4, 4.2))
-        ax = fig.add_subplot(111)
-    else:
-        fig = ax.figure
+    fig, ax = _axes(ax)
     h = plan["history"]
     n = np.asarray(h["n_evals"], float)
     nan = lambda seq: np.array([np.nan if v is None else v for v in seq], float)
@@ -114,16 +117,7 @@ def save_plan_figures(plan: dict, out_dir) -> list[Path]:
 
 def plot_length_boxes(finals: Mapping[str, Sequence[float]], title: str = "", ax=None):
     """Box plot of final path lengths per optimizer (linear axis)."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    from matplotlib.figure import Figure
-
-    if ax is None:
-        fig = Figure(figsize=(6.4, 4.2))
-        ax = fig.add_subplot(111)
-    else:
-        fig = ax.figure
+    fig, ax = _axes(ax)
     labels = [k for k, v in finals.items() if len(v)]
     ax.boxplot([np.asarray(finals[k], float) for k in labels], labels=labels)
     ax.set_ylabel("path length (m)")
