@@ -237,7 +237,9 @@ class SELineProblem(Problem):
         local[:, -1] = (self.frame.length_m, 0.0)
         local[:, 1:-1, 0] = self.x_local
         local[:, 1:-1, 1] = X
-        return self.frame.to_world(local)
+        W = self.frame.to_world(local)
+        W[:, 0], W[:, -1] = self.frame.start, self.frame.goal     # pinned exactly
+        return W
 
     def decode(self, x) -> np.ndarray:
         """One decision vector ``(D,)`` -> its waypoints ``(D + 2, 2)``."""
@@ -328,6 +330,55 @@ class SELineProblem(Problem):
         return self._terms(X)
 
 
+    # ------------------------------------------------------ smooth model (local search)
+    def smooth_model(self, margin_m: float = 0.0):
+        """Length and clearance constraints of one decision vector, with analytic gradients.
+
+        Returns ``(length(x), grad(x), cons(x), cons_jac(x))`` where ``cons(x) (Q,) =
+        dist(c_j, segment_k) - (r_j + d_s + margin_m)`` over the nearby (segment, circle)
+        pairs (feasible when all are >= 0), for gradient-based local optimizers.
+        """
+        kk, jj = self._k_near, self._j_near
+        h, D = self._h, self.n_lines
+
+        def full(x):
+            Y = np.zeros(D + 2)
+            Y[1:-1] = x
+            return Y
+
+        def length(x):
+            return float(np.sqrt(h * h + np.diff(full(x)) ** 2).sum())
+
+        def grad(x):
+            dy = np.diff(full(x))
+            g = dy / np.sqrt(h * h + dy * dy)                      # dL/d(dy_k)
+            return g[:-1] - g[1:]
+
+        def geometry(x):
+            Y = full(x)
+            dy = np.diff(Y)[kk]
+            wy = Y[kk] - self._cy[jj]
+            wx = self._bx[kk, jj] / h
+            a = h * h + dy * dy
+            t = np.clip(-(wx * h + wy * dy) / a, 0.0, 1.0)
+            qx, qy = wx + t * h, wy + t * dy                       # closest point - centre
+            return t, qy, np.maximum(np.hypot(qx, qy), 1e-300)
+
+        def cons(x):
+            _, _, dist = geometry(x)
+            return dist - (self.radii[jj] + margin_m)
+
+        def cons_jac(x):
+            t, qy, dist = geometry(x)
+            J = np.zeros((kk.size, D + 2))
+            rows = np.arange(kk.size)
+            J[rows, kk] = (1.0 - t) * qy / dist
+            J[rows, kk + 1] += t * qy / dist
+            return J[:, 1:-1]
+
+        return length, grad, cons, cons_jac
+
+
 # --------------------------------------------------------------- independent check
 def check_path(world, waypoints) -> dict[str, Any]:
     """Re-check a polyline with :mod:`worlds.geometry` (code independent of the cost kernel).
@@ -385,10 +436,10 @@ def encoding_optimum(problem: SELineProblem, exact: ExactPath2D | None = None,
 
     The waypoints start where the exact path crosses each perpendicular line; the chords of the
     exact path's arcs cut slightly into the circles, so SLSQP (scipy) then minimises the length
-    subject to ``dist(c_j, segment_i) >= r_j + d_s`` for every segment and circle (plus a
-    margin of 1e-7 of |SE|), from that start.  The answer is a local optimum of the encoding in
-    the exact path's homotopy class: an estimate (in practice tight) of the best the D-line
-    encoding can reach, and a lower reference for every optimizer's gap inside the encoding.
+    subject to ``dist(c_j, segment_i) >= r_j + d_s`` for every segment and nearby circle (plus
+    a margin of 1e-7 of |SE|), with analytic gradients, from that start.  The answer is a local
+    optimum of the encoding in the exact path's homotopy class: an estimate (in practice tight)
+    of the best the D-line encoding can reach.
     """
     from scipy.optimize import minimize as sp_minimize
 
@@ -396,21 +447,14 @@ def encoding_optimum(problem: SELineProblem, exact: ExactPath2D | None = None,
         exact = shortest_path_world(problem.world)
     x0 = problem.encode(exact.polyline)
     margin = 1e-7 * problem.frame.length_m
-    C, R = problem.centers, problem.radii + margin
-
-    def length(x):
-        return float(problem.evaluate_terms(x[None])["length_m"][0])
-
-    def cons(x):
-        W = problem.decode(x)
-        dist, _ = segment_terms(W[:-1], W[1:], C, R)
-        return (dist - R).ravel()
-
+    fun, jac, cons, cons_jac = problem.smooth_model(margin)
+    constraints = ([{"type": "ineq", "fun": cons, "jac": cons_jac}]
+                   if problem._k_near.size else [])
     best = None
     x = x0
     for _ in range(3):
-        res = sp_minimize(length, x, method="SLSQP", bounds=list(zip(problem.lb, problem.ub)),
-                          constraints=[{"type": "ineq", "fun": cons}] if R.size else [],
+        res = sp_minimize(fun, x, jac=jac, method="SLSQP",
+                          bounds=list(zip(problem.lb, problem.ub)), constraints=constraints,
                           options={"maxiter": maxiter, "ftol": 1e-12})
         x = np.clip(res.x, problem.lb, problem.ub)
         terms = problem.evaluate_terms(x[None])
