@@ -121,8 +121,8 @@ class MinMaxSpace:
     def value(s):
         return s[2][0]
 
-    def _finish(self, routes, lens=None):
-        routes, lens = self.mm.improve(routes, lens)
+    def _finish(self, routes, changed=None):
+        routes, lens = self.mm.improve(routes, changed)
         return (routes, lens, (max(lens), sum(lens)))
 
     def initial(self, rng, index: int):
@@ -137,23 +137,27 @@ class MinMaxSpace:
         return self._finish(split_minmax(self.Dnp, order, self.m, self.depot))
 
     def neighbour(self, s, rng, n_kicks: int, step: float):
-        return self._finish(self.mm.perturb(s[0], rng, n_kicks + 1))
+        changed: set = set()
+        routes = self.mm.perturb(s[0], rng, n_kicks + 1, changed)
+        return self._finish(routes, changed)
 
     def bee(self, s, partner, rng):
         routes = [list(r) for r in s[0]]
         pr = partner[0][int(rng.integers(len(partner[0])))]
         owner = {c: k for k, r in enumerate(routes) for c in r}
+        changed: set = set()
         if len(pr) >= 2:  # pull the partner's route mates of one city into its route here
             u = pr[int(rng.integers(len(pr)))]
             R = owner[u]
             for v in pr:
                 if owner[v] != R and len(routes[owner[v]]) > 1 and rng.random() < 0.5:
                     routes[owner[v]].remove(v)
+                    changed.update((owner[v], R))
                     routes[R].append(v)
                     owner[v] = R
         else:
-            routes = self.mm.perturb(routes, rng, 2)
-        return self._finish(routes)
+            routes = self.mm.perturb(routes, rng, 2, changed)
+        return self._finish(routes, changed)
 
     def mean(self, sols) -> float:
         return float(np.mean([s[2][0] for s in sols]))
@@ -219,8 +223,7 @@ def ibso_search(space, rng: np.random.Generator, budget: Budget, tracker: Tracke
             threshold = space.value(cur) * (1.0 + amp * abs(rng.standard_normal())) if amp else None
             if space.key(c) < space.key(cur):
                 beetles[i], stall[i] = c, 0
-            elif space.key(c) == space.key(cur) or (threshold is not None
-                                                   and space.value(c) <= threshold):
+            elif space.value(c) <= (space.value(cur) if threshold is None else threshold):
                 beetles[i] = c
                 stall[i] += 1
             else:

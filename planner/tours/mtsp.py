@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .local_search import LocalSearch
 from .validate import route_lengths, split_at_depots
 
 __all__ = ["transform", "big_value", "giant_to_routes", "routes_to_giant", "split_minmax",
@@ -171,51 +172,18 @@ class MinMaxSearch:
         return s
 
     def optimize_route(self, r: list) -> list:
-        """2-opt and Or-opt (segments 1-3) inside one closed route, full first-improvement scans."""
-        D, dep = self.D, self.depot
-        seq = [dep] + r + [dep]
-        k = len(seq)
-        improved = True
-        while improved:
-            improved = False
-            for i in range(k - 3):
-                a, b = seq[i], seq[i + 1]
-                dab = D[a][b]
-                Da = D[a]
-                for j in range(i + 2, k - 1):
-                    c, d = seq[j], seq[j + 1]
-                    if dab + D[c][d] > Da[c] + D[b][d]:
-                        seq[i + 1:j + 1] = seq[i + 1:j + 1][::-1]
-                        improved = True
-                        break
-                if improved:
-                    break
-            if improved:
-                continue
-            for L in (1, 2, 3):
-                for i in range(1, k - L):
-                    p, s1, s2, nx = seq[i - 1], seq[i], seq[i + L - 1], seq[i + L]
-                    g0 = D[p][s1] + D[s2][nx] - D[p][nx]
-                    if g0 <= 0:
-                        continue
-                    rest = seq[:i] + seq[i + L:]
-                    seg = seq[i:i + L]
-                    for q in range(len(rest) - 1):
-                        x, y = rest[q], rest[q + 1]
-                        dxy = D[x][y]
-                        if g0 + dxy > D[x][s1] + D[s2][y]:
-                            seq = rest[:q + 1] + seg + rest[q + 1:]
-                            improved = True
-                            break
-                        if g0 + dxy > D[x][s2] + D[s1][y]:
-                            seq = rest[:q + 1] + seg[::-1] + rest[q + 1:]
-                            improved = True
-                            break
-                    if improved:
-                        break
-                if improved:
-                    break
-        return seq[1:-1]
+        """2-opt + Or-opt inside one closed route (depot + ``r``); tiny routes by enumeration."""
+        k = len(r)
+        if k <= 3:
+            if k <= 2:
+                return list(r)
+            return min((list(r), [r[1], r[0], r[2]], [r[0], r[2], r[1]]), key=self.route_len)
+        nodes = [self.depot] + list(r)
+        ls = LocalSearch(self.Dnp[np.ix_(nodes, nodes)])
+        t = list(range(k + 1))
+        ls.improve(t, ls.make_pos(t))
+        z = t.index(0)
+        return [nodes[i] for i in t[z + 1:] + t[:z]]
 
     # ----------------------------------------------------------------- inter-route moves
     @staticmethod
@@ -307,8 +275,9 @@ class MinMaxSearch:
                 for j in range(len(seqs) - 1):
                     c, d = seqs[j], seqs[j + 1]
                     newR = headR + D[a][d] + (ps[-1] - ps[j + 1])
-                    newS = ps[j] + D[c][b] + tailR
-                    if max(newR, newS) < LR:
+                    if newR >= LR:
+                        continue
+                    if ps[j] + D[c][b] + tailR < LR:
                         nr = seqr[1:i + 1] + seqs[j + 1:-1]
                         ns = seqs[1:j + 1] + seqr[i + 1:-1]
                         if nr and ns:
@@ -316,16 +285,22 @@ class MinMaxSearch:
                             return (R, S)
         return False
 
-    def improve(self, routes: list, lens: list | None = None) -> tuple[list, list]:
+    def improve(self, routes: list, changed=None) -> tuple[list, list]:
         """Min-max local search to a local optimum, in place.
+
+        Parameters
+        ----------
+        routes : list of list of int
+        changed : iterable of int, optional
+            Routes to re-optimize internally first (default all).
 
         Returns
         -------
         routes, lens : list of list of int, list of int
         """
-        if lens is None:
-            routes[:] = [self.optimize_route(r) for r in routes]
-            lens = [self.route_len(r) for r in routes]
+        for k in (range(len(routes)) if changed is None else set(changed)):
+            routes[k] = self.optimize_route(routes[k])
+        lens = [self.route_len(r) for r in routes]
         owner = [-1] * len(self.D)
         for k, r in enumerate(routes):
             for c in r:
@@ -343,12 +318,20 @@ class MinMaxSearch:
                 for c in routes[k]:
                     owner[c] = k
 
-    def perturb(self, routes: list, rng: np.random.Generator, n_moves: int) -> list:
-        """``n_moves`` random relocations of a city next to one of its neighbours' routes."""
+    def perturb(self, routes: list, rng: np.random.Generator, n_moves: int,
+                changed: set | None = None) -> list:
+        """``n_moves`` random relocations of a city next to one of its neighbours' routes.
+
+        The indices of the routes that changed are added to ``changed`` when given.
+        """
         routes = [list(r) for r in routes]
+        changed = set() if changed is None else changed
         owner = {c: k for k, r in enumerate(routes) for c in r}
         for _ in range(n_moves):
-            R = int(rng.integers(len(routes)))
+            if rng.random() < 0.5:  # half of the moves take a city off the longest route
+                R = max(range(len(routes)), key=lambda k: self.route_len(routes[k]))
+            else:
+                R = int(rng.integers(len(routes)))
             if len(routes[R]) <= 1:
                 continue
             u = routes[R][int(rng.integers(len(routes[R])))]
@@ -361,6 +344,7 @@ class MinMaxSearch:
             w = routes[S].index(v)
             routes[S].insert(w + int(rng.integers(2)), u)
             owner[u] = S
+            changed.update((R, S))
         return routes
 
     def lengths(self, routes) -> np.ndarray:
