@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from batchrun import add_batch_arguments, make_tasks, run_batch
-from planner import Termination, minimize
+from planner import Problem, Termination, minimize
 from planner.functions import function_names, get_function
 from planner.optimizers import names as registry_names
 from worlds.cliutil import guarded, setup_logging, write_manifest
@@ -164,11 +164,25 @@ PEER_RUNNERS = {"de": _run_de, "cma-es": _run_cma, "mealpy-pso": _run_mealpy_pso
                 "niapy-abc": _run_niapy_abc}
 
 
+class Shifted(Problem):
+    """``f(x - s)``: the same function with its optimum moved by ``s`` (a centre-bias check)."""
+
+    def __init__(self, base: Problem, shift: np.ndarray):
+        super().__init__(base.lb, base.ub, name=f"{base.name}-shifted", optimum=base.optimum)
+        self.base, self.shift = base, np.asarray(shift, dtype=float)
+
+    def _evaluate(self, X):
+        return self.base.evaluate(X - self.shift)
+
+
 def run_one(seed: int, protocol: str, optimizer: str, function: str, dim: int, evals: int,
             pop_size: int, iters: int) -> dict:
     """One run; the batch task.  Returns best, evaluations, seconds and a thinned history."""
     # the f7 noise stream is a child of the run's seed, independent of the optimizer's stream
     problem = get_function(function).problem(dim, noise_seed=np.random.SeedSequence(seed, spawn_key=(1,)))
+    if protocol == "shifted":  # optimum moved by up to a quarter of the box width per coordinate
+        shift_rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(2,)))
+        problem = Shifted(problem, shift_rng.uniform(-0.25, 0.25, dim) * problem.width)
     t0 = time.perf_counter()
     if optimizer in OURS:
         name, hyper = OURS[optimizer]
@@ -183,8 +197,8 @@ def run_one(seed: int, protocol: str, optimizer: str, function: str, dim: int, e
         out = {"best": res.f, "evals": res.n_evals, "n_iter": res.n_iter,
                "seconds": res.wall_time_s, "history": _thin(res.history.n_evals, res.history.best)}
     else:
-        if protocol != "fair":
-            raise InputError(f"bench_functions: {optimizer} runs only in the fair protocol")
+        if protocol == "paper":
+            raise InputError(f"bench_functions: {optimizer} runs only with an evaluation budget")
         counted, info = PEER_RUNNERS[optimizer](problem, evals, seed)
         seconds = time.perf_counter() - t0
         n_ev, best = zip(*counted.rows) if counted.rows else ((0,), (np.inf,))
@@ -209,7 +223,7 @@ def build_specs(args) -> list[tuple]:
     specs = []
     for protocol in args.protocols:
         for opt in args.optimizers:
-            if opt in PEERS and protocol != "fair":
+            if opt in PEERS and protocol == "paper":
                 continue
             n_runs = min(args.runs, args.peer_runs) if opt in PEERS else args.runs
             for fn in args.functions:
@@ -343,8 +357,11 @@ def markdown(summary: dict, args) -> str:
         if protocol == "paper":
             lines += [f"## Protocol `paper`: population {args.paper_pop}, {args.paper_iters} "
                       "iterations (evaluations differ per algorithm)", ""]
-        else:
+        elif protocol == "fair":
             lines += [f"## Protocol `fair`: {args.evals} evaluations for every algorithm", ""]
+        else:
+            lines += [f"## Protocol `shifted`: {args.evals} evaluations, every optimum moved by "
+                      "s ~ U(-0.25, 0.25) x box width per coordinate (seeded per run)", ""]
         ranks = summary[protocol]["mean_ranks"]
         lines += ["Mean rank by mean over the functions (1 = best):", "",
                   "| optimizer | " + " | ".join(opts) + " |",
@@ -444,7 +461,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--optimizers", default="all",
                    help="comma-separated labels (ours: " + ", ".join(OURS) + "; peers: "
                    + ", ".join(PEERS) + "), or all")
-    p.add_argument("--protocol", choices=("paper", "fair", "both"), default="both")
+    p.add_argument("--protocol", choices=("paper", "fair", "both", "shifted"), default="both",
+                   help="both = paper and fair; shifted = the fair budget with every optimum moved "
+                        "off the centre (write it to its own --out)")
     p.add_argument("--seed", type=int, default=2026, help="root seed of the batch")
     p.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
     p.add_argument("--quick", action="store_true",
