@@ -228,8 +228,15 @@ def _dot(a, b) -> float:
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-def _dot4(a, b) -> float:
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
+def _fit(base, delta, fmax: float) -> float:
+    """Largest ``lam`` in [0, 1] with ``0 <= base_i + lam delta_i <= fmax`` for every rotor."""
+    lam = 1.0
+    for b, d in zip(base, delta):
+        if d > 1e-12:
+            lam = min(lam, max(fmax - b, 0.0) / d)
+        elif d < -1e-12:
+            lam = min(lam, max(b, 0.0) / -d)
+    return lam
 
 
 class Quadrotor(Follower):
@@ -284,7 +291,7 @@ class Quadrotor(Follower):
         alloc = np.vstack([np.ones(4), self.rotor_xy[:, 1], -self.rotor_xy[:, 0],
                            self.spin * self.yaw_moment_m])
         self._alloc_inv = np.linalg.inv(alloc)
-        self._alloc_rows = self._alloc_inv.tolist()
+        self._alloc_cols = self._alloc_inv.T.tolist()
         self.last_thrusts = [0.0] * 4
 
     def urdf(self) -> str:
@@ -351,9 +358,26 @@ class Quadrotor(Follower):
         Jom = (J[0] * om[0], J[1] * om[1], J[2] * om[2])
         gyro = _cross(om, Jom)
         moment = [J[i] * (-self.kr * eR[i] - self.kw * om[i]) + gyro[i] for i in range(3)]
-        wrench = (thrust, *moment)
+        return self.mix(thrust, moment)
+
+    def mix(self, thrust: float, moment) -> list[float]:
+        """Rotor thrusts for a collective thrust and body moments, within ``[0, max]``.
+
+        Saturation priority: the collective thrust first (clipped to ``[0, 4 max]``), then roll
+        and pitch (scaled down together until every rotor fits), yaw last (scaled into what is
+        left).  Plain per-rotor clipping would trade attitude authority for yaw and upset the
+        thrust; on a sharp manoeuvre that loses the vehicle.
+        """
         fmax = self.max_rotor_thrust_n
-        return [min(max(_dot4(row, wrench), 0.0), fmax) for row in self._alloc_rows]
+        thrust = min(max(thrust, 0.0), 4.0 * fmax)
+        c0, c1, c2, c3 = self._alloc_cols
+        base = [thrust * c for c in c0]
+        rp = [moment[0] * a + moment[1] * b for a, b in zip(c1, c2)]
+        lam = _fit(base, rp, fmax)
+        f = [b + lam * g for b, g in zip(base, rp)]
+        yaw = [moment[2] * c for c in c3]
+        mu = _fit(f, yaw, fmax)
+        return [min(max(fi + mu * g, 0.0), fmax) for fi, g in zip(f, yaw)]
 
     def apply_control(self, state, ref_pos, ref_vel, ref_acc) -> None:
         cid = self.sim.cid

@@ -4,6 +4,8 @@ from __future__ import annotations
 import numpy as np
 import pybullet as pb
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from sim.followers import GroundRobot, PointMass, Quadrotor, make_follower, quat_to_matrix
 from sim.scene import Simulation
@@ -108,3 +110,22 @@ def test_make_follower_names():
         make_follower("blimp")
     with pytest.raises(ValueError, match="radius"):
         PointMass(radius_m=0)
+
+
+@given(st.floats(0.0, 40.0), st.floats(-3, 3), st.floats(-3, 3), st.floats(-0.5, 0.5))
+def test_mixer_keeps_thrust_then_roll_pitch_direction(thrust, mx, my, mz):
+    quad = Quadrotor()
+    f = np.array(quad.mix(thrust, (mx, my, mz)))
+    fmax = quad.max_rotor_thrust_n
+    assert np.all(f >= 0) and np.all(f <= fmax + 1e-12)
+    alloc = np.linalg.inv(quad._alloc_inv)
+    T, Mx, My, Mz = alloc @ f
+    assert T == pytest.approx(min(thrust, 4 * fmax), abs=1e-9)
+    # roll/pitch moment delivered along the demanded direction, never more than demanded
+    got, want = np.array([Mx, My]), np.array([mx, my])
+    if np.linalg.norm(want) > 1e-9:
+        assert np.linalg.norm(got) <= np.linalg.norm(want) + 1e-9
+        assert abs(got[0] * want[1] - got[1] * want[0]) <= 1e-9 * (1 + np.linalg.norm(want) ** 2)
+        assert got @ want >= -1e-12
+    # yaw only from what is left, with the demanded sign
+    assert Mz * mz >= -1e-12 and abs(Mz) <= abs(mz) + 1e-12
