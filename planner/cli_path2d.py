@@ -42,6 +42,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"optimizers' starting paths (default: {INIT_DEFAULT})")
     p.add_argument("--hyper", action="append", default=[], metavar="KEY=VALUE",
                    help="optimizer hyper-parameter, repeatable (e.g. pop_size=50, preset=paper)")
+    p.add_argument("--polish", action="store_true",
+                   help="refine the optimizer's best path with SLSQP (its evaluations are added)")
     p.add_argument("--no-plots", action="store_true", help="write plan.json and manifest only")
 
 
@@ -95,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         plan = plan_path2d(world, args.optimizer, args.evals, args.seed, args.n_lines, mu=args.mu,
                            penalty=args.penalty, depth_weight=args.depth_weight, init=args.init,
-                           **hyper)
+                           polish_result=args.polish, **hyper)
     except TypeError as exc:  # an unknown hyper-parameter of the optimizer class
         raise InputError(f"--hyper: {exc}") from None
     cmd_args = {k: v for k, v in vars(args).items() if not k.startswith("_")}
@@ -105,6 +107,7 @@ def run(args: argparse.Namespace) -> int:
           f"optimum {plan.optimum_length_m:.3f} m (gap {gap:.3f} %), "
           f"encoding optimum {plan.encoding.length_m:.3f} m, "
           f"min clearance {plan.min_clearance_m:.3f} m, "
-          f"{'feasible' if plan.feasible else 'COLLIDES'}, {plan.result.n_evals} evaluations, "
+          f"{'feasible' if plan.feasible else 'COLLIDES'}, "
+          f"{plan.result.n_evals + (plan.polish_evals or 0)} evaluations, "
           f"{plan.result.wall_time_s:.2f} s")
     return 0

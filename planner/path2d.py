@@ -48,7 +48,7 @@ from .result import History, Result
 
 __all__ = ["SEFrame", "SELineProblem", "Path2DPlan", "MU_DEFAULT", "DEPTH_WEIGHT_DEFAULT",
            "DEFAULT_EVALS", "plan_path2d", "write_plan2d", "load_plan2d", "check_path",
-           "encoding_optimum", "EncodingOptimum", "segment_terms"]
+           "encoding_optimum", "EncodingOptimum", "segment_terms", "polish"]
 
 log = logging.getLogger(__name__)
 
@@ -468,6 +468,37 @@ def encoding_optimum(problem: SELineProblem, exact: ExactPath2D | None = None,
     return EncodingOptimum(best[0], best[1], problem.decode(best[1]), True)
 
 
+def polish(problem: SELineProblem, x, maxiter: int = 200) -> tuple[np.ndarray, int]:
+    """Local refinement of an optimizer's answer: SLSQP on the length under the clearance
+    constraints (analytic gradients, :meth:`SELineProblem.smooth_model`), from ``x``.
+
+    The result is kept only if it is feasible and shorter (a feasible ``x`` never gets worse).
+    Each function, gradient, constraint or Jacobian call of SLSQP costs about one path
+    evaluation; the returned count is ``nfev + njev`` (calls of the length and its gradient;
+    the constraint calls happen at the same points).
+
+    Returns
+    -------
+    x : ndarray, shape (D,)
+    n_evals : int
+    """
+    from scipy.optimize import minimize as sp_minimize
+
+    x = np.asarray(x, dtype=float)
+    fun, jac, cons, cons_jac = problem.smooth_model(1e-7 * problem.frame.length_m)
+    constraints = ([{"type": "ineq", "fun": cons, "jac": cons_jac}]
+                   if problem._k_near.size else [])
+    res = sp_minimize(fun, x, jac=jac, method="SLSQP", bounds=list(zip(problem.lb, problem.ub)),
+                      constraints=constraints, options={"maxiter": maxiter, "ftol": 1e-10})
+    n_evals = int(res.nfev + res.njev)
+    new = np.clip(res.x, problem.lb, problem.ub)
+    t = problem.evaluate_terms(np.vstack([x, new]))
+    ok = t["min_clearance_m"] >= problem.world.safe_distance_m - FEAS_TOL_M
+    if ok[1] and (not ok[0] or t["length_m"][1] < t["length_m"][0]):
+        return new, n_evals
+    return x, n_evals
+
+
 # --------------------------------------------------------------------------- plans
 @dataclass(frozen=True)
 class Path2DPlan:
@@ -493,6 +524,8 @@ class Path2DPlan:
         The best the encoding reaches.
     hyper : dict
         Optimizer hyper-parameters.
+    polish_evals : int or None
+        Evaluations of the SLSQP polish (None: not polished).
     """
 
     world: Any
@@ -511,6 +544,7 @@ class Path2DPlan:
     optimum: ExactPath2D | None = None
     encoding: EncodingOptimum | None = None
     hyper: dict = field(default_factory=dict)
+    polish_evals: int | None = None
 
     @property
     def optimum_length_m(self) -> float | None:
@@ -533,7 +567,8 @@ class Path2DPlan:
                 "waypoints": np.asarray(self.waypoints).tolist(),
                 "length_m": self.length_m, "min_clearance_m": self.min_clearance_m,
                 "feasible": self.feasible, "optimizer": r.optimizer, "seed": r.seed,
-                "n_evals": r.n_evals, "n_iter": r.n_iter, "wall_time_s": r.wall_time_s,
+                "n_evals": r.n_evals + (self.polish_evals or 0), "n_iter": r.n_iter,
+                "optimizer_evals": r.n_evals, "polish_evals": self.polish_evals, "wall_time_s": r.wall_time_s,
                 "stop_reason": r.stop_reason, "history": r.history.to_dict(),
                 "optimum_length_m": self.optimum_length_m, "gap_percent": self.gap_percent,
                 "encoding_optimum_m": None if enc is None else enc.length_m,
@@ -552,7 +587,7 @@ class Path2DPlan:
 def plan_path2d(world, optimizer="ibso", evals: int | None = None, rng=None, n_lines: int = 30,
                 *, mu: float = MU_DEFAULT, penalty: str = "depth",
                 depth_weight: float = DEPTH_WEIGHT_DEFAULT, init: str = INIT_DEFAULT,
-                reference: bool = True, **hyper) -> Path2DPlan:
+                reference: bool = True, polish_result: bool = False, **hyper) -> Path2DPlan:
     """Plan a 2D path with the SE-line model.
 
     Parameters
@@ -570,6 +605,9 @@ def plan_path2d(world, optimizer="ibso", evals: int | None = None, rng=None, n_l
         See :class:`SELineProblem`.
     reference : bool
         Also compute the exact optimum and the encoding optimum (not counted in the run's time).
+    polish_result : bool
+        Refine the optimizer's best path with :func:`polish` (SLSQP); its evaluations are
+        reported in ``polish_evals`` and added to ``n_evals`` of the plan file.
     **hyper
         Optimizer hyper-parameters (``pop_size``, ``step0``, ``d0``, ``preset``, ...).
     """
@@ -588,8 +626,12 @@ def plan_path2d(world, optimizer="ibso", evals: int | None = None, rng=None, n_l
         res = _with_seed(res, seed)
     log.info("path2d: %s on %s, %d evaluations in %.2f s", res.optimizer, world.name, res.n_evals,
              time.perf_counter() - t0)
-    W = problem.decode(res.x)
-    terms = problem.evaluate_terms(res.x[None])
+    x = res.x
+    polish_evals = 0
+    if polish_result:
+        x, polish_evals = polish(problem, x)
+    W = problem.decode(x)
+    terms = problem.evaluate_terms(x[None])
     check = check_path(world, W)
     optimum = enc = None
     if reference:
@@ -601,7 +643,7 @@ def plan_path2d(world, optimizer="ibso", evals: int | None = None, rng=None, n_l
                       n_intersections=int(check["n_intersections"]), result=res,
                       n_lines=problem.n_lines, mu=problem.mu, penalty=penalty,
                       depth_weight=problem.depth_weight, init=init, optimum=optimum, encoding=enc,
-                      hyper=dict(hyper))
+                      hyper=dict(hyper), polish_evals=polish_evals if polish_result else None)
 
 
 def _with_seed(res: Result, seed: int) -> Result:

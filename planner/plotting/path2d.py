@@ -24,7 +24,7 @@ def _figure(ax, size):
     return ax.figure, ax
 
 
-def plot_plan2d(plan: dict, ax=None, show_lines: bool = True):
+def plot_plan2d(plan: dict, ax=None, show_lines: bool = True, show_plan: bool = True):
     """The map of a 2D plan.
 
     Parameters
@@ -35,6 +35,8 @@ def plot_plan2d(plan: dict, ax=None, show_lines: bool = True):
         Draw onto it; otherwise a new figure.
     show_lines : bool
         Draw the perpendicular lines l_i (the part inside the world rectangle).
+    show_plan : bool
+        Draw the plan's own path (off to overlay several paths on one map).
 
     Returns
     -------
@@ -78,7 +80,8 @@ def plot_plan2d(plan: dict, ax=None, show_lines: bool = True):
         label += f" (+{gap:.2f} %)"
     if not plan.get("feasible", True):
         label += ", COLLIDES"
-    ax.plot(W[:, 0], W[:, 1], "-o", color="tab:red", lw=1.4, ms=2.5, label=label)
+    if show_plan:
+        ax.plot(W[:, 0], W[:, 1], "-o", color="tab:red", lw=1.4, ms=2.5, label=label)
     ax.plot(*world.start, "k^", ms=8)
     ax.plot(*world.goal, "k*", ms=11)
     ax.set_xlim(world.bounds_min[0], world.bounds_max[0])

@@ -1,0 +1,488 @@
+"""The paper's Tables 9-10 on the SE-line model, at the paper's iterations and at equal budgets.
+
+Protocols (all on the SE-line model with D = 30 lines, ``planner.path2d``):
+
+* ``paper`` (Tables 9-10): 600 iterations each - IBSO with 50 beetles, step 1, d = 2 (the
+  ``paper`` preset), the tuned IBSO with 50 beetles, PSO with 200 particles and learning factors
+  c1 = c2 = 2, ABC with 40 bees, and gABC (gbest-guided ABC, Zhu & Kwong 2010) with 40 bees as a
+  stand-in for the paper's "improved ABC" [58], which is not in our copy of the paper; on the
+  cases ``2d-a`` and ``2d-b``.  The evaluations that costs differ per algorithm (reported).
+* ``equal``: every algorithm at one evaluation budget (``--evals``, default 20,000) on 2d-a,
+  2d-b and 20 generated worlds (``worlds.generate.generate_circles2d``, seeds 0..19).
+* ``ibso+polish``: the tuned IBSO followed by ``planner.path2d.polish`` (SLSQP on the length
+  under the clearance constraints, from IBSO's best; its evaluations and time are added).
+* ``model``: the tuned IBSO on the first generated worlds under variants of the model: the
+  paper's penalty alone vs the added depth term, mu in {0.1, 0.5, 1, 2, 5}, smooth vs uniform
+  starting paths - the measurements behind the defaults.
+
+Every run's path is re-checked independently (``worlds.geometry`` segment clearance and
+intersection counts); gaps are to the exact optimum (``planner.exact2d``) and to the best the
+encoding reaches (``planner.path2d.encoding_optimum``).  Runs go through ``batchrun`` (one
+JSON per run under ``OUT/runs/``, resumable).  Output in ``OUT`` (default ``results/path2d``):
+``runs.csv``, ``references.csv``, ``tables.md``, ``summary.json``, ``cases.png``,
+``convergence.png``, ``manifest.json``.
+
+    nice .venv/bin/python scripts/bench_path2d.py                       # the committed tables
+    .venv/bin/python scripts/bench_path2d.py --quick --out /tmp/p2d     # a smoke test
+"""
+from __future__ import annotations
+
+import os
+
+# one BLAS thread: the machine is shared, and SLSQP (encoding optimum, polish) is many times
+# slower with oversubscribed BLAS threads; must be set before numpy is imported
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse
+import csv
+import io
+import json
+import logging
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from batchrun import add_batch_arguments, make_tasks, run_batch
+from planner import Termination, minimize
+from planner.exact2d import shortest_path_world
+from planner.path2d import SELineProblem, check_path, encoding_optimum, polish
+from worlds.cliutil import guarded, setup_logging, write_manifest
+from worlds.fileutil import InputError, atomic_write, atomic_write_json, atomic_write_text
+
+log = logging.getLogger("bench_path2d")
+
+REPO = Path(__file__).resolve().parents[1]
+DEFAULT_OUT = REPO / "results" / "path2d"
+
+#: label -> (registry name, hyper-parameters)
+ALGOS = {
+    "ibso-paper": ("ibso", {"preset": "paper", "pop_size": 50, "step0": 1.0, "d0": 2.0}),
+    "ibso": ("ibso", {"pop_size": 50}),
+    "pso": ("pso", {"pop_size": 200, "c1": 2.0, "c2": 2.0}),
+    "abc": ("abc", {"pop_size": 40}),
+    "gabc": ("gabc", {"pop_size": 40}),
+    "ibso+polish": ("ibso", {"pop_size": 50}),
+}
+#: labels whose best path is refined by planner.path2d.polish (SLSQP) after the run
+POLISHED = {"ibso+polish"}
+CASES = ("2d-a", "2d-b")
+N_GENERATED = 20
+GEN_OBSTACLES = 12
+PAPER_ITER = 600
+HISTORY_POINTS = 40
+#: model variants of the ``model`` protocol: label -> SELineProblem keywords
+VARIANTS = {
+    "depth mu=1 smooth (default)": {},
+    "paper penalty mu=1": {"penalty": "paper"},
+    "depth mu=0.1": {"mu": 0.1},
+    "depth mu=0.5": {"mu": 0.5},
+    "depth mu=2": {"mu": 2.0},
+    "depth mu=5": {"mu": 5.0},
+    "paper penalty mu=0.1": {"penalty": "paper", "mu": 0.1},
+    "uniform start": {"init": "uniform"},
+}
+
+
+# ----------------------------------------------------------------------- worlds
+def world_of(spec: str):
+    """``"2d-a"`` / ``"2d-b"`` or ``"gen-<seed>"`` -> World2D."""
+    if spec.startswith("gen-"):
+        from worlds.generate import generate_circles2d
+        return generate_circles2d(GEN_OBSTACLES, int(spec[4:]))
+    from worlds.cases import case
+    return case(spec)
+
+
+def references(spec: str) -> dict:
+    """Exact optimum and encoding optimum of one world (D = 30)."""
+    w = world_of(spec)
+    t0 = time.perf_counter()
+    ex = shortest_path_world(w)
+    t_exact = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    enc = encoding_optimum(SELineProblem(w, 30), ex)
+    t_enc = time.perf_counter() - t0
+    se = float(np.hypot(*(np.subtract(w.goal, w.start))))
+    return {"world": spec, "n_obstacles": len(w.obstacles), "safe_distance_m": w.safe_distance_m,
+            "se_length_m": se, "optimum_m": ex.length_m, "optimum_inside_bounds": ex.inside_bounds,
+            "graph_nodes": ex.n_nodes, "encoding_optimum_m": enc.length_m,
+            "encoding_feasible": enc.feasible,
+            "encoding_gap_percent": 100 * (enc.length_m / ex.length_m - 1),
+            "exact_time_s": t_exact, "encoding_time_s": t_enc}
+
+
+# ---------------------------------------------------------------------- one run
+def run_one(seed: int, world: str, algo: str, evals: int | None = None,
+            iterations: int | None = None, model: dict | None = None) -> dict:
+    """One optimizer run on one world: the batch task (JSON-able record)."""
+    w = world_of(world)
+    problem = SELineProblem(w, 30, **(model or {}))
+    name, hyper = ALGOS[algo]
+    term = Termination(max_evals=evals) if evals else Termination(max_iter=iterations)
+    res = minimize(problem, name, term, rng=seed, **hyper)
+    x, polish_evals = res.x, 0
+    t_polish = 0.0
+    if algo in POLISHED:
+        t0 = time.perf_counter()
+        x, polish_evals = polish(problem, x)
+        t_polish = time.perf_counter() - t0
+    W = problem.decode(x)
+    chk = check_path(w, W)
+    terms = problem.evaluate_terms(x[None])
+    h = res.history
+    idx = np.unique(np.linspace(0, len(h) - 1, min(HISTORY_POINTS, len(h))).astype(int))
+    return {"length_m": chk["length_m"], "feasible": chk["feasible"],
+            "min_clearance_m": chk["min_clearance_m"], "n_intersections": chk["n_intersections"],
+            "fitness_paper": float(terms["fitness_paper"][0]), "cost": float(res.f),
+            "n_evals": res.n_evals + polish_evals, "n_iter": res.n_iter,
+            "polish_evals": polish_evals, "wall_time_s": res.wall_time_s + t_polish,
+            "waypoints": W.tolist(),
+            "history": {"n_evals": h.n_evals[idx].tolist(), "best": h.best[idx].tolist()}}
+
+
+# ---------------------------------------------------------------------- tables
+def _fmt(v, nd=2):
+    if v is None or (isinstance(v, float) and not np.isfinite(v)):
+        return "-"
+    return f"{v:.{nd}f}"
+
+
+def _stats(rows, ref):
+    L = np.array([r["length_m"] for r in rows])
+    feas = np.array([r["feasible"] for r in rows])
+    gaps = 100 * (L / np.array([ref[r["world"]]["optimum_m"] for r in rows]) - 1)
+    fg = gaps[feas]
+    return {"runs": len(rows), "feasible": int(feas.sum()),
+            "best_m": float(L[feas].min()) if feas.any() else None,
+            "mean_m": float(L[feas].mean()) if feas.any() else None,
+            "std_m": float(L[feas].std()) if feas.any() else None,
+            "worst_m": float(L[feas].max()) if feas.any() else None,
+            "gap_best": float(fg.min()) if fg.size else None,
+            "gap_mean": float(fg.mean()) if fg.size else None,
+            "gap_median": float(np.median(fg)) if fg.size else None,
+            "gap_max": float(fg.max()) if fg.size else None,
+            "time_mean_s": float(np.mean([r["wall_time_s"] for r in rows])),
+            "evals_mean": float(np.mean([r["n_evals"] for r in rows]))}
+
+
+def build_tables(records, ref, args) -> tuple[str, dict]:
+    out = io.StringIO()
+    summary = {"paper": {}, "equal": {}, "equal_generated": {}, "model": {}}
+    p = lambda s="": print(s, file=out)
+    p("# SE-line model: the paper's Tables 9-10 (reconstructed)")
+    p()
+    p(f"Machine: {platform.processor() or platform.machine()}, {platform.system()}, Python "
+      f"{platform.python_version()}; 2 CPU cores shared with other jobs (times are noisy: compare "
+      f"them as ratios within a table). Date: {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.")
+    p()
+    p("Gaps are to the exact optimum (tangent graph, circles grown by d_s); collision-free = the "
+      "independent worlds.geometry check (no segment closer than d_s). Lengths, gaps and std are "
+      "over collision-free runs.")
+    by = {}
+    for rec in records:
+        k = rec["kwargs"]
+        by.setdefault((k["protocol"], k["world"], k["algo"], k.get("variant", "")), []).append(
+            {**rec["result"], "world": k["world"]})
+    # references
+    p()
+    p("## References per world (D = 30)")
+    p()
+    p("| world | obstacles | d_s (m) | abs(SE) (m) | exact optimum (m) | inside box | encoding optimum (m) "
+      "| encoding gap % | exact time (s) | encoding time (s) |")
+    p("|---|---|---|---|---|---|---|---|---|---|")
+    for wname, r in ref.items():
+        p(f"| {wname} | {r['n_obstacles']} | {_fmt(r['safe_distance_m'])} | {_fmt(r['se_length_m'])} "
+          f"| {_fmt(r['optimum_m'], 3)} | {'yes' if r['optimum_inside_bounds'] else 'NO'} "
+          f"| {_fmt(r['encoding_optimum_m'], 3)} | {_fmt(r['encoding_gap_percent'], 3)} "
+          f"| {_fmt(r['exact_time_s'], 3)} | {_fmt(r['encoding_time_s'], 3)} |")
+    enc_gaps = np.array([r["encoding_gap_percent"] for r in ref.values()])
+    p()
+    p(f"Encoding gap over {len(enc_gaps)} worlds: mean {_fmt(float(enc_gaps.mean()), 3)} %, "
+      f"max {_fmt(float(enc_gaps.max()), 3)} %.")
+    summary["encoding_gap_percent"] = {"mean": float(enc_gaps.mean()), "max": float(enc_gaps.max())}
+
+    head = ("| algorithm | runs | collision-free | best (m) | mean (m) | std (m) | worst (m) "
+            "| best gap % | mean gap % | evals/run | time/run (s) |")
+    sep = "|---|---|---|---|---|---|---|---|---|---|---|"
+
+    def row(label, s):
+        return (f"| {label} | {s['runs']} | {s['feasible']}/{s['runs']} | {_fmt(s['best_m'])} "
+                f"| {_fmt(s['mean_m'])} | {_fmt(s['std_m'])} | {_fmt(s['worst_m'])} "
+                f"| {_fmt(s['gap_best'], 3)} | {_fmt(s['gap_mean'], 3)} | {s['evals_mean']:.0f} "
+                f"| {_fmt(s['time_mean_s'])} |")
+
+    def case_table(protocol, case, title):
+        p()
+        p(title)
+        p()
+        p(head)
+        p(sep)
+        for algo in ALGOS:
+            rows = by.get((protocol, case, algo, ""), [])
+            if rows:
+                s = _stats(rows, ref)
+                summary[protocol][f"{case}/{algo}"] = s
+                p(row(algo, s))
+
+    cases = [c for c in CASES if c in ref]
+    for i, case in enumerate(cases):
+        case_table("paper", case, f"## Table {9 + i}: {case}, {args.paper_iter} iterations "
+                                  f"({args.runs_paper} runs)")
+    p()
+    p(f"## Equal budget: {args.evals} evaluations per run ({args.runs_equal} runs per world)")
+    for case in cases:
+        case_table("equal", case, f"### {case} ({5 * args.runs_equal} runs)")
+    gen = [w for w in ref if w.startswith("gen-")]
+    if gen:
+        p()
+        p(f"### {len(gen)} generated worlds ({GEN_OBSTACLES} circles each, seeds 0..{len(gen) - 1})")
+        p()
+        p("| algorithm | runs | collision-free | best gap % | median gap % | mean gap % | worst gap % "
+          "| mean gap to encoding optimum % | time/run (s) |")
+        p("|---|---|---|---|---|---|---|---|---|")
+        for algo in ALGOS:
+            rows = [r for w in gen for r in by.get(("equal", w, algo, ""), [])]
+            if not rows:
+                continue
+            s = _stats(rows, ref)
+            enc = [100 * (r["length_m"] / ref[r["world"]]["encoding_optimum_m"] - 1)
+                   for r in rows if r["feasible"]]
+            s["gap_to_encoding_mean"] = float(np.mean(enc)) if enc else None
+            summary["equal_generated"][algo] = s
+            p(f"| {algo} | {s['runs']} | {s['feasible']}/{s['runs']} | {_fmt(s['gap_best'], 3)} "
+              f"| {_fmt(s['gap_median'], 3)} | {_fmt(s['gap_mean'], 3)} | {_fmt(s['gap_max'], 3)} "
+              f"| {_fmt(s['gap_to_encoding_mean'], 3)} | {_fmt(s['time_mean_s'])} |")
+    model_rows = {k[3]: [] for k in by if k[0] == "model"}
+    for k, rows in by.items():
+        if k[0] == "model":
+            model_rows[k[3]] += rows
+    if model_rows:
+        n_w = len({r["world"] for rows in model_rows.values() for r in rows})
+        p()
+        p(f"## Model variants: tuned IBSO, {args.evals} evaluations, {n_w} generated worlds x "
+          f"{args.runs_model} runs")
+        p()
+        p("| variant | runs | collision-free | mean gap % | median gap % | worst gap % |")
+        p("|---|---|---|---|---|---|")
+        for label in VARIANTS:
+            rows = model_rows.get(label)
+            if not rows:
+                continue
+            s = _stats(rows, ref)
+            summary["model"][label] = s
+            p(f"| {label} | {s['runs']} | {s['feasible']}/{s['runs']} | {_fmt(s['gap_mean'], 3)} "
+              f"| {_fmt(s['gap_median'], 3)} | {_fmt(s['gap_max'], 3)} |")
+    # targets
+    tg = summary["equal_generated"].get("ibso")
+    if tg:
+        p()
+        p("## Targets (tuned IBSO, equal budget, generated worlds)")
+        p()
+        checks = [("collision-free runs", f"{tg['feasible']}/{tg['runs']}",
+                   tg["feasible"] == tg["runs"]),
+                  ("mean gap <= 0.5 %", _fmt(tg["gap_mean"], 3),
+                   tg["gap_mean"] is not None and tg["gap_mean"] <= 0.5),
+                  ("best gap <= 0.25 %", _fmt(tg["gap_best"], 3),
+                   tg["gap_best"] is not None and tg["gap_best"] <= 0.25),
+                  ("<= 1 s per run", _fmt(tg["time_mean_s"]), tg["time_mean_s"] <= 1.0)]
+        p("| target | measured | met |")
+        p("|---|---|---|")
+        for label, value, ok in checks:
+            p(f"| {label} | {value} | {'yes' if ok else 'no'} |")
+        summary["targets"] = {label: {"measured": value, "met": bool(ok)}
+                              for label, value, ok in checks}
+    return out.getvalue(), summary
+
+
+# ------------------------------------------------------------------------ plots
+def _case_axes(ref, height: float):
+    """(pyplot, figure, axes, cases) for one panel per case, or None without cases."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cases = [c for c in CASES if c in ref]
+    if not cases:
+        return None
+    fig, axes = plt.subplots(1, len(cases), figsize=(7 * len(cases), height), squeeze=False)
+    return plt, fig, axes[0], cases
+
+
+def _save(plt, fig, path: Path) -> None:
+    fig.tight_layout()
+    atomic_write(path, lambda p: fig.savefig(p, format="png", dpi=110))
+    plt.close(fig)
+
+
+def plot_cases(records, ref, path: Path) -> None:
+    from planner.plotting.path2d import plot_plan2d
+    from worlds.io import to_dict
+
+    panels = _case_axes(ref, 7)
+    if panels is None:
+        return
+    plt, fig, axes, cases = panels
+    colors = dict(zip(ALGOS, ["tab:orange", "tab:red", "tab:blue", "tab:brown", "tab:olive",
+                              "tab:pink"]))
+    for ax, case in zip(axes, cases):
+        w = world_of(case)
+        ex = shortest_path_world(w)
+        plan = {"world": to_dict(w), "waypoints": [list(w.start), list(w.goal)], "length_m": 0,
+                "model": {"n_lines": 30}, "optimum_path": ex.to_dict(), "optimizer": ""}
+        plot_plan2d(plan, ax=ax, show_lines=True, show_plan=False)
+        for algo in ALGOS:
+            rows = [r for r in records if r["kwargs"]["protocol"] == "paper"
+                    and r["kwargs"]["world"] == case and r["kwargs"]["algo"] == algo]
+            ok = [r["result"] for r in rows if r["result"]["feasible"]]
+            if not ok:
+                continue
+            best = min(ok, key=lambda r: r["length_m"])
+            W = np.asarray(best["waypoints"])
+            ax.plot(W[:, 0], W[:, 1], "-", color=colors[algo], lw=1.2,
+                    label=f"{algo} best {best['length_m']:.2f} m")
+        ax.legend(fontsize=7, loc="best")
+        ax.set_title(f"{case}: best collision-free path per algorithm (paper protocol)")
+    _save(plt, fig, path)
+
+
+def plot_convergence(records, ref, path: Path) -> None:
+    panels = _case_axes(ref, 4.5)
+    if panels is None:
+        return
+    plt, fig, axes, cases = panels
+    for ax, case in zip(axes, cases):
+        opt = ref[case]["optimum_m"]
+        for algo in ALGOS:
+            rows = [r["result"] for r in records if r["kwargs"]["protocol"] == "equal"
+                    and r["kwargs"]["world"] == case and r["kwargs"]["algo"] == algo]
+            if not rows:
+                continue
+            grid = np.linspace(0, rows[0]["n_evals"], 60)
+            curves = np.array([np.interp(grid, r["history"]["n_evals"],
+                                         np.minimum(r["history"]["best"], 10 * opt))
+                               for r in rows])
+            ax.plot(grid, 100 * (np.median(curves, axis=0) / opt - 1), label=algo)
+        ax.set_yscale("log")
+        ax.set_xlabel("evaluations")
+        ax.set_ylabel("median best cost over optimum (%)")
+        ax.set_title(f"{case}: equal budget")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8)
+    _save(plt, fig, path)
+
+
+# ------------------------------------------------------------------------- main
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output folder")
+    ap.add_argument("--seed", type=int, default=2026, help="root seed of the batch")
+    ap.add_argument("--evals", type=int, default=20_000, help="equal-budget evaluations per run")
+    ap.add_argument("--runs-paper", type=int, default=10, help="runs per case, paper protocol")
+    ap.add_argument("--runs-equal", type=int, default=1,
+                    help="runs per world and algorithm, equal budget (cases get 5x as many)")
+    ap.add_argument("--runs-model", type=int, default=1, help="runs per world, model variants")
+    ap.add_argument("--generated", type=int, default=N_GENERATED, help="generated worlds")
+    ap.add_argument("--model-worlds", type=int, default=8, help="generated worlds, model variants")
+    ap.add_argument("--quick", action="store_true", help="a smoke test: tiny budgets")
+    ap.add_argument("--quiet", action="store_true")
+    add_batch_arguments(ap)
+    return ap
+
+
+@guarded
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    setup_logging(args.quiet)
+    if args.quick:
+        args.evals, args.runs_paper, args.generated, args.model_worlds = 2000, 2, 2, 1
+    if args.evals < 1 or args.runs_paper < 0 or args.generated < 0:
+        raise InputError("--evals must be >= 1, --runs-paper and --generated >= 0")
+    out = args.out
+    worlds = list(CASES) + [f"gen-{i}" for i in range(args.generated)]
+    paper_iter = args.paper_iter = 20 if args.quick else PAPER_ITER
+    specs = []
+    for w in worlds:
+        n_eq = args.runs_equal * (5 if w in CASES else 1)
+        for algo in ALGOS:
+            if w in CASES:
+                for r in range(args.runs_paper):
+                    specs.append((f"paper_{w}_{algo}_{r}", _task,
+                                  {"protocol": "paper", "world": w, "algo": algo,
+                                   "iterations": paper_iter}, r))
+            for r in range(n_eq):
+                specs.append((f"equal_{w}_{algo}_{r}", _task,
+                              {"protocol": "equal", "world": w, "algo": algo,
+                               "evals": args.evals}, 100 + r))
+    for i in range(min(args.model_worlds, args.generated)):
+        for vi, (label, model) in enumerate(VARIANTS.items()):
+            for r in range(args.runs_model):
+                specs.append((f"model_gen-{i}_v{vi}_{r}", _task,
+                              {"protocol": "model", "world": f"gen-{i}", "algo": "ibso",
+                               "variant": label, "model": model, "evals": args.evals}, 200 + r))
+    tasks = make_tasks(specs, seed=args.seed)
+    t0 = time.perf_counter()
+    ref_path = out / "references.json"
+    ref = {}
+    if ref_path.is_file():
+        ref = {r["world"]: r for r in json.loads(ref_path.read_text())}
+    for w in worlds:
+        if w not in ref:
+            ref[w] = references(w)
+            log.info("bench_path2d: %s optimum %.3f m, encoding optimum %.3f m", w,
+                     ref[w]["optimum_m"], ref[w]["encoding_optimum_m"])
+    atomic_write_json(ref_path, list(ref.values()))
+    records = run_batch(tasks, out / "runs", jobs=args.jobs, scheduler=args.scheduler)
+    text, summary = build_tables(records, ref, args)
+    atomic_write_text(out / "tables.md", text)
+    atomic_write_json(out / "summary.json", summary)
+    _write_csv(out / "runs.csv", records, ref)
+    _write_ref_csv(out / "references.csv", ref)
+    plot_cases(records, ref, out / "cases.png")
+    plot_convergence(records, ref, out / "convergence.png")
+    write_manifest(out, "scripts/bench_path2d.py", {k: (str(v) if isinstance(v, Path) else v)
+                                                     for k, v in vars(args).items()},
+                   seed=args.seed, extra={"total_seconds": time.perf_counter() - t0,
+                                          "algorithms": ALGOS})
+    print(text)
+    return 0
+
+
+def _task(seed: int, protocol: str, variant: str = "", **kwargs) -> dict:
+    """Batch entry: the labels ``protocol``/``variant`` are part of the task, not of the run."""
+    return run_one(seed, **kwargs)
+
+
+def _write_csv(path: Path, records, ref) -> None:
+    buf = io.StringIO()
+    wr = csv.writer(buf)
+    wr.writerow(["protocol", "variant", "world", "algorithm", "seed", "length_m", "feasible",
+                 "min_clearance_m", "n_intersections", "fitness_paper", "gap_percent",
+                 "gap_to_encoding_percent", "n_evals", "n_iter", "wall_time_s"])
+    for rec in records:
+        k, r = rec["kwargs"], rec["result"]
+        rf = ref[k["world"]]
+        wr.writerow([k["protocol"], k.get("variant", ""), k["world"], k["algo"], rec["seed"],
+                     f"{r['length_m']:.6f}", r["feasible"], f"{r['min_clearance_m']:.6f}",
+                     r["n_intersections"], f"{r['fitness_paper']:.6f}",
+                     f"{100 * (r['length_m'] / rf['optimum_m'] - 1):.6f}",
+                     f"{100 * (r['length_m'] / rf['encoding_optimum_m'] - 1):.6f}",
+                     r["n_evals"], r["n_iter"], f"{r['wall_time_s']:.4f}"])
+    atomic_write_text(path, buf.getvalue())
+
+
+def _write_ref_csv(path: Path, ref) -> None:
+    buf = io.StringIO()
+    keys = list(next(iter(ref.values())).keys())
+    wr = csv.DictWriter(buf, fieldnames=keys)
+    wr.writeheader()
+    for r in ref.values():
+        wr.writerow(r)
+    atomic_write_text(path, buf.getvalue())
+
+
+if __name__ == "__main__":
+    sys.exit(main())
