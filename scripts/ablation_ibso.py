@@ -50,14 +50,14 @@ CONFIGS: dict[str, tuple[str, dict, str]] = {
     "-onlooker": ("tuned", {"onlooker": False}, "employed bees only (the paper's phase)"),
     "-diff_direction": ("tuned", {"diff_direction": False},
                         "random unit directions, scheduled relative step (spec 1.1, 1.8)"),
-    "-elite": ("tuned", {"elite": False}, "no gbest guidance in the bee search"),
-    "-greedy": ("tuned", {"greedy": False}, "beetle moves accepted unconditionally"),
-    "-antenna_select": ("tuned", {"antenna_select": False}, "never move to the better antenna"),
     "beta2": ("tuned", {"beta": 2.0}, "beta = 2 as the Gaussian limit"),
     "pop50": ("tuned", {"pop_size": 50}, "N = 50"),
     "omega1": ("tuned", {"omega": 1.0}, "disturbance exponent 1"),
     "step0.3": ("tuned", {"diff_scale": 0.3}, "step = 0.3 x the difference length"),
     "antenna1": ("tuned", {"d0": 0.2}, "antenna length = step (default 2 x step)"),
+    "-elite": ("tuned", {"elite": False}, "no gbest guidance in the bee search"),
+    "-greedy": ("tuned", {"greedy": False}, "beetle moves accepted unconditionally"),
+    "-antenna_select": ("tuned", {"antenna_select": False}, "never move to the better antenna"),
 }
 
 
@@ -148,7 +148,8 @@ def write_tables(records: list[dict], out: Path, args) -> dict:
                  for f in functions} for c in configs}
     R = ranks_by_mean(table, configs, functions)
     mean_rank = {c: float(np.mean([R[f][c] for f in functions])) for c in configs}
-    tests = paired_tests(table, "tuned", configs, functions)
+    tests = (paired_tests(table, "tuned", configs, functions) if "tuned" in table
+             else {c: {"better": [], "worse": []} for c in configs})
     secs = {c: float(np.mean([r["wall_time_s"] for r in records if r["config"] == c])) for c in configs}
 
     buf = io.StringIO()
@@ -235,8 +236,10 @@ def main(argv=None) -> int:
                    if run_file(args.out, t).exists()]
         if not records:
             raise InputError(f"--report-only: no run files under {args.out / 'runs'}")
-        complete = {(r["config"], r["function"]) for r in records}
-        records = [r for r in records if all((r["config"], f) in complete for f in functions)]
+        # only configurations with every function and seed done (paired comparisons)
+        count = {c: sum(r["config"] == c for r in records) for c in configs}
+        full = len(functions) * len(seeds)
+        records = [r for r in records if count[r["config"]] == full]
     else:
         records = run_batch(tasks, args.out, args.jobs, args.quiet)
     summary = write_tables(records, args.out, args)

@@ -57,8 +57,11 @@ def random_directions(rng: np.random.Generator, n: int, dim: int) -> np.ndarray:
     return U / np.maximum(norm, 1e-300)
 
 
-def difference_directions(X: np.ndarray, rng: np.random.Generator):
+def difference_directions(X: np.ndarray, rng: np.random.Generator,
+                          best: np.ndarray | None = None):
     """Unit directions along differences of two other random beetles, and their lengths.
+
+    With ``best`` the vector is ``(best - x_i) + (x_r1 - x_r2)`` (DE's current-to-best).
 
     Returns
     -------
@@ -70,6 +73,8 @@ def difference_directions(X: np.ndarray, rng: np.random.Generator):
     r1 = rng.integers(0, n, size=n)
     r2 = (r1 + rng.integers(1, n, size=n)) % n  # r2 != r1
     U = X[r1] - X[r2]
+    if best is not None:
+        U = U + (best - X)
     length = np.linalg.norm(U, axis=1, keepdims=True)
     bad = length[:, 0] <= 0
     if bad.any():  # coincident beetles: a random direction of zero length
@@ -115,7 +120,8 @@ def bas_move(X: np.ndarray, B: np.ndarray, FL: np.ndarray, FR: np.ndarray, step,
     ndarray, shape (N, D)
         Unrepaired new positions.
     """
-    s = np.sign(np.nan_to_num(FL - FR, nan=0.0, posinf=1.0, neginf=-1.0))[:, None]
+    with np.errstate(invalid="ignore"):  # inf - inf: no information, no move
+        s = np.sign(np.nan_to_num(FL - FR, nan=0.0, posinf=1.0, neginf=-1.0))[:, None]
     D = B if L is None else B * L
     Xn = X - step * s * D
     if r is not None:
@@ -201,21 +207,24 @@ def repair(Xn: np.ndarray, Xold: np.ndarray, lb: np.ndarray, ub: np.ndarray,
 
 
 # ------------------------------------------------------------------------ presets
+AUTO_POP_NO_BUDGET = 20
 #: Named hyper-parameter sets.  ``tuned`` (the default) is chosen by
 #: ``scripts/ablation_ibso.py`` (results/ablation/); ``paper`` keeps the paper's values
 #: (N = 100, step 1, d0 = 3, eta = 0.95 per iteration, omega = 2, absolute units, plain
 #: moves, employed bees only) with its beta = 2 read as the Gaussian limit.
 PRESETS: dict[str, dict] = {
-    "tuned": dict(pop_size=20, step0=0.2, d0=0.4, step_min=1e-8, eta=0.95, relative=True,
+    "tuned": dict(pop_size="auto", step0=0.2, d0=0.4, step_min=1e-8, eta=0.95, relative=True,
                   beta=1.5, omega=2.0, levy=True, disturbance=True, bee_search=True,
                   onlooker=True, scout=False, limit=None, greedy=True, elite=True,
                   antenna_select=True, repair="midpoint", adapt_step=False, adapt_up=1.5,
-                  diff_direction=True, diff_scale=0.5, levy_raw=False),
+                  diff_direction=True, diff_scale=0.5, levy_raw=False,
+                  elite_direction=False),
     "paper": dict(pop_size=100, step0=1.0, d0=3.0, step_min=None, eta=0.95, relative=False,
                   beta=2.0, omega=2.0, levy=True, disturbance=True, bee_search=True,
                   onlooker=False, scout=False, limit=None, greedy=False, elite=False,
                   antenna_select=False, repair="clip", adapt_step=False, adapt_up=1.5,
-                  diff_direction=False, diff_scale=0.5, levy_raw=False),
+                  diff_direction=False, diff_scale=0.5, levy_raw=False,
+                  elite_direction=False),
 }
 
 
@@ -227,8 +236,11 @@ class IBSO(Optimizer):
     ----------
     preset : str
         ``tuned`` (default) or ``paper``; the other arguments override it.
-    pop_size : int
+    pop_size : int or "auto"
         Beetles ``N >= 2``; one iteration costs ``4N`` evaluations (``5N`` with onlookers).
+        ``auto`` (the tuned default) sizes the swarm to the evaluation budget,
+        ``N = clip(max_evals // 4000, 10, 40)`` (20 at 80,000 evaluations, 10 up to 40,000:
+        small swarms converge faster on small budgets), and 20 without an evaluation budget.
     step0 : float
         Initial step (a fraction of each coordinate's box width when ``relative``).
     d0 : float
@@ -287,7 +299,7 @@ class IBSO(Optimizer):
                              f"known: {', '.join(PRESETS[preset])}")
         p = {**PRESETS[preset], **hyper}
         self.preset = preset
-        self.pop_size = _int_at_least("pop_size", p["pop_size"], 2)
+        self.pop_size = "auto" if p["pop_size"] == "auto" else _int_at_least("pop_size", p["pop_size"], 2)
         self.step0 = _positive("step0", p["step0"])
         self.d0 = _positive("d0", p["d0"])
         self.step_min = None if p["step_min"] is None else _positive("step_min", p["step_min"])
@@ -301,7 +313,8 @@ class IBSO(Optimizer):
             raise ValueError(f"ibso: {exc}") from None
         self.omega = _positive("omega", p["omega"])
         for flag in ("levy", "disturbance", "bee_search", "onlooker", "scout", "greedy", "elite",
-                     "antenna_select", "adapt_step", "diff_direction", "levy_raw"):
+                     "antenna_select", "adapt_step", "diff_direction", "levy_raw",
+                     "elite_direction"):
             setattr(self, flag, bool(p[flag]))
         self.limit = None if p["limit"] is None else _int_at_least("limit", p["limit"], 1)
         if p["repair"] not in ("clip", "midpoint"):
@@ -314,7 +327,16 @@ class IBSO(Optimizer):
 
     def evals_per_iteration(self) -> int:
         """Evaluations one full iteration costs (scouts excluded)."""
-        return self.pop_size * (3 + self.bee_search + self.onlooker)
+        return self.swarm_size() * (3 + self.bee_search + self.onlooker)
+
+    def swarm_size(self) -> int:
+        """``N`` for the current run (resolves ``pop_size="auto"`` against the budget)."""
+        if self.pop_size != "auto":
+            return self.pop_size
+        term = getattr(self, "termination", None)
+        if term is None or term.max_evals is None:
+            return AUTO_POP_NO_BUDGET
+        return int(np.clip(term.max_evals // 4000, 10, 40))
 
     def hyper(self) -> dict:
         """The effective hyper-parameters (for reports)."""
@@ -322,7 +344,7 @@ class IBSO(Optimizer):
 
     # ---------------------------------------------------------------- the search
     def _search(self, problem, rng):
-        n, dim = self.pop_size, problem.n_var
+        n, dim = self.swarm_size(), problem.n_var
         lb, ub = problem.lb, problem.ub
         scale = problem.width if self.relative else 1.0
         limit = self.limit if self.limit is not None else max(1, n * dim // 2)
@@ -340,7 +362,8 @@ class IBSO(Optimizer):
             d = self.d0 * step / self.step0
             # 1. antennae
             if self.diff_direction:  # directions and lengths from the swarm's own spread
-                B, length = difference_directions(X, rng)
+                B, length = difference_directions(
+                    X, rng, X[int(np.argmin(F))] if self.elite_direction else None)
                 step_v = self.diff_scale * length * (mult if self.adapt_step else 1.0)
                 d_v = step_v * (self.d0 / self.step0)
             else:

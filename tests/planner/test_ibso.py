@@ -175,3 +175,12 @@ def test_difference_directions_are_unit_with_the_pair_length():
     assert np.all(length > 0)
     B, length = difference_directions(np.ones((4, 3)), rng)  # a collapsed swarm
     assert np.allclose(np.linalg.norm(B, axis=1), 1.0) and np.all(length == 0)
+
+
+def test_auto_swarm_size_follows_the_evaluation_budget():
+    p = get_function("sphere").problem(4)
+    for evals, n in [(5_000, 10), (40_000, 10), (80_000, 20), (400_000, 40)]:
+        opt = create("ibso").setup(p, Termination(max_evals=evals), rng=0)
+        assert opt.swarm_size() == n and opt.evals_per_iteration() == 5 * n
+        assert opt.ask().shape == (n, 4)
+    assert create("ibso", pop_size=7).setup(p, 100, rng=0).swarm_size() == 7
