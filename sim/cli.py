@@ -88,7 +88,7 @@ def _add_flight_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--spacing", type=float, default=None,
                    help="terrain mesh spacing (m); default from --accuracy")
     p.add_argument("--accuracy", type=float, default=None,
-                   help="terrain mesh height error bound to aim for (m), default 0.1")
+                   help="terrain mesh height error bound to aim for (m), default 0.25")
     p.add_argument("--heightfield", action="store_true", help="terrain as a heightfield")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
 

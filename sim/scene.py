@@ -43,7 +43,7 @@ log = logging.getLogger(__name__)
 MAX_VERTICES = 131_072  # PyBullet's limit for createCollisionShape(vertices=...)
 MAX_INDICES = 524_288  # ... and for indices=
 MAX_CLOSEST_PAIRS = 4_000  # more pairs than this from one getClosestPoints call: distrust it
-DEFAULT_ACCURACY_M = 0.1
+DEFAULT_ACCURACY_M = 0.25  # m: ~2 m spacing on the built-in cases, a direct (fast) mesh
 
 
 @dataclass(frozen=True)
