@@ -163,3 +163,23 @@ def test_planned_paths_on_the_cases_are_collision_free(name):
     dense = (W[:-1] + t * (W[1:] - W[:-1])).reshape(-1, 2)
     assert geometry.clearance_2d(w, dense).min() >= w.safe_distance_m - 1e-9
     assert plan.feasible
+
+
+def test_polish_never_worsens_a_feasible_path_and_counts_its_evaluations(plan4):
+    from planner.path2d import polish
+
+    w = plan4.world
+    pr = SELineProblem(w, 30)
+    x0 = pr.encode(plan4.waypoints)
+    t0 = pr.evaluate_terms(x0[None])
+    x1, n = polish(pr, x0)
+    t1 = pr.evaluate_terms(x1[None])
+    assert n > 0
+    assert np.all((x1 >= pr.lb) & (x1 <= pr.ub))
+    if t0["min_clearance_m"][0] >= w.safe_distance_m:
+        assert t1["min_clearance_m"][0] >= w.safe_distance_m - 1e-9
+        assert t1["length_m"][0] <= t0["length_m"][0] + 1e-12
+    # from the encoding optimum's own neighbourhood it lands on (about) the encoding optimum
+    x2, _ = polish(pr, plan4.encoding.x + 0.05)
+    assert pr.evaluate_terms(x2[None])["length_m"][0] == pytest.approx(plan4.encoding.length_m,
+                                                                        rel=1e-4)
