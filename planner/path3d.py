@@ -54,7 +54,7 @@ __all__ = ["Path3DProblem", "Certificate", "certify", "PathPlan", "plan_path", "
 log = logging.getLogger(__name__)
 
 #: interior control points (chosen by measurement, see scripts/bench_path3d.py, README section)
-DEFAULT_N_CTRL = 6
+DEFAULT_N_CTRL = 4
 #: default evaluation budget of :func:`plan_path`
 DEFAULT_EVALS = 6000
 DEGREE = 3
@@ -175,7 +175,7 @@ class Path3DProblem(Problem):
         inner = np.clip(ctrl[..., 1:-1, :], self.lo, self.hi)
         return inner.reshape(ctrl.shape[:-2] + (3 * self.n_ctrl,))
 
-    def sample_initial(self, n: int, rng: np.random.Generator) -> np.ndarray:
+    def initial_population(self, n: int, rng: np.random.Generator) -> np.ndarray:
         """An initial population, shape ``(n, n_var)`` (see ``seeding``)."""
         U = self.lb + rng.random((n, self.n_var)) * self.width
         if self.seeding == "uniform" or n < 2:
@@ -426,7 +426,7 @@ def plan_path(world: World3D, optimizer="ibso", evals: int | None = None, rng=No
     cert = certify(world, ctrl)
     wall = time.perf_counter() - t0
     if not cert.feasible:
-        log.warning("path3d: the best path is NOT feasible: clearance %.3f m < d_s = %.3f m "
+        log.info("path3d: the best path is NOT feasible: clearance %.3f m < d_s = %.3f m "
                     "(or not provable)", cert.min_clearance_m, problem.d_s)
     return PathPlan(world=world, control_points=ctrl, knots=problem.spline.knots.copy(),
                     degree=DEGREE, length_m=float(problem.spline.arc_length(ctrl, 16)),

@@ -1,0 +1,165 @@
+"""3D path encoding, cost and certification; planning a built-in case end to end."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from hypothesis import given, strategies as st
+from hypothesis.extra.numpy import arrays
+
+from worlds import geometry
+from worlds.fileutil import InputError
+from worlds.model import Cylinder, Peak, Sphere, World3D
+
+from planner.path3d import Path3DProblem, certify, load_plan, plan_path, write_plan
+
+
+def mountain_world(**kw) -> World3D:
+    """One tall peak in the middle of the straight start-goal line."""
+    return World3D(name="mountain", bounds_min=(0, 0, 0), bounds_max=(200, 200, 200),
+                   peaks=(Peak(100, 100, 150, 25, 25),), threats=(), start=(10, 100, 40),
+                   goal=(190, 100, 40), safe_distance_m=5.0, **kw)
+
+
+def gap_world() -> World3D:
+    """Two tall cylinders with a 40 m gap on the start-goal line."""
+    return World3D(name="gap", bounds_min=(0, 0, 0), bounds_max=(200, 200, 100), peaks=(),
+                   threats=(Cylinder(100, 70, 30, 0, 100), Cylinder(100, 170, 30, 0, 100)),
+                   start=(10, 120, 50), goal=(190, 120, 50), safe_distance_m=5.0)
+
+
+@given(arrays(float, (4, 18), elements=st.floats(-1e3, 1e3)), st.integers(2, 6))
+def test_encoding_pins_start_goal_and_stays_in_the_box(raw, n):
+    world = mountain_world()
+    prob = Path3DProblem(world, n_ctrl=n)
+    X = np.clip(np.resize(raw, (4, prob.n_var)), prob.lb, prob.ub)
+    ctrl = prob.decode(X)
+    assert ctrl.shape == (4, n + 2, 3)
+    np.testing.assert_array_equal(ctrl[:, 0], np.broadcast_to(world.start, (4, 3)))
+    np.testing.assert_array_equal(ctrl[:, -1], np.broadcast_to(world.goal, (4, 3)))
+    np.testing.assert_allclose(prob.encode(ctrl), X)           # inverse map
+    pts = prob.B @ ctrl                                        # the curve: convex hull of the box
+    assert np.all(pts >= np.asarray(world.bounds_min) - 1e-9)
+    assert np.all(pts <= np.asarray(world.bounds_max) + 1e-9)
+    # the encoding of any polygon lands in the box
+    Y = prob.encode(np.resize(raw, (4, n + 2, 3)))
+    assert np.all(Y >= prob.lb) and np.all(Y <= prob.ub)
+
+
+def test_initial_population_is_in_bounds_and_reproducible():
+    prob = Path3DProblem(mountain_world())
+    A = prob.initial_population(30, np.random.default_rng(3))
+    B = prob.initial_population(30, np.random.default_rng(3))
+    np.testing.assert_array_equal(A, B)
+    assert A.shape == (30, prob.n_var)
+    assert np.all(A >= prob.lb) and np.all(A <= prob.ub)
+
+
+def straight(world, n=4):
+    return np.linspace(world.start, world.goal, n + 2)
+
+
+def test_straight_line_through_a_mountain_is_infeasible_and_penalised():
+    world = mountain_world()
+    prob = Path3DProblem(world, n_ctrl=4)
+    line = straight(world)
+    cert = certify(world, line)
+    assert not cert.feasible and cert.min_clearance_m < 0
+    over = line.copy()
+    over[1:-1, 2] = 200.0                                      # fly far above the summit
+    assert certify(world, over).feasible
+    terms = prob.evaluate_terms(prob.encode(np.stack([line, over])))
+    assert terms["violation"][0] > 0 and terms["violation"][1] == 0
+    assert terms["cost"][0] > terms["cost"][1]                 # the penalty outweighs the detour
+    assert terms["length"][0] < terms["length"][1]
+
+
+def test_penalty_grows_with_the_violation():
+    world = mountain_world()
+    prob = Path3DProblem(world, n_ctrl=4)
+    polys = []
+    for z in (60.0, 100.0, 140.0, 175.0):                      # lift the middle progressively
+        P = straight(world)
+        P[1:-1, 2] = z
+        polys.append(P)
+    terms = prob.evaluate_terms(prob.encode(np.stack(polys)))
+    viol = terms["violation_area"]
+    assert np.all(np.diff(viol[viol > 0]) < 0)
+    assert np.all(np.diff(terms["cost"][:3]) < 0)
+
+
+def test_path_threading_a_gap_is_feasible():
+    world = gap_world()
+    cert = certify(world, straight(world))
+    assert cert.feasible
+    # clearance of the gap line: 120 is 20 m from both cylinder surfaces
+    assert cert.min_clearance_m == pytest.approx(20.0, abs=1e-6)
+    assert cert.lower_bound_m >= world.safe_distance_m
+
+
+def test_dense_check_catches_a_violation_between_optimizer_samples():
+    """A thin sphere placed between two optimizer samples: the samples see nothing, the
+    certification does."""
+    base = gap_world()
+    prob = Path3DProblem(base, n_ctrl=4, spacing_m=40.0)
+    ctrl = straight(base)
+    pts = prob.B @ ctrl
+    j = int(np.argmax(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
+    mid = (pts[j] + pts[j + 1]) / 2
+    half = np.linalg.norm(pts[j + 1] - pts[j]) / 2
+    r = half - base.safe_distance_m - 1.0
+    assert r > 1.0
+    world = World3D(name="needle", bounds_min=base.bounds_min, bounds_max=base.bounds_max,
+                    peaks=(), threats=base.threats + (Sphere(*mid, r),), start=base.start,
+                    goal=base.goal, safe_distance_m=base.safe_distance_m)
+    d_samples = geometry.clearance(world, pts)
+    assert d_samples.min() >= world.safe_distance_m            # every optimizer sample is clear
+    assert half - r > world.safe_distance_m
+    cert = certify(world, ctrl)
+    assert not cert.feasible
+    assert cert.min_clearance_m < 0                            # a sample inside the sphere
+
+
+def test_plan_case1_small_budget_is_feasible_and_the_file_loads_back(tmp_path):
+    import worlds
+
+    world = worlds.case("case1")
+    plan = plan_path(world, "pso", evals=1200, rng=7)
+    assert plan.feasible
+    assert plan.min_clearance_m >= world.safe_distance_m
+    straight_len = np.linalg.norm(np.subtract(world.goal, world.start))
+    assert straight_len < plan.length_m < 1.6 * straight_len
+    assert plan.n_evals == 1200
+    path = write_plan(plan, tmp_path, plots=False)
+    d = load_plan(path)
+    assert d["kind"] == "path3d" and d["feasible"] is True and d["seed"] == 7
+    assert worlds.from_dict(d["world"]) == world
+    np.testing.assert_allclose(d["control_points"], plan.control_points)
+    np.testing.assert_allclose(d["control_points"][0], world.start)
+    again = plan_path(world, "pso", evals=1200, rng=7)           # same seed, same plan
+    np.testing.assert_array_equal(again.control_points, plan.control_points)
+    cert = certify(world, np.asarray(d["control_points"]))
+    assert cert.feasible and cert.min_clearance_m == pytest.approx(d["min_clearance_m"])
+
+
+def test_load_plan_rejects_bad_files_naming_the_field(tmp_path):
+    bad = tmp_path / "p.json"
+    bad.write_text(json.dumps({"kind": "path2d"}))
+    with pytest.raises(InputError, match="kind"):
+        load_plan(bad)
+    bad.write_text(json.dumps({"kind": "path3d", "world": {}, "degree": 3, "knots": [0, 1],
+                               "control_points": [[0, 0, 0]] * 5, "length_m": 1,
+                               "min_clearance_m": 1, "feasible": True}))
+    with pytest.raises(InputError, match="knots"):
+        load_plan(bad)
+    bad.write_text("{not json")
+    with pytest.raises(InputError, match="not valid JSON"):
+        load_plan(bad)
+
+
+def test_bad_inputs_raise():
+    with pytest.raises(InputError, match="n_ctrl"):
+        Path3DProblem(mountain_world(), n_ctrl=1)
+    with pytest.raises(InputError, match="evals"):
+        plan_path(mountain_world(), "random", evals=0)
