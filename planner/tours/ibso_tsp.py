@@ -38,7 +38,7 @@ from .mtsp import MinMaxSearch, split_minmax
 
 __all__ = ["ibso_search", "TourSpace", "MinMaxSpace", "levy_steps", "IBSO_DEFAULTS"]
 
-IBSO_DEFAULTS = dict(pop_size=4, onlookers=2, step0=50, step_min=8, levy_beta=1.5,
+IBSO_DEFAULTS = dict(pop_size=2, onlookers=1, step0=50, step_min=8, levy_beta=1.5,
                      levy_scale=0.5, max_kicks=8, accept0=0.0, omega=2.0, scout_limit=60,
                      scout_kicks=6, use_levy=True, use_disturbance=True, use_bee=True,
                      use_swarm=True)
@@ -80,9 +80,8 @@ class TourSpace:
 
     def neighbour(self, s, rng, n_kicks: int, step: float):
         t, pos = list(s[0]), list(s[1])
-        dirty = self.ls.kick(t, pos, rng, n_kicks, max(1, int(step)))
-        self.ls.improve(t, pos, dirty)
-        return (t, pos, self.ls.length(t))
+        dirty, delta = self.ls.kick(t, pos, rng, n_kicks, max(1, int(step)))
+        return (t, pos, s[2] + delta - self.ls.improve(t, pos, dirty))
 
     def bee(self, s, partner, rng):
         t, pos = list(s[0]), list(s[1])
@@ -92,13 +91,14 @@ class TourSpace:
         d = pt[(pp[c] + (1 if rng.random() < 0.5 else -1)) % n]
         c2 = t[(pos[c] + 1) % n]
         if d == c2 or d == t[pos[c] - 1]:
-            dirty = self.ls.kick(t, pos, rng, 1, n // 4 or 1)
+            dirty, delta = self.ls.kick(t, pos, rng, 1, n // 4 or 1)
         else:  # 2-opt move that makes (c, d) a tour edge
             d2 = t[(pos[d] + 1) % n]
+            D = self.ls.D
+            delta = D[c][d] + D[c2][d2] - D[c][c2] - D[d][d2]
             self.ls._reverse(t, pos, pos[c2], pos[d])
             dirty = [c, c2, d, d2]
-        self.ls.improve(t, pos, dirty)
-        return (t, pos, self.ls.length(t))
+        return (t, pos, s[2] + delta - self.ls.improve(t, pos, dirty))
 
     def mean(self, sols) -> float:
         return float(np.mean([s[2] for s in sols]))
@@ -164,7 +164,7 @@ class MinMaxSpace:
 
 
 def ibso_search(space, rng: np.random.Generator, budget: Budget, tracker: Tracker,
-                pop_size: int = 4, onlookers: int = 2, step0: float = 50, step_min: float = 8,
+                pop_size: int = 2, onlookers: int = 1, step0: float = 50, step_min: float = 8,
                 levy_beta: float = 1.5, levy_scale: float = 0.5, max_kicks: int = 8,
                 accept0: float = 0.0, omega: float = 2.0, scout_limit: int = 60,
                 scout_kicks: int = 6, use_levy: bool = True, use_disturbance: bool = True,

@@ -248,7 +248,7 @@ class LocalSearch:
         """One double-bridge kick, local form: swap two adjacent segments ``A B C D -> A C B D``.
 
         Segment lengths are uniform in ``1 .. max_len`` (capped so both fit); returns the six
-        cities whose edges changed.
+        cities whose edges changed and the change of the tour length.
         """
         n = self.n
         cap = max(1, min(max_len, (n - 2) // 2))
@@ -256,18 +256,22 @@ class LocalSearch:
         i = int(rng.integers(n))
         first = (i + 1) % n
         x = t[(first + l1 + l2 - 1) % n]  # last city of C
-        touched = (t[i], t[first], t[(first + l1 - 1) % n], t[(first + l1) % n], x,
-                   t[(first + l1 + l2) % n])
+        a, b1, b2, c1, d = (t[i], t[first], t[(first + l1 - 1) % n], t[(first + l1) % n],
+                            t[(first + l1 + l2) % n])
+        D = self.D
+        delta = D[a][c1] + D[x][b1] + D[b2][d] - D[a][b1] - D[b2][c1] - D[x][d]
         self._move_segment(t, pos, first, l1, x, False)
-        return touched
+        return (a, b1, b2, c1, x, d), delta
 
     def kick(self, t: list, pos: list, rng: np.random.Generator, n_kicks: int,
              max_len: int) -> list:
-        """``n_kicks`` segment swaps; returns the cities to re-examine."""
-        dirty = []
+        """``n_kicks`` segment swaps; returns the cities to re-examine and the length change."""
+        dirty, total = [], 0
         for _ in range(n_kicks):
-            dirty.extend(self.segment_swap(t, pos, rng, max_len))
-        return dirty
+            touched, delta = self.segment_swap(t, pos, rng, max_len)
+            dirty.extend(touched)
+            total += delta
+        return dirty, total
 
     def make_pos(self, t) -> list:
         pos = [0] * self.n

@@ -34,9 +34,11 @@ def test_local_search_never_lengthens_and_reports_its_gain(n, seed, or_opt):
     gain = ls.improve(t, pos, use_or_opt=or_opt)
     _check_tour(ls, t, pos, n)
     assert gain >= 0 and ls.length(t) == before - gain
-    dirty = ls.kick(t, pos, rng, 2, 5)  # kicks keep a permutation, local search never lengthens
+    after_ls = ls.length(t)
+    dirty, delta = ls.kick(t, pos, rng, 2, 5)  # kicks keep a permutation and report their delta
     _check_tour(ls, t, pos, n)
     mid = ls.length(t)
+    assert mid == after_ls + delta
     ls.improve(t, pos, dirty)
     assert ls.length(t) <= mid
 
@@ -123,3 +125,13 @@ def test_minmax_search_keeps_a_partition_and_never_raises_the_longest_route():
         assert max(lens) <= before
         kicked = mm.perturb(routes, r, 5)
         assert sorted(c for x in kicked for c in x) == list(range(1, 25))
+
+
+@given(st.integers(6, 40), st.integers(0, 2**31 - 1))
+def test_ibso_moves_track_the_tour_length_incrementally(n, seed):
+    from planner.tours.ibso_tsp import TourSpace
+    D, rng = _matrix(n, seed)
+    space = TourSpace(D)
+    a, b = space.initial(rng, 0), space.initial(rng, 1)
+    for s in (space.neighbour(a, rng, 3, 5), space.bee(a, b, rng)):
+        assert s[2] == space.ls.length(s[0]) and sorted(s[0]) == list(range(n))

@@ -1,0 +1,415 @@
+"""TSP/MTSP benchmark: the paper's protocol, all shared TSPLIB instances, MTSP against LKH-3.
+
+Parts (``--parts a,b,c``):
+
+(a) the paper's protocol (Tables 5-7): burma14, bayg29, dantzig42, ``--runs`` runs of IBSO, PSO and
+    ACO at ``--paper-time`` seconds each (best, mean, relative error, time and iterations to the
+    best); MTSP with 5 salesmen on burma14, bayg29, dantzig42 for the three, both objectives;
+(b) every shared TSPLIB instance: IBSO (``--tsp-runs`` runs of ``--time-limit`` s), OR-Tools
+    guided local search at the same time limit, elkai (LKH) and fast-tsp as references (bench
+    extra, imported here only, skipped when absent); all on this machine in this run;
+(c) MTSP, 5 salesmen, both objectives, IBSO at ``--mtsp-time`` s on every shared instance, against
+    the LKH-3 best-known values.
+
+Every run is one JSON under ``OUT/runs/`` (resumable, see ``batchrun``); the tables go to
+``OUT/*.csv`` and ``OUT/summary.md``, plots to ``OUT/*.png``.  Run it niced::
+
+    nice -n 10 .venv/bin/python scripts/bench_tours.py --out results/tours
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import logging
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from batchrun import make_tasks, run_batch
+from planner.tours.solve import solve
+from planner.tours.tsplib import read_tsp
+from planner.tours.validate import known_value, validate_routes
+from worlds.cliutil import guarded, setup_logging, write_manifest
+from worlds.fileutil import InputError, atomic_write, atomic_write_text
+
+log = logging.getLogger("bench_tours")
+REPO = Path(__file__).resolve().parents[1]
+PAPER = ("burma14", "bayg29", "dantzig42")
+
+
+def _instance(shared: str, name: str):
+    return read_tsp(Path(shared) / "tsplib" / f"{name}.tsp")
+
+
+def _thin(hist: dict, k: int = 150) -> dict:
+    n = len(hist["n_evals"])
+    idx = np.unique(np.linspace(0, n - 1, min(n, k)).round().astype(int)) if n else []
+    return {key: [hist[key][i] for i in idx] for key in hist}
+
+
+def task_solve(seed, shared, name, optimizer, salesmen, objective, time_limit_s):
+    inst = _instance(shared, name)
+    cpu0 = time.process_time()
+    r = solve(inst, optimizer, salesmen, objective, rng=seed, time_limit_s=time_limit_s)
+    cpu_s = time.process_time() - cpu0
+    v = validate_routes(inst, [[c + 1 for c in x] for x in r.routes], salesmen=salesmen,
+                        objective=objective)
+    return {"value": r.value, "length": r.length, "longest": r.longest, "valid": v.valid,
+            "n_evals": r.n_evals, "n_iter": r.n_iter, "wall_time_s": r.wall_time_s, "cpu_s": cpu_s,
+            "iter_to_best": r.iter_to_best, "time_to_best_s": r.time_to_best_s,
+            "evals_to_best": r.evals_to_best, "history": _thin(r.history),
+            "routes": r.routes if name in ("pcb442", "eil51", "kroA100") else None}
+
+
+def _closed_length(W, tour) -> int:
+    t = np.asarray(tour, dtype=int)
+    return int(W[t, np.roll(t, -1)].sum())
+
+
+def task_ortools(seed, shared, name, time_limit_s):
+    from ortools.constraint_solver import pywrapcp, routing_enums_pb2
+
+    W = _instance(shared, name).weights
+    n = len(W)
+    t0 = time.perf_counter()
+    manager = pywrapcp.RoutingIndexManager(n, 1, 0)
+    routing = pywrapcp.RoutingModel(manager)
+    Wl = W.tolist()
+    def transit(i, j):  # kept referenced for the whole solve
+        return Wl[manager.IndexToNode(i)][manager.IndexToNode(j)]
+
+    cb = routing.RegisterTransitCallback(transit)
+    routing.SetArcCostEvaluatorOfAllVehicles(cb)
+    params = pywrapcp.DefaultRoutingSearchParameters()
+    params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC
+    params.local_search_metaheuristic = (
+        routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH)
+    params.time_limit.FromMilliseconds(int(1000 * time_limit_s))
+    sol = routing.SolveWithParameters(params)
+    if sol is None:
+        return {"value": None, "wall_time_s": time.perf_counter() - t0, "valid": False,
+                "status": int(routing.status())}
+    idx, tour = routing.Start(0), []
+    while not routing.IsEnd(idx):
+        tour.append(manager.IndexToNode(idx))
+        idx = sol.Value(routing.NextVar(idx))
+    return {"value": _closed_length(W, tour), "wall_time_s": time.perf_counter() - t0,
+            "valid": sorted(tour) == list(range(n))}
+
+
+def task_elkai(seed, shared, name, runs):
+    import elkai
+
+    W = _instance(shared, name).weights
+    t0 = time.perf_counter()
+    tour = elkai.DistanceMatrix(W.tolist()).solve_tsp(runs=runs)[:-1]
+    return {"value": _closed_length(W, tour), "wall_time_s": time.perf_counter() - t0,
+            "valid": sorted(tour) == list(range(len(W)))}
+
+
+def task_fasttsp(seed, shared, name, time_limit_s):
+    import fast_tsp
+
+    W = _instance(shared, name).weights
+    t0 = time.perf_counter()
+    tour = fast_tsp.find_tour(W.tolist(), duration_seconds=time_limit_s, max_threads=1)
+    return {"value": _closed_length(W, tour), "wall_time_s": time.perf_counter() - t0,
+            "valid": sorted(tour) == list(range(len(W)))}
+
+
+def _available(module: str) -> bool:
+    try:
+        __import__(module)
+        return True
+    except ImportError:
+        log.warning("%s is not installed (bench extra): its column stays empty", module)
+        return False
+
+
+# ------------------------------------------------------------------------------------- tables
+
+def _csv(rows: list[dict]) -> str:
+    buf = io.StringIO()
+    if rows:
+        w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
+        w.writeheader()
+        w.writerows(rows)
+    return buf.getvalue()
+
+
+def _md(rows: list[dict], cols: list[str] | None = None) -> str:
+    if not rows:
+        return "(no rows)\n"
+    cols = cols or list(rows[0])
+    out = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for r in rows:
+        out.append("| " + " | ".join(_fmt(r.get(c)) for c in cols) + " |")
+    return "\n".join(out) + "\n"
+
+
+def _fmt(v) -> str:
+    if v is None or (isinstance(v, float) and not np.isfinite(v)):
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.2f}" if abs(v) < 1000 else f"{v:.0f}"
+    return str(v)
+
+
+def _gap(v, ref):
+    return None if ref in (None, 0) or v is None else 100.0 * (v - ref) / ref
+
+
+def _summarize(records, ref):
+    vals = np.array([r["result"]["value"] for r in records], dtype=float)
+    res = [r["result"] for r in records]
+    return {"runs": len(vals), "best": int(vals.min()), "mean": float(vals.mean()),
+            "worst": int(vals.max()), "ref": ref, "best_gap_%": _gap(vals.min(), ref),
+            "mean_gap_%": _gap(vals.mean(), ref),
+            "hits": int((vals <= ref).sum()) if ref is not None else None,
+            "all_valid": all(x["valid"] for x in res),
+            "mean_time_to_best_s": float(np.mean([x["time_to_best_s"] for x in res])),
+            "mean_iter_to_best": float(np.mean([x["iter_to_best"] for x in res])),
+            "mean_evals": float(np.mean([x["n_evals"] for x in res])),
+            "mean_cpu_s": float(np.mean([x.get("cpu_s", np.nan) for x in res]))}
+
+
+def _plot_convergence(records, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(PAPER), figsize=(4.2 * len(PAPER), 3.6))
+    for ax, name in zip(np.atleast_1d(axes), PAPER):
+        ref = known_value(name)
+        for opt, colour in (("ibso", "C0"), ("pso", "C1"), ("aco", "C2")):
+            runs = [r for r in records if r["key"].startswith("a_") and r["kwargs"]["name"] == name
+                    and r["kwargs"].get("optimizer") == opt and r["kwargs"].get("salesmen") == 1]
+            for k, r in enumerate(runs[:5]):
+                h = r["result"]["history"]
+                ax.plot(np.maximum(h["n_evals"], 1), 100 * (np.asarray(h["best"]) - ref) / ref,
+                        color=colour, lw=0.8, alpha=0.7, label=opt.upper() if k == 0 else None)
+        ax.set_xscale("log")
+        ax.set_title(f"{name} (optimum {ref})", fontsize=9)
+        ax.set_xlabel("evaluations")
+        ax.set_ylabel("gap to optimum (%)")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    atomic_write(path, lambda p: fig.savefig(p, dpi=110, format="png"))
+    plt.close(fig)
+
+
+def _plot_tour(shared, rec, path: Path) -> None:
+    from planner.plotting.tours import plot_routes
+
+    import matplotlib.pyplot as plt
+
+    kw, res = rec["kwargs"], rec["result"]
+    inst = _instance(shared, kw["name"])
+    fig = plot_routes(inst, res["routes"], 0, title=(
+        f"{kw['name']} IBSO {kw['time_limit_s']:g} s: {kw['objective']} {res['value']} "
+        f"(m = {kw['salesmen']})"))
+    atomic_write(path, lambda p: fig.savefig(p, dpi=110, format="png"))
+    plt.close(fig)
+
+
+# ------------------------------------------------------------------------------------- main
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--out", type=Path, required=True, help="result folder (e.g. results/tours)")
+    p.add_argument("--shared", default=str(REPO.parent / "shared"), help="the ../shared folder")
+    p.add_argument("--parts", default="a,b,c")
+    p.add_argument("--runs", type=int, default=20, help="(a) runs per instance and optimizer")
+    p.add_argument("--paper-time", type=float, default=1.0, help="(a) seconds per run")
+    p.add_argument("--mtsp-paper-runs", type=int, default=5, help="(a) MTSP runs")
+    p.add_argument("--time-limit", type=float, default=10.0, help="(b) seconds per TSP run")
+    p.add_argument("--tsp-runs", type=int, default=3, help="(b) IBSO runs per instance")
+    p.add_argument("--mtsp-time", type=float, default=10.0, help="(c) seconds per MTSP run")
+    p.add_argument("--mtsp-runs", type=int, default=1, help="(c) runs per instance, objective")
+    p.add_argument("--salesmen", type=int, default=5)
+    p.add_argument("--instances", default=None, help="comma list (default: all shared)")
+    p.add_argument("--seed", type=int, default=2026)
+    p.add_argument("--quiet", action="store_true")
+    return p
+
+
+@guarded
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    setup_logging(args.quiet)
+    shared = Path(args.shared)
+    if not (shared / "tsplib").is_dir():
+        raise InputError(f"--shared {shared}: no tsplib folder")
+    names = sorted((p.stem for p in (shared / "tsplib").glob("*.tsp")),
+                   key=lambda s: (read_tsp(shared / "tsplib" / f"{s}.tsp").dimension, s))
+    if args.instances:
+        names = [n for n in names if n in args.instances.split(",")]
+    parts = set(args.parts.split(","))
+    out = args.out
+    runs_dir = out / "runs"
+    specs = []
+    sh = str(shared)
+    if "a" in parts:
+        for name in PAPER:
+            for opt in ("ibso", "pso", "aco"):
+                for r in range(args.runs):
+                    specs.append((f"a_{name}_{opt}_r{r}", task_solve,
+                                  dict(shared=sh, name=name, optimizer=opt, salesmen=1,
+                                       objective="minsum", time_limit_s=args.paper_time), r))
+                for obj in ("minsum", "minmax"):
+                    for r in range(args.mtsp_paper_runs):
+                        specs.append((f"a_{name}_{opt}_m{args.salesmen}_{obj}_r{r}", task_solve,
+                                      dict(shared=sh, name=name, optimizer=opt,
+                                           salesmen=args.salesmen, objective=obj,
+                                           time_limit_s=args.paper_time), r))
+    refs = []
+    if "b" in parts:
+        have = {m: _available(m) for m in ("ortools", "elkai", "fast_tsp")}
+        for name in names:
+            for r in range(args.tsp_runs):
+                specs.append((f"b_{name}_ibso_r{r}", task_solve,
+                              dict(shared=sh, name=name, optimizer="ibso", salesmen=1,
+                                   objective="minsum", time_limit_s=args.time_limit), r))
+            if have["ortools"]:
+                refs.append((f"b_{name}_ortools", task_ortools,
+                             dict(shared=sh, name=name, time_limit_s=args.time_limit), 0))
+            if have["elkai"]:
+                runs = 10 if read_tsp(shared / "tsplib" / f"{name}.tsp").dimension <= 200 else 1
+                refs.append((f"b_{name}_elkai", task_elkai, dict(shared=sh, name=name, runs=runs),
+                             0))
+            if have["fast_tsp"]:
+                refs.append((f"b_{name}_fasttsp", task_fasttsp,
+                             dict(shared=sh, name=name, time_limit_s=args.time_limit), 0))
+    if "c" in parts:
+        for name in names:
+            for obj in ("minsum", "minmax"):
+                if known_value(name, args.salesmen, obj) is None:
+                    continue
+                for r in range(args.mtsp_runs):
+                    specs.append((f"c_{name}_m{args.salesmen}_{obj}_r{r}", task_solve,
+                                  dict(shared=sh, name=name, optimizer="ibso",
+                                       salesmen=args.salesmen, objective=obj,
+                                       time_limit_s=args.mtsp_time), r))
+    tasks = make_tasks(specs + refs, seed=args.seed)
+    t0 = time.perf_counter()
+    records = run_batch(tasks, runs_dir, jobs=1, progress_every=10)
+    by_key = {r["key"]: r for r in records}
+    files: dict[str, str] = {}
+    sections = [f"# TSP / MTSP benchmark ({time.strftime('%Y-%m-%d', time.gmtime())})\n",
+                f"Machine: {platform.machine()} {platform.processor() or ''}, Python "
+                f"{platform.python_version()}, {platform.platform()}; 2 CPU cores shared with "
+                "other jobs, every run single-threaded and niced, wall-clock time limits.\n"]
+
+    def emit(stem, rows, title, cols=None, note=""):
+        atomic_write_text(out / f"{stem}.csv", _csv(rows))
+        files[stem] = f"{stem}.csv"
+        sections.append(f"## {title}\n\n{note}{_md(rows, cols)}")
+
+    if "a" in parts:
+        rows, rows_m, run_rows = [], [], []
+        for name in PAPER:
+            for opt in ("ibso", "pso", "aco"):
+                recs = [by_key[f"a_{name}_{opt}_r{r}"] for r in range(args.runs)]
+                s = _summarize(recs, known_value(name))
+                rows.append({"instance": name, "optimizer": opt.upper(), **s})
+                run_rows += [{"instance": name, "optimizer": opt, "run": k,
+                              **{key: v for key, v in rec["result"].items()
+                                 if key not in ("history", "routes")}}
+                             for k, rec in enumerate(recs)]
+                for obj in ("minsum", "minmax"):
+                    recs = [by_key[f"a_{name}_{opt}_m{args.salesmen}_{obj}_r{r}"]
+                            for r in range(args.mtsp_paper_runs)]
+                    s = _summarize(recs, known_value(name, args.salesmen, obj))
+                    rows_m.append({"instance": name, "m": args.salesmen, "objective": obj,
+                                   "optimizer": opt.upper(), **s})
+        cols = ["instance", "optimizer", "runs", "best", "mean", "worst", "ref", "best_gap_%",
+                "mean_gap_%", "hits", "mean_time_to_best_s", "mean_iter_to_best", "mean_evals",
+                "mean_cpu_s", "all_valid"]
+        emit("paper_tsp", rows, f"(a) Paper protocol, TSP ({args.runs} runs x {args.paper_time:g} s)",
+             cols, "`ref` = published optimum; gaps are the relative error in %; `hits` = runs "
+                   "that reached it.\n\n")
+        atomic_write_text(out / "paper_tsp_runs.csv", _csv(run_rows))
+        emit("paper_mtsp", rows_m, f"(a) Paper protocol, MTSP m = {args.salesmen} "
+             f"({args.mtsp_paper_runs} runs x {args.paper_time:g} s)",
+             ["instance", "m", "objective"] + cols[1:],
+             "`ref` = LKH-3 best-known value (min-sum: total length, min-max: longest route).\n\n")
+        _plot_convergence(list(by_key.values()), out / "paper_convergence.png")
+    if "b" in parts:
+        rows = []
+        for name in names:
+            n = read_tsp(shared / "tsplib" / f"{name}.tsp").dimension
+            ref = known_value(name)
+            recs = [by_key[f"b_{name}_ibso_r{r}"] for r in range(args.tsp_runs)]
+            s = _summarize(recs, ref)
+            row = {"instance": name, "n": n, "optimum": ref, "ibso_best": s["best"],
+                   "ibso_mean": s["mean"], "ibso_best_gap_%": s["best_gap_%"],
+                   "ibso_mean_gap_%": s["mean_gap_%"], "ibso_time_to_best_s":
+                   s["mean_time_to_best_s"], "ibso_cpu_s": s["mean_cpu_s"],
+                   "ibso_valid": s["all_valid"]}
+            for tool in ("ortools", "elkai", "fasttsp"):
+                rec = by_key.get(f"b_{name}_{tool}")
+                val = rec["result"]["value"] if rec else None
+                row[f"{tool}"] = val
+                row[f"{tool}_gap_%"] = _gap(val, ref)
+                row[f"{tool}_s"] = rec["result"]["wall_time_s"] if rec else None
+            o = row["ortools"]
+            row["ibso_mean<=ortools"] = None if o is None else bool(s["mean"] <= o)
+            row["ibso_mean<ortools"] = None if o is None else bool(s["mean"] < o)
+            rows.append(row)
+        cmp_ = [r for r in rows if r["ortools"] is not None]
+        le = sum(r["ibso_mean<=ortools"] for r in cmp_)
+        lt = sum(r["ibso_mean<ortools"] for r in cmp_)
+        ok = [r for r in rows if r["n"] <= 442 and r["ibso_mean_gap_%"] is not None]
+        note = (f"IBSO: {args.tsp_runs} runs x {args.time_limit:g} s; OR-Tools: guided local "
+                f"search, PATH_CHEAPEST_ARC start, {args.time_limit:g} s; elkai: LKH, 10 runs (1 above "
+                f"200 cities); "
+                f"fast-tsp: {args.time_limit:g} s, 1 thread.\n\n"
+                f"IBSO mean <= OR-Tools on {le}/{len(cmp_)} instances, strictly better on "
+                f"{lt}/{len(cmp_)}; mean gap <= 0.5 % on "
+                f"{sum(r['ibso_mean_gap_%'] <= 0.5 for r in ok)}/{len(ok)} instances.\n\n")
+        emit("tsplib", rows, "(b) All shared TSPLIB instances, one machine, one run", None, note)
+    if "c" in parts:
+        rows = []
+        for name in names:
+            n = read_tsp(shared / "tsplib" / f"{name}.tsp").dimension
+            for obj in ("minsum", "minmax"):
+                ref = known_value(name, args.salesmen, obj)
+                if ref is None:
+                    continue
+                recs = [by_key[f"c_{name}_m{args.salesmen}_{obj}_r{r}"]
+                        for r in range(args.mtsp_runs)]
+                s = _summarize(recs, ref)
+                rows.append({"instance": name, "n": n, "m": args.salesmen, "objective": obj,
+                             "lkh3": ref, "ibso_best": s["best"], "ibso_mean": s["mean"],
+                             "best_gap_%": s["best_gap_%"], "mean_gap_%": s["mean_gap_%"],
+                             "time_to_best_s": s["mean_time_to_best_s"], "cpu_s": s["mean_cpu_s"],
+                             "evals": s["mean_evals"], "valid": s["all_valid"]})
+        small = [r for r in rows if r["n"] <= 100]
+        note = (f"IBSO {args.mtsp_runs} run(s) x {args.mtsp_time:g} s per instance and objective; "
+                "LKH-3 best-known values from `../shared/mtsp/BEST_KNOWN.md` (integer TSPLIB "
+                "distances, depot = node 1, every salesman >= 1 city).\n\n"
+                f"Within 1 % of LKH-3 (n <= 100): "
+                f"{sum(r['mean_gap_%'] <= 1.0 for r in small)}/{len(small)}.\n\n")
+        emit("mtsp_lkh3", rows, f"(c) MTSP m = {args.salesmen} against LKH-3", None, note)
+        pick = by_key.get(f"c_eil51_m{args.salesmen}_minmax_r0")
+        if pick and pick["result"].get("routes"):
+            _plot_tour(shared, pick, out / "mtsp_eil51_minmax.png")
+    pick = by_key.get("b_pcb442_ibso_r0")
+    if pick and pick["result"].get("routes"):
+        _plot_tour(shared, pick, out / "tsp_pcb442.png")
+    sections.append(f"Total benchmark wall time this invocation: "
+                    f"{time.perf_counter() - t0:.0f} s (runs already stored were not repeated).\n")
+    atomic_write_text(out / "summary.md", "\n".join(sections))
+    write_manifest(out, "scripts/bench_tours.py", vars(args), args.seed,
+                   {"files": sorted(files.values()) + ["summary.md"]})
+    print(f"wrote {out / 'summary.md'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
