@@ -105,9 +105,17 @@ class TourSpace:
 
 
 class MinMaxSpace:
-    """Min-max MTSP route sets as (routes, lens, (longest, total))."""
+    """Min-max MTSP route sets as (routes, lens, (longest, total)).
 
-    def __init__(self, D: np.ndarray, m: int, depot: int = 0, **ls_options):
+    An antenna's move is ruin and recreate (Schrimpf et al. 2000) with probability ``p_ruin``:
+    ``1 + step * n_kicks`` neighbouring cities are taken out and re-inserted greedily, so the
+    step counts cities here; otherwise ``n_kicks + 1`` random relocations.  Then the min-max local
+    search of :class:`~planner.tours.mtsp.MinMaxSearch`.
+    """
+
+    def __init__(self, D: np.ndarray, m: int, depot: int = 0, p_ruin: float = 1.0,
+                 **ls_options):
+        self.p_ruin = p_ruin
         self.Dnp = np.asarray(D)
         self.m, self.depot = m, depot
         self.tsp = LocalSearch(D, **ls_options)
@@ -138,7 +146,10 @@ class MinMaxSpace:
 
     def neighbour(self, s, rng, n_kicks: int, step: float):
         changed: set = set()
-        routes = self.mm.perturb(s[0], rng, n_kicks + 1, changed)
+        if rng.random() < self.p_ruin:
+            routes = self.mm.ruin_recreate(s[0], rng, 1 + int(step) * n_kicks, changed)
+        else:
+            routes = self.mm.perturb(s[0], rng, n_kicks + 1, changed)
         return self._finish(routes, changed)
 
     def bee(self, s, partner, rng):

@@ -11,7 +11,10 @@ Two objectives: *min-sum* (total length) and *min-max* (the longest route).
   (dynamic programming, as in C. Prins' route-first cluster-second), then a local search on the
   longest route: relocate a city, exchange two cities, exchange route tails (2-opt*), each
   accepted only when both changed routes end shorter than the longest one was (so the sorted
-  vector of route lengths decreases lexicographically), and 2-opt/Or-opt inside changed routes.
+  vector of route lengths decreases lexicographically), and 2-opt/Or-opt inside changed routes;
+  kicks are ruin and recreate (G. Schrimpf, J. Schneider, H. Stamm-Wilbrandt, G. Dueck, "Record
+  breaking optimization results using the ruin and recreate principle", J. Comput. Phys. 159
+  (2000)) of a city and its nearest neighbours, or random relocations.
 """
 from __future__ import annotations
 
@@ -345,6 +348,43 @@ class MinMaxSearch:
             routes[S].insert(w + int(rng.integers(2)), u)
             owner[u] = S
             changed.update((R, S))
+        return routes
+
+    def ruin_recreate(self, routes: list, rng: np.random.Generator, k: int,
+                      changed: set | None = None) -> list:
+        """Remove a random city and its ``k - 1`` nearest neighbours, re-insert them greedily.
+
+        Cities go back farthest from the depot first, each at its cheapest position in the route
+        where it keeps the longest route lowest (the cheapest among those that stay under the
+        current longest route, else the one that ends shortest).
+        """
+        D, dep = self.D, self.depot
+        routes = [list(r) for r in routes]
+        changed = set() if changed is None else changed
+        owner = {c: q for q, r in enumerate(routes) for c in r}
+        u = list(owner)[int(rng.integers(len(owner)))]
+        removed = []
+        for c in [u] + [c for c in self.neigh[u] if c in owner][:max(0, k - 1)]:
+            R = owner[c]
+            if len(routes[R]) > 1:
+                routes[R].remove(c)
+                changed.add(R)
+                removed.append(c)
+        lens = [self.route_len(r) for r in routes]
+        removed.sort(key=lambda c: -D[dep][c])
+        for c in removed:
+            top = max(lens)
+            best = None
+            for S, r in enumerate(routes):
+                delta, where = self._best_insertion(D, dep, r, c)
+                new = lens[S] + delta
+                key = (0, delta) if new <= top else (1, new)
+                if best is None or key < best[0]:
+                    best = (key, S, where, new)
+            _, S, where, new = best
+            routes[S].insert(where, c)
+            lens[S] = new
+            changed.add(S)
         return routes
 
     def lengths(self, routes) -> np.ndarray:

@@ -25,6 +25,7 @@ __all__ = ["solve", "TourResult", "OPTIMIZERS", "repair_routes", "DEFAULT_EVALS"
 
 OPTIMIZERS = ("ibso", "pso", "aco")
 DEFAULT_EVALS = 2000
+MINMAX_STEP = (8, 2)
 
 
 @dataclass(frozen=True)
@@ -151,12 +152,17 @@ def solve(inst: Instance, optimizer: str = "ibso", salesmen: int = 1, objective:
     D = inst.weights
     options = dict(hyper)
     if optimizer == "ibso":
-        unknown = set(hyper) - set(IBSO_DEFAULTS) - {"k_2opt", "k_or", "max_segment"}
+        space_keys = ("k_2opt", "k_or", "max_segment") + (("p_ruin",) if objective == "minmax"
+                                                          else ())
+        unknown = set(hyper) - set(IBSO_DEFAULTS) - set(space_keys)
         if unknown:
             raise InputError(f"unknown IBSO option(s): {', '.join(sorted(unknown))}")
-        ls_opts = {k: hyper.pop(k) for k in ("k_2opt", "k_or", "max_segment") if k in hyper}
+        ls_opts = {k: hyper.pop(k) for k in space_keys if k in hyper}
         params = {**IBSO_DEFAULTS, **hyper}
         if objective == "minmax":
+            # the move size counts re-inserted cities here (ruin and recreate), not segment length
+            params["step0"] = hyper.get("step0", MINMAX_STEP[0])
+            params["step_min"] = hyper.get("step_min", MINMAX_STEP[1])
             space = MinMaxSpace(D, salesmen, depot, **ls_opts)
             best = ibso_search(space, gen, budget, tracker, **params)
             routes = best[0]

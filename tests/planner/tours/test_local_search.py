@@ -135,3 +135,16 @@ def test_ibso_moves_track_the_tour_length_incrementally(n, seed):
     a, b = space.initial(rng, 0), space.initial(rng, 1)
     for s in (space.neighbour(a, rng, 3, 5), space.bee(a, b, rng)):
         assert s[2] == space.ls.length(s[0]) and sorted(s[0]) == list(range(n))
+
+
+def test_ruin_and_recreate_keeps_every_route_non_empty():
+    D, rng = _matrix(30, 8)
+    ls = LocalSearch(D)
+    mm = MinMaxSearch(D, 0, np.asarray(ls.neigh2))
+    cities = list(range(1, 30))
+    routes = [cities[:3], cities[3:4], cities[4:]]
+    for k in (1, 5, 29):
+        changed = set()
+        out = mm.ruin_recreate(routes, rng, k, changed)
+        assert sorted(c for r in out for c in r) == cities and all(out)
+        assert changed <= {0, 1, 2} and (changed or k == 1)
