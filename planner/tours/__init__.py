@@ -1,0 +1,20 @@
+"""TSP and single-depot MTSP: TSPLIB files, validation, a discrete IBSO and the paper's baselines.
+
+Modules: ``tsplib`` (read/write TSPLIB TSP and TOUR files, exact integer distances), ``validate``
+(tours and route sets, known optima, gaps), ``local_search`` (2-opt + Or-opt, neighbour lists),
+``ibso_tsp`` (the discrete IBSO), ``baselines`` (swap-sequence PSO, MAX-MIN ACO), ``mtsp``
+(transformed graph for min-sum, route search for min-max), ``solve`` (one entry point), ``cli``
+(``ibso tour validate|solve``).
+
+    from planner.tours import read_tsp, solve
+    res = solve(read_tsp("eil51.tsp"), "ibso", salesmen=5, objective="minmax", rng=1, time_limit_s=5)
+"""
+from __future__ import annotations
+
+from .solve import TourResult, solve
+from .tsplib import Instance, TsplibError, read_tour, read_tsp, write_tour, write_tsp
+from .validate import Validation, known_value, read_solution, validate_routes, validate_tour
+
+__all__ = ["solve", "TourResult", "Instance", "TsplibError", "read_tsp", "read_tour", "write_tsp",
+           "write_tour", "Validation", "validate_routes", "validate_tour", "read_solution",
+           "known_value"]
