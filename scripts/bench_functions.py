@@ -23,12 +23,18 @@ import csv
 import io
 import json
 import logging
+import os
 import platform
 import sys
 import time
 from pathlib import Path
 
-import numpy as np
+# One BLAS thread per run: runs are parallel already (--jobs), and on a shared machine a
+# threaded 30x30 eigendecomposition (CMA-ES) was measured 20x slower than a single thread.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
 
 from batchrun import add_batch_arguments, make_tasks, run_batch
 from planner import Problem, Termination, minimize
@@ -110,23 +116,31 @@ def _run_de(problem, budget, seed):
 
 
 def _run_cma(problem, budget, seed):
+    """CMA-ES, restarted from a random point whenever it stops, until the budget is spent.
+
+    Bounds: the cost of the point clipped into the box, plus a penalty on the
+    clipping distance told to CMA-ES only (cma's own per-solution transform costs
+    more than the objective here).
+    """
     import cma
 
     counted = Counted(problem, budget)
     rng = np.random.default_rng(seed)
-    lb, ub = problem.lb, problem.ub
+    lb, ub, w = problem.lb, problem.ub, problem.width
     restarts = 0
     while counted.n < budget:
-        x0 = lb + rng.random(problem.n_var) * problem.width
-        es = cma.CMAEvolutionStrategy(x0, 0.3 * float(problem.width.mean()), {
-            "bounds": [lb.tolist(), ub.tolist()], "seed": int(rng.integers(1, 2**31 - 1)),
-            "verbose": -9, "maxfevals": budget - counted.n})
+        x0 = lb + rng.random(problem.n_var) * w
+        es = cma.CMAEvolutionStrategy(x0, 0.3 * float(w.mean()), {
+            "seed": int(rng.integers(1, 2**31 - 1)), "verbose": -9,
+            "maxfevals": budget - counted.n})
         while not es.stop() and counted.n < budget:
             X = np.asarray(es.ask())
-            F = counted.batch(np.clip(X, lb, ub))
+            C = np.clip(X, lb, ub)
+            F = counted.batch(C)
             if np.isinf(F).any() and counted.n >= budget:
                 break
-            es.tell(list(X), F.tolist())
+            penalty = np.sum(((X - C) / w) ** 2, axis=1) * (1.0 + np.abs(F))
+            es.tell(list(X), (F + penalty).tolist())
         restarts += 1
     return counted, {"starts": restarts}
 
@@ -220,14 +234,13 @@ def peer_available(name: str) -> bool:
 
 
 def build_specs(args) -> list[tuple]:
-    specs = []
+    specs = []  # run-major: an interrupted batch has whole runs of every cell done
     for protocol in args.protocols:
-        for opt in args.optimizers:
-            if opt in PEERS and protocol == "paper":
-                continue
-            n_runs = min(args.runs, args.peer_runs) if opt in PEERS else args.runs
-            for fn in args.functions:
-                for r in range(n_runs):
+        for r in range(args.runs):
+            for opt in args.optimizers:
+                if (opt in PEERS and protocol == "paper") or (opt in PEERS and r >= args.peer_runs):
+                    continue
+                for fn in args.functions:
                     key = f"{protocol}__{opt}__{fn}__r{r:02d}"
                     kwargs = {"protocol": protocol, "optimizer": opt, "function": fn,
                               "dim": args.dim, "evals": args.evals, "pop_size": args.paper_pop,
