@@ -37,7 +37,7 @@ import pybullet as pb
 
 from worlds.model import World2D, World3D
 
-from .followers import GroundRobot, make_follower
+from .followers import make_follower
 from .scene import DEFAULT_ACCURACY_M, Simulation
 from .trajectory import RoundedPolyline, Trajectory, path_from_plan
 
@@ -236,7 +236,7 @@ def verify(world, plan: dict, follower: str = "pointmass", speed_mps: float = 10
         ref_pos = ref.position
         ref_vel, ref_acc = ref.velocity, ref.acceleration
         if is_2d:  # the plane of the ground robot
-            z = np.full((n_steps, 1), vehicle.height_m if isinstance(vehicle, GroundRobot) else r)
+            z = np.full((n_steps, 1), vehicle.height_m)
             ref_pos = np.hstack([ref_pos, z])
             ref_vel = np.hstack([ref_vel, np.zeros((n_steps, 1))])
             ref_acc = np.hstack([ref_acc, np.zeros((n_steps, 1))])
@@ -278,7 +278,9 @@ def verify(world, plan: dict, follower: str = "pointmass", speed_mps: float = 10
                 d = sim.closest_distance(body, obstacles, cap)
                 sample_idx.append(k)
                 sample_sim.append(d + r)
-                free = (cap if d == np.inf else d if d == d else 0.0) - CONTACT_SLACK_M
+                if np.isnan(d):  # distrusted: check contacts until the next measurement
+                    d = 0.0
+                free = min(d, cap) - CONTACT_SLACK_M
             vehicle.apply_control(st, rp[k], rv[k], ra[k])
             vehicle.advance()
         contacts_at(n_steps)
