@@ -421,6 +421,34 @@ def markdown(summary: dict, args) -> str:
     return "\n".join(lines)
 
 
+def overview(summary: dict, args) -> str:
+    """Compact tables: mean final best (rank) per function and optimizer, per protocol."""
+    md = markdown(summary, args)
+    head = md.split("\n## ", 1)[0]
+    lines = [head.strip(), ""]
+    for protocol in args.protocols:
+        table = summary[protocol]["table"]
+        opts = [o for o in args.optimizers if any(o in t for t in table.values())]
+        part = md.split(f"## Protocol `{protocol}`", 1)[1].split("\n### ", 1)[0]
+        lines += [f"## Protocol `{protocol}`" + part.split("\n", 1)[0], "",
+                  "Mean of the final best over the runs (rank by mean):", "",
+                  "| function | " + " | ".join(opts) + " |", "|---|" + "---|" * len(opts)]
+        for fn in args.functions:
+            t = table.get(fn, {})
+            cells = [f"{t[o]['mean']:.2e} ({t[o]['rank']})" if o in t else "-" for o in opts]
+            lines.append(f"| {get_function(fn).alias} {fn} | " + " | ".join(cells) + " |")
+        ev = [np.mean([t[o]["evals"] for t in table.values() if o in t]) for o in opts]
+        lines.append("| evaluations/run | " + " | ".join(f"{e:.0f}" for e in ev) + " |")
+        ranks = summary[protocol]["mean_ranks"]
+        lines.append("| **mean rank** | " + " | ".join(f"**{ranks[o]:.2f}**" for o in opts) + " |")
+        rest = part.split("\n", 1)[1]
+        targets_lines = [ln for ln in rest.splitlines() if ln.startswith("Target")]
+        lines += [""] + targets_lines + [""]
+    if "## Speed" in md:
+        lines.append("## Speed" + md.split("## Speed", 1)[1].split("\nSkipped", 1)[0])
+    return "\n".join(lines).rstrip() + "\n"
+
+
 def write_plots(rows, args, out: Path) -> tuple[list[Path], str]:
     from planner.plotting.convergence import curve_band, plot_convergence, plot_final_boxes
 
@@ -542,6 +570,7 @@ def main(argv=None) -> int:
     write_csv(rows, out / "runs.csv")
     md = markdown(summary, args)
     atomic_write_text(out / "tables.md", md + "\n")
+    atomic_write_text(out / "overview.md", overview(summary, args))
     atomic_write_json(out / "summary.json", summary)
     pngs = []
     if not args.no_plots:
@@ -550,12 +579,12 @@ def main(argv=None) -> int:
     write_manifest(out, "scripts/bench_functions.py",
                    {k: v for k, v in vars(args).items() if k not in {"out"}} | {"out": str(out)},
                    seed=args.seed, extra={"n_tasks": len(tasks), "wall_s": time.perf_counter() - t0,
-                                          "files": ["runs.csv", "tables.md", "summary.json"]
+                                          "files": ["runs.csv", "tables.md", "overview.md", "summary.json"]
                                           + ([] if args.no_plots else ["convergence.csv"])
                                           + [p.name for p in pngs]})
     if not args.quiet:
         log.info("bench_functions: wrote %s", out)
-    print(md.split("\n### ")[0] if not args.quick else md)
+    print(overview(summary, args) if not args.quick else md)
     return 0
 
 

@@ -85,6 +85,18 @@ def test_markdown_tables_agree_with_the_csv(tiny):
             best_opt = min(means, key=lambda o: means[o][0])
             assert means[best_opt][1] == 1
     assert "Mean rank" in md and "Machine:" in md
+    ov = (tiny / "overview.md").read_text()
+    for protocol in ("paper", "fair"):
+        part = ov.split(f"## Protocol `{protocol}`", 1)[1].split("## Protocol", 1)[0]
+        line = next(ln for ln in part.splitlines() if ln.startswith("| f1 sphere"))
+        cols = [c.strip() for c in line.strip("|").split("|")][1:]
+        b = {o: np.mean([float(r["best"]) for r in rows if r["protocol"] == protocol
+                         and r["optimizer"] == o and r["function"] == "sphere"])
+             for o in ("pso", "bas")}
+        header = next(ln for ln in part.splitlines() if ln.startswith("| function"))
+        order = [c.strip() for c in header.strip("|").split("|")][1:]
+        for o, cell in zip(order, cols):
+            assert float(cell.split(" (")[0]) == pytest.approx(b[o], rel=1e-2)
 
 
 def test_summary_plots_manifest_and_resume(tiny):
