@@ -67,6 +67,7 @@ def run(args) -> dict:
         row = {"follower": follower, "speed_mps": speed, "spacing_m": spacing, "seed": seed,
                "measure_hz": measure_hz, **{k: getattr(rep, k) for k in (
                    "passed", "tracking_rms_m", "tracking_max_m", "real_time_factor",
+                   "real_time_factor_cpu",
                    "duration_s", "wall_time_s", "min_clearance_sim_m", "min_clearance_analytic_m",
                    "planned_min_clearance_m", "max_discrepancy_m", "discrepancy_bound_m",
                    "mesh_error_bound_m", "contacts", "n_samples", "n_beyond_probe",
@@ -116,6 +117,10 @@ def summarize(args, world, plans, flights, builds) -> dict:
                 follower=follower, speed_mps=10.0, spacing_m=2.0, measure_hz=60.0)]),
             "probes_1hz": _median([f["real_time_factor"] for f in sel(
                 follower=follower, speed_mps=10.0, spacing_m=2.0, measure_hz=1.0)]),
+            "cpu_probes_60hz": _median([f["real_time_factor_cpu"] for f in sel(
+                follower=follower, speed_mps=10.0, spacing_m=2.0, measure_hz=60.0)]),
+            "cpu_probes_1hz": _median([f["real_time_factor_cpu"] for f in sel(
+                follower=follower, speed_mps=10.0, spacing_m=2.0, measure_hz=1.0)]),
         }
     tracking = []
     for follower in ("pointmass", "quadrotor"):
@@ -141,10 +146,14 @@ def summarize(args, world, plans, flights, builds) -> dict:
             "rtf_pointmass": _median([r["real_time_factor"] for r in rows])})
     quad10 = next(t for t in tracking if t["follower"] == "quadrotor" and t["speed_mps"] == 10.0)
     targets = {
-        "pointmass >= 50x real time": (rtf["pointmass"]["probes_60hz"], ">= 50",
-                                       rtf["pointmass"]["probes_60hz"] >= 50),
-        "quadrotor >= 15x real time": (rtf["quadrotor"]["probes_60hz"], ">= 15",
-                                       rtf["quadrotor"]["probes_60hz"] >= 15),
+        "pointmass >= 50x real time (wall)": (rtf["pointmass"]["probes_60hz"], ">= 50",
+                                              rtf["pointmass"]["probes_60hz"] >= 50),
+        "pointmass >= 50x real time (CPU)": (rtf["pointmass"]["cpu_probes_60hz"], ">= 50",
+                                             rtf["pointmass"]["cpu_probes_60hz"] >= 50),
+        "quadrotor >= 15x real time (wall)": (rtf["quadrotor"]["probes_60hz"], ">= 15",
+                                              rtf["quadrotor"]["probes_60hz"] >= 15),
+        "quadrotor >= 15x real time (CPU)": (rtf["quadrotor"]["cpu_probes_60hz"], ">= 15",
+                                             rtf["quadrotor"]["cpu_probes_60hz"] >= 15),
         "quadrotor tracking RMS <= 0.15 m at 10 m/s": (quad10["rms_m"], "<= 0.15",
                                                        quad10["rms_m"] <= 0.15),
         "discrepancy within the bound in every run": (
@@ -173,9 +182,13 @@ def markdown(res: dict) -> str:
              "Plans: " + ", ".join(f"seed {p['seed']}: {p['length_m']:.1f} m, clearance "
                                    f"{p['min_clearance_m']:.2f} m" for p in res["plans"]), "",
              "## Real-time factor (10 m/s, 2 m mesh)", "",
-             "| follower | clearance probes 60 Hz | probes 1 Hz |", "|---|---|---|"]
+             "Simulated time / wall time of the whole flight loop, and / the process's CPU time "
+             "(less sensitive to the other jobs sharing the 2 cores).", "",
+             "| follower | wall, probes 60 Hz | wall, probes 1 Hz | CPU, probes 60 Hz "
+             "| CPU, probes 1 Hz |", "|---|---|---|---|---|"]
     for f, r in res["rtf"].items():
-        lines.append(f"| {f} | {r['probes_60hz']:.0f}x | {r['probes_1hz']:.0f}x |")
+        lines.append(f"| {f} | {r['probes_60hz']:.0f}x | {r['probes_1hz']:.0f}x | "
+                     f"{r['cpu_probes_60hz']:.0f}x | {r['cpu_probes_1hz']:.0f}x |")
     lines += ["", "## Tracking error (2 m mesh)", "",
               "| follower | speed (m/s) | RMS (m) | max (m) | verifications passed |",
               "|---|---|---|---|---|"]

@@ -109,6 +109,8 @@ class FlightReport:
     duration_s: float
     wall_time_s: float
     real_time_factor: float
+    cpu_time_s: float
+    real_time_factor_cpu: float
     build_time_s: float
     path_length_m: float
     n_steps: int
@@ -251,7 +253,7 @@ def verify(world, plan: dict, follower: str = "pointmass", speed_mps: float = 10
         first_contact = None
         cid = sim.cid
         cap = max(probe_range_m - r, 1e-3)
-        wall0 = time.perf_counter()
+        wall0, cpu0 = time.perf_counter(), time.process_time()
         free = 0.0  # distance the body can surely move before it could touch anything
 
         def contacts_at(k):
@@ -284,7 +286,7 @@ def verify(world, plan: dict, follower: str = "pointmass", speed_mps: float = 10
             vehicle.apply_control(st, rp[k], rv[k], ra[k])
             vehicle.advance()
         contacts_at(n_steps)
-        wall = time.perf_counter() - wall0
+        wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
         sample_idx = np.array(sample_idx)
         sample_pos = positions[sample_idx]
         sim_c = np.array(sample_sim)
@@ -348,6 +350,8 @@ def verify(world, plan: dict, follower: str = "pointmass", speed_mps: float = 10
         tracking_rms_m=float(np.sqrt(np.mean(err**2))), tracking_max_m=float(err.max()),
         duration_s=float(duration), wall_time_s=float(wall),
         real_time_factor=float(duration / wall) if wall > 0 else float("inf"),
+        cpu_time_s=float(cpu),
+        real_time_factor_cpu=float(duration / cpu) if cpu > 0 else float("inf"),
         build_time_s=float(scene.build_time_s), path_length_m=float(path.length_m),
         n_steps=int(n_steps), n_samples=int(len(sample_idx)), n_beyond_probe=int(beyond.sum()),
         n_ray_fallbacks=int(n_rays), probe_range_m=float(probe_range_m),
