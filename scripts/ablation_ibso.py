@@ -206,6 +206,32 @@ def write_tables(records: list[dict], out: Path, args) -> dict:
     return summary
 
 
+def shift_check(out: Path, optimizers: list[str], seeds: list[int], dim: int, evals: int) -> Path:
+    """Centre-bias check: the same functions with the optimum moved off the origin.
+
+    An optimizer that is drawn to the centre of the box (the origin here) looks far
+    better on the unshifted functions than it is; moving the optimum exposes it.
+    Writes ``OUT/shift_check.md`` (mean best over ``seeds``).
+    """
+    from planner import FunctionProblem
+
+    cases = [("sphere", 37.0), ("rastrigin", 1.7), ("ackley", 11.0), ("griewank", 210.0)]
+    lines = [f"# Centre-bias check (D = {dim}, {evals:,} evaluations, {len(seeds)} seeds)", "",
+             "Mean best on each function as defined (optimum at the origin) and shifted "
+             "(optimum moved to `shift` in every coordinate, same box).", "",
+             "| function | shift | " + " | ".join(optimizers) + " |",
+             "|---" * (len(optimizers) + 2) + "|"]
+    for name, sh in cases:
+        fn = get_function(name)
+        for shift in (0.0, sh):
+            prob = FunctionProblem(lambda X, f=fn, s=shift: f(X - s), np.full(dim, fn.lower),
+                                   np.full(dim, fn.upper), name=f"{name}+{shift}")
+            cells = [fmt(float(np.mean([minimize(prob, o, evals, rng=s).f for s in seeds])))
+                     for o in optimizers]
+            lines.append(f"| {name} | {shift:g} | " + " | ".join(cells) + " |")
+    return atomic_write_text(out / "shift_check.md", "\n".join(lines) + "\n")
+
+
 @guarded
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -219,6 +245,9 @@ def main(argv=None) -> int:
     ap.add_argument("--jobs", type=int, default=1, help="worker processes")
     ap.add_argument("--report-only", action="store_true",
                     help="only rebuild the tables from the run files already present")
+    ap.add_argument("--shift-check", nargs="*", default=None, metavar="OPTIMIZER",
+                    help="also run the centre-bias check with these optimizers "
+                         "(default ibso stoa pso abc alo) on 3 seeds")
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args(argv)
     if args.seeds < 1 or args.evals < 1 or args.dim < 2 or args.jobs < 1:
@@ -245,6 +274,9 @@ def main(argv=None) -> int:
     summary = write_tables(records, args.out, args)
     write_manifest(args.out, "scripts/ablation_ibso.py", vars(args), seed=args.seed,
                    extra={"n_runs": len(records)})
+    if args.shift_check is not None:
+        shift_check(args.out, args.shift_check or ["ibso", "stoa", "pso", "abc", "alo"],
+                    seeds[:3], args.dim, args.evals)
     if not args.quiet:
         print((args.out / "ablation.md").read_text())
         print(f"best mean rank: {summary['best_config']}", file=sys.stderr)
