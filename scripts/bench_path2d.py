@@ -171,7 +171,8 @@ def _stats(rows, ref):
 
 def build_tables(records, ref, args) -> tuple[str, dict]:
     out = io.StringIO()
-    summary = {"paper": {}, "equal": {}, "equal_generated": {}, "model": {}}
+    summary = {"paper": {}, "equal": {}, "equal_generated": {}, "paper_generated": {},
+               "model": {}}
     p = lambda s="": print(s, file=out)
     p("# SE-line model: the paper's Tables 9-10 (reconstructed)")
     p()
@@ -237,25 +238,31 @@ def build_tables(records, ref, args) -> tuple[str, dict]:
     for case in cases:
         case_table("equal", case, f"### {case} ({5 * args.runs_equal} runs)")
     gen = [w for w in ref if w.startswith("gen-")]
-    if gen:
+    for protocol, title in (("equal", f"{args.evals} evaluations per run"),
+                            ("paper", f"paper protocol, {args.paper_iter} iterations")):
+        rows_by_algo = {a: [r for w in gen for r in by.get((protocol, w, a, ""), [])]
+                        for a in ALGOS}
+        if not any(rows_by_algo.values()):
+            continue
         p()
-        p(f"### {len(gen)} generated worlds ({GEN_OBSTACLES} circles each, seeds 0..{len(gen) - 1})")
+        p(f"## {len(gen)} generated worlds ({GEN_OBSTACLES} circles each, seeds 0..{len(gen) - 1}): "
+          f"{title}")
         p()
         p("| algorithm | runs | collision-free | best gap % | median gap % | mean gap % | worst gap % "
-          "| mean gap to encoding optimum % | time/run (s) |")
-        p("|---|---|---|---|---|---|---|---|---|")
-        for algo in ALGOS:
-            rows = [r for w in gen for r in by.get(("equal", w, algo, ""), [])]
+          "| mean gap to encoding optimum % | evals/run | time/run (s) |")
+        p("|---|---|---|---|---|---|---|---|---|---|")
+        for algo, rows in rows_by_algo.items():
             if not rows:
                 continue
             s = _stats(rows, ref)
             enc = [100 * (r["length_m"] / ref[r["world"]]["encoding_optimum_m"] - 1)
                    for r in rows if r["feasible"]]
             s["gap_to_encoding_mean"] = float(np.mean(enc)) if enc else None
-            summary["equal_generated"][algo] = s
+            summary[f"{protocol}_generated"][algo] = s
             p(f"| {algo} | {s['runs']} | {s['feasible']}/{s['runs']} | {_fmt(s['gap_best'], 3)} "
               f"| {_fmt(s['gap_median'], 3)} | {_fmt(s['gap_mean'], 3)} | {_fmt(s['gap_max'], 3)} "
-              f"| {_fmt(s['gap_to_encoding_mean'], 3)} | {_fmt(s['time_mean_s'])} |")
+              f"| {_fmt(s['gap_to_encoding_mean'], 3)} | {s['evals_mean']:.0f} "
+              f"| {_fmt(s['time_mean_s'])} |")
     model_rows = {k[3]: [] for k in by if k[0] == "model"}
     for k, rows in by.items():
         if k[0] == "model":
@@ -277,10 +284,13 @@ def build_tables(records, ref, args) -> tuple[str, dict]:
             p(f"| {label} | {s['runs']} | {s['feasible']}/{s['runs']} | {_fmt(s['gap_mean'], 3)} "
               f"| {_fmt(s['gap_median'], 3)} | {_fmt(s['gap_max'], 3)} |")
     # targets
-    tg = summary["equal_generated"].get("ibso")
-    if tg:
+    summary["targets"] = {}
+    for protocol, algo in (("equal", "ibso"), ("paper", "ibso"), ("equal", "ibso+polish")):
+        tg = summary[f"{protocol}_generated"].get(algo)
+        if not tg:
+            continue
         p()
-        p("## Targets (tuned IBSO, equal budget, generated worlds)")
+        p(f"## Targets: {algo}, {protocol} protocol, generated worlds")
         p()
         checks = [("collision-free runs", f"{tg['feasible']}/{tg['runs']}",
                    tg["feasible"] == tg["runs"]),
@@ -293,8 +303,8 @@ def build_tables(records, ref, args) -> tuple[str, dict]:
         p("|---|---|---|")
         for label, value, ok in checks:
             p(f"| {label} | {value} | {'yes' if ok else 'no'} |")
-        summary["targets"] = {label: {"measured": value, "met": bool(ok)}
-                              for label, value, ok in checks}
+        summary["targets"][f"{protocol}/{algo}"] = {label: {"measured": value, "met": bool(ok)}
+                                                    for label, value, ok in checks}
     return out.getvalue(), summary
 
 
@@ -384,7 +394,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--runs-paper", type=int, default=10, help="runs per case, paper protocol")
     ap.add_argument("--runs-equal", type=int, default=1,
                     help="runs per world and algorithm, equal budget (cases get 5x as many)")
-    ap.add_argument("--runs-model", type=int, default=1, help="runs per world, model variants")
+    ap.add_argument("--runs-paper-generated", type=int, default=1,
+                    help="runs per generated world and algorithm, paper protocol")
+    ap.add_argument("--runs-model", type=int, default=3, help="runs per world, model variants")
     ap.add_argument("--generated", type=int, default=N_GENERATED, help="generated worlds")
     ap.add_argument("--model-worlds", type=int, default=8, help="generated worlds, model variants")
     ap.add_argument("--quick", action="store_true", help="a smoke test: tiny budgets")
@@ -399,6 +411,7 @@ def main(argv=None) -> int:
     setup_logging(args.quiet)
     if args.quick:
         args.evals, args.runs_paper, args.generated, args.model_worlds = 2000, 2, 2, 1
+        args.runs_model = 1
     if args.evals < 1 or args.runs_paper < 0 or args.generated < 0:
         raise InputError("--evals must be >= 1, --runs-paper and --generated >= 0")
     out = args.out
@@ -408,11 +421,10 @@ def main(argv=None) -> int:
     for w in worlds:
         n_eq = args.runs_equal * (5 if w in CASES else 1)
         for algo in ALGOS:
-            if w in CASES:
-                for r in range(args.runs_paper):
-                    specs.append((f"paper_{w}_{algo}_{r}", _task,
-                                  {"protocol": "paper", "world": w, "algo": algo,
-                                   "iterations": paper_iter}, r))
+            for r in range(args.runs_paper if w in CASES else args.runs_paper_generated):
+                specs.append((f"paper_{w}_{algo}_{r}", _task,
+                              {"protocol": "paper", "world": w, "algo": algo,
+                               "iterations": paper_iter}, r))
             for r in range(n_eq):
                 specs.append((f"equal_{w}_{algo}_{r}", _task,
                               {"protocol": "equal", "world": w, "algo": algo,
