@@ -269,16 +269,18 @@ class SELineProblem(Problem):
         """Starting points of every optimizer, shape ``(n, D)``, inside the bounds.
 
         ``init="smooth"``: ``y'(s) = sum_{m=1..M} a_m sin(m pi s)`` at ``s = x' / |SE|`` with
-        ``M = SMOOTH_HARMONICS`` and ``a_m ~ U(-1, 1) A / m``, ``A`` = half the mean width of
-        the lines' bounds, then clipped: short, smooth paths on both sides of every obstacle
-        instead of zigzags whose length is many times |SE|.  ``init="uniform"``: the box.
+        ``M = SMOOTH_HARMONICS`` and ``a_m ~ u U(-1, 1) A / m``, ``A`` = half the mean width of
+        the lines' bounds and one scale ``u ~ U(0, 1)`` per path (so the population spans
+        near-straight paths to wide detours), then clipped: short, smooth paths on both sides
+        of every obstacle instead of zigzags whose length is many times |SE|.
+        ``init="uniform"``: the box.
         """
         if self.init == "uniform":
             return self.lb + rng.random((n, self.n_var)) * self.width
         m = np.arange(1, SMOOTH_HARMONICS + 1)
         s = self.x_local / self.frame.length_m
         amp = 0.5 * float(np.mean(self.width)) / m
-        A = rng.uniform(-1.0, 1.0, (n, m.size)) * amp
+        A = rng.uniform(-1.0, 1.0, (n, m.size)) * amp * rng.random((n, 1))
         return np.clip(A @ np.sin(np.pi * m[:, None] * s[None, :]), self.lb, self.ub)
 
     # ---------------------------------------------------------------------- cost
