@@ -90,6 +90,7 @@ def run(args) -> dict:
             if spacing != base_spacing:
                 fly(plan, seed, "pointmass", 10.0, spacing)
 
+    probes = terrain_probes(world, args)
     builds = []
     for spacing in args.spacings:
         for _ in range(args.runs):
@@ -103,7 +104,51 @@ def run(args) -> dict:
              f"({builds[-1]['terrain_method']}), median "
              f"{_median([b['build_time_s'] for b in builds if b['spacing_m'] == spacing]):.2f} s",
              args.quiet)
-    return summarize(args, world, plans, flights, builds)
+    res = summarize(args, world, plans, flights, builds)
+    res["terrain_probes"] = probes
+    n_in, n_all = sum(t["within_bound"] for t in probes), sum(t["n_points"] for t in probes)
+    res["targets"]["terrain probe points within the bound"] = (n_in, f"{n_all}/{n_all}",
+                                                               n_in == n_all)
+    return res
+
+
+def terrain_probes(world, args) -> list[dict]:
+    """Sim vs analytic terrain distance at random points 1..15 m above the terrain (the flights
+    above mostly pass threats, whose primitives are exact), one row per spacing."""
+    import pybullet as pb
+
+    from sim.scene import Simulation
+    from worlds import geometry
+
+    rng = np.random.default_rng(2024)
+    lo, hi = np.array(world.bounds_min[:2]) + 20, np.array(world.bounds_max[:2]) - 20
+    xy = rng.uniform(lo, hi, size=(args.n_probes, 2))
+    pts = np.column_stack([xy, geometry.terrain_height(world, xy) + rng.uniform(1, 15, len(xy))])
+    analytic = geometry.clearance_details(world, pts).terrain
+    rows = []
+    for spacing in args.spacings:
+        with Simulation() as sim:
+            info = sim.add_world(world, spacing_m=spacing)
+            shape = pb.createCollisionShape(pb.GEOM_SPHERE, radius=0.05, physicsClientId=sim.cid)
+            probe = pb.createMultiBody(0, shape, basePosition=[0, 0, -50], physicsClientId=sim.cid)
+            measured = np.empty(len(pts))
+            t0 = time.perf_counter()
+            for i, p in enumerate(pts):
+                pb.resetBasePositionAndOrientation(probe, p.tolist(), [0, 0, 0, 1],
+                                                   physicsClientId=sim.cid)
+                measured[i] = sim.closest_distance(probe, [info.terrain_body], 17.5) + 0.05
+            per_query = (time.perf_counter() - t0) / len(pts)
+        diff = np.abs(measured - analytic)
+        rows.append({"spacing_m": spacing, "n_points": len(pts),
+                     "mesh_error_bound_m": info.mesh_error_bound_m,
+                     "max_abs_diff_m": float(np.nanmax(diff)),
+                     "median_abs_diff_m": float(np.nanmedian(diff)),
+                     "within_bound": int(np.sum(diff <= info.mesh_error_bound_m + 2e-3)),
+                     "query_ms": per_query * 1e3})
+        _log(f"terrain probes {spacing:g} m: max |sim - analytic| {rows[-1]['max_abs_diff_m']:.4f}"
+             f" m, bound {info.mesh_error_bound_m:.4f} m, {rows[-1]['within_bound']}/{len(pts)}"
+             f" within, {per_query * 1e3:.2f} ms/query", args.quiet)
+    return rows
 
 
 def summarize(args, world, plans, flights, builds) -> dict:
@@ -203,6 +248,13 @@ def markdown(res: dict) -> str:
                      f"{d['build_time_s']:.2f} | {d['mesh_error_bound_m']:.4f} | "
                      f"{d['discrepancy_bound_m']:.4f} | {d['max_discrepancy_m']:.4f} | "
                      f"{d['within_bound']} | {d['rtf_pointmass']:.0f}x |")
+    lines += ["", "## Terrain distance at random points 1-15 m above the terrain", "",
+              "| spacing (m) | points | mesh bound (m) | max abs diff (m) | median abs diff (m) "
+              "| within bound | ms/query |", "|---|---|---|---|---|---|---|"]
+    for t in res.get("terrain_probes", []):
+        lines.append(f"| {t['spacing_m']:g} | {t['n_points']} | {t['mesh_error_bound_m']:.4f} | "
+                     f"{t['max_abs_diff_m']:.4f} | {t['median_abs_diff_m']:.4f} | "
+                     f"{t['within_bound']}/{t['n_points']} | {t['query_ms']:.2f} |")
     lines += ["", "## Targets", "", "| target | measured | wanted | met |", "|---|---|---|---|"]
     for name, (value, want, ok) in res["targets"].items():
         v = f"{value:.3f}" if isinstance(value, float) else str(value)
@@ -263,6 +315,8 @@ def main(argv=None) -> int:
     p.add_argument("--runs", type=int, default=3, help="plans (seeds 1..runs), default 3")
     p.add_argument("--evals", type=int, default=None, help="planner budget (default path3d's)")
     p.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[1] / "results" / "sim")
+    p.add_argument("--probes", dest="n_probes", type=int, default=1000,
+                   help="random terrain probe points per spacing (default 1000)")
     p.add_argument("--quick", action="store_true", help="1 run, speeds 10, spacings 5 (smoke)")
     p.add_argument("--quiet", action="store_true")
     args = p.parse_args(argv)
@@ -270,6 +324,7 @@ def main(argv=None) -> int:
     args.spacings = [5.0, 2.0] if args.quick else [5.0, 2.0, 1.0]
     if args.quick:
         args.runs = 1
+        args.n_probes = min(args.n_probes, 100)
     if args.evals is None:
         from planner.path3d import DEFAULT_EVALS
 
