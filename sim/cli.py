@@ -36,8 +36,8 @@ def load_plan_file(path) -> dict:
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
-    except (FileNotFoundError, IsADirectoryError, PermissionError) as exc:
-        raise InputError(f"{path}: cannot read the plan ({exc.strerror})") from None
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read the plan ({exc.strerror or exc})") from None
     try:
         plan = json.loads(text)
     except json.JSONDecodeError as exc:

@@ -41,9 +41,13 @@ def plot_clearance(report, ax=None):
                label="pass threshold d_s - r - mesh bound")
     if report.first_violation is not None:
         ax.axvline(report.first_violation["t"], color="tab:red", lw=0.8)
-    top = max(report.probe_range_m, report.safe_distance_m) * 1.6
     finite = lg.clearance_analytic[np.isfinite(lg.clearance_analytic)]
     low = min(0.0, float(finite.min()) if finite.size else 0.0)
+    # the interesting band: up to a few d_s (the whole curve when it stays lower)
+    top = max(4 * report.safe_distance_m, 2 * report.min_clearance_sim_m,
+              report.required_clearance_m + 5.0)
+    if finite.size:
+        top = min(top, 1.05 * float(finite.max()) + 0.5)
     ax.set_ylim(low - 0.5, top)
     ax.set_xlabel("t (s)")
     ax.set_ylabel("clearance (m)")
