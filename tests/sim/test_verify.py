@@ -59,9 +59,14 @@ def _entry_point(world, threshold, n=20_001):
     return a + hi * (b - a)
 
 
-def test_straight_line_through_terrain_fails_where_it_enters(hills):
+@pytest.mark.parametrize("name", ["hills", "case1"])
+def test_straight_line_through_terrain_fails_where_it_enters(hills, name):
+    if name == "case1":
+        from worlds import case
+
+        hills = case("case1")
     line = np.linspace(hills.start, hills.goal, 4)
-    rep = verify(hills, spline_plan(hills, line), "pointmass", **FAST)
+    rep = verify(hills, spline_plan(hills, line), "pointmass", **{**FAST, "spacing_m": 5.0})
     assert not rep.passed
     assert rep.contacts > 0
     assert rep.min_clearance_sim_m < rep.required_clearance_m
