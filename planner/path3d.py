@@ -56,7 +56,7 @@ log = logging.getLogger(__name__)
 #: interior control points (chosen by measurement, see scripts/bench_path3d.py, README section)
 DEFAULT_N_CTRL = 4
 #: default evaluation budget of :func:`plan_path`
-DEFAULT_EVALS = 6000
+DEFAULT_EVALS = 3000
 DEGREE = 3
 CLEARANCE_TOL_M = 1e-3  # accuracy of worlds.geometry.clearance for terrain
 
@@ -89,8 +89,9 @@ class Path3DProblem(Problem):
     n_ctrl : int or None
         Interior control points ``n`` (``n_var = 3 n``); default :data:`DEFAULT_N_CTRL`.
     spacing_m : float or None
-        Target sample spacing along the curve during optimization (default ``d_s / 2``, at most
-        5 m); the number of samples is fixed per problem from ``1.3 |goal - start| / spacing``.
+        Target sample spacing along the curve during optimization (default ``d_s``, between 2
+        and 10 m); the number of samples is fixed per problem from
+        ``1.3 |goal - start| / spacing``.
     margin_m : float
         Extra clearance the optimizer aims for beyond ``d_s``.
     curvature_radius_m : float
@@ -125,7 +126,7 @@ class Path3DProblem(Problem):
         self.d_s = float(world.safe_distance_m)
         self.spline = ClampedBSpline(n + 2, DEGREE)
         d_line = float(np.linalg.norm(self.goal - self.start))
-        self.spacing_m = float(spacing_m) if spacing_m else min(5.0, max(self.d_s / 2, 1.0))
+        self.spacing_m = float(spacing_m) if spacing_m else min(10.0, max(self.d_s, 2.0))
         per_span = max(2, int(np.ceil(1.3 * d_line / self.spacing_m / self.spline.n_spans)))
         self.u = self.spline.params(per_span)
         self.B = self.spline.design(self.u)
@@ -135,6 +136,10 @@ class Path3DProblem(Problem):
         self.w_area, self.w_max = float(w_area), float(w_max)
         self.w_altitude, self.w_smooth = float(w_altitude), float(w_smooth)
         self.seeding = seeding
+        #: evaluations counted by this problem, and the count at the first candidate with no
+        #: sampled violation (a diagnostic for benchmarks; certification decides feasibility)
+        self.n_evaluated = 0
+        self.evals_to_feasible: int | None = None
 
     # ------------------------------------------------------------------ encoding
     def decode(self, X) -> np.ndarray:
@@ -231,6 +236,11 @@ class Path3DProblem(Problem):
             cost = cost + self.w_altitude * altitude + self.w_smooth * smooth
             terms["altitude"], terms["smoothness"] = altitude, smooth
         terms["cost"] = cost
+        if self.evals_to_feasible is None:
+            ok = np.flatnonzero(terms["violation"] == 0)
+            if ok.size:
+                self.evals_to_feasible = self.n_evaluated + int(ok[0]) + 1
+        self.n_evaluated += S
         return terms
 
 
@@ -397,8 +407,9 @@ def plan_path(world: World3D, optimizer="ibso", evals: int | None = None, rng=No
     world : World3D
     optimizer : str
         Registry name (``ibso``, ``pso``, ``aco-r``, ...).
-    evals : int or None
-        Exact evaluation budget (default :data:`DEFAULT_EVALS`).
+    evals : int, Termination or None
+        Exact evaluation budget (default :data:`DEFAULT_EVALS`), or any termination
+        (e.g. ``Termination(max_iter=50)`` for the paper's protocol).
     rng : int, numpy.random.Generator or None
         Same seed, same plan.
     n_ctrl : int or None
@@ -415,13 +426,19 @@ def plan_path(world: World3D, optimizer="ibso", evals: int | None = None, rng=No
     from . import minimize
     from .optimizers.base import normalize_rng
 
+    from .termination import Termination
+
     evals = DEFAULT_EVALS if evals is None else evals
-    if isinstance(evals, bool) or not isinstance(evals, (int, np.integer)) or evals < 1:
+    if isinstance(evals, Termination):
+        budget = evals
+    elif isinstance(evals, bool) or not isinstance(evals, (int, np.integer)) or evals < 1:
         raise InputError(f"path3d: evals must be a positive integer, got {evals!r}")
+    else:
+        budget = int(evals)
     t0 = time.perf_counter()
     problem = Path3DProblem(world, n_ctrl=n_ctrl, **(problem_options or {}))
     gen, seed = normalize_rng(rng)
-    res = minimize(problem, optimizer, int(evals), rng=gen, **hyper)
+    res = minimize(problem, optimizer, budget, rng=gen, **hyper)
     ctrl = problem.decode(res.x)
     cert = certify(world, ctrl)
     wall = time.perf_counter() - t0
@@ -437,6 +454,7 @@ def plan_path(world: World3D, optimizer="ibso", evals: int | None = None, rng=No
                     extra={"n_ctrl": problem.n_ctrl, "hyper": dict(hyper),
                            "problem_options": dict(problem_options or {}),
                            "evals_to_best": int(res.evals_to_best),
+                           "evals_to_feasible": problem.evals_to_feasible,
                            "iter_to_best": int(res.iter_to_best), "n_iter": int(res.n_iter),
                            "stop_reason": res.stop_reason, "best_cost": float(res.f),
                            "optimizer_samples": int(problem.u.size),

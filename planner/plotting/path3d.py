@@ -119,7 +119,7 @@ def plot_length_boxes(finals: Mapping[str, Sequence[float]], title: str = "", ax
     """Box plot of final path lengths per optimizer (linear axis)."""
     fig, ax = _axes(ax)
     labels = [k for k, v in finals.items() if len(v)]
-    ax.boxplot([np.asarray(finals[k], float) for k in labels], labels=labels)
+    ax.boxplot([np.asarray(finals[k], float) for k in labels], tick_labels=labels)
     ax.set_ylabel("path length (m)")
     ax.set_title(title, fontsize=9)
     return fig
