@@ -163,3 +163,27 @@ def test_bad_inputs_raise():
         Path3DProblem(mountain_world(), n_ctrl=1)
     with pytest.raises(InputError, match="evals"):
         plan_path(mountain_world(), "random", evals=0)
+
+
+def test_reference_band_brackets_the_exact_detour_around_a_sphere():
+    """Shortest path around a sphere inflated by d_s: two tangents and a great-circle arc."""
+    from planner.reference3d import elastic_band, polyline_feasible
+
+    r, d_s = 30.0, 5.0
+    world = World3D(name="ball", bounds_min=(0, 0, 0), bounds_max=(300, 200, 300), peaks=(),
+                    threats=(Sphere(150, 100, 150, r),), start=(20, 100, 150),
+                    goal=(280, 100, 150), safe_distance_m=d_s)
+    A, B, O = (np.asarray(p, float) for p in (world.start, world.goal, (150, 100, 150)))
+    R = r + d_s
+    a, b = np.linalg.norm(A - O), np.linalg.norm(B - O)
+    theta = np.arccos(np.dot(A - O, B - O) / (a * b))
+    exact = (np.sqrt(a * a - R * R) + np.sqrt(b * b - R * R)
+             + R * (theta - np.arccos(R / a) - np.arccos(R / b)))
+    route = np.array([A, (150, 160, 150), B])                  # one side of the sphere
+    up = elastic_band(world, route, n_vertices=100, certified=True)
+    lo = elastic_band(world, up, n_vertices=100, certified=False)
+    L_up = np.linalg.norm(np.diff(up, axis=0), axis=1).sum()
+    L_lo = np.linalg.norm(np.diff(lo, axis=0), axis=1).sum()
+    assert polyline_feasible(world, up)[0]
+    assert L_lo <= exact + 1e-6 < L_up + 1e-6
+    assert L_up - exact < 0.01 * exact
