@@ -9,7 +9,9 @@ Parts (``--parts a,b,c``):
     guided local search at the same time limit, elkai (LKH) and fast-tsp as references (bench
     extra, imported here only, skipped when absent); all on this machine in this run;
 (c) MTSP, 5 salesmen, both objectives, IBSO at ``--mtsp-time`` s on every shared instance, against
-    the LKH-3 best-known values.
+    the LKH-3 best-known values;
+(e) IBSO on the paper's three TSPs at ``--paper-evals`` evaluations per run (seeded, so the table
+    is reproducible on any machine, whatever its load).
 
 Every run is one JSON under ``OUT/runs/`` (resumable, see ``batchrun``); the tables go to
 ``OUT/*.csv`` and ``OUT/summary.md``, plots to ``OUT/*.png``.  Run it niced::
@@ -51,10 +53,11 @@ def _thin(hist: dict, k: int = 150) -> dict:
     return {key: [hist[key][i] for i in idx] for key in hist}
 
 
-def task_solve(seed, shared, name, optimizer, salesmen, objective, time_limit_s):
+def task_solve(seed, shared, name, optimizer, salesmen, objective, time_limit_s, evals=None):
     inst = _instance(shared, name)
     cpu0 = time.process_time()
-    r = solve(inst, optimizer, salesmen, objective, rng=seed, time_limit_s=time_limit_s)
+    r = solve(inst, optimizer, salesmen, objective, rng=seed, time_limit_s=time_limit_s,
+              evals=evals)
     cpu_s = time.process_time() - cpu0
     v = validate_routes(inst, [[c + 1 for c in x] for x in r.routes], salesmen=salesmen,
                         objective=objective)
@@ -75,7 +78,7 @@ def task_ortools(seed, shared, name, time_limit_s):
 
     W = _instance(shared, name).weights
     n = len(W)
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     manager = pywrapcp.RoutingIndexManager(n, 1, 0)
     routing = pywrapcp.RoutingModel(manager)
     Wl = W.tolist()
@@ -98,27 +101,27 @@ def task_ortools(seed, shared, name, time_limit_s):
         tour.append(manager.IndexToNode(idx))
         idx = sol.Value(routing.NextVar(idx))
     return {"value": _closed_length(W, tour), "wall_time_s": time.perf_counter() - t0,
-            "valid": sorted(tour) == list(range(n))}
+            "cpu_s": time.process_time() - cpu0, "valid": sorted(tour) == list(range(n))}
 
 
 def task_elkai(seed, shared, name, runs):
     import elkai
 
     W = _instance(shared, name).weights
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     tour = elkai.DistanceMatrix(W.tolist()).solve_tsp(runs=runs)[:-1]
     return {"value": _closed_length(W, tour), "wall_time_s": time.perf_counter() - t0,
-            "valid": sorted(tour) == list(range(len(W)))}
+            "cpu_s": time.process_time() - cpu0, "valid": sorted(tour) == list(range(len(W)))}
 
 
 def task_fasttsp(seed, shared, name, time_limit_s):
     import fast_tsp
 
     W = _instance(shared, name).weights
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     tour = fast_tsp.find_tour(W.tolist(), duration_seconds=time_limit_s, max_threads=1)
     return {"value": _closed_length(W, tour), "wall_time_s": time.perf_counter() - t0,
-            "valid": sorted(tour) == list(range(len(W)))}
+            "cpu_s": time.process_time() - cpu0, "valid": sorted(tour) == list(range(len(W)))}
 
 
 def _available(module: str) -> bool:
@@ -223,10 +226,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--out", type=Path, required=True, help="result folder (e.g. results/tours)")
     p.add_argument("--shared", default=str(REPO.parent / "shared"), help="the ../shared folder")
-    p.add_argument("--parts", default="a,b,c")
+    p.add_argument("--parts", default="a,e,b,c")
     p.add_argument("--runs", type=int, default=20, help="(a) runs per instance and optimizer")
     p.add_argument("--paper-time", type=float, default=1.0, help="(a) seconds per run")
     p.add_argument("--mtsp-paper-runs", type=int, default=5, help="(a) MTSP runs")
+    p.add_argument("--paper-evals", type=int, default=1000, help="(e) IBSO evaluations per run")
     p.add_argument("--time-limit", type=float, default=10.0, help="(b) seconds per TSP run")
     p.add_argument("--tsp-runs", type=int, default=3, help="(b) IBSO runs per instance")
     p.add_argument("--mtsp-time", type=float, default=10.0, help="(c) seconds per MTSP run")
@@ -267,6 +271,13 @@ def main(argv=None) -> int:
                                       dict(shared=sh, name=name, optimizer=opt,
                                            salesmen=args.salesmen, objective=obj,
                                            time_limit_s=args.paper_time), r))
+    if "e" in parts:  # the paper's TSPs at a fixed evaluation budget: reproducible anywhere
+        for name in PAPER:
+            for r in range(args.runs):
+                specs.append((f"e_{name}_ibso_r{r}", task_solve,
+                              dict(shared=sh, name=name, optimizer="ibso", salesmen=1,
+                                   objective="minsum", time_limit_s=None,
+                                   evals=args.paper_evals), r))
     refs = []
     if "b" in parts:
         have = {m: _available(m) for m in ("ortools", "elkai", "fast_tsp")}
@@ -339,6 +350,15 @@ def main(argv=None) -> int:
              ["instance", "m", "objective"] + cols[1:],
              "`ref` = LKH-3 best-known value (min-sum: total length, min-max: longest route).\n\n")
         _plot_convergence(list(by_key.values()), out / "paper_convergence.png")
+    if "e" in parts:
+        rows = []
+        for name in PAPER:
+            recs = [by_key[f"e_{name}_ibso_r{r}"] for r in range(args.runs)]
+            rows.append({"instance": name, "optimizer": "IBSO", "evals": args.paper_evals,
+                         **_summarize(recs, known_value(name))})
+        emit("paper_tsp_evals", rows, f"(a') IBSO on the paper's TSPs, {args.runs} runs x "
+             f"{args.paper_evals} evaluations (seeded: reproducible bit for bit on any machine)",
+             None, "")
     if "b" in parts:
         rows = []
         for name in names:
@@ -357,6 +377,7 @@ def main(argv=None) -> int:
                 row[f"{tool}"] = val
                 row[f"{tool}_gap_%"] = _gap(val, ref)
                 row[f"{tool}_s"] = rec["result"]["wall_time_s"] if rec else None
+                row[f"{tool}_cpu_s"] = rec["result"].get("cpu_s") if rec else None
             o = row["ortools"]
             row["ibso_mean<=ortools"] = None if o is None else bool(s["mean"] <= o)
             row["ibso_mean<ortools"] = None if o is None else bool(s["mean"] < o)
