@@ -88,18 +88,47 @@ VARIANTS = {
 
 
 # ----------------------------------------------------------------------- worlds
-def world_of(spec: str):
+def generator_source() -> str:
+    """``"worlds.generate"`` when the worlds package has its generator, else ``"fallback"``."""
+    try:
+        from worlds.generate import generate_circles2d  # noqa: F401
+    except ModuleNotFoundError:
+        return "fallback"
+    return "worlds.generate"
+
+
+def _fallback_circles2d(seed: int):
+    """Stand-in generator, used only while ``worlds.generate`` is missing: 12 circles with
+    radii U(4, 10) m and centres U(15, 85)^2 in a 100 m square, S and E jittered near opposite
+    corners, d_s = 1 m, circles that would cover S or E (plus d_s) redrawn; overlaps allowed."""
+    from worlds.model import Circle, World2D
+
+    rng = np.random.default_rng(seed)
+    S = tuple(float(v) for v in rng.uniform(2, 10, 2))
+    E = tuple(float(v) for v in rng.uniform(90, 98, 2))
+    circles = []
+    while len(circles) < GEN_OBSTACLES:
+        (x, y), r = rng.uniform(15, 85, 2), float(rng.uniform(4, 10))
+        if min(np.hypot(x - S[0], y - S[1]), np.hypot(x - E[0], y - E[1])) > r + 2.0:
+            circles.append(Circle(float(x), float(y), r))
+    return World2D(f"fallback-{seed}", (0.0, 0.0), (100.0, 100.0), tuple(circles), S, E, 1.0,
+                   generator={"seed": seed, "params": {"fallback": True}})
+
+
+def world_of(spec: str, source: str | None = None):
     """``"2d-a"`` / ``"2d-b"`` or ``"gen-<seed>"`` -> World2D."""
     if spec.startswith("gen-"):
+        if (source or generator_source()) == "fallback":
+            return _fallback_circles2d(int(spec[4:]))
         from worlds.generate import generate_circles2d
         return generate_circles2d(GEN_OBSTACLES, int(spec[4:]))
     from worlds.cases import case
     return case(spec)
 
 
-def references(spec: str) -> dict:
+def references(spec: str, source: str) -> dict:
     """Exact optimum and encoding optimum of one world (D = 30)."""
-    w = world_of(spec)
+    w = world_of(spec, source)
     t0 = time.perf_counter()
     ex = shortest_path_world(w)
     t_exact = time.perf_counter() - t0
@@ -107,7 +136,8 @@ def references(spec: str) -> dict:
     enc = encoding_optimum(SELineProblem(w, 30), ex)
     t_enc = time.perf_counter() - t0
     se = float(np.hypot(*(np.subtract(w.goal, w.start))))
-    return {"world": spec, "n_obstacles": len(w.obstacles), "safe_distance_m": w.safe_distance_m,
+    return {"world": spec, "source": source if spec.startswith("gen-") else "worlds.cases",
+            "n_obstacles": len(w.obstacles), "safe_distance_m": w.safe_distance_m,
             "se_length_m": se, "optimum_m": ex.length_m, "optimum_inside_bounds": ex.inside_bounds,
             "graph_nodes": ex.n_nodes, "encoding_optimum_m": enc.length_m,
             "encoding_feasible": enc.feasible,
@@ -117,9 +147,10 @@ def references(spec: str) -> dict:
 
 # ---------------------------------------------------------------------- one run
 def run_one(seed: int, world: str, algo: str, evals: int | None = None,
-            iterations: int | None = None, model: dict | None = None) -> dict:
+            iterations: int | None = None, model: dict | None = None,
+            source: str | None = None) -> dict:
     """One optimizer run on one world: the batch task (JSON-able record)."""
-    w = world_of(world)
+    w = world_of(world, source)
     problem = SELineProblem(w, 30, **(model or {}))
     name, hyper = ALGOS[algo]
     term = Termination(max_evals=evals) if evals else Termination(max_iter=iterations)
@@ -245,8 +276,8 @@ def build_tables(records, ref, args) -> tuple[str, dict]:
         if not any(rows_by_algo.values()):
             continue
         p()
-        p(f"## {len(gen)} generated worlds ({GEN_OBSTACLES} circles each, seeds 0..{len(gen) - 1}): "
-          f"{title}")
+        p(f"## {len(gen)} generated worlds ({GEN_OBSTACLES} circles each, seeds 0..{len(gen) - 1}, "
+          f"from {args.generator}): {title}")
         p()
         p("| algorithm | runs | collision-free | best gap % | median gap % | mean gap % | worst gap % "
           "| mean gap to encoding optimum % | evals/run | time/run (s) |")
@@ -417,24 +448,29 @@ def main(argv=None) -> int:
     out = args.out
     worlds = list(CASES) + [f"gen-{i}" for i in range(args.generated)]
     paper_iter = args.paper_iter = 20 if args.quick else PAPER_ITER
+    source = args.generator = generator_source()
+    if args.generated:
+        log.info("bench_path2d: generated worlds from %s", source)
     specs = []
     for w in worlds:
         n_eq = args.runs_equal * (5 if w in CASES else 1)
+        src = {} if w in CASES else {"source": source}
         for algo in ALGOS:
             for r in range(args.runs_paper if w in CASES else args.runs_paper_generated):
                 specs.append((f"paper_{w}_{algo}_{r}", _task,
                               {"protocol": "paper", "world": w, "algo": algo,
-                               "iterations": paper_iter}, r))
+                               "iterations": paper_iter, **src}, r))
             for r in range(n_eq):
                 specs.append((f"equal_{w}_{algo}_{r}", _task,
                               {"protocol": "equal", "world": w, "algo": algo,
-                               "evals": args.evals}, 100 + r))
+                               "evals": args.evals, **src}, 100 + r))
     for i in range(min(args.model_worlds, args.generated)):
         for vi, (label, model) in enumerate(VARIANTS.items()):
             for r in range(args.runs_model):
                 specs.append((f"model_gen-{i}_v{vi}_{r}", _task,
                               {"protocol": "model", "world": f"gen-{i}", "algo": "ibso",
-                               "variant": label, "model": model, "evals": args.evals}, 200 + r))
+                               "variant": label, "model": model, "evals": args.evals,
+                               "source": source}, 200 + r))
     tasks = make_tasks(specs, seed=args.seed)
     t0 = time.perf_counter()
     ref_path = out / "references.json"
@@ -442,8 +478,9 @@ def main(argv=None) -> int:
     if ref_path.is_file():
         ref = {r["world"]: r for r in json.loads(ref_path.read_text())}
     for w in worlds:
-        if w not in ref:
-            ref[w] = references(w)
+        want = "worlds.cases" if w in CASES else source
+        if w not in ref or ref[w].get("source", "worlds.cases") != want:
+            ref[w] = references(w, source)
             log.info("bench_path2d: %s optimum %.3f m, encoding optimum %.3f m", w,
                      ref[w]["optimum_m"], ref[w]["encoding_optimum_m"])
     atomic_write_json(ref_path, list(ref.values()))
