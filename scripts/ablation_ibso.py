@@ -58,6 +58,8 @@ CONFIGS: dict[str, tuple[str, dict, str]] = {
     "-elite": ("tuned", {"elite": False}, "no gbest guidance in the bee search"),
     "-greedy": ("tuned", {"greedy": False}, "beetle moves accepted unconditionally"),
     "-antenna_select": ("tuned", {"antenna_select": False}, "never move to the better antenna"),
+    "+scout": ("tuned", {"scout": True, "limit": 100},
+               "ABC scout: restart a beetle after 100 failed trials"),
 }
 
 

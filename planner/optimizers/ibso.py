@@ -404,8 +404,9 @@ class IBSO(Optimizer):
                 idx = rng.choice(n, size=n, p=w)
                 X, F, trials = yield from self._bees(X, F, trials, idx, rng)
             # 5. scout
-            if self.scout and trials.max() > limit:
-                i = int(np.argmax(trials))
+            stale = np.where(np.arange(n) == np.argmin(F), -1, trials)  # never the best beetle
+            if self.scout and stale.max() > limit:
+                i = int(np.argmax(stale))
                 xs = uniform_population(problem, 1, rng)
                 fs = yield xs
                 X[i], F[i], trials[i] = xs[0], fs[0], 0
