@@ -18,9 +18,11 @@ Method
        ``tau - d`` (exact for locally flat surfaces, repeated until it holds); every ``25``
        iterations the vertices are re-spaced evenly by arc length.
     3. Two bands give a bracket for the *local* optimum of that homotopy class:
-       upper: ``tau = d_s + ell/2 + tol`` with ``ell`` the longest segment.  Clearance is
-       1-Lipschitz, so every point of every segment is within ``ell/2`` of a vertex and has
-       clearance ``>= d_s``: the final polyline is a certified feasible path and its length
+       upper: ``tau = d_s + 0.02 m`` (then 0.1, 0.5 m, and finally ``ell/2``, ``ell`` the
+       longest segment, if a tighter band cannot be certified); :func:`polyline_feasible`
+       proves clearance ``>= d_s`` on every segment by Lipschitz bisection (clearance is
+       1-Lipschitz, a straight piece of length ``ell`` between clearances ``d_a``, ``d_b`` keeps
+       ``(d_a + d_b - ell)/2``): the polyline is a certified feasible path and its length
        ``L_up`` an upper bound of the optimum.
        relaxed: ``tau = d_s`` at the vertices only.  Any feasible curve, sampled at vertices
        on it, gives a polyline that satisfies this constraint and is no longer than the
@@ -93,25 +95,45 @@ def _respace(p: np.ndarray, k: int) -> np.ndarray:
     return np.column_stack([np.interp(t, s, p[:, j]) for j in range(3)])
 
 
-def polyline_feasible(world: World3D, p: np.ndarray) -> tuple[bool, float]:
-    """Certify a polyline: every segment satisfies ``(d_a + d_b - ell)/2 - tol >= d_s``.
+def polyline_feasible(world: World3D, p: np.ndarray, max_levels: int = 30) -> tuple[bool, float]:
+    """Certify a polyline: clearance ``>= d_s`` on every point of every segment.
+
+    A straight piece of length ``ell`` between points of clearance ``d_a``, ``d_b`` keeps
+    ``(d_a + d_b - ell)/2 - tol`` (1-Lipschitz); pieces whose bound is below ``d_s`` are bisected
+    until proven, or until a sample below ``d_s`` (or the depth limit) disproves it.
 
     Returns
     -------
     feasible : bool
     lower_bound_m : float
-        Proven lower bound of the clearance along the polyline.
+        Proven lower bound of the clearance along the polyline (when feasible).
     """
     from worlds.geometry import clearance
 
-    d = clearance(world, p)
-    seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
-    lb = float(((d[:-1] + d[1:] - seg) / 2 - TOL_M).min())
-    return lb >= world.safe_distance_m, lb
+    d_s = float(world.safe_distance_m)
+    a, b = np.asarray(p[:-1], float), np.asarray(p[1:], float)
+    da, db = clearance(world, a), clearance(world, b)
+    lb_all = []
+    for _ in range(max_levels + 1):
+        ell = np.linalg.norm(b - a, axis=1)
+        lb = (da + db - ell) / 2 - TOL_M
+        ok = lb >= d_s
+        lb_all.append(lb[ok])
+        if min(da.min(initial=np.inf), db.min(initial=np.inf)) < d_s:
+            return False, float(min(da.min(), db.min()))
+        if ok.all():
+            return True, float(np.concatenate(lb_all).min())
+        a, b, da, db = a[~ok], b[~ok], da[~ok], db[~ok]
+        m = (a + b) / 2
+        dm = clearance(world, m)
+        a, b = np.vstack([a, m]), np.vstack([m, b])
+        da, db = np.concatenate([da, dm]), np.concatenate([dm, db])
+    return False, float(lb.min())
 
 
-def elastic_band(world: World3D, route: np.ndarray, n_vertices: int = 400, certified: bool = True,
-                 n_iter: int = 400, rel_tol: float = 1e-6) -> np.ndarray:
+def elastic_band(world: World3D, route: np.ndarray, n_vertices: int = 400,
+                 margin_m: float | None = None, n_iter: int = 400,
+                 rel_tol: float = 1e-6) -> np.ndarray:
     """Pull a route taut under the clearance constraint (see the module text).
 
     Coarse to fine: the band is solved with 25, 50, 100, ... vertices up to ``n_vertices``,
@@ -124,8 +146,9 @@ def elastic_band(world: World3D, route: np.ndarray, n_vertices: int = 400, certi
     route : ndarray, shape (k, 3)
         A start-to-goal polyline in the homotopy class to refine.
     n_vertices : int
-    certified : bool
-        Target ``d_s + ell/2 + tol`` (a feasible result) or ``d_s`` (the relaxation).
+    margin_m : float or None
+        Vertex target ``d_s + margin_m``; ``None`` means ``ell/2 + 2 tol`` with ``ell`` the
+        longest segment (feasible by the plain Lipschitz rule), ``0`` the relaxation.
     n_iter : int
         Iterations per level at most.
     rel_tol : float
@@ -143,11 +166,11 @@ def elastic_band(world: World3D, route: np.ndarray, n_vertices: int = 400, certi
     levels.append(max(k, 3))
     p = np.asarray(route, float)
     for k in levels[::-1]:
-        p = _band_level(world, _respace(p, k), certified, n_iter, rel_tol)
+        p = _band_level(world, _respace(p, k), margin_m, n_iter, rel_tol)
     return p
 
 
-def _band_level(world: World3D, p: np.ndarray, certified: bool, n_iter: int,
+def _band_level(world: World3D, p: np.ndarray, margin_m: float | None, n_iter: int,
                 rel_tol: float) -> np.ndarray:
     from worlds.geometry import clearance, clearance_details
 
@@ -156,14 +179,14 @@ def _band_level(world: World3D, p: np.ndarray, certified: bool, n_iter: int,
     last = _length(p)
     for it in range(n_iter):
         if it % 25 == 0 and it:
-            p = _respace(p, p.shape[0])
             now = _length(p)
             if last - now < rel_tol * now:
-                break
+                break                     # (before re-spacing: the projected band is kept)
             last = now
+            p = _respace(p, p.shape[0])
         p[1:-1] += 0.5 * ((p[:-2] + p[2:]) / 2 - p[1:-1])
         ell = float(np.linalg.norm(np.diff(p, axis=0), axis=1).max())
-        tau = d_s + (ell / 2 + 2 * TOL_M if certified else 0.0)
+        tau = d_s + (ell / 2 + 2 * TOL_M if margin_m is None else margin_m)
         for _ in range(8):
             inner = p[1:-1]
             d = clearance(world, inner, max_distance=tau + 1.0)
@@ -208,17 +231,18 @@ def reference_length(world: World3D, grid_spacings=(10.0,), n_vertices: int = 40
         starts.append((f"route {i}", np.asarray(route, float), _length(np.asarray(route)), None))
     best: Reference | None = None
     for label, route, route_len, h in starts:
-        up = elastic_band(world, route, n_vertices, certified=True, n_iter=n_iter)
-        ok, _ = polyline_feasible(world, up)
-        for _ in range(3):                       # a few more projections if a segment fails
+        # the tightest vertex margin whose polyline can still be certified segment by segment
+        up, ok = None, False
+        for margin in (0.02, 0.1, 0.5, None):
+            up = elastic_band(world, route if up is None else up, n_vertices, margin_m=margin,
+                              n_iter=n_iter)
+            ok, _ = polyline_feasible(world, up)
             if ok:
                 break
-            up = _band_level(world, up, True, 50, 0.0)
-            ok, _ = polyline_feasible(world, up)
         if not ok:
             log.info("reference3d: %s: band not certified, skipped", label)
             continue
-        lo_pts = elastic_band(world, up, n_vertices, certified=False, n_iter=n_iter)
+        lo_pts = elastic_band(world, up, n_vertices, margin_m=0.0, n_iter=n_iter)
         ref = Reference(length_m=_length(up), lower_m=min(_length(lo_pts), _length(up)),
                         grid_length_m=route_len, points=up, grid_spacing_m=h,
                         n_vertices=len(up), start=label)

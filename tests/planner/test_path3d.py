@@ -180,10 +180,10 @@ def test_reference_band_brackets_the_exact_detour_around_a_sphere():
     exact = (np.sqrt(a * a - R * R) + np.sqrt(b * b - R * R)
              + R * (theta - np.arccos(R / a) - np.arccos(R / b)))
     route = np.array([A, (150, 160, 150), B])                  # one side of the sphere
-    up = elastic_band(world, route, n_vertices=100, certified=True)
-    lo = elastic_band(world, up, n_vertices=100, certified=False)
+    up = elastic_band(world, route, n_vertices=100, margin_m=0.1)  # > ell^2 / (8 R) = 0.026
+    lo = elastic_band(world, up, n_vertices=100, margin_m=0.0)
     L_up = np.linalg.norm(np.diff(up, axis=0), axis=1).sum()
     L_lo = np.linalg.norm(np.diff(lo, axis=0), axis=1).sum()
     assert polyline_feasible(world, up)[0]
     assert L_lo <= exact + 1e-6 < L_up + 1e-6
-    assert L_up - exact < 0.01 * exact
+    assert L_up - exact < 0.002 * exact
