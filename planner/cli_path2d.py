@@ -16,8 +16,8 @@ from pathlib import Path
 
 from worlds.fileutil import InputError
 
-from .path2d import (DEFAULT_EVALS, DEPTH_WEIGHT_DEFAULT, INIT_DEFAULT, MU_DEFAULT, plan_path2d,
-                     write_plan2d)
+from .path2d import (DEFAULT_EVALS, DEPTH_WEIGHT_DEFAULT, INIT_DEFAULT, MU_DEFAULT,
+                     PENALTY_DEFAULT, plan_path2d, write_plan2d)
 
 log = logging.getLogger(__name__)
 
@@ -33,9 +33,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--n-lines", type=int, default=30, help="perpendicular lines D (default: 30)")
     p.add_argument("--mu", type=float, default=MU_DEFAULT,
                    help=f"intersection penalty of L (1 + mu sum alpha) (default: {MU_DEFAULT})")
-    p.add_argument("--penalty", choices=("depth", "paper"), default="depth",
-                   help="optimizer cost: paper fitness plus a penetration-depth term (depth, "
-                        "default) or the paper fitness alone")
+    p.add_argument("--penalty", choices=("paper", "depth"), default=PENALTY_DEFAULT,
+                   help="optimizer cost: the paper's fitness alone (paper, default) or plus a "
+                        "penetration-depth term (depth)")
     p.add_argument("--depth-weight", type=float, default=DEPTH_WEIGHT_DEFAULT,
                    help=f"cost per metre of penetration (default: {DEPTH_WEIGHT_DEFAULT})")
     p.add_argument("--init", choices=("smooth", "uniform"), default=INIT_DEFAULT,

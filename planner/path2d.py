@@ -22,9 +22,10 @@ Cost, for a population ``X (P, D)`` at once (no loop over individuals):
   ``scripts/bench_path2d.py``, see the README section);
 * ``violation`` = ``sum_i sum_j max(0, r_j + d_s - dist(c_j, segment_i))`` (m), a continuous
   measure of how deep the segments cut into the grown circles;
-* the optimizer's cost: ``penalty="paper"`` uses the paper's fitness alone; ``penalty="depth"``
-  (the default) adds ``depth_weight * violation``, which gives the search a slope inside the
-  obstacles where the intersection count is flat.  Both are reported side by side.
+* the optimizer's cost: ``penalty="paper"`` (the default) uses the paper's fitness alone;
+  ``penalty="depth"`` adds ``depth_weight * violation``, a slope inside the obstacles where the
+  intersection count is flat.  With the smooth starting paths the paper's fitness alone gave
+  shorter paths (paired runs, ``scripts/bench_path2d.py``); both terms are always reported.
 
 A path is feasible when no segment comes closer than ``d_s`` to any circle (exact point-segment
 distance); :func:`check_path` re-checks plans independently with :mod:`worlds.geometry`.
@@ -46,7 +47,8 @@ from .optimizers.base import normalize_rng
 from .problem import Problem
 from .result import History, Result
 
-__all__ = ["SEFrame", "SELineProblem", "Path2DPlan", "MU_DEFAULT", "DEPTH_WEIGHT_DEFAULT",
+__all__ = ["SEFrame", "SELineProblem", "Path2DPlan", "MU_DEFAULT", "PENALTY_DEFAULT",
+           "DEPTH_WEIGHT_DEFAULT",
            "DEFAULT_EVALS", "plan_path2d", "write_plan2d", "load_plan2d", "check_path",
            "encoding_optimum", "EncodingOptimum", "segment_terms", "polish"]
 
@@ -54,6 +56,9 @@ log = logging.getLogger(__name__)
 
 #: intersection-penalty factor of the paper's fitness ``L (1 + mu sum alpha)``
 MU_DEFAULT = 1.0
+#: the optimizer's cost: "paper" (L (1 + mu sum alpha)) or "depth" (plus the penetration depth);
+#: measured in scripts/bench_path2d.py (model variants): "paper" is better with smooth starts
+PENALTY_DEFAULT = "paper"
 #: metres of cost per metre of penetration into a grown circle (``penalty="depth"``)
 DEPTH_WEIGHT_DEFAULT = 10.0
 #: default evaluation budget of :func:`plan_path2d`
@@ -180,9 +185,9 @@ class SELineProblem(Problem):
         D, the number of perpendicular lines (decision variables).
     mu : float
         Intersection-penalty factor of ``L (1 + mu sum alpha)``.
-    penalty : "depth" or "paper"
-        The optimizer's cost: the paper's fitness plus ``depth_weight * violation``, or the
-        paper's fitness alone.
+    penalty : "paper" or "depth"
+        The optimizer's cost: the paper's fitness alone (default), or plus
+        ``depth_weight * violation``.
     depth_weight : float
         Cost per metre of penetration (``penalty="depth"``).
     init : "smooth" or "uniform"
@@ -190,7 +195,8 @@ class SELineProblem(Problem):
         offsets uniform in the box (white-noise zigzags, the plain reading of the paper).
     """
 
-    def __init__(self, world, n_lines: int = 30, mu: float = MU_DEFAULT, penalty: str = "depth",
+    def __init__(self, world, n_lines: int = 30, mu: float = MU_DEFAULT,
+                 penalty: str = PENALTY_DEFAULT,
                  depth_weight: float = DEPTH_WEIGHT_DEFAULT, init: str = INIT_DEFAULT):
         if int(n_lines) != n_lines or n_lines < 1:
             raise InputError(f"path2d: n_lines must be a positive integer, got {n_lines!r}")
@@ -587,7 +593,7 @@ class Path2DPlan:
 
 
 def plan_path2d(world, optimizer="ibso", evals: int | None = None, rng=None, n_lines: int = 30,
-                *, mu: float = MU_DEFAULT, penalty: str = "depth",
+                *, mu: float = MU_DEFAULT, penalty: str = PENALTY_DEFAULT,
                 depth_weight: float = DEPTH_WEIGHT_DEFAULT, init: str = INIT_DEFAULT,
                 reference: bool = True, polish_result: bool = False, **hyper) -> Path2DPlan:
     """Plan a 2D path with the SE-line model.

@@ -12,8 +12,8 @@ Protocols (all on the SE-line model with D = 30 lines, ``planner.path2d``):
 * ``ibso+polish``: the tuned IBSO followed by ``planner.path2d.polish`` (SLSQP on the length
   under the clearance constraints, from IBSO's best; its evaluations and time are added).
 * ``model``: the tuned IBSO on the first generated worlds under variants of the model: the
-  paper's penalty alone vs the added depth term, mu in {0.1, 0.5, 1, 2, 5}, smooth vs uniform
-  starting paths - the measurements behind the defaults.
+  paper's penalty with mu in {0.1, 0.5, 1, 5}, the added depth term, smooth vs uniform starting
+  paths - the measurements behind the defaults (paired: same worlds, same seeds).
 
 Every run's path is re-checked independently (``worlds.geometry`` segment clearance and
 intersection counts); gaps are to the exact optimum (``planner.exact2d``) and to the best the
@@ -49,7 +49,8 @@ import numpy as np
 from batchrun import add_batch_arguments, make_tasks, run_batch
 from planner import Termination, minimize
 from planner.exact2d import shortest_path_world
-from planner.path2d import SELineProblem, check_path, encoding_optimum, polish
+from planner.path2d import (DEPTH_WEIGHT_DEFAULT, INIT_DEFAULT, MU_DEFAULT, PENALTY_DEFAULT,
+                            SELineProblem, check_path, encoding_optimum, polish)
 from worlds.cliutil import guarded, setup_logging, write_manifest
 from worlds.fileutil import InputError, atomic_write, atomic_write_json, atomic_write_text
 
@@ -73,18 +74,23 @@ CASES = ("2d-a", "2d-b")
 N_GENERATED = 20
 GEN_OBSTACLES = 12
 PAPER_ITER = 600
+#: the cases get this many times --runs-equal runs at the equal budget
+CASE_RUNS_FACTOR = 20
 HISTORY_POINTS = 40
 #: model variants of the ``model`` protocol: label -> SELineProblem keywords
 VARIANTS = {
-    "depth mu=1 smooth (default)": {},
-    "paper penalty mu=1": {"penalty": "paper"},
-    "depth mu=0.1": {"mu": 0.1},
-    "depth mu=0.5": {"mu": 0.5},
-    "depth mu=2": {"mu": 2.0},
-    "depth mu=5": {"mu": 5.0},
-    "paper penalty mu=0.1": {"penalty": "paper", "mu": 0.1},
+    "paper penalty mu=1 (default)": {},
+    "paper penalty mu=0.1": {"mu": 0.1},
+    "paper penalty mu=0.5": {"mu": 0.5},
+    "paper penalty mu=5": {"mu": 5.0},
+    "depth mu=1": {"penalty": "depth"},
+    "depth mu=0.1": {"penalty": "depth", "mu": 0.1},
     "uniform start": {"init": "uniform"},
 }
+#: the model every run uses unless a variant overrides it (explicit, so that a change of the
+#: library defaults re-runs the batch instead of reusing runs made under other settings)
+BASE_MODEL = {"mu": MU_DEFAULT, "penalty": PENALTY_DEFAULT, "init": INIT_DEFAULT,
+              "depth_weight": DEPTH_WEIGHT_DEFAULT}
 
 
 # ----------------------------------------------------------------------- worlds
@@ -147,11 +153,11 @@ def references(spec: str, source: str) -> dict:
 
 # ---------------------------------------------------------------------- one run
 def run_one(seed: int, world: str, algo: str, evals: int | None = None,
-            iterations: int | None = None, model: dict | None = None,
+            iterations: int | None = None, model: dict = BASE_MODEL,
             source: str | None = None) -> dict:
     """One optimizer run on one world: the batch task (JSON-able record)."""
     w = world_of(world, source)
-    problem = SELineProblem(w, 30, **(model or {}))
+    problem = SELineProblem(w, 30, **model)
     name, hyper = ALGOS[algo]
     term = Termination(max_evals=evals) if evals else Termination(max_iter=iterations)
     res = minimize(problem, name, term, rng=seed, **hyper)
@@ -267,7 +273,7 @@ def build_tables(records, ref, args) -> tuple[str, dict]:
     p()
     p(f"## Equal budget: {args.evals} evaluations per run ({args.runs_equal} runs per world)")
     for case in cases:
-        case_table("equal", case, f"### {case} ({5 * args.runs_equal} runs)")
+        case_table("equal", case, f"### {case} ({CASE_RUNS_FACTOR * args.runs_equal} runs)")
     gen = [w for w in ref if w.startswith("gen-")]
     for protocol, title in (("equal", f"{args.evals} evaluations per run"),
                             ("paper", f"paper protocol, {args.paper_iter} iterations")):
@@ -314,28 +320,43 @@ def build_tables(records, ref, args) -> tuple[str, dict]:
             summary["model"][label] = s
             p(f"| {label} | {s['runs']} | {s['feasible']}/{s['runs']} | {_fmt(s['gap_mean'], 3)} "
               f"| {_fmt(s['gap_median'], 3)} | {_fmt(s['gap_max'], 3)} |")
-    # targets
+    # targets: per case over its runs; on the generated worlds (one run each) the mean gap over
+    # the worlds and the share of worlds within 0.25 %
     summary["targets"] = {}
-    for protocol, algo in (("equal", "ibso"), ("paper", "ibso"), ("equal", "ibso+polish")):
-        tg = summary[f"{protocol}_generated"].get(algo)
-        if not tg:
-            continue
-        p()
-        p(f"## Targets: {algo}, {protocol} protocol, generated worlds")
-        p()
-        checks = [("collision-free runs", f"{tg['feasible']}/{tg['runs']}",
-                   tg["feasible"] == tg["runs"]),
-                  ("mean gap <= 0.5 %", _fmt(tg["gap_mean"], 3),
-                   tg["gap_mean"] is not None and tg["gap_mean"] <= 0.5),
-                  ("best gap <= 0.25 %", _fmt(tg["gap_best"], 3),
-                   tg["gap_best"] is not None and tg["gap_best"] <= 0.25),
-                  ("<= 1 s per run", _fmt(tg["time_mean_s"]), tg["time_mean_s"] <= 1.0)]
-        p("| target | measured | met |")
-        p("|---|---|---|")
-        for label, value, ok in checks:
-            p(f"| {label} | {value} | {'yes' if ok else 'no'} |")
-        summary["targets"][f"{protocol}/{algo}"] = {label: {"measured": value, "met": bool(ok)}
-                                                    for label, value, ok in checks}
+    p()
+    p("## Targets: collision-free in every run, mean gap <= 0.5 %, best gap <= 0.25 %, "
+      "<= 1 s per run")
+    p()
+    p("| algorithm | protocol | world(s) | runs | collision-free | mean gap % | best gap % "
+      "| time/run (s) | met |")
+    p("|---|---|---|---|---|---|---|---|---|")
+    for algo in ("ibso", "ibso+polish"):
+        for protocol in ("equal", "paper"):
+            for case in cases:
+                tg = summary[protocol].get(f"{case}/{algo}")
+                if not tg:
+                    continue
+                ok = (tg["feasible"] == tg["runs"] and tg["gap_mean"] is not None
+                      and tg["gap_mean"] <= 0.5 and tg["gap_best"] <= 0.25
+                      and tg["time_mean_s"] <= 1.0)
+                summary["targets"][f"{algo}/{protocol}/{case}"] = {**tg, "met": bool(ok)}
+                p(f"| {algo} | {protocol} | {case} | {tg['runs']} | {tg['feasible']}/{tg['runs']} "
+                  f"| {_fmt(tg['gap_mean'], 3)} | {_fmt(tg['gap_best'], 3)} "
+                  f"| {_fmt(tg['time_mean_s'])} | {'yes' if ok else 'no'} |")
+            tg = summary[f"{protocol}_generated"].get(algo)
+            if tg:
+                rows = [r for w in gen for r in by.get((protocol, w, algo, ""), [])]
+                gaps = np.array([100 * (r["length_m"] / ref[r["world"]]["optimum_m"] - 1)
+                                 for r in rows if r["feasible"]])
+                within = int(np.sum(gaps <= 0.25))
+                ok = (tg["feasible"] == tg["runs"] and tg["gap_mean"] <= 0.5
+                      and tg["time_mean_s"] <= 1.0)
+                summary["targets"][f"{algo}/{protocol}/generated"] = {
+                    **tg, "worlds_within_0.25": within, "met": bool(ok)}
+                p(f"| {algo} | {protocol} | {len(gen)} generated | {tg['runs']} "
+                  f"| {tg['feasible']}/{tg['runs']} | {_fmt(tg['gap_mean'], 3)} "
+                  f"| {within}/{len(gen)} worlds <= 0.25 | {_fmt(tg['time_mean_s'])} "
+                  f"| {'yes' if ok else 'no'} |")
     return out.getvalue(), summary
 
 
@@ -424,7 +445,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--evals", type=int, default=20_000, help="equal-budget evaluations per run")
     ap.add_argument("--runs-paper", type=int, default=10, help="runs per case, paper protocol")
     ap.add_argument("--runs-equal", type=int, default=1,
-                    help="runs per world and algorithm, equal budget (cases get 5x as many)")
+                    help="runs per world and algorithm, equal budget (cases get "
+                         f"{CASE_RUNS_FACTOR}x as many)")
     ap.add_argument("--runs-paper-generated", type=int, default=1,
                     help="runs per generated world and algorithm, paper protocol")
     ap.add_argument("--runs-model", type=int, default=3, help="runs per world, model variants")
@@ -453,23 +475,24 @@ def main(argv=None) -> int:
         log.info("bench_path2d: generated worlds from %s", source)
     specs = []
     for w in worlds:
-        n_eq = args.runs_equal * (5 if w in CASES else 1)
+        n_eq = args.runs_equal * (CASE_RUNS_FACTOR if w in CASES else 1)
         src = {} if w in CASES else {"source": source}
         for algo in ALGOS:
             for r in range(args.runs_paper if w in CASES else args.runs_paper_generated):
                 specs.append((f"paper_{w}_{algo}_{r}", _task,
                               {"protocol": "paper", "world": w, "algo": algo,
-                               "iterations": paper_iter, **src}, r))
+                               "iterations": paper_iter, "model": BASE_MODEL, **src}, r))
             for r in range(n_eq):
                 specs.append((f"equal_{w}_{algo}_{r}", _task,
                               {"protocol": "equal", "world": w, "algo": algo,
-                               "evals": args.evals, **src}, 100 + r))
+                               "evals": args.evals, "model": BASE_MODEL, **src}, 100 + r))
     for i in range(min(args.model_worlds, args.generated)):
         for vi, (label, model) in enumerate(VARIANTS.items()):
             for r in range(args.runs_model):
                 specs.append((f"model_gen-{i}_v{vi}_{r}", _task,
                               {"protocol": "model", "world": f"gen-{i}", "algo": "ibso",
-                               "variant": label, "model": model, "evals": args.evals,
+                               "variant": label, "model": {**BASE_MODEL, **model},
+                               "evals": args.evals,
                                "source": source}, 200 + r))
     tasks = make_tasks(specs, seed=args.seed)
     t0 = time.perf_counter()
