@@ -282,17 +282,11 @@ def load(path) -> World3D | World2D:
     except UnicodeDecodeError as exc:
         raise InputError(f"{source}: not UTF-8 text ({exc.reason})") from None
     try:
-        d = json.loads(text, parse_constant=_reject_constant)
+        d = json.loads(text)   # NaN/Infinity parse as floats; validation names their field
     except json.JSONDecodeError as exc:
         raise InputError(f"{source}: line {exc.lineno} column {exc.colno}: invalid JSON: "
                          f"{exc.msg}") from None
-    except ValueError as exc:
-        raise InputError(f"{source}: {exc}") from None
     return from_dict(d, source=source)
-
-
-def _reject_constant(name: str):
-    raise ValueError(f"invalid JSON number {name} (numbers must be finite)")
 
 
 def save(world: World3D | World2D, path) -> Path:
