@@ -1,0 +1,188 @@
+"""Meshes (analytic vertex heights, error bound, exports load back), generators, CLI, layering."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import trimesh
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import worlds
+from worlds import geometry, mesh
+from worlds.cli import main
+from worlds.generate import generate_circles2d, generate_peaks3d
+
+
+def mesh_heights(m, xs, ys, pts):
+    """Height of the grid mesh at pts by its own triangles (diagonal a-d split)."""
+    Z = m.vertices[:, 2].reshape(len(ys), len(xs))
+    hx, hy = xs[1] - xs[0], ys[1] - ys[0]
+    i = np.minimum(((pts[:, 0] - xs[0]) / hx).astype(int), len(xs) - 2)
+    j = np.minimum(((pts[:, 1] - ys[0]) / hy).astype(int), len(ys) - 2)
+    fx, fy = (pts[:, 0] - xs[i]) / hx, (pts[:, 1] - ys[j]) / hy
+    z00, z10, z01, z11 = Z[j, i], Z[j, i + 1], Z[j + 1, i], Z[j + 1, i + 1]
+    return np.where(fx >= fy, z00 + (z10 - z00) * fx + (z11 - z10) * fy,
+                    z00 + (z11 - z01) * fx + (z01 - z00) * fy)
+
+
+@pytest.mark.parametrize("name,combine", [("case1", "max"), ("case2", "max"), ("case2", "sum")])
+def test_mesh_vertices_analytic_and_error_within_bound(name, combine):
+    import dataclasses
+    w = dataclasses.replace(worlds.case(name), combine=combine)
+    spacing = 5.0
+    m = mesh.terrain_mesh(w, spacing)
+    np.testing.assert_allclose(m.vertices[:, 2], geometry.terrain_height(w, m.vertices[:, :2]), atol=1e-12)
+    xs, ys, _ = mesh.terrain_grid(w, spacing)
+    assert len(m.faces) == 2 * (len(xs) - 1) * (len(ys) - 1)
+    pts = np.random.default_rng(0).uniform(0, 500, (100_000, 2))
+    err = mesh_heights(m, xs, ys, pts) - geometry.terrain_height(w, pts)
+    # a probe of the interpolation itself: exact at the vertices
+    np.testing.assert_allclose(mesh_heights(m, xs, ys, m.vertices[:, :2]), m.vertices[:, 2], atol=1e-9)
+    assert np.abs(err).max() <= mesh.height_error_bound(w, spacing)
+    assert -err.min() <= mesh.height_error_bound_below(w, spacing)
+    assert mesh.height_error_bound(w, 2.0) < mesh.height_error_bound(w, spacing)
+
+
+def test_threat_meshes_contain_threats_and_solid_is_closed():
+    w = worlds.case("case2")
+    for t, m in zip(w.threats, mesh.threat_meshes(w)):
+        assert m.is_watertight
+        P = np.random.default_rng(1).normal(size=(400, 3))
+        P = P / np.linalg.norm(P, axis=1)[:, None] * t.r * 0.999
+        if t.type == "cylinder":
+            P[:, 2] = np.random.default_rng(2).uniform(t.z_min + 0.01, t.z_max - 0.01, 400)
+            P[:, :2] = P[:, :2] / np.linalg.norm(P[:, :2], axis=1)[:, None] * t.r * 0.999
+            P += [t.x, t.y, 0]
+        else:
+            P += [t.x, t.y, t.z]
+        # convex mesh: inside iff on the inner side of every face plane
+        side = np.einsum("fj,pfj->pf", m.face_normals, P[:, None, :] - m.triangles[None, :, 0, :])
+        assert (side <= 1e-9).all()
+    solid = mesh.terrain_solid(w, 10.0)
+    assert solid.is_watertight and solid.volume > 0
+
+
+@pytest.mark.parametrize("fmt", ["obj", "stl", "glb", "urdf"])
+def test_exports_load_back(tmp_path, fmt):
+    w = worlds.case("case1")
+    files = mesh.export(w, fmt, tmp_path, spacing_m=10.0)
+    assert all(f.parent == tmp_path for f in files)
+    ref = mesh.terrain_mesh(w, 10.0)
+    if fmt == "glb":
+        sc = trimesh.load(files[0])
+        assert {"terrain", "threat_0", "threat_3"} <= set(sc.geometry)
+        got = sc.geometry["terrain"]
+        assert len(got.faces) == len(ref.faces)
+    elif fmt == "urdf":
+        text = files[1].read_text()
+        assert 'filename="terrain_solid.obj"' in text
+        solid = trimesh.load(files[0], force="mesh")
+        assert solid.is_watertight
+    else:
+        got = trimesh.load(files[0], force="mesh")
+        assert np.allclose(np.sort(got.vertices[:, 2])[-50:], np.sort(ref.vertices[:, 2])[-50:], atol=1e-4)
+        threats = trimesh.load(files[1], force="mesh")
+        assert len(threats.faces) == sum(len(m.faces) for m in mesh.threat_meshes(w))
+
+
+def test_geojson_export(tmp_path):
+    w = worlds.case("2d-b")
+    (f,) = mesh.export(w, "geojson", tmp_path)
+    d = json.loads(f.read_text())
+    polys = [ft for ft in d["features"] if ft["geometry"]["type"] == "Polygon"]
+    assert len(polys) == len(w.obstacles)
+    ring = np.array(polys[0]["geometry"]["coordinates"][0])
+    assert np.allclose(np.linalg.norm(ring - [w.obstacles[0].x, w.obstacles[0].y], axis=1), w.obstacles[0].r)
+    with pytest.raises(worlds.fileutil.InputError, match="only for circles2d"):
+        mesh.export(worlds.case("case1"), "geojson", tmp_path)
+
+
+@settings(max_examples=25)
+@given(st.integers(0, 2**31 - 1), st.integers(1, 12), st.integers(0, 5))
+def test_generate_peaks3d_valid_and_deterministic(seed, n_peaks, n_threats):
+    w = generate_peaks3d(n_peaks, n_threats, seed)
+    assert w == generate_peaks3d(n_peaks, n_threats, seed)
+    assert worlds.from_dict(worlds.to_dict(w)) == w
+    assert len(w.peaks) == n_peaks and len(w.threats) == n_threats
+    assert w.generator["seed"] == seed and w.generator["params"]["n_peaks"] == n_peaks
+    s, g = np.array(w.start), np.array(w.goal)
+    line = s + np.linspace(0, 1, 800)[:, None] * (g - s)
+    assert geometry.clearance(w, line).min() < w.safe_distance_m
+    # the guaranteed escape route: up, across at z_max - d_s, down
+    z = w.bounds_max[2] - w.safe_distance_m
+    route = np.vstack([np.linspace(s, [*s[:2], z], 100), np.linspace([*s[:2], z], [*g[:2], z], 400),
+                       np.linspace([*g[:2], z], g, 100)])
+    assert geometry.clearance(w, route).min() >= w.safe_distance_m - 1e-9
+    for a in range(len(w.threats)):
+        for b in range(a):
+            ta, tb = w.threats[a], w.threats[b]
+            assert np.hypot(ta.x - tb.x, ta.y - tb.y) >= ta.r + tb.r + 2 * w.safe_distance_m
+
+
+@given(st.integers(0, 2**31 - 1), st.integers(1, 10))
+def test_generate_circles2d_valid_and_deterministic(seed, n):
+    w = generate_circles2d(n, seed, safe_distance_m=0.1)
+    assert w == generate_circles2d(n, seed, safe_distance_m=0.1)
+    assert worlds.from_dict(worlds.to_dict(w)) == w
+    s, g = np.array(w.start), np.array(w.goal)
+    assert geometry.segment_clearance_2d(w, s[None], g[None])[0] < w.safe_distance_m
+    c = w.obstacles
+    for a in range(len(c)):
+        assert c[a].r + 0.2 <= c[a].x <= w.bounds_max[0] - c[a].r - 0.2
+        for b in range(a):
+            assert np.hypot(c[a].x - c[b].x, c[a].y - c[b].y) >= c[a].r + c[b].r + 0.2
+
+
+def test_generators_differ_across_seeds_and_reject_bad_params():
+    assert generate_peaks3d(6, 3, 1) != generate_peaks3d(6, 3, 2)
+    with pytest.raises(worlds.fileutil.InputError, match="unknown parameter"):
+        generate_peaks3d(3, 1, 0, wobble=2)
+    with pytest.raises(worlds.fileutil.InputError, match="z_max - 2 d_s"):
+        generate_peaks3d(3, 1, 0, height_m=(200, 499))
+
+
+def test_cli_end_to_end(tmp_path, capsys):
+    f = tmp_path / "c.json"
+    assert main(["case", "2d-a", "--out", str(f), "--quiet"]) == 0
+    assert worlds.load(f) == worlds.case("2d-a")
+    assert main(["check", str(f)]) == 0
+    assert "blocked" in capsys.readouterr().out
+    g = tmp_path / "g.json"
+    assert main(["generate", "--peaks", "5", "--threats", "2", "--seed", "4", "--out", str(g), "--quiet"]) == 0
+    assert worlds.load(g) == generate_peaks3d(5, 2, 4)
+    assert main(["show", str(g), "--png", str(tmp_path / "g.png"), "--quiet"]) == 0
+    assert (tmp_path / "g.png").read_bytes()[:4] == b"\x89PNG"
+    out = tmp_path / "exp"
+    assert main(["export", str(g), "--format", "obj", "--spacing", "10", "--out", str(out), "--quiet"]) == 0
+    assert json.loads((out / "manifest.json").read_text())["files"] == ["terrain.obj", "threats.obj"]
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["check", "{tmp}/missing.json"], "no such file"),
+    (["check", "{tmp}/bad.json"], "terrain.peaks[0].sx: must be > 0"),
+    (["export", "{tmp}/good.json", "--format", "geojson", "--out", "{tmp}/o"], "only for circles2d"),
+    (["export", "{tmp}/good.json", "--format", "obj", "--spacing", "0", "--out", "{tmp}/o"], "--spacing"),
+    (["case", "case1", "--out", "{tmp}/x.txt"], "expected a .json file"),
+])
+def test_cli_errors_one_line_nonzero(tmp_path, capsys, argv, needle):
+    good = worlds.to_dict(worlds.case("case1"))
+    (tmp_path / "good.json").write_text(json.dumps(good))
+    good["terrain"]["peaks"][0]["sx"] = -1
+    (tmp_path / "bad.json").write_text(json.dumps(good))
+    code = main([a.format(tmp=tmp_path) for a in argv])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.count("\n") == 1 and err.startswith("ibso: error: ") and needle in err
+
+
+def test_worlds_never_imports_upward_or_matplotlib():
+    code = ("import sys, worlds, worlds.io, worlds.geometry, worlds.mesh, worlds.generate, worlds.cases, "
+            "worlds.plotting, worlds.cli, worlds.search\n"
+            "bad = [m for m in sys.modules if m.split('.')[0] in ('planner', 'sim', 'pybullet', 'matplotlib')]\n"
+            "print(bad); sys.exit(1 if bad else 0)")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
