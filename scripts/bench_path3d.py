@@ -11,7 +11,8 @@ Sections (``--sections``, default all, run in this order):
           their paths re-checked by our segment certification;
 * ``d``   generated worlds (fixed seeds);
 * ``e``   scaling: plan time, evaluations to feasibility and success against peaks, threats and
-          control points.
+          control points;
+* ``f``   larger budgets (10 000 and 20 000 evaluations) for IBSO and PSO on both cases.
 
 Every plan run is one task of ``scripts/batchrun.py`` (one JSON per run under ``runs/``, so an
 interrupted benchmark resumes).  Run niced; ``--runs``/``--worlds`` shrink the protocol when CPU
@@ -211,7 +212,7 @@ def save_fig(fig, path: Path) -> None:
 def section_tasks(args) -> dict[str, list]:
     """(key, func, kwargs, stream) specs per section."""
     cases = [{"case": c} for c in ("case1", "case2")]
-    specs: dict[str, list] = {"a": [], "b": [], "c": [], "d": [], "e": []}
+    specs: dict[str, list] = {"a": [], "b": [], "c": [], "d": [], "e": [], "f": []}
     for c in cases:
         for opt in PAPER_OPTIMIZERS:
             for r in range(args.runs):
@@ -223,6 +224,11 @@ def section_tasks(args) -> dict[str, list]:
             for r in range(args.runs_b):
                 specs["b"].append((f"b-{c['case']}-{opt}-r{r}", run_plan,
                                    {"world": c, "optimizer": opt, "evals": args.evals}, 100 + r))
+        for opt in ("ibso", "pso"):
+            for ev in (10_000, 20_000):
+                for r in range(args.runs_f):
+                    specs["f"].append((f"f-{c['case']}-{opt}-{ev}-r{r}", run_plan,
+                                       {"world": c, "optimizer": opt, "evals": ev}, 600 + r))
         for pl in OMPL_PLANNERS:
             for t in (1.0, 5.0):
                 for r in range(args.runs_ompl):
@@ -314,12 +320,13 @@ def compute_reference(recs: list[dict], out: Path, force: bool) -> dict:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--out", type=Path, default=Path("results/path3d"))
-    p.add_argument("--sections", default="a,b,ref,c,d,e")
+    p.add_argument("--sections", default="a,b,ref,c,d,e,f")
     p.add_argument("--runs", type=int, default=20, help="runs per optimizer in (a)")
     p.add_argument("--runs-b", type=int, default=3, help="runs per optimizer in (b)")
     p.add_argument("--runs-ompl", type=int, default=5, help="runs per planner and time in (c)")
     p.add_argument("--worlds", type=int, default=20, help="generated worlds in (d)")
     p.add_argument("--runs-e", type=int, default=3, help="seeds per point in (e)")
+    p.add_argument("--runs-f", type=int, default=3, help="runs per budget in (f)")
     p.add_argument("--evals", type=int, default=None, help="budget of (b), (d), (e)")
     p.add_argument("--force-reference", action="store_true")
     p.add_argument("--seed", type=int, default=2026, help="root seed of all runs")
@@ -334,8 +341,8 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     sections = args.sections.split(",")
     specs = section_tasks(args)
-    tasks = make_tasks([s for k in "abcde" for s in specs[k]], seed=args.seed)
-    by_sec = {k: [t for t in tasks if t.key.startswith(f"{k}-")] for k in "abcde"}
+    tasks = make_tasks([s for k in "abcdef" for s in specs[k]], seed=args.seed)
+    by_sec = {k: [t for t in tasks if t.key.startswith(f"{k}-")] for k in "abcdef"}
     results: dict[str, list] = {}
     md = [f"## 3D path benchmarks\n\nMachine: {platform.processor() or platform.machine()}, "
           f"Python {platform.python_version()}, 2 shared cores; "
@@ -391,6 +398,11 @@ def main(argv=None) -> int:
             write_table(per, out, "generated_runs", "(d) per world")
             md.append(write_table(rows, out, "generated", f"(d) {len(recs)} generated worlds "
                                   "(10 peaks, 4 threats), IBSO, default budget"))
+        elif sec == "f":
+            for r in recs:
+                r["budget"] = r["n_evals"]
+            md.append(write_table(summarize(recs, ("world", "optimizer", "budget"), ref), out,
+                                  "budgets", "(f) Larger budgets (IBSO and PSO)"))
         elif sec == "e":
             for r in recs:
                 parts = r["world"].split("-")
