@@ -70,7 +70,7 @@ def run(args) -> dict:
                    "real_time_factor_cpu",
                    "duration_s", "wall_time_s", "min_clearance_sim_m", "min_clearance_analytic_m",
                    "planned_min_clearance_m", "max_discrepancy_m", "discrepancy_bound_m",
-                   "mesh_error_bound_m", "contacts", "n_samples", "n_beyond_probe",
+                   "discrepancy_within_bound", "mesh_error_bound_m", "mesh_error_bound_global_m", "contacts", "n_samples", "n_beyond_probe",
                    "n_ray_fallbacks", "build_time_s", "terrain_method", "path_length_m")}}
         flights.append(row)
         _log(f"  {follower:<9} {speed:>4g} m/s spacing {spacing:g} m probes {measure_hz:g} Hz "
@@ -139,11 +139,14 @@ def terrain_probes(world, args) -> list[dict]:
                 measured[i] = sim.closest_distance(probe, [info.terrain_body], 17.5) + 0.05
             per_query = (time.perf_counter() - t0) / len(pts)
         diff = np.abs(measured - analytic)
+        local = info.error_bound_near(pts, 17.5)
         rows.append({"spacing_m": spacing, "n_points": len(pts),
                      "mesh_error_bound_m": info.mesh_error_bound_m,
+                     "median_local_bound_m": float(np.median(local)),
                      "max_abs_diff_m": float(np.nanmax(diff)),
                      "median_abs_diff_m": float(np.nanmedian(diff)),
-                     "within_bound": int(np.sum(diff <= info.mesh_error_bound_m + 2e-3)),
+                     "max_diff_over_local_bound": float(np.nanmax(diff / (local + 2e-3))),
+                     "within_bound": int(np.sum(diff <= local + 2e-3)),
                      "query_ms": per_query * 1e3})
         _log(f"terrain probes {spacing:g} m: max |sim - analytic| {rows[-1]['max_abs_diff_m']:.4f}"
              f" m, bound {info.mesh_error_bound_m:.4f} m, {rows[-1]['within_bound']}/{len(pts)}"
@@ -180,12 +183,13 @@ def summarize(args, world, plans, flights, builds) -> dict:
         rows = sel(follower="pointmass", speed_mps=10.0, spacing_m=spacing, measure_hz=60.0)
         b = [x for x in builds if x["spacing_m"] == spacing]
         discrepancy.append({
-            "spacing_m": spacing, "mesh_error_bound_m": rows[0]["mesh_error_bound_m"],
-            "discrepancy_bound_m": rows[0]["discrepancy_bound_m"],
+            "spacing_m": spacing,
+            "mesh_error_bound_m": max(r["mesh_error_bound_m"] for r in rows),
+            "mesh_error_bound_global_m": rows[0]["mesh_error_bound_global_m"],
+            "discrepancy_bound_m": max(r["discrepancy_bound_m"] for r in rows),
             "max_discrepancy_m": max(r["max_discrepancy_m"] for r in rows),
             "median_discrepancy_m": _median([r["max_discrepancy_m"] for r in rows]),
-            "within_bound": f"{sum(r['max_discrepancy_m'] <= r['discrepancy_bound_m'] for r in rows)}"
-                            f"/{len(rows)}",
+            "within_bound": f"{sum(r['discrepancy_within_bound'] for r in rows)}/{len(rows)}",
             "n_vertices": b[0]["n_vertices"], "terrain_method": b[0]["terrain_method"],
             "build_time_s": _median([x["build_time_s"] for x in b]),
             "rtf_pointmass": _median([r["real_time_factor"] for r in rows])})
@@ -202,9 +206,8 @@ def summarize(args, world, plans, flights, builds) -> dict:
         "quadrotor tracking RMS <= 0.15 m at 10 m/s": (quad10["rms_m"], "<= 0.15",
                                                        quad10["rms_m"] <= 0.15),
         "discrepancy within the bound in every run": (
-            sum(f["max_discrepancy_m"] <= f["discrepancy_bound_m"] for f in flights),
-            f"{len(flights)}/{len(flights)}",
-            all(f["max_discrepancy_m"] <= f["discrepancy_bound_m"] for f in flights)),
+            sum(f["discrepancy_within_bound"] for f in flights), f"{len(flights)}/{len(flights)}",
+            all(f["discrepancy_within_bound"] for f in flights)),
     }
     return {"world": world.name, "runs": args.runs, "evals": args.evals,
             "plans": [{"seed": p["seed"], "length_m": p["length_m"],
@@ -241,19 +244,25 @@ def markdown(res: dict) -> str:
         lines.append(f"| {t['follower']} | {t['speed_mps']:g} | {t['rms_m']:.4f} | "
                      f"{t['max_m']:.4f} | {t['passed']} |")
     lines += ["", "## Sim vs analytic clearance against the mesh spacing (point mass, 10 m/s)", "",
-              "| spacing (m) | vertices | method | build (s) | mesh bound (m) | stated bound (m) "
-              "| max discrepancy (m) | within bound | RTF |", "|---|---|---|---|---|---|---|---|---|"]
+              "Local bound: the largest per-tile height error bound within the probe's reach of "
+              "the flight's near samples (max over the runs); global: the whole mesh's.", "",
+              "| spacing (m) | vertices | method | build (s) | global bound (m) | local bound (m) "
+              "| stated bound (m) | max discrepancy (m) | within bound | RTF |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
     for d in res["discrepancy"]:
         lines.append(f"| {d['spacing_m']:g} | {d['n_vertices']} | {d['terrain_method']} | "
-                     f"{d['build_time_s']:.2f} | {d['mesh_error_bound_m']:.4f} | "
+                     f"{d['build_time_s']:.2f} | {d['mesh_error_bound_global_m']:.3f} | "
+                     f"{d['mesh_error_bound_m']:.4f} | "
                      f"{d['discrepancy_bound_m']:.4f} | {d['max_discrepancy_m']:.4f} | "
                      f"{d['within_bound']} | {d['rtf_pointmass']:.0f}x |")
     lines += ["", "## Terrain distance at random points 1-15 m above the terrain", "",
-              "| spacing (m) | points | mesh bound (m) | max abs diff (m) | median abs diff (m) "
-              "| within bound | ms/query |", "|---|---|---|---|---|---|---|"]
+              "| spacing (m) | points | global bound (m) | median local bound (m) | max abs diff (m) "
+              "| median abs diff (m) | max diff / local bound | within local bound | ms/query |",
+              "|---|---|---|---|---|---|---|---|---|"]
     for t in res.get("terrain_probes", []):
-        lines.append(f"| {t['spacing_m']:g} | {t['n_points']} | {t['mesh_error_bound_m']:.4f} | "
-                     f"{t['max_abs_diff_m']:.4f} | {t['median_abs_diff_m']:.4f} | "
+        lines.append(f"| {t['spacing_m']:g} | {t['n_points']} | {t['mesh_error_bound_m']:.3f} | "
+                     f"{t['median_local_bound_m']:.4f} | {t['max_abs_diff_m']:.4f} | "
+                     f"{t['median_abs_diff_m']:.4f} | {t['max_diff_over_local_bound']:.2f} | "
                      f"{t['within_bound']}/{t['n_points']} | {t['query_ms']:.2f} |")
     lines += ["", "## Targets", "", "| target | measured | wanted | met |", "|---|---|---|---|"]
     for name, (value, want, ok) in res["targets"].items():

@@ -86,9 +86,9 @@ def _add_flight_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--speed", type=float, default=10.0, help="cruise speed (m/s), default 10")
     p.add_argument("--accel", type=float, default=3.0, help="acceleration limit (m/s^2), default 3")
     p.add_argument("--spacing", type=float, default=None,
-                   help="terrain mesh spacing (m); default from --accuracy")
+                   help="terrain mesh spacing (m), default 2")
     p.add_argument("--accuracy", type=float, default=None,
-                   help="terrain mesh height error bound to aim for (m), default 0.25")
+                   help="instead of --spacing: the global mesh height error bound to reach (m)")
     p.add_argument("--heightfield", action="store_true", help="terrain as a heightfield")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
 

@@ -37,8 +37,8 @@ def plot_clearance(report, ax=None):
     ax.plot(lg.sample_t, sim_c, color="tab:blue", lw=1.0,
             label=f"PyBullet (probe range {report.probe_range_m:g} m)")
     ax.axhline(report.safe_distance_m, color="tab:green", ls="--", lw=1, label="d_s")
-    ax.axhline(report.required_clearance_m, color="tab:red", ls=":", lw=1.2,
-               label="pass threshold d_s - r - mesh bound")
+    ax.plot(lg.sample_t, lg.required, color="tab:red", ls=":", lw=1.2,
+            label="pass threshold d_s - r - local mesh bound")
     if report.first_violation is not None:
         ax.axvline(report.first_violation["t"], color="tab:red", lw=0.8)
     finite = lg.clearance_analytic[np.isfinite(lg.clearance_analytic)]

@@ -8,7 +8,9 @@ Terrain is the :func:`worlds.mesh.terrain_mesh` of the world at a grid spacing (
 requested accuracy through :func:`worlds.mesh.height_error_bound` when not given), loaded as one
 static concave triangle mesh (``GEOM_MESH`` + ``GEOM_FORCE_CONCAVE_TRIMESH``).  PyBullet accepts at
 most 131,072 vertices and 524,288 indices through ``vertices=``/``indices=``; a larger mesh goes
-through an OBJ file written to the temporary directory.  A heightfield (``GEOM_HEIGHTFIELD``) of the
+through an OBJ file written to the temporary directory.  Besides the global bound the scene
+keeps per-tile bounds (:class:`ErrorTiles`, 50 m tiles) so that a verification can use the bound
+that applies where the vehicle actually is.  A heightfield (``GEOM_HEIGHTFIELD``) of the
 same grid is the option ``heightfield=True``.  Threats are primitives: vertical cylinders
 (``GEOM_CYLINDER`` from ``z_min`` to ``z_max``) and spheres; they are exact, so the only geometric
 error of a 3D scene is the terrain mesh's height error bound (a vertical bound ``e`` on
@@ -35,15 +37,15 @@ import pybullet as pb
 
 from worlds.model import Cylinder, Sphere, World2D, World3D
 
-__all__ = ["Simulation", "SceneInfo", "spacing_for_accuracy", "MAX_VERTICES", "MAX_INDICES",
-           "DEFAULT_ACCURACY_M"]
+__all__ = ["Simulation", "SceneInfo", "ErrorTiles", "error_tiles", "spacing_for_accuracy", "MAX_VERTICES", "MAX_INDICES",
+           "DEFAULT_SPACING_M"]
 
 log = logging.getLogger(__name__)
 
 MAX_VERTICES = 131_072  # PyBullet's limit for createCollisionShape(vertices=...)
 MAX_INDICES = 524_288  # ... and for indices=
 MAX_CLOSEST_PAIRS = 4_000  # more pairs than this from one getClosestPoints call: distrust it
-DEFAULT_ACCURACY_M = 0.25  # m: ~2 m spacing on the built-in cases, a direct (fast) mesh
+DEFAULT_SPACING_M = 2.0  # a direct (fast) mesh of a 500 m world: 63,001 vertices
 
 
 @dataclass(frozen=True)
@@ -77,13 +79,69 @@ class SceneInfo:
     n_vertices: int
     n_triangles: int
     build_time_s: float
+    tiles: "ErrorTiles | None" = None
+
+    def error_bound_near(self, points, radius_m: float) -> np.ndarray:
+        """Mesh error bound that applies to distances up to ``radius_m`` from ``points`` (N, 2+):
+        the largest bound of the terrain tiles within that reach (``mesh_error_bound_m``
+        without tiles)."""
+        points = np.asarray(points, dtype=float)
+        if self.tiles is None:
+            return np.full(len(points), self.mesh_error_bound_m)
+        return self.tiles.bound_near(points[:, :2], radius_m)
+
+
+@dataclass(frozen=True)
+class ErrorTiles:
+    """Per-tile terrain height error bounds: tile ``(i, j)`` covers
+    ``[x0 + i w, x0 + (i + 1) w] x [y0 + j w, ...]`` (clipped to the world), bound ``bounds[i, j]``.
+
+    Each tile's bound is :func:`worlds.mesh.height_error_bound` of the world cut to that tile,
+    whose grid lines (and triangles) are exactly the whole mesh's.  Far from ridges and valleys
+    between peaks (where the max of two peaks kinks and the mesh bridges the crease) the local
+    bound is much smaller than the global one.
+    """
+
+    x0: float
+    y0: float
+    width_m: float
+    bounds: np.ndarray
+
+    def bound_near(self, xy: np.ndarray, radius_m: float) -> np.ndarray:
+        n_i, n_j = self.bounds.shape
+        lo = np.floor((xy - [self.x0, self.y0] - radius_m) / self.width_m).astype(int)
+        hi = np.floor((xy - [self.x0, self.y0] + radius_m) / self.width_m).astype(int)
+        lo = np.clip(lo, 0, [n_i - 1, n_j - 1])
+        hi = np.clip(hi, 0, [n_i - 1, n_j - 1])
+        return np.array([self.bounds[a:c + 1, b:d + 1].max() for (a, b), (c, d) in zip(lo, hi)])
+
+
+def error_tiles(world: World3D, xs: np.ndarray, ys: np.ndarray, tile_m: float = 50.0) -> ErrorTiles:
+    """Per-tile height error bounds of the terrain mesh whose grid axes are ``xs``, ``ys``."""
+    from dataclasses import replace
+
+    from worlds.mesh import height_error_bound
+
+    h = float(xs[1] - xs[0])
+    cells = max(1, int(round(tile_m / h)))
+    ix = list(range(0, len(xs) - 1, cells)) + [len(xs) - 1]
+    iy = list(range(0, len(ys) - 1, cells)) + [len(ys) - 1]
+    bounds = np.empty((len(ix) - 1, len(iy) - 1))
+    for a in range(len(ix) - 1):
+        for b in range(len(iy) - 1):
+            sub = replace(world, bounds_min=(xs[ix[a]], ys[iy[b]], world.bounds_min[2]),
+                          bounds_max=(xs[ix[a + 1]], ys[iy[b + 1]], world.bounds_max[2]))
+            bounds[a, b] = height_error_bound(sub, h)
+    return ErrorTiles(float(xs[0]), float(ys[0]), cells * h, bounds)
 
 
 def spacing_for_accuracy(world: World3D, accuracy_m: float, min_spacing_m: float = 0.25) -> float:
     """The largest grid spacing whose terrain height error bound is at most ``accuracy_m``.
 
     Bisection on :func:`worlds.mesh.height_error_bound` (non-decreasing in the spacing) between
-    ``min_spacing_m`` and a quarter of the smaller horizontal box side.
+    ``min_spacing_m`` and a quarter of the smaller horizontal box side; ``ValueError`` when even
+    ``min_spacing_m`` does not reach it (the bound at the creases between peaks shrinks only
+    linearly with the spacing).
     """
     from worlds.mesh import height_error_bound
 
@@ -94,7 +152,9 @@ def spacing_for_accuracy(world: World3D, accuracy_m: float, min_spacing_m: float
     if height_error_bound(world, hi) <= accuracy_m:
         return hi
     if height_error_bound(world, lo) > accuracy_m:
-        return lo
+        raise ValueError(f"accuracy_m: {accuracy_m} m is out of reach (the bound is "
+                         f"{height_error_bound(world, lo):.3g} m at the finest spacing "
+                         f"{lo:g} m)")
     for _ in range(40):
         mid = 0.5 * (lo + hi)
         if height_error_bound(world, mid) <= accuracy_m:
@@ -243,7 +303,7 @@ class Simulation:
                                   physicsClientId=self.cid)
 
     def add_world(self, world, spacing_m: float | None = None,
-                  accuracy_m: float = DEFAULT_ACCURACY_M, heightfield: bool = False,
+                  accuracy_m: float | None = None, heightfield: bool = False,
                   obstacle_height_m: float = 2.0) -> SceneInfo:
         """Build ``world`` into this simulation.
 
@@ -251,9 +311,10 @@ class Simulation:
         ----------
         world : World3D or World2D
         spacing_m : float, optional
-            Terrain grid spacing; by default the largest spacing whose height error bound is at
-            most ``accuracy_m``.
-        accuracy_m : float
+            Terrain grid spacing (default :data:`DEFAULT_SPACING_M`, or from ``accuracy_m``).
+        accuracy_m : float, optional
+            Without ``spacing_m``: the largest spacing whose global height error bound is at
+            most this (:func:`spacing_for_accuracy`).
         heightfield : bool
             Terrain as a ``GEOM_HEIGHTFIELD`` instead of a triangle mesh.
         obstacle_height_m : float
@@ -272,14 +333,16 @@ class Simulation:
         from worlds.mesh import height_error_bound, terrain_mesh
 
         if spacing_m is None:
-            spacing_m = spacing_for_accuracy(world, accuracy_m)
+            spacing_m = (DEFAULT_SPACING_M if accuracy_m is None
+                         else spacing_for_accuracy(world, accuracy_m))
         if not spacing_m > 0:
             raise ValueError(f"spacing_m must be positive, got {spacing_m}")
         mesh = terrain_mesh(world, spacing_m)
         vertices, faces = np.asarray(mesh.vertices), np.asarray(mesh.faces)
+        xs, ys = np.unique(vertices[:, 0]), np.unique(vertices[:, 1])
+        regular = len(xs) * len(ys) == len(vertices)
         if heightfield:
-            xs, ys = np.unique(vertices[:, 0]), np.unique(vertices[:, 1])
-            if len(xs) * len(ys) != len(vertices):
+            if not regular:
                 raise ValueError("heightfield: the terrain mesh is not a regular grid")
             order = np.lexsort((vertices[:, 1], vertices[:, 0]))
             heights = vertices[order, 2].reshape(len(xs), len(ys))
@@ -289,8 +352,9 @@ class Simulation:
             terrain, method = self.add_mesh(vertices, faces)
         threats = tuple(self.add_threat(t) for t in world.threats)
         bound = float(height_error_bound(world, spacing_m))
+        tiles = error_tiles(world, xs, ys) if regular and not heightfield else None
         info = SceneInfo((terrain,) + threats, terrain, None, float(spacing_m), bound, method,
-                         len(vertices), len(faces), time.perf_counter() - t0)
+                         len(vertices), len(faces), time.perf_counter() - t0, tiles)
         log.info("scene: %s terrain %d vertices at %.3g m (%s), bound %.3g m, %d threats, %.2f s",
                  world.name, len(vertices), spacing_m, method, bound, len(threats),
                  info.build_time_s)

@@ -20,10 +20,17 @@ scene (:mod:`sim.scene`) at 240 Hz, and measured:
   curve, exact per segment for a 2D polyline);
 * **tracking** - the distance of the vehicle from its reference at every step.
 
-Pass rule: no contact, and ``min_clearance_sim_m >= d_s - r - mesh_error_bound_m``.  All
-clearances are centre clearances (the quantity the planner constrains to be at least d_s), so the
-vehicle's safety radius r is the allowance for tracking (and, in 2D, corner smoothing), and the
-mesh error bound is the allowance for the terrain mesh standing in for the analytic terrain.
+Pass rule: no contact, and at every sample the measured clearance is at least
+``d_s - r - e``, with ``e`` the terrain mesh's height error bound that applies there: the largest
+bound of the terrain tiles (:class:`sim.scene.ErrorTiles`) within the probe's reach of the sample
+(the global :func:`worlds.mesh.height_error_bound` is dominated by the creases between peaks,
+where the mesh bridges the kink of ``max``; elsewhere it is far smaller).  All clearances are
+centre clearances (the quantity the planner constrains to be at least d_s), so the vehicle's
+safety radius r is the allowance for tracking (and, in 2D, corner smoothing), and ``e`` the
+allowance for the terrain mesh standing in for the analytic terrain.  ``required_clearance_m``
+is the threshold at the tightest sample; ``mesh_error_bound_m`` the largest local bound among
+the samples that come within the probe range; the sim-vs-analytic discrepancy must stay within
+``e + 2 mm`` at every sample (``discrepancy_within_bound``).
 """
 from __future__ import annotations
 
@@ -38,7 +45,7 @@ import pybullet as pb
 from worlds.model import World2D, World3D
 
 from .followers import make_follower
-from .scene import DEFAULT_ACCURACY_M, Simulation
+from .scene import Simulation
 from .trajectory import RoundedPolyline, Trajectory, path_from_plan
 
 __all__ = ["verify", "FlightReport", "FlightLog", "DEFAULT_RADIUS_M"]
@@ -46,8 +53,8 @@ __all__ = ["verify", "FlightReport", "FlightLog", "DEFAULT_RADIUS_M"]
 log = logging.getLogger(__name__)
 
 DEFAULT_RADIUS_M = {"pointmass": 0.5, "quadrotor": 0.5, "ground": 0.25}
-ANALYTIC_TOLERANCE_M = 2e-3
-CONTACT_SLACK_M = 0.05  # contact checks resume this far before a measured surface distance  # worlds.geometry's terrain distance accuracy (1e-3) and float slack
+ANALYTIC_TOLERANCE_M = 2e-3  # worlds.geometry's terrain distance accuracy (1e-3) and float slack
+CONTACT_SLACK_M = 0.05  # contact checks resume this far before a measured surface distance
 
 
 @dataclass(frozen=True)
@@ -66,6 +73,8 @@ class FlightLog:
     sample_position : ndarray, shape (M, 3)
     clearance_sim, clearance_analytic : ndarray, shape (M,)
         Measured (``inf`` = beyond the probe range) and analytic centre clearances.
+    required : ndarray, shape (M,)
+        Pass threshold at each sample, ``d_s - r - local mesh bound``.
     """
 
     t: np.ndarray
@@ -76,6 +85,7 @@ class FlightLog:
     sample_position: np.ndarray
     clearance_sim: np.ndarray
     clearance_analytic: np.ndarray
+    required: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -99,7 +109,9 @@ class FlightReport:
     planned_min_clearance_m: float
     max_discrepancy_m: float
     discrepancy_bound_m: float
+    discrepancy_within_bound: bool
     mesh_error_bound_m: float
+    mesh_error_bound_global_m: float
     spacing_m: float | None
     terrain_method: str | None
     contacts: int
@@ -164,7 +176,7 @@ def _analytic_clearance(world, points: np.ndarray) -> np.ndarray:
 def verify(world, plan: dict, follower: str = "pointmass", speed_mps: float = 10.0,
            accel_mps2: float = 3.0, lateral_accel_mps2: float | None = 4.0,
            vehicle_radius_m: float | None = None, spacing_m: float | None = None,
-           accuracy_m: float = DEFAULT_ACCURACY_M, heightfield: bool = False,
+           accuracy_m: float | None = None, heightfield: bool = False,
            measure_hz: float = 60.0, probe_range_m: float | None = None, settle_s: float = 1.0,
            corner_deviation_m: float = 0.05, follower_params: dict | None = None,
            keep_log: bool = True, source: str = "plan") -> FlightReport:
@@ -305,18 +317,24 @@ def verify(world, plan: dict, follower: str = "pointmass", speed_mps: float = 10
             n_rays += 1
             finite = np.isfinite(sim_c)
 
-    bound = scene.mesh_error_bound_m
-    disc_bound = bound + ANALYTIC_TOLERANCE_M
-    diffs = np.abs(sim_c[finite] - analytic[finite])
+    # the mesh error bound that applies at each sample: terrain tiles within the probe's reach
+    local = scene.error_bound_near(sample_pos, probe_range_m)
+    tol = local + ANALYTIC_TOLERANCE_M
     # beyond the probe range the measurement says "at least the range": a lower bound to check
-    beyond = ~finite
-    under = np.maximum(probe_range_m - analytic[beyond], 0.0)
-    max_disc = float(max(diffs.max(initial=0.0), under.max(initial=0.0)))
+    disc = np.where(finite, np.abs(sim_c - analytic),
+                    np.maximum(probe_range_m - np.where(finite, probe_range_m, analytic), 0.0))
+    max_disc = float(disc.max(initial=0.0))
+    disc_ok = bool(np.all(disc <= tol + 1e-12))
+    near = finite | (analytic < probe_range_m)
+    bound = float(local[near].max()) if near.any() else float(local[int(np.argmin(analytic))])
+    need = d_s - r - local  # per-sample pass threshold
+    margin = np.where(np.isfinite(sim_c), sim_c - need, np.inf)
+    tight = int(np.argmin(margin))
+    required = float(need[tight])
     min_sim = float(sim_c[finite].min()) if finite.any() else float("inf")
-    required = d_s - r - bound
     t_steps = np.arange(n_steps) * dt
     err = np.linalg.norm(positions - ref_pos, axis=1)
-    violations = np.flatnonzero(sim_c < required)
+    violations = np.flatnonzero(margin < 0)
     candidates = []
     if violations.size:
         i = violations[0]
@@ -327,16 +345,18 @@ def verify(world, plan: dict, follower: str = "pointmass", speed_mps: float = 10
     if candidates:
         t_v, p_v, what = min(candidates, key=lambda c: c[0])
         first = {"t": float(t_v), "position": [float(v) for v in p_v], "cause": what}
-    passed = contact_steps == 0 and min_sim >= required
+    passed = contact_steps == 0 and violations.size == 0
     if passed:
-        reason = (f"no contact; measured clearance {min_sim:.3f} m >= required {required:.3f} m "
-                  f"(d_s {d_s:g} - r {r:g} - mesh bound {bound:.3g})")
+        reason = (f"no contact; measured clearance {min_sim:.3f} m, tightest sample "
+                  f"{sim_c[tight]:.3f} m >= required {required:.3f} m (d_s {d_s:g} - r {r:g} - "
+                  f"local mesh bound {local[tight]:.3g})")
     else:
         parts = []
         if contact_steps:
             parts.append(f"contact in {contact_steps} steps")
-        if min_sim < required:
-            parts.append(f"measured clearance {min_sim:.3f} m < required {required:.3f} m")
+        if violations.size:
+            parts.append(f"measured clearance {sim_c[tight]:.3f} m < required {required:.3f} m "
+                         f"in {violations.size} samples")
         reason = "; ".join(parts)
     duration = n_steps * dt
     report = FlightReport(
@@ -344,8 +364,9 @@ def verify(world, plan: dict, follower: str = "pointmass", speed_mps: float = 10
         world=world.name, speed_mps=float(speed_mps), vehicle_radius_m=r, safe_distance_m=d_s,
         required_clearance_m=float(required), min_clearance_sim_m=min_sim,
         min_clearance_analytic_m=float(analytic.min()), planned_min_clearance_m=planned,
-        max_discrepancy_m=max_disc, discrepancy_bound_m=float(disc_bound),
-        mesh_error_bound_m=float(bound), spacing_m=scene.spacing_m,
+        max_discrepancy_m=max_disc, discrepancy_bound_m=float(bound + ANALYTIC_TOLERANCE_M),
+        discrepancy_within_bound=disc_ok, mesh_error_bound_m=bound,
+        mesh_error_bound_global_m=float(scene.mesh_error_bound_m), spacing_m=scene.spacing_m,
         terrain_method=scene.terrain_method, contacts=int(contact_steps), first_violation=first,
         tracking_rms_m=float(np.sqrt(np.mean(err**2))), tracking_max_m=float(err.max()),
         duration_s=float(duration), wall_time_s=float(wall),
@@ -353,9 +374,9 @@ def verify(world, plan: dict, follower: str = "pointmass", speed_mps: float = 10
         cpu_time_s=float(cpu),
         real_time_factor_cpu=float(duration / cpu) if cpu > 0 else float("inf"),
         build_time_s=float(scene.build_time_s), path_length_m=float(path.length_m),
-        n_steps=int(n_steps), n_samples=int(len(sample_idx)), n_beyond_probe=int(beyond.sum()),
+        n_steps=int(n_steps), n_samples=int(len(sample_idx)), n_beyond_probe=int((~finite).sum()),
         n_ray_fallbacks=int(n_rays), probe_range_m=float(probe_range_m),
         log=FlightLog(t_steps, positions, ref_pos, err, t_steps[sample_idx], sample_pos, sim_c,
-                      analytic) if keep_log else None)
+                      analytic, need) if keep_log else None)
     log.info("verify: %s %s: %s", follower, "PASS" if passed else "FAIL", reason)
     return report

@@ -87,12 +87,26 @@ def test_heightfield_terrain_is_within_the_bound(hills):
 
 
 def test_spacing_from_accuracy(hills):
-    for acc in (0.5, 0.1, 0.02):
+    for acc in (2.0, 1.0, 0.5):
         s = spacing_for_accuracy(hills, acc)
         assert height_error_bound(hills, s) <= acc
         assert height_error_bound(hills, s * 1.05) > acc or s >= 50.0 - 1e-9
     with pytest.raises(ValueError, match="accuracy"):
         spacing_for_accuracy(hills, 0.0)
+    with pytest.raises(ValueError, match="out of reach"):
+        spacing_for_accuracy(hills, 1e-4)
+
+
+def test_local_bounds_are_the_tiles_of_the_same_mesh(hills):
+    with Simulation() as sim:
+        info = sim.add_world(hills, spacing_m=4.0)
+    tiles = info.tiles
+    assert tiles.bounds.max() == pytest.approx(info.mesh_error_bound_m)
+    assert tiles.bounds.min() < info.mesh_error_bound_m  # the crease does not reach every tile
+    # a point's local bound covers every tile within reach
+    far = info.error_bound_near(np.array([[5.0, 5.0]]), 1.0)[0]
+    everywhere = info.error_bound_near(np.array([[100.0, 100.0]]), 500.0)[0]
+    assert far <= everywhere == pytest.approx(info.mesh_error_bound_m)
 
 
 def test_closest_points_beyond_the_cap_and_the_ray_fallback(hills):

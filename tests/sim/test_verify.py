@@ -27,8 +27,9 @@ def test_a_safe_plan_passes_and_agrees_with_analytic(hills):
     assert rep.passed, rep.reason
     assert rep.contacts == 0 and rep.first_violation is None
     assert rep.min_clearance_sim_m >= rep.required_clearance_m
-    assert rep.required_clearance_m == pytest.approx(5.0 - 0.5 - rep.mesh_error_bound_m)
-    assert rep.max_discrepancy_m <= rep.discrepancy_bound_m
+    assert 5.0 - 0.5 - rep.mesh_error_bound_m <= rep.required_clearance_m <= 5.0 - 0.5
+    assert rep.mesh_error_bound_m <= rep.mesh_error_bound_global_m
+    assert rep.discrepancy_within_bound and rep.max_discrepancy_m <= rep.discrepancy_bound_m
     # the flown path's analytic clearance is the planned one up to tracking
     assert abs(rep.min_clearance_analytic_m - rep.planned_min_clearance_m) < 0.05
     assert rep.tracking_rms_m < 0.01
