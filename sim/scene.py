@@ -9,7 +9,7 @@ requested accuracy through :func:`worlds.mesh.height_error_bound` when not given
 static concave triangle mesh (``GEOM_MESH`` + ``GEOM_FORCE_CONCAVE_TRIMESH``).  PyBullet accepts at
 most 131,072 vertices and 524,288 indices through ``vertices=``/``indices=``; a larger mesh goes
 through an OBJ file written to the temporary directory.  Besides the global bound the scene
-keeps per-tile bounds (:class:`ErrorTiles`, 50 m tiles) so that a verification can use the bound
+keeps per-tile bounds (:class:`ErrorTiles`, 10 m tiles, computed where needed) so that a verification can use the bound
 that applies where the vehicle actually is.  A heightfield (``GEOM_HEIGHTFIELD``) of the
 same grid is the option ``heightfield=True``.  Threats are primitives: vertical cylinders
 (``GEOM_CYLINDER`` from ``z_min`` to ``z_max``) and spheres; they are exact, so the only geometric
@@ -37,7 +37,7 @@ import pybullet as pb
 
 from worlds.model import Cylinder, Sphere, World2D, World3D
 
-__all__ = ["Simulation", "SceneInfo", "ErrorTiles", "error_tiles", "spacing_for_accuracy", "MAX_VERTICES", "MAX_INDICES",
+__all__ = ["Simulation", "SceneInfo", "ErrorTiles", "spacing_for_accuracy", "MAX_VERTICES", "MAX_INDICES",
            "DEFAULT_SPACING_M"]
 
 log = logging.getLogger(__name__)
@@ -79,7 +79,7 @@ class SceneInfo:
     n_vertices: int
     n_triangles: int
     build_time_s: float
-    tiles: "ErrorTiles | None" = None
+    tiles: ErrorTiles | None = None
 
     def error_bound_near(self, points, radius_m: float) -> np.ndarray:
         """Mesh error bound that applies to distances up to ``radius_m`` from ``points`` (N, 2+):
@@ -91,48 +91,69 @@ class SceneInfo:
         return self.tiles.bound_near(points[:, :2], radius_m)
 
 
-@dataclass(frozen=True)
 class ErrorTiles:
-    """Per-tile terrain height error bounds: tile ``(i, j)`` covers
-    ``[x0 + i w, x0 + (i + 1) w] x [y0 + j w, ...]`` (clipped to the world), bound ``bounds[i, j]``.
+    """Per-tile terrain height error bounds, computed on demand and cached.
 
-    Each tile's bound is :func:`worlds.mesh.height_error_bound` of the world cut to that tile,
-    whose grid lines (and triangles) are exactly the whole mesh's.  Far from ridges and valleys
-    between peaks (where the max of two peaks kinks and the mesh bridges the crease) the local
-    bound is much smaller than the global one.
+    Tile ``(i, j)`` covers ``cells`` grid cells per side from grid line ``(i cells, j cells)``;
+    its bound is :func:`worlds.mesh.height_error_bound` of the world cut to that tile along grid
+    lines, whose triangles are exactly the whole mesh's there.  Away from the creases between
+    peaks (where the max of two peaks kinks and the mesh bridges it) the local bound is far
+    smaller than the global one.
+
+    Parameters
+    ----------
+    world : World3D
+    xs, ys : ndarray
+        Grid axes of the terrain mesh (uniform).
+    tile_m : float
+        Tile side (rounded to whole cells).
     """
 
-    x0: float
-    y0: float
-    width_m: float
-    bounds: np.ndarray
+    def __init__(self, world: World3D, xs: np.ndarray, ys: np.ndarray, tile_m: float = 10.0):
+        self.world, self.xs, self.ys = world, np.asarray(xs), np.asarray(ys)
+        self.h = float(self.xs[1] - self.xs[0])
+        self.cells = max(1, int(round(tile_m / self.h)))
+        self.width_m = self.cells * self.h
+        self.shape = (int(np.ceil((len(self.xs) - 1) / self.cells)),
+                      int(np.ceil((len(self.ys) - 1) / self.cells)))
+        self._cache: dict[tuple[int, int], float] = {}
+
+    def tile_bound(self, i: int, j: int) -> float:
+        """Height error bound of tile ``(i, j)``."""
+        key = (i, j)
+        if key not in self._cache:
+            from dataclasses import replace
+
+            from worlds.mesh import height_error_bound
+
+            xs, ys, c = self.xs, self.ys, self.cells
+            x0, x1 = xs[i * c], xs[min((i + 1) * c, len(xs) - 1)]
+            y0, y1 = ys[j * c], ys[min((j + 1) * c, len(ys) - 1)]
+            sub = replace(self.world, bounds_min=(x0, y0, self.world.bounds_min[2]),
+                          bounds_max=(x1, y1, self.world.bounds_max[2]))
+            self._cache[key] = float(height_error_bound(sub, self.h))
+        return self._cache[key]
+
+    def all_bounds(self) -> np.ndarray:
+        """Every tile's bound, shape ``self.shape``."""
+        return np.array([[self.tile_bound(i, j) for j in range(self.shape[1])]
+                         for i in range(self.shape[0])])
 
     def bound_near(self, xy: np.ndarray, radius_m: float) -> np.ndarray:
-        n_i, n_j = self.bounds.shape
-        lo = np.floor((xy - [self.x0, self.y0] - radius_m) / self.width_m).astype(int)
-        hi = np.floor((xy - [self.x0, self.y0] + radius_m) / self.width_m).astype(int)
-        lo = np.clip(lo, 0, [n_i - 1, n_j - 1])
-        hi = np.clip(hi, 0, [n_i - 1, n_j - 1])
-        return np.array([self.bounds[a:c + 1, b:d + 1].max() for (a, b), (c, d) in zip(lo, hi)])
-
-
-def error_tiles(world: World3D, xs: np.ndarray, ys: np.ndarray, tile_m: float = 50.0) -> ErrorTiles:
-    """Per-tile height error bounds of the terrain mesh whose grid axes are ``xs``, ``ys``."""
-    from dataclasses import replace
-
-    from worlds.mesh import height_error_bound
-
-    h = float(xs[1] - xs[0])
-    cells = max(1, int(round(tile_m / h)))
-    ix = list(range(0, len(xs) - 1, cells)) + [len(xs) - 1]
-    iy = list(range(0, len(ys) - 1, cells)) + [len(ys) - 1]
-    bounds = np.empty((len(ix) - 1, len(iy) - 1))
-    for a in range(len(ix) - 1):
-        for b in range(len(iy) - 1):
-            sub = replace(world, bounds_min=(xs[ix[a]], ys[iy[b]], world.bounds_min[2]),
-                          bounds_max=(xs[ix[a + 1]], ys[iy[b + 1]], world.bounds_max[2]))
-            bounds[a, b] = height_error_bound(sub, h)
-    return ErrorTiles(float(xs[0]), float(ys[0]), cells * h, bounds)
+        """Largest tile bound within ``radius_m`` (a square reach) of each point ``xy`` (N, 2)."""
+        origin = np.array([self.xs[0], self.ys[0]])
+        top = np.array(self.shape) - 1
+        lo = np.clip(np.floor((xy - origin - radius_m) / self.width_m).astype(int), 0, top)
+        hi = np.clip(np.floor((xy - origin + radius_m) / self.width_m).astype(int), 0, top)
+        out = np.empty(len(xy))
+        memo: dict[tuple[int, int, int, int], float] = {}
+        for n, ((a, b), (c, d)) in enumerate(zip(lo.tolist(), hi.tolist())):
+            key = (a, b, c, d)
+            if key not in memo:
+                memo[key] = max(self.tile_bound(i, j) for i in range(a, c + 1)
+                                for j in range(b, d + 1))
+            out[n] = memo[key]
+        return out
 
 
 def spacing_for_accuracy(world: World3D, accuracy_m: float, min_spacing_m: float = 0.25) -> float:
@@ -352,7 +373,7 @@ class Simulation:
             terrain, method = self.add_mesh(vertices, faces)
         threats = tuple(self.add_threat(t) for t in world.threats)
         bound = float(height_error_bound(world, spacing_m))
-        tiles = error_tiles(world, xs, ys) if regular and not heightfield else None
+        tiles = ErrorTiles(world, xs, ys) if regular and not heightfield else None
         info = SceneInfo((terrain,) + threats, terrain, None, float(spacing_m), bound, method,
                          len(vertices), len(faces), time.perf_counter() - t0, tiles)
         log.info("scene: %s terrain %d vertices at %.3g m (%s), bound %.3g m, %d threats, %.2f s",

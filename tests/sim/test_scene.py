@@ -100,9 +100,9 @@ def test_spacing_from_accuracy(hills):
 def test_local_bounds_are_the_tiles_of_the_same_mesh(hills):
     with Simulation() as sim:
         info = sim.add_world(hills, spacing_m=4.0)
-    tiles = info.tiles
-    assert tiles.bounds.max() == pytest.approx(info.mesh_error_bound_m)
-    assert tiles.bounds.min() < info.mesh_error_bound_m  # the crease does not reach every tile
+    bounds = info.tiles.all_bounds()
+    assert bounds.max() == pytest.approx(info.mesh_error_bound_m)
+    assert bounds.min() < info.mesh_error_bound_m  # the crease does not reach every tile
     # a point's local bound covers every tile within reach
     far = info.error_bound_near(np.array([[5.0, 5.0]]), 1.0)[0]
     everywhere = info.error_bound_near(np.array([[100.0, 100.0]]), 500.0)[0]
