@@ -13,7 +13,9 @@ obstacle surface: the terrain surface ``z = Z(x, y)`` or a threat (finite vertic
 cylinder with its caps, or sphere); negative inside.
 
 *Accuracy statement.*  For points on or above the terrain the terrain distance is
-exact to 1e-3 m (measured error ~1e-9 m, see ``results/worlds/``); threat
+exact to 1e-3 m (measured against a brute-force reference: below 1e-4 m, see
+``results/worlds/``; a pair is skipped when its lower bound is within 1e-5 m of
+the distance already known); threat
 distances are exact in closed form.  With ``max_distance=D`` every returned
 value below ``D`` is exact in the same sense, while values at or above ``D``
 may be lower bounds of the true distance (never above it).  Inside the terrain
@@ -28,9 +30,9 @@ foot point ``(u, v)`` (relative to the peak centre) satisfies
 ``u (1 + 2 alpha s) = p_u``, ``v (1 + 2 beta s) = p_v`` with
 ``s = Z (p_z - Z) >= 0``, so all candidate foot points lie on the curve
 ``s -> (p_u / (1 + 2 alpha s), p_v / (1 + 2 beta s))``, ``s >= 0``.  The squared
-distance is sampled densely along that curve (48 samples of
-``t = 1 / (1 + a_max s)`` in [0, 1]) and refined by golden-section search in
-the bracket of the best sample (28 steps).  A pair (point, peak) is computed
+distance is sampled densely along that curve (24 samples of
+``t = 1 / (1 + a_max s)`` in [0, 1]) and the two best sampled local minima are
+refined by golden-section search in their brackets (18 steps).  A pair (point, peak) is computed
 only where a cheap lower bound ``max(dz / sqrt(1 + L_i^2), p_z - h_i)``
 (``dz`` = height above peak ``i``, ``L_i`` = its maximum slope) is below the
 best upper bound known for the point (its vertical clearance, the nearest
@@ -54,9 +56,9 @@ __all__ = ["terrain_height", "terrain_gradient", "max_slope", "clearance", "clea
            "segment_clearance_2d", "segment_circle_intersections", "TERRAIN"]
 
 TERRAIN = -1
-_N_SAMPLES = 32
-_N_GOLDEN = 22
-_N_REFINE = 3   # sampled local minima refined per (point, peak) pair
+_N_SAMPLES = 24
+_N_GOLDEN = 18
+_N_REFINE = 2   # sampled local minima refined per (point, peak) pair
 _TOL = 1e-5   # a pair is skipped when its lower bound is within this of the known distance
 _INV_PHI = (np.sqrt(5.0) - 1.0) / 2.0
 
@@ -269,17 +271,23 @@ def _local_lower_bound(pk: _Peaks, p, dz, lb, radius):
     ``|grad Z_i| <= 2 h sqrt(a_max) sqrt(T e^{-2T})`` with ``T = max(1/2, R0^2)``.
     Bounds at or above ``radius`` are only reported as ``radius``-or-more.
     """
-    du = p[:, 0, None] - pk.x
-    dv = p[:, 1, None] - pk.y
-    R = np.sqrt(pk.alpha * du * du + pk.beta * dv * dv)
-    amax = np.maximum(pk.alpha, pk.beta)
-    rad = np.where(np.isfinite(radius), radius, 1e300)[:, None]
+    out = lb.copy()
+    rows, cols = np.nonzero(lb < radius[:, None] - _TOL)     # only pairs still undecided
+    if rows.size == 0:
+        return out
+    alpha, beta, h = pk.alpha[cols], pk.beta[cols], pk.h[cols]
+    du = p[rows, 0] - pk.x[cols]
+    dv = p[rows, 1] - pk.y[cols]
+    R = np.sqrt(alpha * du * du + beta * dv * dv)
+    amax = np.maximum(alpha, beta)
+    rad = np.where(np.isfinite(radius), radius, 1e300)[rows]
     R0 = np.maximum(0.0, R - np.sqrt(amax) * rad)
     T = np.maximum(0.5, R0 * R0)
-    slope = 2.0 * pk.h * np.sqrt(amax * T * np.exp(-2.0 * T))
-    top = pk.h * np.exp(-R0 * R0)
-    local = np.maximum(dz / np.sqrt(1.0 + slope * slope), p[:, 2, None] - top)
-    return np.maximum(lb, np.minimum(local, rad))
+    slope = 2.0 * h * np.sqrt(amax * T * np.exp(-2.0 * T))
+    top = h * np.exp(-R0 * R0)
+    local = np.maximum(dz[rows, cols] / np.sqrt(1.0 + slope * slope), p[rows, 2] - top)
+    out[rows, cols] = np.maximum(lb[rows, cols], np.minimum(local, rad))
+    return out
 
 
 def _terrain_max(world: World3D, p: np.ndarray, Zi: np.ndarray, cutoff: np.ndarray):
