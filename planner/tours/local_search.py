@@ -137,34 +137,24 @@ class LocalSearch:
         D, n = self.D, self.n
         Da = D[a]
         ia = pos[a]
-        b = t[ia + 1 if ia + 1 < n else 0]
-        dab = Da[b]
-        for c in self.neigh2[a]:
-            g1 = dab - Da[c]
-            if g1 <= 0:
-                break
-            ic = pos[c]
-            d = t[ic + 1 if ic + 1 < n else 0]
-            if c == b or d == a:
-                continue
-            gain = g1 + D[c][d] - D[b][d]
-            if gain > 0:
-                self._reverse(t, pos, pos[b], ic)
-                return gain, (a, b, c, d)
-        b = t[ia - 1]
-        dab = Da[b]
-        for c in self.neigh2[a]:
-            g1 = dab - Da[c]
-            if g1 <= 0:
-                break
-            ic = pos[c]
-            d = t[ic - 1]
-            if c == b or d == a:
-                continue
-            gain = g1 + D[c][d] - D[b][d]
-            if gain > 0:
-                self._reverse(t, pos, ia, pos[d])
-                return gain, (a, b, c, d)
+        for step in (1, -1):  # b = succ a (then d = succ c), or b = pred a (d = pred c)
+            b = t[(ia + step) % n]
+            dab = Da[b]
+            for c in self.neigh2[a]:
+                g1 = dab - Da[c]
+                if g1 <= 0:
+                    break
+                ic = pos[c]
+                d = t[(ic + step) % n]
+                if c == b or d == a:
+                    continue
+                gain = g1 + D[c][d] - D[b][d]
+                if gain > 0:  # new edges (a, c), (b, d)
+                    if step == 1:
+                        self._reverse(t, pos, pos[b], ic)
+                    else:
+                        self._reverse(t, pos, ia, pos[d])
+                    return gain, (a, b, c, d)
         return 0, ()
 
     def _or_opt(self, t, pos, a):
