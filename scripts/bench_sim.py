@@ -288,11 +288,15 @@ def plot(res: dict, path: Path) -> None:
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), constrained_layout=True)
     ax = axes[0]
     names = list(res["rtf"])
-    ax.bar(names, [res["rtf"][n]["probes_60hz"] for n in names], color=["tab:orange", "tab:blue"])
-    for n, target in (("pointmass", 50), ("quadrotor", 15)):
-        ax.hlines(target, names.index(n) - 0.4, names.index(n) + 0.4, color="k", ls="--")
+    x = np.arange(len(names))
+    ax.bar(x - 0.2, [res["rtf"][n]["probes_60hz"] for n in names], 0.4, label="wall clock")
+    ax.bar(x + 0.2, [res["rtf"][n]["cpu_probes_60hz"] for n in names], 0.4, label="CPU time")
+    for i, target in enumerate(50 if n == "pointmass" else 15 for n in names):
+        ax.hlines(target, i - 0.45, i + 0.45, color="k", ls="--")
+    ax.set_xticks(x, names)
     ax.set_ylabel("real-time factor")
-    ax.set_title("RTF (dashed: target)")
+    ax.set_title("RTF, probes at 60 Hz (dashed: target)")
+    ax.legend()
     ax = axes[1]
     for f, c in (("pointmass", "tab:orange"), ("quadrotor", "tab:blue")):
         rows = [t for t in res["tracking"] if t["follower"] == f]
@@ -328,6 +332,8 @@ def main(argv=None) -> int:
                    help="random terrain probe points per spacing (default 1000)")
     p.add_argument("--quick", action="store_true", help="1 run, speeds 10, spacings 5 (smoke)")
     p.add_argument("--quiet", action="store_true")
+    p.add_argument("--replot", action="store_true",
+                   help="only redraw bench_sim.png and bench_sim.md from --out/bench_sim.json")
     args = p.parse_args(argv)
     args.speeds = [10.0] if args.quick else [5.0, 10.0, 15.0]
     args.spacings = [5.0, 2.0] if args.quick else [5.0, 2.0, 1.0]
@@ -338,10 +344,17 @@ def main(argv=None) -> int:
         from planner.path3d import DEFAULT_EVALS
 
         args.evals = DEFAULT_EVALS
+    out = args.out
+    if args.replot:  # redraw the figure and the markdown from an earlier run's JSON
+        import json
+
+        res = json.loads((out / "bench_sim.json").read_text(encoding="utf-8"))
+        plot(res, out / "bench_sim.png")
+        atomic_write_text(out / "bench_sim.md", markdown(res))
+        return 0
     t0 = time.perf_counter()
     res = run(args)
     res["bench_wall_time_s"] = time.perf_counter() - t0
-    out = args.out
     atomic_write_json(out / "bench_sim.json", res)
     write_csv(out / "flights.csv", res["flights"])
     write_csv(out / "builds.csv", res["builds"])
