@@ -376,7 +376,8 @@ class Simulation:
         tiles = ErrorTiles(world, xs, ys) if regular and not heightfield else None
         info = SceneInfo((terrain,) + threats, terrain, None, float(spacing_m), bound, method,
                          len(vertices), len(faces), time.perf_counter() - t0, tiles)
-        log.info("scene: %s terrain %d vertices at %.3g m (%s), bound %.3g m, %d threats, %.2f s",
+        log.info("scene: %s terrain %d vertices at %.3g m (%s), global bound %.3g m, %d threats, "
+                 "%.2f s",
                  world.name, len(vertices), spacing_m, method, bound, len(threats),
                  info.build_time_s)
         return info
