@@ -41,6 +41,7 @@ log = logging.getLogger("bench_path3d")
 
 PAPER_OPTIMIZERS = ("ibso", "pso", "aco-r")
 OMPL_PLANNERS = ("InformedRRTstar", "BITstar", "RRTstar")
+PRECISE = {"reference_m", "relaxed_lower_m", "bracket_m"}   # columns printed with 2 decimals
 
 
 # ------------------------------------------------------------------------------- worlds
@@ -197,7 +198,8 @@ def write_table(rows: list[dict], out: Path, name: str, title: str, note: str = 
     md.append("| " + " | ".join(cols) + " |")
     md.append("|" + "---|" * len(cols))
     for r in rows:
-        md.append("| " + " | ".join(_fmt(r.get(k), 2 if k.startswith("gap") else 1) for k in cols)
+        md.append("| " + " | ".join(_fmt(r.get(k), 2 if k.startswith("gap") or k in PRECISE else 1)
+                                    for k in cols)
                   + " |")
     text = "\n".join(md) + "\n"
     atomic_write_text(out / f"{name}.md", text)
@@ -394,7 +396,8 @@ def main(argv=None) -> int:
         elif sec == "d":
             rows = summarize(recs, ("optimizer",))
             per = [{"world": r["world"], "length_m": r["length_m"], "feasible": r["feasible"],
-                    "straight_m": None, "time_s": r["wall_time_s"]} for r in recs]
+                    "min_clearance_m": r["min_clearance_m"], "time_s": r["wall_time_s"]}
+                   for r in recs]
             write_table(per, out, "generated_runs", "(d) per world")
             md.append(write_table(rows, out, "generated", f"(d) {len(recs)} generated worlds "
                                   "(10 peaks, 4 threats), IBSO, default budget"))
