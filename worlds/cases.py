@@ -20,13 +20,18 @@ _BOX = dict(bounds_min=(0.0, 0.0, 0.0), bounds_max=(500.0, 500.0, 500.0))
 _GEN = {"seed": None, "params": {"builtin": True}}
 
 
+def _paper3d(name, peaks, threats, start, goal) -> World3D:
+    """The paper's setting: 500 m box, d_s = 10 m, k1 = k2 = 1, combine = max."""
+    return World3D(name=name, peaks=peaks, threats=threats, start=start, goal=goal,
+                   safe_distance_m=10.0, generator=dict(_GEN), **_BOX)
+
+
 def _case1() -> World3D:
     peaks = (Peak(120, 130, 330, 70, 60), Peak(230, 100, 360, 80, 70), Peak(90, 280, 300, 60, 70),
              Peak(260, 300, 380, 90, 80), Peak(380, 250, 340, 80, 90), Peak(300, 440, 320, 60, 50))
     threats = (Cylinder(190, 230, 30, 0, 500), Cylinder(370, 390, 25, 0, 500),
                Cylinder(60, 190, 25, 0, 450), Sphere(180, 380, 260, 40))
-    return World3D(name="case1", peaks=peaks, threats=threats, start=(10.0, 30.0, 190.0),
-                   goal=(420.0, 460.0, 320.0), safe_distance_m=10.0, generator=dict(_GEN), **_BOX)
+    return _paper3d("case1", peaks, threats, (10.0, 30.0, 190.0), (420.0, 460.0, 320.0))
 
 
 def _case2() -> World3D:
@@ -36,8 +41,7 @@ def _case2() -> World3D:
              Peak(400, 440, 300, 55, 55), Peak(470, 150, 280, 50, 60), Peak(40, 430, 260, 50, 50))
     threats = (Cylinder(110, 215, 25, 0, 500), Cylinder(265, 300, 22, 0, 500),
                Cylinder(370, 380, 25, 0, 500), Sphere(330, 240, 260, 40))
-    return World3D(name="case2", peaks=peaks, threats=threats, start=(15.0, 30.0, 210.0),
-                   goal=(450.0, 490.0, 330.0), safe_distance_m=10.0, generator=dict(_GEN), **_BOX)
+    return _paper3d("case2", peaks, threats, (15.0, 30.0, 210.0), (450.0, 490.0, 330.0))
 
 
 def _case2d_a() -> World2D:
