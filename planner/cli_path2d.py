@@ -33,9 +33,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--n-lines", type=int, default=30, help="perpendicular lines D (default: 30)")
     p.add_argument("--mu", type=float, default=MU_DEFAULT,
                    help=f"intersection penalty of L (1 + mu sum alpha) (default: {MU_DEFAULT})")
-    p.add_argument("--penalty", choices=("paper", "depth"), default=PENALTY_DEFAULT,
-                   help="optimizer cost: the paper's fitness alone (paper, default) or plus a "
-                        "penetration-depth term (depth)")
+    p.add_argument("--penalty", choices=("depth", "paper"), default=PENALTY_DEFAULT,
+                   help="optimizer cost: the paper's fitness plus a penetration-depth term "
+                        "(depth, default) or the paper's fitness alone (paper)")
     p.add_argument("--depth-weight", type=float, default=DEPTH_WEIGHT_DEFAULT,
                    help=f"cost per metre of penetration (default: {DEPTH_WEIGHT_DEFAULT})")
     p.add_argument("--init", choices=("smooth", "uniform"), default=INIT_DEFAULT,

@@ -22,10 +22,11 @@ Cost, for a population ``X (P, D)`` at once (no loop over individuals):
   ``scripts/bench_path2d.py``, see the README section);
 * ``violation`` = ``sum_i sum_j max(0, r_j + d_s - dist(c_j, segment_i))`` (m), a continuous
   measure of how deep the segments cut into the grown circles;
-* the optimizer's cost: ``penalty="paper"`` (the default) uses the paper's fitness alone;
-  ``penalty="depth"`` adds ``depth_weight * violation``, a slope inside the obstacles where the
-  intersection count is flat.  With the smooth starting paths the paper's fitness alone gave
-  shorter paths (paired runs, ``scripts/bench_path2d.py``); both terms are always reported.
+* the optimizer's cost: ``penalty="depth"`` (the default) adds ``depth_weight * violation`` to
+  the paper's fitness, a slope inside the obstacles where the intersection count is flat;
+  ``penalty="paper"`` uses the paper's fitness alone.  Measured (``scripts/bench_path2d.py``):
+  without the depth term PSO, ABC and gABC often end in collision, while the tuned IBSO finds
+  slightly shorter paths with the paper's fitness alone.  Both terms are always reported.
 
 A path is feasible when no segment comes closer than ``d_s`` to any circle (exact point-segment
 distance); :func:`check_path` re-checks plans independently with :mod:`worlds.geometry`.
@@ -56,9 +57,10 @@ log = logging.getLogger(__name__)
 
 #: intersection-penalty factor of the paper's fitness ``L (1 + mu sum alpha)``
 MU_DEFAULT = 1.0
-#: the optimizer's cost: "paper" (L (1 + mu sum alpha)) or "depth" (plus the penetration depth);
-#: measured in scripts/bench_path2d.py (model variants): "paper" is better with smooth starts
-PENALTY_DEFAULT = "paper"
+#: the optimizer's cost: "depth" (L (1 + mu sum alpha) + the penetration depth) or "paper";
+#: measured in scripts/bench_path2d.py: without the depth term PSO, ABC and gABC often end in
+#: collision; tuned IBSO alone finds ~1 % shorter paths with "paper"
+PENALTY_DEFAULT = "depth"
 #: metres of cost per metre of penetration into a grown circle (``penalty="depth"``)
 DEPTH_WEIGHT_DEFAULT = 10.0
 #: default evaluation budget of :func:`plan_path2d`
@@ -185,9 +187,9 @@ class SELineProblem(Problem):
         D, the number of perpendicular lines (decision variables).
     mu : float
         Intersection-penalty factor of ``L (1 + mu sum alpha)``.
-    penalty : "paper" or "depth"
-        The optimizer's cost: the paper's fitness alone (default), or plus
-        ``depth_weight * violation``.
+    penalty : "depth" or "paper"
+        The optimizer's cost: the paper's fitness plus ``depth_weight * violation`` (default),
+        or the paper's fitness alone.
     depth_weight : float
         Cost per metre of penetration (``penalty="depth"``).
     init : "smooth" or "uniform"

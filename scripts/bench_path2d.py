@@ -79,13 +79,13 @@ CASE_RUNS_FACTOR = 20
 HISTORY_POINTS = 40
 #: model variants of the ``model`` protocol: label -> SELineProblem keywords
 VARIANTS = {
-    "paper penalty mu=1 (default)": {},
-    "paper penalty mu=0.1": {"mu": 0.1},
-    "paper penalty mu=0.5": {"mu": 0.5},
-    "paper penalty mu=5": {"mu": 5.0},
-    "depth mu=1": {"penalty": "depth"},
+    "depth mu=1 (default)": {"penalty": "depth", "mu": 1.0},
     "depth mu=0.1": {"penalty": "depth", "mu": 0.1},
-    "uniform start": {"init": "uniform"},
+    "paper penalty mu=1": {"penalty": "paper", "mu": 1.0},
+    "paper penalty mu=0.1": {"penalty": "paper", "mu": 0.1},
+    "paper penalty mu=0.5": {"penalty": "paper", "mu": 0.5},
+    "paper penalty mu=5": {"penalty": "paper", "mu": 5.0},
+    "uniform start": {"penalty": "depth", "init": "uniform"},
 }
 #: the model every run uses unless a variant overrides it (explicit, so that a change of the
 #: library defaults re-runs the batch instead of reusing runs made under other settings)
