@@ -31,7 +31,8 @@ from abc import ABC, abstractmethod
 from typing import NamedTuple
 
 import numpy as np
-import pybullet as pb
+
+from ._pybullet import pb
 
 __all__ = ["State", "Follower", "PointMass", "Quadrotor", "GroundRobot", "FOLLOWERS",
            "make_follower"]

@@ -33,12 +33,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pybullet as pb
 
 from worlds.model import Cylinder, Sphere, World2D, World3D
 
-__all__ = ["Simulation", "SceneInfo", "ErrorTiles", "spacing_for_accuracy", "MAX_VERTICES", "MAX_INDICES",
-           "DEFAULT_SPACING_M"]
+from ._pybullet import pb
+
+__all__ = ["Simulation", "SceneInfo", "ErrorTiles", "spacing_for_accuracy", "MAX_VERTICES",
+           "MAX_INDICES", "DEFAULT_SPACING_M"]
 
 log = logging.getLogger(__name__)
 

@@ -40,10 +40,10 @@ import time
 from dataclasses import dataclass, field, fields
 
 import numpy as np
-import pybullet as pb
 
 from worlds.model import World2D, World3D
 
+from ._pybullet import pb
 from .followers import make_follower
 from .scene import Simulation
 from .trajectory import RoundedPolyline, Trajectory, path_from_plan
