@@ -52,7 +52,10 @@ def plot_plan_3d(plan: dict, ax=None):
     ax = fig.axes[0] if ax is None else ax
     C = _curve(plan)
     P = np.asarray(plan["control_points"], float)
-    ax.plot(C[:, 0], C[:, 1], C[:, 2], color="b", lw=2, label="path")
+    ax.computed_zorder = False           # draw the path over the terrain, not hidden behind it
+    for coll in ax.collections:
+        coll.set_alpha(0.55)
+    ax.plot(C[:, 0], C[:, 1], C[:, 2], color="b", lw=2, label="path", zorder=10)
     ax.plot(P[:, 0], P[:, 1], P[:, 2], "k--o", ms=3, lw=0.7, label="control polygon")
     ax.legend(loc="upper left", fontsize=7)
     ax.set_title(_label(plan), fontsize=8)
