@@ -58,6 +58,7 @@ __all__ = ["terrain_height", "terrain_gradient", "max_slope", "clearance", "clea
 TERRAIN = -1
 _N_SAMPLES = 24
 _N_GOLDEN = 18
+_CHUNK = 4096  # pairs per block (keeps the (K, samples) temporaries in cache)
 _N_REFINE = 2   # sampled local minima refined per (point, peak) pair
 _TOL = 1e-5   # a pair is skipped when its lower bound is within this of the known distance
 _INV_PHI = (np.sqrt(5.0) - 1.0) / 2.0
@@ -228,8 +229,18 @@ def _peak_sqdist(t, pu, pv, pz, ra, rb, h, alpha, beta):
 def _single_peak_distance(p: np.ndarray, pk: _Peaks, idx: np.ndarray):
     """Exact distance from points ``p`` (K, 3), above peak ``idx`` (K,), to that peak's surface.
 
-    Returns distance (K,) and foot point (K, 3).
+    Returns distance (K,) and foot point (K, 3).  Works in chunks that fit in the CPU cache.
     """
+    if len(idx) <= _CHUNK:
+        return _single_peak_chunk(p, pk, idx)
+    dist = np.empty(len(idx))
+    foot = np.empty((len(idx), 3))
+    for a in range(0, len(idx), _CHUNK):
+        dist[a:a + _CHUNK], foot[a:a + _CHUNK] = _single_peak_chunk(p[a:a + _CHUNK], pk, idx[a:a + _CHUNK])
+    return dist, foot
+
+
+def _single_peak_chunk(p: np.ndarray, pk: _Peaks, idx: np.ndarray):
     pu = p[:, 0] - pk.x[idx]
     pv = p[:, 1] - pk.y[idx]
     pz = p[:, 2]
