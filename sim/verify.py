@@ -5,7 +5,9 @@ A plan (the ``plan.json`` dict of ``planner.path3d`` or ``planner.path2d``) is t
 scene (:mod:`sim.scene`) at 240 Hz, and measured:
 
 * **contacts** - after every physics step, PyBullet's contact points of the vehicle body with the
-  obstacle bodies (terrain, threats, 2D cylinders) at distance <= 0 (steps with contact counted).
+  obstacle bodies (terrain, threats, 2D cylinders) at distance <= 1 mm (steps with contact
+  counted; after the solver's correction a body pushed along an obstacle sits a few micrometres
+  off it, so "<= 0" would miss it).
   A step is skipped only when the last measured surface distance minus the distance travelled
   since (less 5 cm) proves that the body cannot touch anything;
 * **measured clearance** - at ``measure_hz``, the distance from the vehicle's centre to the nearest
@@ -55,6 +57,9 @@ log = logging.getLogger(__name__)
 DEFAULT_RADIUS_M = {"pointmass": 0.5, "quadrotor": 0.5, "ground": 0.25}
 ANALYTIC_TOLERANCE_M = 2e-3  # worlds.geometry's terrain distance accuracy (1e-3) and float slack
 CONTACT_SLACK_M = 0.05  # contact checks resume this far before a measured surface distance
+CONTACT_TOUCH_M = 1e-3  # a contact point this close counts: the solver leaves touching bodies
+#                         a few micrometres apart, so "distance <= 0" would miss a body sliding
+#                         along an obstacle
 
 
 @dataclass(frozen=True)
@@ -271,7 +276,7 @@ def verify(world, plan: dict, follower: str = "pointmass", speed_mps: float = 10
         def contacts_at(k):
             nonlocal contact_steps, first_contact
             touching = [c for c in pb.getContactPoints(bodyA=body, physicsClientId=cid)
-                        if c[2] in obstacle_set and c[8] <= 0.0]
+                        if c[2] in obstacle_set and c[8] <= CONTACT_TOUCH_M]
             if touching:
                 contact_steps += 1
                 if first_contact is None:

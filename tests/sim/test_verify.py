@@ -127,3 +127,19 @@ def test_bad_requests_are_rejected(hills, arena):
         verify(hills, {**plan, "kind": "tour"})
     with pytest.raises(ValueError, match="speed_mps"):
         verify(hills, plan, speed_mps=-1)
+
+
+def test_a_robot_pushed_along_an_obstacle_counts_as_contact():
+    # d_s = 0: the plan may graze a circle, a 0.25 m robot cannot; the solver keeps the sliding
+    # body micrometres off the cylinder, which must still count as touching
+    from worlds.model import Circle, World2D
+
+    world = World2D(name="graze", bounds_min=(0, 0), bounds_max=(60, 40),
+                    obstacles=(Circle(30, 20, 6),), start=(2, 26.05), goal=(58, 26.05),
+                    safe_distance_m=0.0)
+    rep = verify(world, polyline_plan(world, [world.start, world.goal]), "ground", speed_mps=5)
+    assert rep.planned_min_clearance_m == pytest.approx(0.05)
+    assert rep.vehicle_radius_m == 0.25
+    assert rep.contacts > 0 and not rep.passed
+    assert rep.first_violation["cause"] == "contact"
+    assert rep.min_clearance_sim_m >= rep.vehicle_radius_m - 0.01  # it slid, it did not sink in
