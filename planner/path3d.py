@@ -54,7 +54,7 @@ __all__ = ["Path3DProblem", "Certificate", "certify", "PathPlan", "plan_path", "
 log = logging.getLogger(__name__)
 
 #: interior control points (chosen by measurement, see scripts/bench_path3d.py, README section)
-DEFAULT_N_CTRL = 4
+DEFAULT_N_CTRL = 3
 #: default evaluation budget of :func:`plan_path`
 DEFAULT_EVALS = 3000
 DEGREE = 3

@@ -249,11 +249,12 @@ def section_tasks(args) -> dict[str, list]:
             wspec = {"gen": {"n_peaks": 12, "n_threats": n_t, "seed": 2000 + r}}
             specs["e"].append((f"e-threats-{world_label(wspec)}", run_plan,
                                {"world": wspec, "optimizer": "ibso", "evals": args.evals}, 400 + r))
-        for n_c in (3, 4, 6, 8):
-            for opt in ("ibso", "pso"):
-                specs["e"].append((f"e-ctrl-case2-n{n_c}-{opt}-r{r}", run_plan,
-                                   {"world": {"case": "case2"}, "optimizer": opt,
-                                    "evals": args.evals, "n_ctrl": n_c}, 500 + r))
+        for case in ("case2", "case1"):
+            for n_c in (3, 4, 6, 8):
+                for opt in ("ibso", "pso"):
+                    specs["e"].append((f"e-ctrl-{case}-n{n_c}-{opt}-r{r}", run_plan,
+                                       {"world": {"case": case}, "optimizer": opt,
+                                        "evals": args.evals, "n_ctrl": n_c}, 500 + r))
     return specs
 
 
@@ -404,8 +405,8 @@ def main(argv=None) -> int:
         elif sec == "f":
             for r in recs:
                 r["budget"] = r["n_evals"]
-            md.append(write_table(summarize(recs, ("world", "optimizer", "budget"), ref), out,
-                                  "budgets", "(f) Larger budgets (IBSO and PSO)"))
+            rows = summarize(recs, ("world", "optimizer", "budget", "n_ctrl"), ref)
+            md.append(write_table(rows, out, "budgets", "(f) Larger budgets (IBSO and PSO)"))
         elif sec == "e":
             for r in recs:
                 parts = r["world"].split("-")
@@ -416,7 +417,7 @@ def main(argv=None) -> int:
             md.append(write_table(summarize(gen, ("peaks", "threats")), out, "scaling_worlds",
                                   "(e) Scaling with peaks and threats (IBSO, default budget)"))
             md.append(write_table(summarize(ctrl, ("world", "n_ctrl", "optimizer"), ref), out,
-                                  "scaling_ctrl", "(e) Interior control points on case2"))
+                                  "scaling_ctrl", "(e) Interior control points"))
     atomic_write_text(out / f"summary_{'_'.join(sections)}.md", "\n".join(md))
     print("\n".join(md))
     return 0
