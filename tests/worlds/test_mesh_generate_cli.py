@@ -186,3 +186,18 @@ def test_worlds_never_imports_upward_or_matplotlib():
             "print(bad); sys.exit(1 if bad else 0)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_plots_draw_on_given_axes_and_return_figure():
+    from matplotlib.figure import Figure
+
+    from worlds.plotting import plot_world_2d, plot_world_3d, plot_world_top
+
+    fig = Figure()
+    ax = fig.add_subplot(121)
+    assert plot_world_top(worlds.case("case1"), ax=ax) is fig
+    assert len(ax.patches) == len(worlds.case("case1").threats)
+    ax3 = fig.add_subplot(122, projection="3d")
+    assert plot_world_3d(worlds.case("case2"), ax=ax3) is fig
+    f2 = plot_world_2d(worlds.case("2d-b"))
+    assert isinstance(f2, Figure) and len(f2.axes[0].patches) == 2 * len(worlds.case("2d-b").obstacles)
