@@ -13,7 +13,10 @@ interrupted batch resume where it stopped.  Writes ``OUT/runs.csv`` (every run),
 Choice rule for the tuned default: rank the configurations on each function by their
 mean best (the paper's Table 3 statistic); the default is the configuration with the
 best mean rank over the 10 functions, and a paired Wilcoxon signed-rank test per function
-(p < 0.05) counts where a variant is significantly better or worse than the default.
+(p < 0.05) counts where a variant is significantly better or worse than the reference
+``base`` (the default before this table; every row but ``tuned`` and the paper presets
+changes one thing from it, and ``tuned`` is the row the rule picked, adopted as the
+default: ``diff_scale`` 0.5 -> 0.3).
 """
 from __future__ import annotations
 
@@ -39,26 +42,31 @@ from worlds.fileutil import InputError, atomic_write_json, atomic_write_text
 
 #: name -> (preset, overrides, what it tests)
 CONFIGS: dict[str, tuple[str, dict, str]] = {
-    "tuned": ("tuned", {}, "the default"),
+    "tuned": ("tuned", {}, "the default: base with step = 0.3 x the difference length, "
+              "chosen by this table"),
+    "base": ("tuned", {"diff_scale": 0.5}, "the pre-ablation default (step = 0.5 x the "
+             "difference length); every other row changes one thing from it"),
     "paper": ("paper", {}, "the paper's values (beta = 2 as the Gaussian limit)"),
     "paper-raw-levy": ("paper", {"levy_raw": True},
                        "the paper's beta = 2 through Mantegna's raw formula (sigma_u ~ 1e-8)"),
-    "-levy": ("tuned", {"levy": False}, "no Levy factor (plain BAS move)"),
-    "-disturbance": ("tuned", {"disturbance": False}, "no sinusoidal disturbance"),
-    "-bee_search": ("tuned", {"bee_search": False, "onlooker": False},
+    "-levy": ("tuned", {"levy": False, "diff_scale": 0.5}, "no Levy factor (plain BAS move)"),
+    "-disturbance": ("tuned", {"disturbance": False, "diff_scale": 0.5},
+                     "no sinusoidal disturbance"),
+    "-bee_search": ("tuned", {"bee_search": False, "onlooker": False, "diff_scale": 0.5},
                     "no bee-colony search at all (employed and onlooker)"),
-    "-onlooker": ("tuned", {"onlooker": False}, "employed bees only (the paper's phase)"),
-    "-diff_direction": ("tuned", {"diff_direction": False},
+    "-onlooker": ("tuned", {"onlooker": False, "diff_scale": 0.5},
+                  "employed bees only (the paper's phase)"),
+    "-diff_direction": ("tuned", {"diff_direction": False, "diff_scale": 0.5},
                         "random unit directions, scheduled relative step (spec 1.1, 1.8)"),
-    "beta2": ("tuned", {"beta": 2.0}, "beta = 2 as the Gaussian limit"),
-    "pop50": ("tuned", {"pop_size": 50}, "N = 50"),
-    "omega1": ("tuned", {"omega": 1.0}, "disturbance exponent 1"),
-    "step0.3": ("tuned", {"diff_scale": 0.3}, "step = 0.3 x the difference length"),
-    "antenna1": ("tuned", {"d0": 0.2}, "antenna length = step (default 2 x step)"),
-    "-elite": ("tuned", {"elite": False}, "no gbest guidance in the bee search"),
-    "-greedy": ("tuned", {"greedy": False}, "beetle moves accepted unconditionally"),
-    "-antenna_select": ("tuned", {"antenna_select": False}, "never move to the better antenna"),
-    "+scout": ("tuned", {"scout": True, "limit": 100},
+    "beta2": ("tuned", {"beta": 2.0, "diff_scale": 0.5}, "beta = 2 as the Gaussian limit"),
+    "pop50": ("tuned", {"pop_size": 50, "diff_scale": 0.5}, "N = 50"),
+    "omega1": ("tuned", {"omega": 1.0, "diff_scale": 0.5}, "disturbance exponent 1"),
+    "antenna1": ("tuned", {"d0": 0.2, "diff_scale": 0.5}, "antenna length = step (default 2 x step)"),
+    "-elite": ("tuned", {"elite": False, "diff_scale": 0.5}, "no gbest guidance in the bee search"),
+    "-greedy": ("tuned", {"greedy": False, "diff_scale": 0.5}, "beetle moves accepted unconditionally"),
+    "-antenna_select": ("tuned", {"antenna_select": False, "diff_scale": 0.5},
+                        "never move to the better antenna"),
+    "+scout": ("tuned", {"scout": True, "limit": 100, "diff_scale": 0.5},
                "ABC scout: restart a beetle after 100 failed trials"),
 }
 
@@ -150,7 +158,8 @@ def write_tables(records: list[dict], out: Path, args) -> dict:
                  for f in functions} for c in configs}
     R = ranks_by_mean(table, configs, functions)
     mean_rank = {c: float(np.mean([R[f][c] for f in functions])) for c in configs}
-    tests = (paired_tests(table, "tuned", configs, functions) if "tuned" in table
+    ref = "base" if "base" in table else "tuned"
+    tests = (paired_tests(table, ref, configs, functions) if ref in table
              else {c: {"better": [], "worse": []} for c in configs})
     secs = {c: float(np.mean([r["wall_time_s"] for r in records if r["config"] == c])) for c in configs}
 
@@ -171,7 +180,7 @@ def write_tables(records: list[dict], out: Path, args) -> dict:
              f"date {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; root seed {args.seed}.",
              "", "Mean best over the seeds (lower is better); rank per function by mean, "
              "`mean rank` over the functions.  `sig. better / worse`: functions where a paired "
-             "Wilcoxon signed-rank test (p < 0.05) says the variant differs from `tuned`.", "",
+             f"Wilcoxon signed-rank test (p < 0.05) says the variant differs from `{ref}`.", "",
              "| config | " + " | ".join(functions) + " | mean rank | sig. better | sig. worse | s/run |",
              "|---" * (len(functions) + 5) + "|"]
     for c in sorted(configs, key=lambda c: mean_rank[c]):
@@ -188,7 +197,7 @@ def write_tables(records: list[dict], out: Path, args) -> dict:
         preset, over, what = CONFIGS[c]
         detail = ", ".join(f"{k}={v}" for k, v in over.items()) or "-"
         lines.append(f"- `{c}`: preset `{preset}`, {detail}: {what}.")
-    lines += ["", "Significant differences from `tuned`:", ""]
+    lines += ["", f"Significant differences from `{ref}`:", ""]
     for c in configs:
         if tests[c]["better"] or tests[c]["worse"]:
             lines.append(f"- `{c}`: better on {', '.join(tests[c]['better']) or 'none'}; "
@@ -199,7 +208,8 @@ def write_tables(records: list[dict], out: Path, args) -> dict:
               "`paper-raw-levy` is the paper preset run that way, `paper` reads beta = 2 as "
               "the Gaussian limit (standard normal factors).", ""]
     atomic_write_text(out / "ablation.md", "\n".join(lines))
-    summary = {"mean_rank": mean_rank, "tests_vs_tuned": tests, "seconds_per_run": secs,
+    summary = {"mean_rank": mean_rank, "reference": ref, "tests_vs_reference": tests,
+               "seconds_per_run": secs,
                "mean": {c: {f: float(np.mean(table[c][f])) for f in functions} for c in configs},
                "median": {c: {f: float(np.median(table[c][f])) for f in functions} for c in configs},
                "best_config": min(mean_rank, key=mean_rank.get),

@@ -217,7 +217,7 @@ PRESETS: dict[str, dict] = {
                   beta=1.5, omega=2.0, levy=True, disturbance=True, bee_search=True,
                   onlooker=True, scout=False, limit=None, greedy=True, elite=True,
                   antenna_select=True, repair="midpoint", adapt_step=False, adapt_up=1.5,
-                  diff_direction=True, diff_scale=0.5, levy_raw=False,
+                  diff_direction=True, diff_scale=0.3, levy_raw=False,
                   elite_direction=False),
     "paper": dict(pop_size=100, step0=1.0, d0=3.0, step_min=None, eta=0.95, relative=False,
                   beta=2.0, omega=2.0, levy=True, disturbance=True, bee_search=True,
