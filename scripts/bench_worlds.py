@@ -19,11 +19,9 @@ import time
 from pathlib import Path
 
 import numpy as np
-from scipy.optimize import minimize
-from scipy.spatial import cKDTree
 
 import worlds
-from worlds import geometry, mesh, search
+from worlds import geometry, mesh, reference, search
 from worlds.fileutil import atomic_write, atomic_write_json, atomic_write_text
 
 
@@ -36,38 +34,8 @@ def best_time(fn, repeat=3):
     return min(times)
 
 
-def brute_terrain(w, P, grid=1.0):
-    xs = np.arange(-50.0, 550.0 + 1e-9, grid)
-    X, Y = np.meshgrid(xs, xs)
-    XY = np.column_stack([X.ravel(), Y.ravel()])
-    S = np.column_stack([XY, geometry.terrain_height(w, XY)])
-    tree = cKDTree(S)
-    out = []
-    for p in P:
-        dd, ii = tree.query(p, k=6)
-        best = dd[0] ** 2
-
-        def f(q):
-            return np.sum((np.r_[q, geometry.terrain_height(w, q[None])[0]] - p) ** 2)
-        for i in ii:
-            best = min(best, minimize(f, S[i, :2], method="Nelder-Mead",
-                                      options=dict(xatol=1e-6, fatol=1e-9, maxiter=1000)).fun)
-        out.append(np.sqrt(best))
-    return np.array(out)
-
-
 def mesh_error(w, spacing, pts):
-    m = mesh.terrain_mesh(w, spacing)
-    xs, ys, _ = mesh.terrain_grid(w, spacing)
-    Z = m.vertices[:, 2].reshape(len(ys), len(xs))
-    hx, hy = xs[1] - xs[0], ys[1] - ys[0]
-    i = np.minimum(((pts[:, 0] - xs[0]) / hx).astype(int), len(xs) - 2)
-    j = np.minimum(((pts[:, 1] - ys[0]) / hy).astype(int), len(ys) - 2)
-    fx, fy = (pts[:, 0] - xs[i]) / hx, (pts[:, 1] - ys[j]) / hy
-    z00, z10, z01, z11 = Z[j, i], Z[j, i + 1], Z[j + 1, i], Z[j + 1, i + 1]
-    zm = np.where(fx >= fy, z00 + (z10 - z00) * fx + (z11 - z10) * fy,
-                  z00 + (z11 - z01) * fx + (z01 - z00) * fy)
-    return zm - geometry.terrain_height(w, pts), m
+    return mesh.mesh_height(w, spacing, pts) - geometry.terrain_height(w, pts)
 
 
 def main(argv=None):
@@ -104,7 +72,7 @@ def main(argv=None):
         P = P[:n_acc]
         d, _, _ = geometry.terrain_clearance(w, P)
         t = time.perf_counter()
-        b = brute_terrain(w, P)
+        b = reference.brute_terrain_distance(w, P, grid_m=1.0)
         res["accuracy"].append({"case": name, "n": n_acc, "max_abs_error_m": float(np.abs(d - b).max()),
                                 "max_ours_minus_ref_m": float((d - b).max()),
                                 "brute_force_seconds": time.perf_counter() - t})
@@ -114,7 +82,7 @@ def main(argv=None):
             t = time.perf_counter()
             m = mesh.terrain_mesh(w, spacing)
             build = time.perf_counter() - t
-            err, _ = mesh_error(w, spacing, pts)
+            err = mesh_error(w, spacing, pts)
             res["mesh"].append({"case": name, "spacing_m": spacing, "n_faces": len(m.faces),
                                 "build_seconds": build, "max_abs_error_m": float(np.abs(err).max()),
                                 "max_below_m": float(max(0.0, -err.min())),

@@ -34,7 +34,7 @@ from .geometry import _peaks, terrain_height
 from .model import Cylinder, World2D, World3D
 
 __all__ = ["terrain_grid", "terrain_mesh", "terrain_solid", "height_error_bound",
-           "height_error_bound_below", "threat_meshes",
+           "height_error_bound_below", "mesh_height", "threat_meshes",
            "scene", "export", "geojson", "FORMATS"]
 
 FORMATS = ("obj", "stl", "glb", "urdf", "geojson")
@@ -74,6 +74,20 @@ def terrain_mesh(world: World3D, spacing_m: float = 2.0):
     return trimesh.Trimesh(vertices=vertices, faces=_grid_faces(len(xs), len(ys)), process=False)
 
 
+def mesh_height(world: World3D, spacing_m: float, xy) -> np.ndarray:
+    """Height (N,) of :func:`terrain_mesh` at ``xy`` (N, 2): linear on its triangles."""
+    xs, ys, Z = terrain_grid(world, spacing_m)
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+    hx, hy = xs[1] - xs[0], ys[1] - ys[0]
+    i = np.clip(((xy[:, 0] - xs[0]) / hx).astype(int), 0, len(xs) - 2)
+    j = np.clip(((xy[:, 1] - ys[0]) / hy).astype(int), 0, len(ys) - 2)
+    fx, fy = (xy[:, 0] - xs[i]) / hx, (xy[:, 1] - ys[j]) / hy
+    z00, z10, z01, z11 = Z[j, i], Z[j, i + 1], Z[j + 1, i], Z[j + 1, i + 1]
+    # faces (a, b, d) where fx >= fy and (a, d, c) otherwise, diagonal a-d (see _grid_faces)
+    return np.where(fx >= fy, z00 + (z10 - z00) * fx + (z11 - z10) * fy,
+                    z00 + (z11 - z01) * fx + (z01 - z00) * fy)
+
+
 def terrain_solid(world: World3D, spacing_m: float = 2.0, base_z: float = -5.0):
     """A closed (watertight) terrain block: the surface, four side walls and a bottom at ``base_z``."""
     import trimesh
@@ -95,17 +109,27 @@ def terrain_solid(world: World3D, spacing_m: float = 2.0, base_z: float = -5.0):
     return trimesh.Trimesh(vertices=np.vstack([top, bottom]), faces=np.vstack(faces), process=False)
 
 
-def height_error_bound(world: World3D, spacing_m: float) -> float:
-    """Upper bound on ``|mesh height - terrain height|`` for :func:`terrain_mesh` (m)."""
+def _smooth_bound(world: World3D, spacing_m: float):
+    """``M h^2 / 4`` and the pieces the crease term needs: (bound, h, M_i, xs, ys)."""
     pk = _peaks(world)
-    if pk.h.size == 0:
-        return 0.0
     xs, ys, _ = terrain_grid(world, spacing_m)
     h = max(np.diff(xs).max(), np.diff(ys).max())
     Mi = 2.0 * pk.h * np.maximum(pk.alpha, pk.beta)
-    smooth = (Mi.sum() if world.combine == "sum" else Mi.max()) * h * h / 4.0
-    if world.combine == "sum" or pk.h.size == 1:
-        return float(smooth)
+    M = Mi.sum() if world.combine == "sum" else (Mi.max() if Mi.size else 0.0)
+    return float(M * h * h / 4.0), h, Mi, xs, ys
+
+
+def height_error_bound_below(world: World3D, spacing_m: float) -> float:
+    """Bound on how far :func:`terrain_mesh` can lie *below* the terrain (the unsafe side), m."""
+    return _smooth_bound(world, spacing_m)[0]
+
+
+def height_error_bound(world: World3D, spacing_m: float) -> float:
+    """Upper bound on ``|mesh height - terrain height|`` for :func:`terrain_mesh` (m)."""
+    pk = _peaks(world)
+    smooth, h, Mi, xs, ys = _smooth_bound(world, spacing_m)
+    if world.combine == "sum" or pk.h.size <= 1:
+        return smooth
     M = Mi.max()
     diam = h * np.sqrt(2.0)
     X, Y = np.meshgrid(xs, ys)
@@ -130,17 +154,6 @@ def height_error_bound(world: World3D, spacing_m: float) -> float:
                 worst = np.maximum(worst, np.hypot(ddx, ddy))
     kink = ((worst + 2.0 * M * diam) * diam / 2.0).max()
     return float(smooth + kink)
-
-
-def height_error_bound_below(world: World3D, spacing_m: float) -> float:
-    """Bound on how far :func:`terrain_mesh` can lie *below* the terrain (the unsafe side), m."""
-    pk = _peaks(world)
-    if pk.h.size == 0:
-        return 0.0
-    xs, ys, _ = terrain_grid(world, spacing_m)
-    h = max(np.diff(xs).max(), np.diff(ys).max())
-    Mi = 2.0 * pk.h * np.maximum(pk.alpha, pk.beta)
-    return float((Mi.sum() if world.combine == "sum" else Mi.max()) * h * h / 4.0)
 
 
 def threat_meshes(world: World3D) -> list:

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
-from scipy.optimize import minimize
 from scipy.spatial import cKDTree
 
 from worlds import geometry as g
+from worlds import reference
 from worlds.model import Circle, Cylinder, Peak, Sphere, World2D, World3D
 
 PEAKS = (Peak(150, 150, 250, 50, 60), Peak(300, 320, 300, 40, 70), Peak(400, 100, 200, 80, 30),
@@ -22,26 +22,9 @@ def world(combine="max", threats=()):
                    threats=threats, start=(5, 5, 100), goal=(495, 495, 400), combine=combine)
 
 
-def brute_terrain_distance(w, P, grid=2.0):
+def brute_terrain_distance(w, P):
     """Dense surface samples (2 m grid) + Nelder-Mead polishing from the 6 nearest samples."""
-    xs = np.arange(-60.0, 560.0 + 1e-9, grid)
-    X, Y = np.meshgrid(xs, xs)
-    XY = np.column_stack([X.ravel(), Y.ravel()])
-    S = np.column_stack([XY, g.terrain_height(w, XY)])
-    tree = cKDTree(S)
-    out = []
-    for p in P:
-        dd, ii = tree.query(p, k=6)
-        best = dd[0] ** 2
-
-        def f(q):
-            return np.sum((np.r_[q, g.terrain_height(w, q[None])[0]] - p) ** 2)
-        for i in ii:
-            r = minimize(f, S[i, :2], method="Nelder-Mead",
-                         options=dict(xatol=1e-6, fatol=1e-9, maxiter=1000))
-            best = min(best, r.fun)
-        out.append(np.sqrt(best))
-    return np.array(out)
+    return reference.brute_terrain_distance(w, P, grid_m=2.0)
 
 
 def points_above(w, n, rng, max_height=80.0):

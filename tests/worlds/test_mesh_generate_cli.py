@@ -17,18 +17,6 @@ from worlds.cli import main
 from worlds.generate import generate_circles2d, generate_peaks3d
 
 
-def mesh_heights(m, xs, ys, pts):
-    """Height of the grid mesh at pts by its own triangles (diagonal a-d split)."""
-    Z = m.vertices[:, 2].reshape(len(ys), len(xs))
-    hx, hy = xs[1] - xs[0], ys[1] - ys[0]
-    i = np.minimum(((pts[:, 0] - xs[0]) / hx).astype(int), len(xs) - 2)
-    j = np.minimum(((pts[:, 1] - ys[0]) / hy).astype(int), len(ys) - 2)
-    fx, fy = (pts[:, 0] - xs[i]) / hx, (pts[:, 1] - ys[j]) / hy
-    z00, z10, z01, z11 = Z[j, i], Z[j, i + 1], Z[j + 1, i], Z[j + 1, i + 1]
-    return np.where(fx >= fy, z00 + (z10 - z00) * fx + (z11 - z10) * fy,
-                    z00 + (z11 - z01) * fx + (z01 - z00) * fy)
-
-
 @pytest.mark.parametrize("name,combine", [("case1", "max"), ("case2", "max"), ("case2", "sum")])
 def test_mesh_vertices_analytic_and_error_within_bound(name, combine):
     import dataclasses
@@ -39,9 +27,11 @@ def test_mesh_vertices_analytic_and_error_within_bound(name, combine):
     xs, ys, _ = mesh.terrain_grid(w, spacing)
     assert len(m.faces) == 2 * (len(xs) - 1) * (len(ys) - 1)
     pts = np.random.default_rng(0).uniform(0, 500, (100_000, 2))
-    err = mesh_heights(m, xs, ys, pts) - geometry.terrain_height(w, pts)
-    # a probe of the interpolation itself: exact at the vertices
-    np.testing.assert_allclose(mesh_heights(m, xs, ys, m.vertices[:, :2]), m.vertices[:, 2], atol=1e-9)
+    err = mesh.mesh_height(w, spacing, pts) - geometry.terrain_height(w, pts)
+    # the interpolation is the mesh's own: exact at the vertices, and at face centroids
+    np.testing.assert_allclose(mesh.mesh_height(w, spacing, m.vertices[:, :2]), m.vertices[:, 2], atol=1e-9)
+    c = m.triangles_center[::97]
+    np.testing.assert_allclose(mesh.mesh_height(w, spacing, c[:, :2]), c[:, 2], atol=1e-9)
     assert np.abs(err).max() <= mesh.height_error_bound(w, spacing)
     assert -err.min() <= mesh.height_error_bound_below(w, spacing)
     assert mesh.height_error_bound(w, 2.0) < mesh.height_error_bound(w, spacing)
