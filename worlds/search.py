@@ -123,8 +123,9 @@ def _segments_ok(world: World3D, p: np.ndarray) -> np.ndarray:
     """Per segment: ``c_a + c_b - L >= 2 d_s``, which makes the whole segment feasible
     (clearance is 1-Lipschitz: a point at distance tau from a has clearance
     >= max(c_a - tau, c_b - (L - tau)) >= (c_a + c_b - L) / 2)."""
-    c = clearance(world, p)
     seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
+    # lower bounds above d_s + L_max/2 make the test only stricter, never wrong
+    c = clearance(world, p, max_distance=world.safe_distance_m + 0.5 * float(seg.max()) + 1.0)
     return c[:-1] + c[1:] - seg >= 2.0 * world.safe_distance_m
 
 
