@@ -56,6 +56,9 @@ OURS = {"ibso": ("ibso", {}), "ibso-paper": ("ibso", {"preset": "paper"}),
 #: single-agent algorithms: no population to set in the paper protocol
 NO_POPULATION = {"bas"}
 PEERS = ("de", "cma-es", "mealpy-pso", "niapy-abc")
+#: the paper preset costs exactly the fair budget in the paper protocol (4 x 100 x 200 = 80,000
+#: evaluations with a per-iteration schedule), so running it again under ``fair`` adds nothing
+PAPER_ONLY = {"ibso-paper"}
 #: the issue's target: IBSO first among these (fair protocol, mean over runs)
 TARGET_RIVALS = ("pso", "bas", "bas-swarm", "abc", "alo", "stoa")
 HISTORY_POINTS = 60
@@ -239,6 +242,8 @@ def build_specs(args) -> list[tuple]:
         for r in range(args.runs):
             for opt in args.optimizers:
                 if (opt in PEERS and protocol == "paper") or (opt in PEERS and r >= args.peer_runs):
+                    continue
+                if opt in PAPER_ONLY and protocol != "paper":
                     continue
                 for fn in args.functions:
                     key = f"{protocol}__{opt}__{fn}__r{r:02d}"
@@ -548,6 +553,17 @@ def resolve(args) -> None:
     args.n_cpus = os.cpu_count()
 
 
+def _git_commit() -> str | None:
+    """The checkout's HEAD (the code the cached runs were made with may be older)."""
+    import subprocess
+
+    try:
+        return subprocess.run(["git", "-C", str(REPO), "rev-parse", "HEAD"], capture_output=True,
+                              text=True, timeout=10, check=True).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
 @guarded
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
@@ -579,6 +595,7 @@ def main(argv=None) -> int:
     write_manifest(out, "scripts/bench_functions.py",
                    {k: v for k, v in vars(args).items() if k not in {"out"}} | {"out": str(out)},
                    seed=args.seed, extra={"n_tasks": len(tasks), "wall_s": time.perf_counter() - t0,
+                                          "git_commit": _git_commit(),
                                           "files": ["runs.csv", "tables.md", "overview.md", "summary.json"]
                                           + ([] if args.no_plots else ["convergence.csv"])
                                           + [p.name for p in pngs]})
