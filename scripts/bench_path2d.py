@@ -418,7 +418,7 @@ def plot_convergence(records, ref, path: Path) -> None:
     plt, fig, axes, cases = panels
     for ax, case in zip(axes, cases):
         opt = ref[case]["optimum_m"]
-        for algo in ALGOS:
+        for algo in (a for a in ALGOS if a not in POLISHED):   # polished runs: same history
             rows = [r["result"] for r in records if r["kwargs"]["protocol"] == "equal"
                     and r["kwargs"]["world"] == case and r["kwargs"]["algo"] == algo]
             if not rows:
@@ -548,7 +548,7 @@ def _write_csv(path: Path, records, ref) -> None:
 
 def _write_ref_csv(path: Path, ref) -> None:
     buf = io.StringIO()
-    keys = list(next(iter(ref.values())).keys())
+    keys = list(dict.fromkeys(k for r in ref.values() for k in r))
     wr = csv.DictWriter(buf, fieldnames=keys)
     wr.writeheader()
     for r in ref.values():
