@@ -96,11 +96,16 @@ def plot_convergence(curves: Mapping[str, Sequence[tuple[np.ndarray, np.ndarray]
     matplotlib.figure.Figure
     """
     fig, ax = _figure(ax)
-    for label, runs in curves.items():
+    import matplotlib.pyplot as plt
+
+    colors = plt.get_cmap("tab20").colors  # 20 distinct colours; styles cycle on top
+    styles = ("-", "--", "-.", ":")
+    for i, (label, runs) in enumerate(curves.items()):
         if not runs:
             continue
         grid, med, q25, q75 = curve_band(runs)
-        line, = ax.plot(grid, np.maximum(med, LOG_FLOOR), label=label, lw=1.4)
+        line, = ax.plot(grid, np.maximum(med, LOG_FLOOR), label=label, lw=1.4,
+                        color=colors[(2 * i) % 20 + (i // 10) % 2], ls=styles[i % len(styles)])
         ax.fill_between(grid, np.maximum(q25, LOG_FLOOR), np.maximum(q75, LOG_FLOOR),
                         color=line.get_color(), alpha=0.18, lw=0)
     ax.set_yscale("log")
