@@ -314,7 +314,7 @@ def targets(table, functions) -> dict:
             elif t["ibso"]["mean"] == t["de"]["mean"]:
                 ties_de.append(fn)
     return {"ibso_first_among_rivals": first, "n_first": len(first),
-            "rivals": [o for o in TARGET_RIVALS],
+            "rivals": [o for o in TARGET_RIVALS if any(o in table.get(fn, {}) for fn in functions)],
             "ibso_beats_de": beats_de if have_de else None, "n_beats_de": len(beats_de) if have_de else None,
             "ties_de": ties_de, "n_functions": len(functions)}
 
