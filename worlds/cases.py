@@ -2,7 +2,7 @@
 ``2d-a``, ``2d-b`` (2D circle maps in the paper's style).
 
 The paper's peak and threat tables are lost, so these worlds are the project's
-own design (documented in ``docs/sections/worlds.md``): in each, the straight
+own design (documented in the README (section "Worlds")): in each, the straight
 line from start to goal is blocked, the shortest feasible path weaves between
 peaks and threats, and at least one peak and one threat actively constrain it
 (checked in ``tests/worlds/test_cases.py`` with :mod:`worlds.search`: removing

@@ -7,7 +7,7 @@ the field path, for example::
 
     case.json: terrain.peaks[3].sx: must be > 0, got -2
 
-The format is documented field by field in ``docs/sections/worlds.md``.
+The format is documented field by field in the README (section "Worlds").
 """
 from __future__ import annotations
 
