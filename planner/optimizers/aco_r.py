@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Optimizer, uniform_population
+from .base import Optimizer, initial_population
 from .registry import register
 
 __all__ = ["ACOR", "archive_weights", "kernel_sample", "best_of"]
@@ -112,7 +112,7 @@ class ACOR(Optimizer):
 
     def _search(self, problem, rng):
         k = self.archive_size
-        S = uniform_population(problem, k, rng)
+        S = initial_population(problem, k, rng)
         FS = yield S
         S, FS = best_of(k, (S, FS))
         p = archive_weights(k, self.q)

@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 from .aco_r import best_of
-from .base import Optimizer, uniform_population
+from .base import Optimizer, initial_population
 from .registry import register
 
 __all__ = ["ALO", "shrink_ratio", "normalized_walks"]
@@ -97,7 +97,7 @@ class ALO(Optimizer):
 
     def _search(self, problem, rng):
         N = self.pop_size
-        A = uniform_population(problem, N, rng)
+        A = initial_population(problem, N, rng)
         FA = yield A
         A, FA = best_of(N, (A, FA))
         p = (N - np.arange(N)).astype(float)

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Optimizer, clip_to_bounds, uniform_population
+from .base import Optimizer, clip_to_bounds, initial_population
 from .registry import register
 
 __all__ = ["BAS", "BASSwarm", "random_directions", "bas_move", "BAS_PRESETS"]
@@ -113,7 +113,7 @@ class _BeetleBase(Optimizer):
         # Each batch is [positions; left antennae; right antennae]: the antennae of the
         # next move do not depend on the cost of the position, so one batch per iteration.
         n, dim = self._n_beetles, problem.n_var
-        X = uniform_population(problem, n, rng)
+        X = initial_population(problem, n, rng)
         state = {"step": self.step0, "d": self.d0}
         t = 0
         while True:

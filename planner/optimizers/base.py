@@ -31,7 +31,7 @@ from ..problem import Problem
 from ..result import History, Result
 from ..termination import Termination, as_termination
 
-__all__ = ["Optimizer", "normalize_rng", "clip_to_bounds", "uniform_population"]
+__all__ = ["Optimizer", "normalize_rng", "clip_to_bounds", "uniform_population", "initial_population"]
 
 
 def normalize_rng(rng) -> tuple[np.random.Generator, int | None]:
@@ -55,16 +55,19 @@ def clip_to_bounds(X: np.ndarray, problem: Problem) -> np.ndarray:
 
 
 def uniform_population(problem: Problem, n: int, rng: np.random.Generator) -> np.ndarray:
-    """``n`` points uniform in the problem's box, shape ``(n, n_var)``.
+    """``n`` points uniform in the problem's box, shape ``(n, n_var)``."""
+    return problem.lb + rng.random((n, problem.n_var)) * problem.width
 
-    A problem that knows better where to start defines ``initial_population(n, rng)``
-    (in the box, shape ``(n, n_var)``), and every algorithm then starts from it (the 2D
-    SE-line model draws smooth paths, :mod:`planner.path2d`).
+
+def initial_population(problem: Problem, n: int, rng: np.random.Generator) -> np.ndarray:
+    """``n`` starting points, shape ``(n, n_var)``: the problem's own ``initial_population(n, rng)``
+    when it defines one (in the box; the 2D SE-line model draws smooth paths, :mod:`planner.path2d`),
+    else :func:`uniform_population`.  Every algorithm draws its starts and restarts here.
     """
     init = getattr(problem, "initial_population", None)
     if init is not None:
         return np.asarray(init(n, rng), dtype=float).reshape(n, problem.n_var)
-    return problem.lb + rng.random((n, problem.n_var)) * problem.width
+    return uniform_population(problem, n, rng)
 
 
 class Optimizer:

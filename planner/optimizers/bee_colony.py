@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Optimizer, uniform_population
+from .base import Optimizer, initial_population
 from .registry import register
 
 __all__ = ["ABC", "GABC", "abc_fitness", "neighbour_moves"]
@@ -115,7 +115,7 @@ class ABC(Optimizer):
     def _search(self, problem, rng):
         SN = self.pop_size // 2
         limit = self.limit if self.limit is not None else SN * problem.n_var
-        X = uniform_population(problem, SN, rng)
+        X = initial_population(problem, SN, rng)
         FX = yield X
         FX = FX.copy()
         trials = np.zeros(SN, dtype=int)
@@ -149,7 +149,7 @@ class ABC(Optimizer):
             # scout: abandon the most exhausted source beyond the limit
             worst = int(np.argmax(trials))
             if trials[worst] > limit:
-                x_new = uniform_population(problem, 1, rng)
+                x_new = initial_population(problem, 1, rng)
                 f_new = yield x_new
                 X[worst], FX[worst] = x_new[0], f_new[0]
                 trials[worst] = 0

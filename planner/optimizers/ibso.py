@@ -41,7 +41,7 @@ import math
 
 import numpy as np
 
-from .base import Optimizer, uniform_population
+from .base import Optimizer, initial_population
 from .levy import check_beta, levy
 from .registry import register
 
@@ -349,7 +349,7 @@ class IBSO(Optimizer):
         scale = problem.width if self.relative else 1.0
         limit = self.limit if self.limit is not None else max(1, n * dim // 2)
 
-        X = uniform_population(problem, n, rng)
+        X = initial_population(problem, n, rng)
         F = yield X
         trials = np.zeros(n, dtype=int)
         mult = np.ones((n, 1))  # per-beetle step multipliers (adapt_step)
@@ -407,7 +407,7 @@ class IBSO(Optimizer):
             stale = np.where(np.arange(n) == np.argmin(F), -1, trials)  # never the best beetle
             if self.scout and stale.max() > limit:
                 i = int(np.argmax(stale))
-                xs = uniform_population(problem, 1, rng)
+                xs = initial_population(problem, 1, rng)
                 fs = yield xs
                 X[i], F[i], trials[i] = xs[0], fs[0], 0
             self._end_iteration(F)

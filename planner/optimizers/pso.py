@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Optimizer, uniform_population
+from .base import Optimizer, initial_population
 from .registry import register
 
 __all__ = ["PSO", "pso_velocity"]
@@ -78,7 +78,7 @@ class PSO(Optimizer):
 
     def _search(self, problem, rng):
         v_max = self.vmax_ratio * problem.width
-        X = uniform_population(problem, self.pop_size, rng)
+        X = initial_population(problem, self.pop_size, rng)
         V = rng.uniform(-1.0, 1.0, X.shape) * v_max
         F = yield X
         P, FP = X.copy(), F.copy()

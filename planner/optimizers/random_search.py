@@ -1,17 +1,18 @@
-"""Random search: uniform samples in the box.  The floor every optimizer must beat.
+"""Random search: independent samples from the problem's start distribution (uniform in the box
+unless the problem defines ``initial_population``).  The floor every optimizer must beat.
 
 Reference: Brooks, S. H. (1958). A discussion of random methods for seeking maxima.
 Operations Research 6(2), 244-251.
 """
 from __future__ import annotations
 
-from .base import Optimizer, uniform_population
+from .base import Optimizer, initial_population
 from .registry import register
 
 
 @register("random")
 class RandomSearch(Optimizer):
-    """Sample ``batch`` uniform points per iteration and keep the best.
+    """Sample ``batch`` points per iteration (:func:`initial_population`) and keep the best.
 
     Parameters
     ----------
@@ -26,5 +27,5 @@ class RandomSearch(Optimizer):
 
     def _search(self, problem, rng):
         while True:
-            F = yield uniform_population(problem, self.batch, rng)
+            F = yield initial_population(problem, self.batch, rng)
             self._end_iteration(F)

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Optimizer, uniform_population
+from .base import Optimizer, initial_population
 from .registry import register
 
 __all__ = ["STOA", "stoa_move"]
@@ -73,7 +73,7 @@ class STOA(Optimizer):
         self.c_f, self.u, self.v = float(c_f), float(u), float(v)
 
     def _search(self, problem, rng):
-        X = uniform_population(problem, self.pop_size, rng)
+        X = initial_population(problem, self.pop_size, rng)
         F = yield X
         while True:
             best = self.best_x if self.best_x is not None else X[0]  # all costs infinite

@@ -8,7 +8,7 @@ import pytest
 
 from planner import FunctionProblem, History, Problem, Termination, as_termination, minimize
 from planner.optimizers import create, get, normalize_rng, register
-from planner.optimizers.base import clip_to_bounds, uniform_population
+from planner.optimizers.base import clip_to_bounds, initial_population, uniform_population
 
 
 def square_sum(X):
@@ -56,6 +56,14 @@ def test_base_problem_is_abstract_and_helpers_respect_the_box():
     assert np.array_equal(C, [[0.0, 20.0], [0.5, 15.0]])
     assert "n_var=2" in repr(p)
     assert issubclass(FunctionProblem, Problem)
+
+
+def test_initial_population_uses_the_problems_own_starts_when_it_has_them():
+    p = FunctionProblem(square_sum, [0, 10], [1, 20])
+    same = initial_population(p, 5, np.random.default_rng(3))
+    assert np.array_equal(same, uniform_population(p, 5, np.random.default_rng(3)))
+    p.initial_population = lambda n, rng: np.tile([0.25, 12.0], (n, 1))
+    assert np.array_equal(initial_population(p, 4, np.random.default_rng(3)), np.tile([0.25, 12.0], (4, 1)))
 
 
 # --------------------------------------------------------------- Termination
