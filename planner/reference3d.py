@@ -8,7 +8,7 @@ projection step is Rosen's gradient projection (1960) for the clearance constrai
 
 Method
     1. Route: the shortest path on a 3D grid of spacing ``h`` whose free nodes have clearance
-       ``>= d_s + h sqrt(3)/2``, shortcut and relaxed (engineer "worlds"' search).  It fixes the
+       ``>= d_s + h sqrt(3)/2``, shortcut and relaxed (`worlds.search`).  It fixes the
        homotopy class (which side of each peak and threat the path passes).
     2. Band: the route is resampled into a polyline with ``K`` vertices and pulled taut:
        each iteration moves every interior vertex half-way toward the midpoint of its
