@@ -22,7 +22,8 @@ scene (:mod:`sim.scene`) at 240 Hz, and measured:
   curve, exact per segment for a 2D polyline);
 * **tracking** - the distance of the vehicle from its reference at every step.
 
-Pass rule: no contact, and at every sample the measured clearance is at least
+Pass rule: no contact, the analytic clearance of every flown sample at least ``d_s - r`` (to
+2 mm), and at every sample the measured clearance at least
 ``d_s - r - e``, with ``e`` the terrain mesh's height error bound that applies there: the largest
 bound of the terrain tiles (:class:`sim.scene.ErrorTiles`) within the probe's reach of the sample
 (the global :func:`worlds.mesh.height_error_bound` is dominated by the creases between peaks,
@@ -340,17 +341,24 @@ def verify(world, plan: dict, follower: str = "pointmass", speed_mps: float = 10
     t_steps = np.arange(n_steps) * dt
     err = np.linalg.norm(positions - ref_pos, axis=1)
     violations = np.flatnonzero(margin < 0)
+    # where e_local is large (a crease bridged by the mesh) the measured threshold is lax: the
+    # flown positions must also keep d_s - r from the analytic obstacles themselves
+    need_analytic = d_s - r - ANALYTIC_TOLERANCE_M
+    analytic_violations = np.flatnonzero(analytic < need_analytic)
     candidates = []
     if violations.size:
         i = violations[0]
         candidates.append((t_steps[sample_idx[i]], sample_pos[i], "clearance"))
+    if analytic_violations.size:
+        i = analytic_violations[0]
+        candidates.append((t_steps[sample_idx[i]], sample_pos[i], "analytic clearance"))
     if first_contact is not None:
         candidates.append((first_contact[0], first_contact[1], "contact"))
     first = None
     if candidates:
         t_v, p_v, what = min(candidates, key=lambda c: c[0])
         first = {"t": float(t_v), "position": [float(v) for v in p_v], "cause": what}
-    passed = contact_steps == 0 and violations.size == 0
+    passed = contact_steps == 0 and violations.size == 0 and analytic_violations.size == 0
     if passed:
         reason = (f"no contact; measured clearance {min_sim:.3f} m, tightest sample "
                   f"{sim_c[tight]:.3f} m >= required {required:.3f} m (d_s {d_s:g} - r {r:g} - "
@@ -362,6 +370,9 @@ def verify(world, plan: dict, follower: str = "pointmass", speed_mps: float = 10
         if violations.size:
             parts.append(f"measured clearance {sim_c[tight]:.3f} m < required {required:.3f} m "
                          f"in {violations.size} samples")
+        if analytic_violations.size:
+            parts.append(f"analytic clearance of the flown positions {analytic.min():.3f} m < "
+                         f"d_s - r = {d_s - r:.3f} m in {analytic_violations.size} samples")
         reason = "; ".join(parts)
     duration = n_steps * dt
     report = FlightReport(

@@ -72,8 +72,10 @@ def test_straight_line_through_terrain_fails_where_it_enters(hills, name):
     assert rep.contacts > 0
     assert rep.min_clearance_sim_m < rep.required_clearance_m
     fv = rep.first_violation
-    assert fv is not None and fv["cause"] == "clearance"
-    entry = _entry_point(hills, rep.required_clearance_m)
+    # the flown positions leave d_s - r of the analytic terrain before the measured clearance
+    # drops below its (mesh-bound relaxed) threshold: the first violation is that entry
+    assert fv is not None and fv["cause"] == "analytic clearance"
+    entry = _entry_point(hills, rep.safe_distance_m - rep.vehicle_radius_m)
     # the sample spacing at 15 m/s and 60 Hz is 0.25 m; tracking error is millimetres
     assert np.linalg.norm(np.array(fv["position"]) - entry) < 0.5
 
@@ -91,6 +93,26 @@ def test_grazing_a_threat_closer_than_d_s_fails_without_contact():
     assert rep.first_violation["cause"] == "clearance"
     assert abs(rep.first_violation["position"][0] - 100) < 10  # where the sphere is
     assert rep.mesh_error_bound_m == 0.0  # flat ground: the mesh is exact
+
+
+def test_a_lax_local_mesh_bound_cannot_pass_an_analytically_unsafe_flight(monkeypatch):
+    # near a crease the local mesh bound is metres, so d_s - r - e_local is near zero; the flown
+    # positions must still keep d_s - r from the analytic obstacles
+    from sim.scene import SceneInfo
+
+    monkeypatch.setattr(SceneInfo, "error_bound_near",
+                        lambda self, points, radius_m: np.full(len(points), 8.0))
+    ball = Sphere(100, 100, 60, 10)
+    world = World3D(name="ball", bounds_min=(0, 0, 0), bounds_max=(200, 200, 150), peaks=(),
+                    threats=(ball,), start=(10, 100, 60 + 10 + 2.5), goal=(190, 100, 72.5),
+                    safe_distance_m=5.0)
+    line = np.linspace(world.start, world.goal, 4)  # 2.5 m over the sphere: d_s - r = 4.5 m
+    rep = verify(world, spline_plan(world, line), "pointmass", speed_mps=15, accel_mps2=4)
+    assert rep.contacts == 0 and rep.min_clearance_sim_m > 5.0 - rep.vehicle_radius_m - 8.0
+    assert not rep.passed
+    assert rep.first_violation["cause"] == "analytic clearance"
+    assert abs(rep.first_violation["position"][0] - 100) < 15
+    assert "analytic clearance" in rep.reason
 
 
 def test_quadrotor_verifies_the_safe_plan(hills):
