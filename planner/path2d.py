@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from worlds.fileutil import InputError, atomic_write_json
+from worlds.fileutil import InputError, atomic_write_json, read_json
 
 from .exact2d import ExactPath2D, grown_circles, shortest_path_world
 from .optimizers.base import normalize_rng
@@ -689,13 +689,8 @@ def write_plan2d(plan: Path2DPlan, out_dir, plots: bool = True, command_args: di
 
 def load_plan2d(path) -> dict:
     """Read a 2D ``plan.json``; raises :class:`InputError` naming the file and field."""
-    import json
-
     p = Path(path)
-    try:
-        d = json.loads(p.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{p}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
+    d = read_json(p, "plan")
     if not isinstance(d, dict) or d.get("kind") != "path2d":
         raise InputError(f"{p}: field 'kind' must be 'path2d'")
     for key in ("world", "waypoints", "length_m"):

@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from worlds.fileutil import InputError, atomic_write_json
+from worlds.fileutil import InputError, atomic_write_json, read_json
 from worlds.model import World3D
 
 from .bspline import ClampedBSpline, basis_matrix, polyline_length
@@ -487,13 +487,8 @@ def load_plan(path) -> dict:
     InputError
         Naming the file and the field when the file is not a valid 3D plan.
     """
-    import json
-
     path = Path(path)
-    try:
-        d = json.loads(path.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
+    d = read_json(path, "plan")
     if not isinstance(d, dict) or d.get("kind") != "path3d":
         raise InputError(f"{path}: field kind must be 'path3d'")
     for key in _REQUIRED:

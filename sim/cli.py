@@ -12,7 +12,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import sys
 import tempfile
@@ -20,7 +19,7 @@ import time
 from pathlib import Path
 
 from worlds.cliutil import guarded, setup_logging, write_manifest
-from worlds.fileutil import InputError, atomic_write, atomic_write_json
+from worlds.fileutil import InputError, atomic_write, atomic_write_json, read_json
 
 __all__ = ["verify_main", "run_main", "write_report", "load_plan_file"]
 
@@ -34,14 +33,7 @@ RUN_DEFAULT_EVALS = 6000
 def load_plan_file(path) -> dict:
     """Read a ``plan.json`` (3D or 2D); :class:`InputError` naming the file and field."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read the plan ({exc.strerror or exc})") from None
-    try:
-        plan = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
+    plan = read_json(path, "plan")
     if not isinstance(plan, dict):
         raise InputError(f"{path}: a plan must be a JSON object")
     if plan.get("kind") not in ("path3d", "path2d"):

@@ -12,7 +12,7 @@ import tempfile
 from pathlib import Path
 from typing import Any, Callable
 
-__all__ = ["atomic_write", "atomic_write_text", "atomic_write_json", "InputError"]
+__all__ = ["atomic_write", "atomic_write_text", "atomic_write_json", "read_json", "InputError"]
 
 
 class InputError(ValueError):
@@ -54,3 +54,25 @@ def _jsonable(obj: Any):
 def atomic_write_json(path, obj: Any, indent: int | None = 1) -> Path:
     """Write JSON atomically; non-finite floats become ``null``, numpy becomes lists."""
     return atomic_write_text(path, json.dumps(_jsonable(obj), indent=indent, allow_nan=False) + "\n")
+
+
+def read_json(path, what: str = "file"):
+    """Parse a JSON file; a missing, unreadable, non-UTF-8 or malformed file raises
+    :class:`InputError` with one line naming the file (and the line and column for bad JSON).
+    ``what`` names the expected content in the messages ("world file", "plan", ...)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(f"{path}: cannot read the {what}: no such file") from None
+    except IsADirectoryError:
+        raise InputError(f"{path}: is a directory, expected a {what}") from None
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{path}: not UTF-8 text ({exc.reason})") from None
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read the {what} ({exc.strerror or exc})") from None
+    try:
+        return json.loads(text)  # NaN/Infinity parse as floats; validation names their field
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{path}: line {exc.lineno} column {exc.colno}: invalid JSON: "
+                         f"{exc.msg}") from None

@@ -11,14 +11,13 @@ The format is documented field by field in the README (section "Worlds").
 """
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .fileutil import InputError, atomic_write_json
+from .fileutil import InputError, atomic_write_json, read_json
 from .model import Circle, Cylinder, Peak, Sphere, World2D, World3D
 
 __all__ = ["SCHEMA_VERSION", "KINDS", "to_dict", "from_dict", "load", "save"]
@@ -273,19 +272,7 @@ def load(path) -> World3D | World2D:
     """Read and validate a world file (JSON)."""
     path = Path(path)
     source = str(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{source}: no such file") from None
-    except IsADirectoryError:
-        raise InputError(f"{source}: is a directory, expected a world file") from None
-    except UnicodeDecodeError as exc:
-        raise InputError(f"{source}: not UTF-8 text ({exc.reason})") from None
-    try:
-        d = json.loads(text)   # NaN/Infinity parse as floats; validation names their field
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{source}: line {exc.lineno} column {exc.colno}: invalid JSON: "
-                         f"{exc.msg}") from None
+    d = read_json(path, "world file")
     return from_dict(d, source=source)
 
 

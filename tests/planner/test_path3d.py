@@ -154,7 +154,7 @@ def test_load_plan_rejects_bad_files_naming_the_field(tmp_path):
     with pytest.raises(InputError, match="knots"):
         load_plan(bad)
     bad.write_text("{not json")
-    with pytest.raises(InputError, match="not valid JSON"):
+    with pytest.raises(InputError, match="invalid JSON"):
         load_plan(bad)
 
 

@@ -47,7 +47,7 @@ def test_verify_failing_plan_exits_1(tmp_path, hills, capsys):
 
 @pytest.mark.parametrize("content, message", [
     (None, "cannot read"),
-    ("{not json", "not valid JSON"),
+    ("{not json", "invalid JSON"),
     ('{"kind": "tour", "world": {}}', "'kind'"),
     ('{"kind": "path3d"}', "'world'"),
     ('[1, 2]', "JSON object"),
