@@ -1,7 +1,7 @@
 """``ibso GROUP ...``: dispatch to the command layer of the package that owns the group.
 
-Each group's code lives in its own layer (``worlds.cli``, ``planner.cli``,
-``planner.tours.cli``, ``sim.cli``); this module only routes, importing the
+Each group's code lives in its own layer (``worlds.cli``, ``planner.commands.plan``,
+``planner.commands.tour``, ``sim.cli``); this module only routes, importing the
 group lazily so that ``ibso world`` never loads PyBullet.
 """
 from __future__ import annotations
@@ -10,9 +10,9 @@ import importlib
 import sys
 
 GROUPS = {
-    "plan": ("planner.cli", "main", "plan: optimize a function, a 2D or a 3D path"),
+    "plan": ("planner.commands.plan", "main", "plan: optimize a function, a 2D or a 3D path"),
     "world": ("worlds.cli", "main", "world: built-in cases, generate, show, export, check"),
-    "tour": ("planner.tours.cli", "main", "tour: TSP/MTSP solve and validate"),
+    "tour": ("planner.commands.tour", "main", "tour: TSP/MTSP solve and validate"),
     "verify": ("sim.cli", "verify_main", "verify: fly a plan in PyBullet and check clearance"),
     "run": ("sim.cli", "run_main", "run: plan with IBSO, then verify in simulation"),
 }

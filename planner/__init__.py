@@ -3,15 +3,15 @@
 The one-call entry point is :func:`minimize`::
 
     from planner import minimize
-    from planner.functions import get_function
+    from planner.core.functions import get_function
     res = minimize(get_function("rastrigin").problem(30), "ibso", 80_000, rng=1)
 """
 from __future__ import annotations
 
-from .optimizers.base import Optimizer
-from .problem import FunctionProblem, Problem
-from .result import History, Result
-from .termination import Termination, as_termination
+from planner.optimizers.base import Optimizer
+from planner.core.problem import FunctionProblem, Problem
+from planner.core.result import History, Result
+from planner.core.termination import Termination, as_termination
 
 __all__ = ["minimize", "Problem", "FunctionProblem", "Result", "History", "Termination",
            "as_termination", "Optimizer"]
@@ -35,7 +35,7 @@ def minimize(problem: Problem, optimizer="ibso", budget=None, rng=None, callback
     callback : callable, optional
         ``callback(optimizer)`` after every evaluated batch; return True to stop.
     """
-    from .optimizers.registry import create
+    from planner.optimizers.registry import create
 
     if budget is None:
         raise ValueError("minimize: a budget is required (evaluations, or a Termination)")

@@ -35,10 +35,10 @@ from pathlib import Path
 import numpy as np
 
 from planner import minimize
-from planner.functions import FUNCTIONS, get_function
+from planner.core.functions import FUNCTIONS, get_function
 from planner.optimizers.levy import mantegna_sigma
-from worlds.cliutil import guarded, write_manifest
-from worlds.fileutil import InputError, atomic_write_json, atomic_write_text
+from kernel.cli import guarded, write_manifest
+from kernel.files import InputError, atomic_write_json, atomic_write_text
 
 #: name -> (preset, overrides, what it tests)
 CONFIGS: dict[str, tuple[str, dict, str]] = {

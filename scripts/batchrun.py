@@ -33,7 +33,7 @@ from typing import Any, Callable, Iterable
 
 import numpy as np
 
-from worlds.fileutil import InputError, atomic_write_json
+from kernel.files import InputError, atomic_write_json
 
 __all__ = ["Task", "make_tasks", "run_batch", "run_task", "add_batch_arguments", "load_records"]
 

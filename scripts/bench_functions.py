@@ -38,10 +38,10 @@ import numpy as np  # noqa: E402
 
 from batchrun import add_batch_arguments, make_tasks, run_batch
 from planner import Problem, Termination, minimize
-from planner.functions import function_names, get_function
+from planner.core.functions import function_names, get_function
 from planner.optimizers import names as registry_names
-from worlds.cliutil import guarded, setup_logging, write_manifest
-from worlds.fileutil import InputError, atomic_write, atomic_write_json, atomic_write_text
+from kernel.cli import guarded, setup_logging, write_manifest
+from kernel.files import InputError, atomic_write, atomic_write_json, atomic_write_text
 
 log = logging.getLogger("bench_functions")
 

@@ -1,6 +1,6 @@
 """The paper's Tables 9-10 on the SE-line model, at the paper's iterations and at equal budgets.
 
-Protocols (all on the SE-line model with D = 30 lines, ``planner.path2d``):
+Protocols (all on the SE-line model with D = 30 lines, ``planner.paths.path2d``):
 
 * ``paper`` (Tables 9-10): 600 iterations each - IBSO with 50 beetles, step 1, d = 2 (the
   ``paper`` preset), the tuned IBSO with 50 beetles, PSO with 200 particles and learning factors
@@ -9,15 +9,15 @@ Protocols (all on the SE-line model with D = 30 lines, ``planner.path2d``):
   cases ``2d-a`` and ``2d-b``.  The evaluations that costs differ per algorithm (reported).
 * ``equal``: every algorithm at one evaluation budget (``--evals``, default 20,000) on 2d-a,
   2d-b and 20 generated worlds (``worlds.generate.generate_circles2d``, seeds 0..19).
-* ``ibso+polish``: the tuned IBSO followed by ``planner.path2d.polish`` (SLSQP on the length
+* ``ibso+polish``: the tuned IBSO followed by ``planner.paths.path2d.polish`` (SLSQP on the length
   under the clearance constraints, from IBSO's best; its evaluations and time are added).
 * ``model``: the tuned IBSO on the first generated worlds under variants of the model: the
   paper's penalty with mu in {0.1, 0.5, 1, 5}, the added depth term, smooth vs uniform starting
   paths - the measurements behind the defaults (paired: same worlds, same seeds).
 
 Every run's path is re-checked independently (``worlds.geometry`` segment clearance and
-intersection counts); gaps are to the exact optimum (``planner.exact2d``) and to the best the
-encoding reaches (``planner.path2d.encoding_optimum``).  Runs go through ``batchrun`` (one
+intersection counts); gaps are to the exact optimum (``planner.paths.exact2d``) and to the best the
+encoding reaches (``planner.paths.path2d.encoding_optimum``).  Runs go through ``batchrun`` (one
 JSON per run under ``OUT/runs/``, resumable).  Output in ``OUT`` (default ``results/path2d``):
 ``runs.csv``, ``references.csv``, ``tables.md``, ``summary.json``, ``cases.png``,
 ``convergence.png``, ``manifest.json``.
@@ -48,11 +48,11 @@ import numpy as np
 
 from batchrun import add_batch_arguments, make_tasks, run_batch
 from planner import Termination, minimize
-from planner.exact2d import shortest_path_world
-from planner.path2d import (DEPTH_WEIGHT_DEFAULT, INIT_DEFAULT, MU_DEFAULT, PENALTY_DEFAULT,
+from planner.paths.exact2d import shortest_path_world
+from planner.paths.path2d import (DEPTH_WEIGHT_DEFAULT, INIT_DEFAULT, MU_DEFAULT, PENALTY_DEFAULT,
                             SELineProblem, check_path, encoding_optimum, polish)
-from worlds.cliutil import guarded, setup_logging, write_manifest
-from worlds.fileutil import InputError, atomic_write, atomic_write_json, atomic_write_text
+from kernel.cli import guarded, setup_logging, write_manifest
+from kernel.files import InputError, atomic_write, atomic_write_json, atomic_write_text
 
 log = logging.getLogger("bench_path2d")
 
@@ -68,7 +68,7 @@ ALGOS = {
     "gabc": ("gabc", {"pop_size": 40}),
     "ibso+polish": ("ibso", {"pop_size": 50}),
 }
-#: labels whose best path is refined by planner.path2d.polish (SLSQP) after the run
+#: labels whose best path is refined by planner.paths.path2d.polish (SLSQP) after the run
 POLISHED = {"ibso+polish"}
 CASES = ("2d-a", "2d-b")
 N_GENERATED = 20

@@ -5,7 +5,7 @@ Sections (``--sections``, default all, run in this order):
 * ``a``   the paper's protocol: IBSO vs PSO vs ACO_R on case1 and case2, 20 runs of 50
           iterations each (population = each optimizer's default; evaluations reported beside);
 * ``b``   equal evaluation budgets for every registry optimizer (default budget);
-* ``ref`` reference optimum per case (:mod:`planner.reference3d`), cached in reference.json;
+* ``ref`` reference optimum per case (:mod:`planner.paths.reference3d`), cached in reference.json;
           the band starts from the grid route and from the best routes of sections a and b;
 * ``c``   OMPL InformedRRT*, BIT*, RRT* at 1 s and 5 s (validity: our analytic clearance),
           their paths re-checked by our segment certification;
@@ -34,8 +34,8 @@ import numpy as np
 
 from batchrun import add_batch_arguments, make_tasks, run_batch
 
-from worlds.cliutil import setup_logging
-from worlds.fileutil import atomic_write, atomic_write_json, atomic_write_text
+from kernel.cli import setup_logging
+from kernel.files import atomic_write, atomic_write_json, atomic_write_text
 
 log = logging.getLogger("bench_path3d")
 
@@ -70,7 +70,7 @@ def run_plan(seed: int, world: dict, optimizer: str, evals: int | None = None,
              hyper: dict | None = None) -> dict:
     """One plan; returns a JSON-able record (route included for the reference and plots)."""
     from planner import Termination
-    from planner.path3d import plan_curve, plan_path
+    from planner.paths.path3d import plan_curve, plan_path
 
     w = make_world(world)
     budget = Termination(max_iter=max_iter) if max_iter else evals
@@ -94,7 +94,7 @@ def run_ompl(seed: int, world: dict, planner: str, time_s: float, resolution_m: 
     length objective; the returned path is re-certified segment by segment."""
     from ompl import base as ob, geometric as og, util as ou
 
-    from planner.reference3d import polyline_feasible
+    from planner.paths.reference3d import polyline_feasible
     from worlds.geometry import clearance
 
     ou.setLogLevel(ou.LOG_NONE)
@@ -299,7 +299,7 @@ def report_routes(recs, out, ref):
 
 def compute_reference(recs: list[dict], out: Path, force: bool) -> dict:
     import worlds
-    from planner.reference3d import reference_length
+    from planner.paths.reference3d import reference_length
 
     path = out / "reference.json"
     cache = json.loads(path.read_text()) if path.exists() else {}
@@ -337,7 +337,7 @@ def main(argv=None) -> int:
     add_batch_arguments(p)
     args = p.parse_args(argv)
     setup_logging(args.quiet)
-    from planner.path3d import DEFAULT_EVALS
+    from planner.paths.path3d import DEFAULT_EVALS
 
     args.evals = args.evals or DEFAULT_EVALS
     out = args.out

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from worlds.fileutil import atomic_write, atomic_write_json, atomic_write_text
+from kernel.files import atomic_write, atomic_write_json, atomic_write_text
 
 TARGETS = {"rtf_pointmass": 50.0, "rtf_quadrotor": 15.0, "quad_rms_10": 0.15}
 
@@ -44,7 +44,7 @@ def _log(msg: str, quiet: bool) -> None:
 
 
 def run(args) -> dict:
-    from planner.path3d import plan_path
+    from planner.paths.path3d import plan_path
     from sim.scene import Simulation
     from sim.verify import verify
     from worlds import cases
@@ -341,7 +341,7 @@ def main(argv=None) -> int:
         args.runs = 1
         args.n_probes = min(args.n_probes, 100)
     if args.evals is None:
-        from planner.path3d import DEFAULT_EVALS
+        from planner.paths.path3d import DEFAULT_EVALS
 
         args.evals = DEFAULT_EVALS
     out = args.out

@@ -35,8 +35,8 @@ from batchrun import make_tasks, run_batch
 from planner.tours.solve import solve
 from planner.tours.tsplib import read_tsp
 from planner.tours.validate import known_value, validate_routes
-from worlds.cliutil import guarded, setup_logging, write_manifest
-from worlds.fileutil import InputError, atomic_write, atomic_write_text
+from kernel.cli import guarded, setup_logging, write_manifest
+from kernel.files import InputError, atomic_write, atomic_write_text
 
 log = logging.getLogger("bench_tours")
 REPO = Path(__file__).resolve().parents[1]

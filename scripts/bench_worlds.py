@@ -22,7 +22,7 @@ import numpy as np
 
 import worlds
 from worlds import geometry, mesh, reference, search
-from worlds.fileutil import atomic_write, atomic_write_json, atomic_write_text
+from kernel.files import atomic_write, atomic_write_json, atomic_write_text
 
 
 def best_time(fn, repeat=3):

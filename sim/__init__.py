@@ -4,10 +4,10 @@ verification.  The only layer that imports pybullet (always in DIRECT mode).
     from sim import verify
     report = verify(world, plan_dict, follower="quadrotor", speed_mps=10)
 """
-from .followers import Follower, GroundRobot, PointMass, Quadrotor, State
-from .scene import SceneInfo, Simulation
-from .trajectory import RoundedPolyline, SplinePath, Trajectory
-from .verify import FlightReport, verify
+from sim.followers import Follower, GroundRobot, PointMass, Quadrotor, State
+from sim.scene import SceneInfo, Simulation
+from sim.trajectory import RoundedPolyline, SplinePath, Trajectory
+from sim.verify import FlightReport, verify
 
 __all__ = ["Simulation", "SceneInfo", "State", "Follower", "PointMass", "Quadrotor",
            "GroundRobot", "SplinePath", "RoundedPolyline", "Trajectory", "verify", "FlightReport"]

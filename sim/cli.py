@@ -5,7 +5,7 @@
   ``manifest.json`` into DIR.  Exit 0 when the verification passes, 1 when it fails, 2 on bad
   input.
 * ``ibso run [--world case2] [--out DIR] [--seed 1] [--evals N]`` plans with IBSO
-  (:func:`planner.path3d.plan_path`), writes the plan, verifies it with the point mass and the
+  (:func:`planner.paths.path3d.plan_path`), writes the plan, verifies it with the point mass and the
   quadrotor and prints one summary.  Without ``--out`` it writes into a fresh temporary directory
   and prints its path.  Exit 0 when the plan is feasible and both flights pass, 1 otherwise.
 """
@@ -18,8 +18,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from worlds.cliutil import guarded, setup_logging, write_manifest
-from worlds.fileutil import InputError, atomic_write, atomic_write_json, read_json
+from kernel.cli import guarded, setup_logging, write_manifest
+from kernel.files import InputError, atomic_write, atomic_write_json, read_json
 
 __all__ = ["verify_main", "run_main", "write_report", "load_plan_file"]
 
@@ -53,7 +53,7 @@ def _save_figure(fig, path: Path) -> None:
 
 def write_report(report, out_dir) -> list[Path]:
     """``report.json``, ``clearance.png`` and ``tracking.png`` into ``out_dir``."""
-    from .plotting import plot_clearance, plot_tracking
+    from sim.plotting import plot_clearance, plot_tracking
 
     out_dir = Path(out_dir)
     paths = [atomic_write_json(out_dir / "report.json", report.to_dict())]
@@ -111,7 +111,7 @@ def build_verify_parser() -> argparse.ArgumentParser:
 
 @guarded
 def verify_main(argv=None) -> int:
-    from .verify import verify
+    from sim.verify import verify
 
     args = build_verify_parser().parse_args(argv)
     setup_logging(args.quiet)
@@ -162,10 +162,10 @@ def _load_world(spec: str):
 
 @guarded
 def run_main(argv=None) -> int:
-    from planner.path3d import plan_path, write_plan
+    from planner.paths.path3d import plan_path, write_plan
     from worlds.model import World3D
 
-    from .verify import verify
+    from sim.verify import verify
 
     args = build_run_parser().parse_args(argv)
     setup_logging(args.quiet)

@@ -32,7 +32,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ._pybullet import pb
+from sim._pybullet import pb
 
 __all__ = ["State", "Follower", "PointMass", "Quadrotor", "GroundRobot", "FOLLOWERS",
            "make_follower"]

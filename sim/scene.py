@@ -36,7 +36,7 @@ import numpy as np
 
 from worlds.model import Cylinder, Sphere, World2D, World3D
 
-from ._pybullet import pb
+from sim._pybullet import pb
 
 __all__ = ["Simulation", "SceneInfo", "ErrorTiles", "spacing_for_accuracy", "MAX_VERTICES",
            "MAX_INDICES", "DEFAULT_SPACING_M"]

@@ -1,6 +1,6 @@
 """Flight verification: fly a plan in PyBullet and hold the measured clearance against the analytic.
 
-A plan (the ``plan.json`` dict of ``planner.path3d`` or ``planner.path2d``) is time-parameterised
+A plan (the ``plan.json`` dict of ``planner.paths.path3d`` or ``planner.paths.path2d``) is time-parameterised
 (:mod:`sim.trajectory`), flown by a follower (:mod:`sim.followers`) through the world's collision
 scene (:mod:`sim.scene`) at 240 Hz, and measured:
 
@@ -46,10 +46,10 @@ import numpy as np
 
 from worlds.model import World2D, World3D
 
-from ._pybullet import pb
-from .followers import make_follower
-from .scene import Simulation
-from .trajectory import RoundedPolyline, Trajectory, path_from_plan
+from sim._pybullet import pb
+from sim.followers import make_follower
+from sim.scene import Simulation
+from sim.trajectory import RoundedPolyline, Trajectory, path_from_plan
 
 __all__ = ["verify", "FlightReport", "FlightLog", "DEFAULT_RADIUS_M"]
 

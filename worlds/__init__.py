@@ -3,8 +3,8 @@
 Imports numpy/scipy/trimesh only; never planner, sim, pybullet or matplotlib at
 module level.
 """
-from .model import Circle, Cylinder, Peak, Sphere, Threat, World2D, World3D
-from .io import from_dict, load, save, to_dict
+from worlds.model import Circle, Cylinder, Peak, Sphere, Threat, World2D, World3D
+from worlds.io import from_dict, load, save, to_dict
 
 __all__ = ["Circle", "Cylinder", "Peak", "Sphere", "Threat", "World2D", "World3D",
            "load", "save", "to_dict", "from_dict", "case", "CASE_NAMES"]
@@ -14,6 +14,6 @@ CASE_NAMES = ("case1", "case2", "2d-a", "2d-b")
 
 def case(name: str):
     """A built-in world by name (see :mod:`worlds.cases`)."""
-    from .cases import case as _case
+    from worlds.cases import case as _case
 
     return _case(name)

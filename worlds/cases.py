@@ -10,7 +10,7 @@ that obstacle shortens the reference shortest path).
 """
 from __future__ import annotations
 
-from .model import Circle, Cylinder, Peak, Sphere, World2D, World3D
+from worlds.model import Circle, Cylinder, Peak, Sphere, World2D, World3D
 
 __all__ = ["case", "CASE_NAMES", "ACTIVE"]
 

@@ -17,15 +17,15 @@ from pathlib import Path
 
 import numpy as np
 
-from .cliutil import guarded, setup_logging, write_manifest
-from .fileutil import InputError, atomic_write
+from kernel.cli import guarded, setup_logging, write_manifest
+from kernel.files import InputError, atomic_write
 
 __all__ = ["main", "build_parser", "summary"]
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .cases import CASE_NAMES
-    from .mesh import FORMATS
+    from worlds.cases import CASE_NAMES
+    from worlds.mesh import FORMATS
 
     parser = argparse.ArgumentParser(prog="ibso world", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -58,7 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def summary(world) -> str:
     """A few lines describing a world (for ``check``)."""
-    from . import geometry
+    from worlds import geometry
 
     lines = [f"{world.name}: {world.kind}, bounds {list(world.bounds_min)} .. {list(world.bounds_max)}, "
              f"d_s = {world.safe_distance_m:g} m"]
@@ -93,16 +93,16 @@ def _check_out_file(path: Path, suffix: str) -> None:
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     setup_logging(args.quiet)
-    from . import io
+    from worlds import io
 
     if args.command == "case":
-        from .cases import case
+        from worlds.cases import case
 
         _check_out_file(args.out, ".json")
         io.save(case(args.name), args.out)
         _say(args, f"wrote {args.out}")
     elif args.command == "generate":
-        from .generate import generate_circles2d, generate_peaks3d
+        from worlds.generate import generate_circles2d, generate_peaks3d
 
         _check_out_file(args.out, ".json")
         extra = {} if args.safe_distance is None else {"safe_distance_m": args.safe_distance}
@@ -113,7 +113,7 @@ def main(argv=None) -> int:
         io.save(world, args.out)
         _say(args, f"wrote {args.out}")
     elif args.command == "show":
-        from .plotting import plot_world, plot_world_3d
+        from worlds.plotting import plot_world, plot_world_3d
 
         world = io.load(args.file)
         _check_out_file(args.png, ".png")
@@ -121,7 +121,7 @@ def main(argv=None) -> int:
         atomic_write(args.png, lambda p: fig.savefig(p, format="png", dpi=110))
         _say(args, f"wrote {args.png}")
     elif args.command == "export":
-        from .mesh import export
+        from worlds.mesh import export
 
         world = io.load(args.file)
         if not args.spacing > 0:

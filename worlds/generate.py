@@ -31,8 +31,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .fileutil import InputError
-from .model import Circle, Cylinder, Peak, Sphere, World2D, World3D
+from kernel.files import InputError
+from worlds.model import Circle, Cylinder, Peak, Sphere, World2D, World3D
 
 __all__ = ["generate_peaks3d", "generate_circles2d", "PEAKS3D_DEFAULTS", "CIRCLES2D_DEFAULTS"]
 
@@ -74,8 +74,8 @@ def generate_peaks3d(n_peaks: int, n_threats: int, rng=None, **params) -> World3
     **params
         Overrides of :data:`PEAKS3D_DEFAULTS` (ranges are ``(low, high)``).
     """
-    from .geometry import clearance
-    from .io import from_dict, to_dict
+    from worlds.geometry import clearance
+    from worlds.io import from_dict, to_dict
 
     if n_peaks < 1 or n_threats < 0:
         raise InputError(f"generate_peaks3d: need n_peaks >= 1 and n_threats >= 0, got {n_peaks}, {n_threats}")
@@ -154,8 +154,8 @@ def generate_circles2d(n_obstacles: int, rng=None, **params) -> World2D:
     **params
         Overrides of :data:`CIRCLES2D_DEFAULTS`.
     """
-    from .geometry import segment_clearance_2d
-    from .io import from_dict, to_dict
+    from worlds.geometry import segment_clearance_2d
+    from worlds.io import from_dict, to_dict
 
     if n_obstacles < 1:
         raise InputError(f"generate_circles2d: need n_obstacles >= 1, got {n_obstacles}")

@@ -49,7 +49,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model import Cylinder, World2D, World3D
+from worlds.model import Cylinder, World2D, World3D
 
 __all__ = ["terrain_height", "terrain_gradient", "max_slope", "clearance", "clearance_details",
            "Clearance", "terrain_clearance", "threat_clearance", "clearance_2d",

@@ -2,7 +2,7 @@
 
 ``to_dict``/``from_dict`` convert between a world and the plain JSON object;
 ``load``/``save`` read and write files (atomically).  Every validation failure
-raises :class:`worlds.fileutil.InputError` with one line naming the file and
+raises :class:`kernel.files.InputError` with one line naming the file and
 the field path, for example::
 
     case.json: terrain.peaks[3].sx: must be > 0, got -2
@@ -17,8 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from .fileutil import InputError, atomic_write_json, read_json
-from .model import Circle, Cylinder, Peak, Sphere, World2D, World3D
+from kernel.files import InputError, atomic_write_json, read_json
+from worlds.model import Circle, Cylinder, Peak, Sphere, World2D, World3D
 
 __all__ = ["SCHEMA_VERSION", "KINDS", "to_dict", "from_dict", "load", "save"]
 
@@ -170,7 +170,7 @@ def _read_endpoints(r: _Reader, d: dict, lo, hi, dim: int):
 
 def _check_endpoints_clear(r: _Reader, world) -> None:
     """Start and goal must be at least d_s clear of every obstacle (terrain and threats)."""
-    from . import geometry
+    from worlds import geometry
 
     pts = np.array([world.start, world.goal], dtype=float)
     if isinstance(world, World3D):

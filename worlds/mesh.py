@@ -29,9 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .fileutil import InputError, atomic_write, atomic_write_text
-from .geometry import _peaks, terrain_height
-from .model import Cylinder, World2D, World3D
+from kernel.files import InputError, atomic_write, atomic_write_text
+from worlds.geometry import _peaks, terrain_height
+from worlds.model import Cylinder, World2D, World3D
 
 __all__ = ["terrain_grid", "terrain_mesh", "terrain_solid", "height_error_bound",
            "height_error_bound_below", "mesh_height", "threat_meshes",

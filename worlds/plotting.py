@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .model import Cylinder, World2D, World3D
+from worlds.model import Cylinder, World2D, World3D
 
 __all__ = ["plot_world_top", "plot_world_3d", "plot_world_2d", "plot_world"]
 
@@ -25,7 +25,7 @@ def _figure(ax, projection=None):
 
 
 def _terrain_grid(world: World3D, n: int = 161):
-    from .geometry import terrain_height
+    from worlds.geometry import terrain_height
 
     xs = np.linspace(world.bounds_min[0], world.bounds_max[0], n)
     ys = np.linspace(world.bounds_min[1], world.bounds_max[1], n)

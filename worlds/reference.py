@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .geometry import terrain_height
-from .model import World3D
+from worlds.geometry import terrain_height
+from worlds.model import World3D
 
 __all__ = ["brute_terrain_distance"]
 

@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .geometry import clearance
-from .model import World3D
+from worlds.geometry import clearance
+from worlds.model import World3D
 
 __all__ = ["GridPath", "grid_shortest_path", "segment_is_clear", "polyline_length"]
 

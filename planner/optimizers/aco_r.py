@@ -24,8 +24,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Optimizer, initial_population
-from .registry import register
+from planner.optimizers.base import Optimizer, initial_population
+from planner.optimizers.registry import register
 
 __all__ = ["ACOR", "archive_weights", "kernel_sample", "best_of"]
 

@@ -29,9 +29,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .aco_r import best_of
-from .base import Optimizer, initial_population
-from .registry import register
+from planner.optimizers.aco_r import best_of
+from planner.optimizers.base import Optimizer, initial_population
+from planner.optimizers.registry import register
 
 __all__ = ["ALO", "shrink_ratio", "normalized_walks"]
 

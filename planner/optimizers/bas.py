@@ -27,8 +27,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Optimizer, clip_to_bounds, initial_population
-from .registry import register
+from planner.optimizers.base import Optimizer, clip_to_bounds, initial_population
+from planner.optimizers.registry import register
 
 __all__ = ["BAS", "BASSwarm", "random_directions", "bas_move", "BAS_PRESETS"]
 

@@ -27,9 +27,9 @@ from typing import Callable, Iterator
 
 import numpy as np
 
-from ..problem import Problem
-from ..result import History, Result
-from ..termination import Termination, as_termination
+from planner.core.problem import Problem
+from planner.core.result import History, Result
+from planner.core.termination import Termination, as_termination
 
 __all__ = ["Optimizer", "normalize_rng", "clip_to_bounds", "uniform_population", "initial_population"]
 
@@ -61,7 +61,7 @@ def uniform_population(problem: Problem, n: int, rng: np.random.Generator) -> np
 
 def initial_population(problem: Problem, n: int, rng: np.random.Generator) -> np.ndarray:
     """``n`` starting points, shape ``(n, n_var)``: the problem's own ``initial_population(n, rng)``
-    when it defines one (in the box; the 2D SE-line model draws smooth paths, :mod:`planner.path2d`),
+    when it defines one (in the box; the 2D SE-line model draws smooth paths, :mod:`planner.paths.path2d`),
     else :func:`uniform_population`.  Every algorithm draws its starts and restarts here.
     """
     init = getattr(problem, "initial_population", None)

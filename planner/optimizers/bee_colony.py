@@ -29,8 +29,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Optimizer, initial_population
-from .registry import register
+from planner.optimizers.base import Optimizer, initial_population
+from planner.optimizers.registry import register
 
 __all__ = ["ABC", "GABC", "abc_fitness", "neighbour_moves"]
 

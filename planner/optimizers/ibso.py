@@ -41,9 +41,9 @@ import math
 
 import numpy as np
 
-from .base import Optimizer, initial_population
-from .levy import check_beta, levy
-from .registry import register
+from planner.optimizers.base import Optimizer, initial_population
+from planner.optimizers.levy import check_beta, levy
+from planner.optimizers.registry import register
 
 __all__ = ["IBSO", "PRESETS", "random_directions", "antennae", "bas_move", "disturbance_amplitude",
            "neighbour_search", "greedy_select", "repair", "step_schedule"]

@@ -6,8 +6,8 @@ Operations Research 6(2), 244-251.
 """
 from __future__ import annotations
 
-from .base import Optimizer, initial_population
-from .registry import register
+from planner.optimizers.base import Optimizer, initial_population
+from planner.optimizers.registry import register
 
 
 @register("random")

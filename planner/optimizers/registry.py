@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import importlib
 
-from .base import Optimizer
+from planner.optimizers.base import Optimizer
 
 __all__ = ["register", "get", "create", "names"]
 

@@ -46,7 +46,7 @@ def plot_plan2d(plan: dict, ax=None, show_lines: bool = True, show_plan: bool = 
 
     from worlds.io import from_dict
 
-    from ..path2d import SELineProblem
+    from planner.paths.path2d import SELineProblem
 
     fig, ax = _figure(ax, (7, 7))
     world = from_dict(plan["world"], source="plan.json:world")
@@ -129,7 +129,7 @@ def save_plan_figures(plan: dict, out_dir) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from worlds.fileutil import atomic_write
+    from kernel.files import atomic_write
 
     out = Path(out_dir)
     paths = []

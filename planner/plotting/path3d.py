@@ -21,7 +21,7 @@ def _world(plan: dict):
 
 
 def _curve(plan: dict, n: int = 400) -> np.ndarray:
-    from ..path3d import plan_curve
+    from planner.paths.path3d import plan_curve
 
     return plan_curve(plan, np.linspace(0.0, 1.0, n))
 
@@ -106,7 +106,7 @@ def plot_plan_convergence(plan: dict, ax=None):
 
 def save_plan_figures(plan: dict, out_dir) -> list[Path]:
     """Write ``path3d.png``, ``top.png`` and ``convergence.png`` into ``out_dir`` atomically."""
-    from worlds.fileutil import atomic_write
+    from kernel.files import atomic_write
 
     out_dir = Path(out_dir)
     written = []

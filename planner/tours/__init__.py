@@ -11,9 +11,9 @@ Modules: ``tsplib`` (read/write TSPLIB TSP and TOUR files, exact integer distanc
 """
 from __future__ import annotations
 
-from .solve import TourResult, solve
-from .tsplib import Instance, TsplibError, read_tour, read_tsp, write_tour, write_tsp
-from .validate import Validation, known_value, read_solution, validate_routes, validate_tour
+from planner.tours.solve import TourResult, solve
+from planner.tours.tsplib import Instance, TsplibError, read_tour, read_tsp, write_tour, write_tsp
+from planner.tours.validate import Validation, known_value, read_solution, validate_routes, validate_tour
 
 __all__ = ["solve", "TourResult", "Instance", "TsplibError", "read_tsp", "read_tour", "write_tsp",
            "write_tour", "Validation", "validate_routes", "validate_tour", "read_solution",

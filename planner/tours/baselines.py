@@ -20,7 +20,7 @@ from typing import Callable
 
 import numpy as np
 
-from .budget import Budget, Tracker
+from planner.tours.budget import Budget, Tracker
 
 __all__ = ["pso_search", "aco_search", "swap_sequence", "apply_swaps"]
 

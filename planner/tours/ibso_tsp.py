@@ -32,9 +32,9 @@ import math
 
 import numpy as np
 
-from .budget import Budget, Tracker
-from .local_search import LocalSearch, nearest_neighbour_tour
-from .mtsp import MinMaxSearch, split_minmax
+from planner.tours.budget import Budget, Tracker
+from planner.tours.local_search import LocalSearch, nearest_neighbour_tour
+from planner.tours.mtsp import MinMaxSearch, split_minmax
 
 __all__ = ["ibso_search", "TourSpace", "MinMaxSpace", "levy_steps", "IBSO_DEFAULTS"]
 

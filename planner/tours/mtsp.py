@@ -20,8 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .local_search import LocalSearch
-from .validate import route_lengths, split_at_depots
+from planner.tours.local_search import LocalSearch
+from planner.tours.validate import route_lengths, split_at_depots
 
 __all__ = ["transform", "big_value", "giant_to_routes", "routes_to_giant", "split_minmax",
            "MinMaxSearch", "giant_costs"]

@@ -12,14 +12,14 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from worlds.fileutil import InputError
+from kernel.files import InputError
 
-from .baselines import aco_search, pso_search
-from .budget import Budget, Tracker
-from .ibso_tsp import IBSO_DEFAULTS, MinMaxSpace, TourSpace, ibso_search
-from .mtsp import giant_costs, giant_to_routes, transform
-from .tsplib import Instance
-from .validate import route_lengths, tour_lengths
+from planner.tours.baselines import aco_search, pso_search
+from planner.tours.budget import Budget, Tracker
+from planner.tours.ibso_tsp import IBSO_DEFAULTS, MinMaxSpace, TourSpace, ibso_search
+from planner.tours.mtsp import giant_costs, giant_to_routes, transform
+from planner.tours.tsplib import Instance
+from planner.tours.validate import route_lengths, tour_lengths
 
 __all__ = ["solve", "TourResult", "OPTIMIZERS", "repair_routes", "DEFAULT_EVALS"]
 

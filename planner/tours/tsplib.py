@@ -11,7 +11,7 @@ and 2.1-2.4 (distance functions).  The integer conventions are reproduced exactl
 * ``EXPLICIT`` with ``FULL_MATRIX``, ``UPPER_ROW``, ``LOWER_ROW``, ``UPPER_DIAG_ROW``,
   ``LOWER_DIAG_ROW``.
 
-Malformed files raise :class:`TsplibError` (an :class:`~worlds.fileutil.InputError`) whose one-line
+Malformed files raise :class:`TsplibError` (an :class:`~kernel.files.InputError`) whose one-line
 message is ``<file>:<line>: <what>``.  ``EOF`` is required at the end of a TSP file; a TOUR file whose
 ``TOUR_SECTION`` ends with ``-1`` may omit it (TSPLIB 95's own ``ulysses22.opt.tour`` does).
 """
@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from worlds.fileutil import InputError, atomic_write_text
+from kernel.files import InputError, atomic_write_text
 
 __all__ = ["Instance", "TsplibError", "read_tsp", "read_tour", "write_tsp", "write_tour",
            "parse_tsp", "parse_tour", "distance_matrix", "EDGE_WEIGHT_TYPES", "EDGE_WEIGHT_FORMATS"]
@@ -323,12 +323,11 @@ def _read_nodes(lines: _Lines, n: int, section: str, start_line: int) -> np.ndar
     return coords
 
 
-def _expect_eof(lines: _Lines, allow_missing: bool = False) -> None:
+def _expect_eof(lines: _Lines) -> None:
+    """The optional EOF line (TSPLIB makes it optional: pr1002.tsp ends without one)."""
     item = lines.next()
     if item is None:
-        if allow_missing:
-            return
-        raise lines.error(lines.last_line, "file ends without EOF")
+        return
     lineno, text = item
     if _split_key(text)[0] != "EOF":
         raise lines.error(lineno, f"unexpected {text.split()[0]!r}")
@@ -473,7 +472,7 @@ def parse_tour(text: str, source: str = "<text>", dimension: int | None = None) 
     if not tours:
         raise lines.error(lines.peek()[0] if lines.peek() else lines.last_line,
                           "TOUR_SECTION is empty")
-    _expect_eof(lines, allow_missing=True)
+    _expect_eof(lines)
     return tours
 
 

@@ -21,9 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-from worlds.fileutil import InputError
+from kernel.files import InputError
 
-from .tsplib import Instance, parse_tour
+from planner.tours.tsplib import Instance, parse_tour
 
 __all__ = ["Validation", "validate_routes", "validate_tour", "read_solution", "route_lengths",
            "tour_length", "tour_lengths", "known_value", "gap_percent", "split_at_depots",

@@ -7,7 +7,7 @@ from hypothesis import given, strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy.interpolate import BSpline
 
-from planner.bspline import ClampedBSpline, basis_matrix, clamped_uniform_knots, polyline_length
+from planner.paths.bspline import ClampedBSpline, basis_matrix, clamped_uniform_knots, polyline_length
 
 coords = st.floats(-500, 500, allow_nan=False, allow_infinity=False)
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from planner.cli import main
+from planner.commands.plan import main
 
 
 def run_json(capsys, *argv):
@@ -24,7 +24,7 @@ def test_json_fields_and_exact_budget(capsys):
     assert out["function"] == "rastrigin" and out["optimizer"] == "ibso" and out["seed"] == 3
     assert out["n_evals"] == 1500 and len(out["x"]) == 6 and out["n_iter"] >= 1
     # the reported best is the function's value at the reported x
-    from planner.functions import get_function
+    from planner.core.functions import get_function
     assert get_function("rastrigin")(np.array([out["x"]]))[0] == pytest.approx(out["best"])
     again = run_json(capsys, "--name", "f8", "--dim", "6", "--evals", "1500", "--seed", "3")
     assert again["best"] == out["best"] and again["x"] == out["x"]

@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from planner.cli import main
+from planner.commands.plan import main
 from worlds.io import save
 from worlds.model import Circle, World2D
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from ibso.main import main as ibso
-from planner.path3d import certify, load_plan
+from planner.paths.path3d import certify, load_plan
 
 
 def test_plan_then_export(tmp_path, capsys):

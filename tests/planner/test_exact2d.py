@@ -6,8 +6,8 @@ import pytest
 from hypothesis import assume, given, settings, strategies as st
 from scipy.sparse.csgraph import dijkstra
 
-from planner.exact2d import shortest_path, shortest_path_world
-from worlds.fileutil import InputError
+from planner.paths.exact2d import shortest_path, shortest_path_world
+from kernel.files import InputError
 from worlds.model import Circle, World2D
 
 

@@ -8,10 +8,10 @@ import json
 import numpy as np
 import pytest
 
-from worlds.fileutil import InputError
+from kernel.files import InputError
 
-from planner.bspline import ClampedBSpline
-from planner.exports import (enu_to_wgs84, export_plan, parse_origin, sample_waypoints, to_csv,
+from planner.paths.bspline import ClampedBSpline
+from planner.paths.exports import (enu_to_wgs84, export_plan, parse_origin, sample_waypoints, to_csv,
                              to_geojson, to_qgc_plan, to_qgc_wpl, wgs84_to_enu)
 
 ORIGIN = (47.0, 8.0, 400.0)

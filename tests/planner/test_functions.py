@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from planner.functions import FUNCTIONS, function_names, get_function
+from planner.core.functions import FUNCTIONS, function_names, get_function
 
 BOUNDS = {"sphere": 100, "schwefel222": 10, "schwefel12": 100, "schwefel221": 100,
           "rosenbrock": 30, "step": 100, "quartic": 1.28, "rastrigin": 5.12, "ackley": 32,

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from planner import Termination, minimize
-from planner.functions import get_function
+from planner.core.functions import get_function
 from planner.optimizers import create
 from planner.optimizers.ibso import (IBSO, PRESETS, antennae, bas_move, difference_directions,
                                      disturbance_amplitude, greedy_select, neighbour_search,

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from planner.exact2d import shortest_path_world
-from planner.path2d import (SEFrame, SELineProblem, check_path, encoding_optimum, plan_path2d)
-from worlds.fileutil import InputError
+from planner.paths.exact2d import shortest_path_world
+from planner.paths.path2d import (SEFrame, SELineProblem, check_path, encoding_optimum, plan_path2d)
+from kernel.files import InputError
 from worlds.model import Circle, World2D
 
 coord = st.floats(-500, 500, allow_nan=False)
@@ -166,7 +166,7 @@ def test_planned_paths_on_the_cases_are_collision_free(name):
 
 
 def test_polish_never_worsens_a_feasible_path_and_counts_its_evaluations(plan4):
-    from planner.path2d import polish
+    from planner.paths.path2d import polish
 
     w = plan4.world
     pr = SELineProblem(w, 30)

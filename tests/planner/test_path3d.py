@@ -9,10 +9,10 @@ from hypothesis import given, strategies as st
 from hypothesis.extra.numpy import arrays
 
 from worlds import geometry
-from worlds.fileutil import InputError
+from kernel.files import InputError
 from worlds.model import Cylinder, Peak, Sphere, World3D
 
-from planner.path3d import Path3DProblem, certify, load_plan, plan_path, write_plan
+from planner.paths.path3d import Path3DProblem, certify, load_plan, plan_path, write_plan
 
 
 def mountain_world(**kw) -> World3D:
@@ -167,7 +167,7 @@ def test_bad_inputs_raise():
 
 def test_reference_band_brackets_the_exact_detour_around_a_sphere():
     """Shortest path around a sphere inflated by d_s: two tangents and a great-circle arc."""
-    from planner.reference3d import elastic_band, polyline_feasible
+    from planner.paths.reference3d import elastic_band, polyline_feasible
 
     r, d_s = 30.0, 5.0
     world = World3D(name="ball", bounds_min=(0, 0, 0), bounds_max=(300, 200, 300), peaks=(),

@@ -125,7 +125,7 @@ def test_bad_arguments_fail_with_one_line(tmp_path, capsys):
 
 
 def test_peer_reference_counts_evaluations_exactly():
-    from planner.functions import get_function
+    from planner.core.functions import get_function
 
     problem = get_function("sphere").problem(3)
     counted = bench.Counted(problem, 10)

@@ -14,7 +14,7 @@ EVALS = 3000
 
 @pytest.fixture(scope="module")
 def case1_plan():
-    from planner.path3d import plan_path
+    from planner.paths.path3d import plan_path
     from worlds import case
 
     world = case("case1")

@@ -7,7 +7,7 @@ import json
 import pytest
 
 import worlds
-from worlds.fileutil import InputError
+from kernel.files import InputError
 
 
 def base3d() -> dict:

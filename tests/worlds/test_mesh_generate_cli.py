@@ -12,6 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import worlds
+from kernel.files import InputError
 from worlds import geometry, mesh
 from worlds.cli import main
 from worlds.generate import generate_circles2d, generate_peaks3d
@@ -87,7 +88,7 @@ def test_geojson_export(tmp_path):
     assert len(polys) == len(w.obstacles)
     ring = np.array(polys[0]["geometry"]["coordinates"][0])
     assert np.allclose(np.linalg.norm(ring - [w.obstacles[0].x, w.obstacles[0].y], axis=1), w.obstacles[0].r)
-    with pytest.raises(worlds.fileutil.InputError, match="only for circles2d"):
+    with pytest.raises(InputError, match="only for circles2d"):
         mesh.export(worlds.case("case1"), "geojson", tmp_path)
 
 
@@ -129,9 +130,9 @@ def test_generate_circles2d_valid_and_deterministic(seed, n):
 
 def test_generators_differ_across_seeds_and_reject_bad_params():
     assert generate_peaks3d(6, 3, 1) != generate_peaks3d(6, 3, 2)
-    with pytest.raises(worlds.fileutil.InputError, match="unknown parameter"):
+    with pytest.raises(InputError, match="unknown parameter"):
         generate_peaks3d(3, 1, 0, wobble=2)
-    with pytest.raises(worlds.fileutil.InputError, match="z_max - 2 d_s"):
+    with pytest.raises(InputError, match="z_max - 2 d_s"):
         generate_peaks3d(3, 1, 0, height_m=(200, 499))
 
 

@@ -6,7 +6,7 @@ import json
 import pytest
 
 from ibso.main import main as ibso_main
-from planner.tours.cli import main
+from planner.commands.tour import main
 
 
 @pytest.fixture()
@@ -23,10 +23,10 @@ def test_validate_exit_codes(m4, data_dir, tmp_path, capsys):
     out = capsys.readouterr().out
     assert "INVALID" in out and "outside 1..4: 7" in out and "2 (2x)" in out
     assert main(["validate", str(m4), str(tmp_path / "none.tour")]) == 2
-    assert main(["validate", str(data_dir / "tsplib" / "bad" / "no_eof.tsp"),
+    assert main(["validate", str(data_dir / "tsplib" / "bad" / "bad_number.tsp"),
                  str(data_dir / "tsplib" / "m4.tour")]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 2 and "no_eof.tsp:8: file ends without EOF" in err
+    assert err.count("\n") == 2 and "bad_number.tsp:7: NODE_COORD_SECTION: '1.2.3' is not a number" in err
 
 
 def test_validate_json_report(m4, data_dir, capsys):

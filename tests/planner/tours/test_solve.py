@@ -66,7 +66,7 @@ def test_ablation_switches_still_give_valid_tours(inst):
 
 
 def test_bad_arguments_are_input_errors(inst):
-    from worlds.fileutil import InputError
+    from kernel.files import InputError
     with pytest.raises(InputError, match="optimizer"):
         solve(inst, "ga", evals=10)
     with pytest.raises(InputError, match="salesmen"):

@@ -132,11 +132,16 @@ MALFORMED = [
     ("unknown_weight_type.tsp", 4, "unknown EDGE_WEIGHT_TYPE 'MAN_3D'"),
     ("unknown_format.tsp", 5, "unknown EDGE_WEIGHT_FORMAT 'UPPER_COL'"),
     ("unknown_type.tsp", 2, "unsupported TYPE 'CVRP'"),
-    ("no_eof.tsp", 8, "file ends without EOF"),
     ("tour_unterminated.tour", 8, "not terminated by -1"),
     ("tour_out_of_range.tour", 8, "node 9 outside 1..4"),
     ("tour_no_section.tour", 4, "missing TOUR_SECTION"),
 ]
+
+
+def test_missing_eof_line_is_accepted(data_dir):
+    # TSPLIB makes the EOF line optional (pr1002.tsp ends without one).
+    inst = read_tsp(data_dir / "tsplib" / "no_eof.tsp")
+    assert inst.n == 3 and inst.weights[0, 1] == 1 and inst.weights[0, 2] == 1
 
 
 @pytest.mark.parametrize("name,line,what", MALFORMED)

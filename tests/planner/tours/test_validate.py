@@ -105,7 +105,7 @@ def test_json_form_and_tsplib_form_agree(inst, tmp_path):
 
 
 def test_bad_json_is_an_input_error(inst, tmp_path):
-    from worlds.fileutil import InputError
+    from kernel.files import InputError
     p = tmp_path / "x.json"
     p.write_text('{"routes": [[1, "a"]]}')
     with pytest.raises(InputError, match="non-integer id"):

@@ -29,7 +29,7 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from worlds.fileutil import InputError
+from kernel.files import InputError
 
 __all__ = ["ExactPath2D", "Piece", "shortest_path", "shortest_path_world", "grown_circles"]
 

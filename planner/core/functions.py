@@ -19,7 +19,7 @@ from typing import Callable
 
 import numpy as np
 
-from .problem import Problem
+from planner.core.problem import Problem
 
 __all__ = ["BenchmarkFunction", "BenchmarkProblem", "FUNCTIONS", "get_function", "function_names",
            "sphere", "schwefel222", "schwefel12", "schwefel221", "rosenbrock", "step", "quartic",
@@ -131,7 +131,7 @@ class BenchmarkFunction:
         return self.func(X, rng) if self.noisy else self.func(X)
 
     def problem(self, dim: int, noise_seed: int | np.random.SeedSequence | None = 0) -> "BenchmarkProblem":
-        """The function as a :class:`~planner.problem.Problem` in ``dim`` variables.
+        """The function as a :class:`~planner.core.problem.Problem` in ``dim`` variables.
 
         Parameters
         ----------

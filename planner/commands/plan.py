@@ -3,10 +3,10 @@
 Subcommands live in their own modules (imported lazily), each exposing
 ``add_arguments(parser)`` and ``run(args) -> int``:
 
-* ``function`` - one optimizer on one benchmark function (``planner.cli_function``)
+* ``function`` - one optimizer on one benchmark function (``planner.commands.function``)
 * ``compare``  - all optimizers on the 10 functions at a small budget, a table
-* ``path2d``   - the paper's SE-line 2D obstacle-avoidance model (``planner.cli_path2d``)
-* ``path3d``   - a cubic B-spline UAV path over a peak/threat world (``planner.cli_path3d``)
+* ``path2d``   - the paper's SE-line 2D obstacle-avoidance model (``planner.commands.path2d``)
+* ``path3d``   - a cubic B-spline UAV path over a peak/threat world (``planner.commands.path3d``)
 * ``export``   - a 3D plan as CSV, GeoJSON, QGroundControl .plan or QGC WPL 110
 """
 from __future__ import annotations
@@ -14,14 +14,14 @@ from __future__ import annotations
 import argparse
 import importlib
 
-from worlds.cliutil import guarded, setup_logging
+from kernel.cli import guarded, setup_logging
 
 SUBCOMMANDS = {
-    "function": ("planner.cli_function", "one optimizer on one benchmark function"),
-    "compare": ("planner.cli_compare", "all optimizers on the 10 benchmark functions, a table"),
-    "path2d": ("planner.cli_path2d", "2D obstacle-avoidance path (SE-line model)"),
-    "path3d": ("planner.cli_path3d", "3D UAV path as a cubic B-spline"),
-    "export": ("planner.cli_export", "export a 3D plan: csv, geojson, qgc-plan, qgc-wpl"),
+    "function": ("planner.commands.function", "one optimizer on one benchmark function"),
+    "compare": ("planner.commands.compare", "all optimizers on the 10 benchmark functions, a table"),
+    "path2d": ("planner.commands.path2d", "2D obstacle-avoidance path (SE-line model)"),
+    "path3d": ("planner.commands.path3d", "3D UAV path as a cubic B-spline"),
+    "export": ("planner.commands.export", "export a 3D plan: csv, geojson, qgc-plan, qgc-wpl"),
 }
 
 

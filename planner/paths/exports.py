@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from worlds.fileutil import InputError, atomic_write_text
+from kernel.files import InputError, atomic_write_text
 
 __all__ = ["DEFAULT_ORIGIN", "FORMATS", "sample_waypoints", "enu_to_wgs84", "wgs84_to_enu",
            "to_csv", "to_geojson", "to_qgc_plan", "to_qgc_wpl", "export_plan", "parse_origin"]
@@ -124,7 +124,7 @@ def sample_waypoints(plan: dict, spacing_m: float = 25.0) -> tuple[np.ndarray, n
         Arc length of each waypoint from the start (m).
     points : ndarray, shape (m, 3)
     """
-    from .path3d import plan_curve
+    from planner.paths.path3d import plan_curve
 
     if not (isinstance(spacing_m, (int, float)) and math.isfinite(spacing_m) and spacing_m > 0):
         raise InputError(f"--spacing must be a positive number of metres, got {spacing_m!r}")

@@ -41,12 +41,12 @@ from typing import Any
 
 import numpy as np
 
-from worlds.fileutil import InputError, atomic_write_json, read_json
+from kernel.files import InputError, atomic_write_json, read_json
 from worlds.model import World3D
 
-from .bspline import ClampedBSpline, basis_matrix, polyline_length
-from .problem import Problem
-from .result import History
+from planner.paths.bspline import ClampedBSpline, basis_matrix, polyline_length
+from planner.core.problem import Problem
+from planner.core.result import History
 
 __all__ = ["Path3DProblem", "Certificate", "certify", "PathPlan", "plan_path", "write_plan",
            "load_plan", "DEFAULT_N_CTRL", "DEFAULT_EVALS", "plan_curve"]
@@ -423,10 +423,10 @@ def plan_path(world: World3D, optimizer="ibso", evals: int | None = None, rng=No
     -------
     PathPlan
     """
-    from . import minimize
-    from .optimizers.base import normalize_rng
+    from planner import minimize
+    from planner.optimizers.base import normalize_rng
 
-    from .termination import Termination
+    from planner.core.termination import Termination
 
     evals = DEFAULT_EVALS if evals is None else evals
     if isinstance(evals, Termination):
@@ -469,7 +469,7 @@ def write_plan(plan: PathPlan, out_dir, plots: bool = True) -> Path:
     d = plan.to_dict()
     path = atomic_write_json(out_dir / "plan.json", d)
     if plots:
-        from .plotting import path3d as p3plot
+        from planner.plotting import path3d as p3plot
 
         p3plot.save_plan_figures(d, out_dir)
     return path

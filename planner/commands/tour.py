@@ -17,11 +17,11 @@ import logging
 import sys
 from pathlib import Path
 
-from worlds.cliutil import fail, guarded, setup_logging, write_manifest
-from worlds.fileutil import InputError, atomic_write, atomic_write_json
+from kernel.cli import fail, guarded, setup_logging, write_manifest
+from kernel.files import InputError, atomic_write, atomic_write_json
 
-from .tsplib import TsplibError, format_tour, read_tsp
-from .validate import known_value, gap_percent, read_solution, validate_routes
+from planner.tours.tsplib import TsplibError, format_tour, read_tsp
+from planner.tours.validate import known_value, gap_percent, read_solution, validate_routes
 
 __all__ = ["main", "validate_main", "solve_main", "build_parser"]
 
@@ -109,7 +109,7 @@ def validate_main(args) -> int:
 
 
 def solve_main(args) -> int:
-    from .solve import solve
+    from planner.tours.solve import solve
 
     setup_logging(args.quiet)
     inst = read_tsp(args.instance)

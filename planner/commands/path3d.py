@@ -11,7 +11,7 @@ import logging
 import sys
 from pathlib import Path
 
-from worlds.fileutil import InputError
+from kernel.files import InputError
 
 log = logging.getLogger(__name__)
 
@@ -45,7 +45,7 @@ def positive_int(text: str) -> int:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from .path3d import DEFAULT_EVALS, DEFAULT_N_CTRL
+    from planner.paths.path3d import DEFAULT_EVALS, DEFAULT_N_CTRL
 
     parser.add_argument("--world", required=True, help="case1, case2, or a world JSON file")
     parser.add_argument("--optimizer", default="ibso", help="registry name (default ibso)")
@@ -61,10 +61,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from worlds.cliutil import write_manifest
+    from kernel.cli import write_manifest
 
-    from .optimizers.registry import names
-    from .path3d import plan_path, write_plan
+    from planner.optimizers.registry import names
+    from planner.paths.path3d import plan_path, write_plan
 
     if args.optimizer not in names():
         raise InputError(f"--optimizer: unknown optimizer {args.optimizer!r}; known: "

@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 from typing import Callable
 
-from .fileutil import InputError, atomic_write_json
+from kernel.files import InputError, atomic_write_json
 
 __all__ = ["guarded", "write_manifest", "fail", "setup_logging"]
 

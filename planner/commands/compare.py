@@ -22,9 +22,9 @@ from pathlib import Path
 
 import numpy as np
 
-from worlds.fileutil import InputError
+from kernel.files import InputError
 
-from .cli_function import make_optimizer, parse_int
+from planner.commands.function import make_optimizer, parse_int
 
 log = logging.getLogger(__name__)
 
@@ -64,7 +64,7 @@ def compare(functions, optimizers, dim: int, evals: int, runs: int, seed: int = 
     dict
         ``best[f][o]`` (list of float), ``seconds[o]`` (total), ``seeds`` (list of int).
     """
-    from . import minimize
+    from planner import minimize
 
     seeds = run_seeds(seed, runs)
     best = {f.name: {o: [] for o in optimizers} for f in functions}
@@ -118,8 +118,8 @@ def markdown(best: dict, title: str) -> str:
 
 
 def run(args) -> int:
-    from .functions import FUNCTIONS, get_function
-    from .optimizers.registry import names as registry_names
+    from planner.core.functions import FUNCTIONS, get_function
+    from planner.optimizers.registry import names as registry_names
 
     evals = parse_int(args.evals, "--evals")
     runs = parse_int(args.runs, "--runs")
@@ -147,8 +147,8 @@ def run(args) -> int:
 
 
 def _write(args, out: dict, table: str) -> None:
-    from worlds.cliutil import write_manifest
-    from worlds.fileutil import atomic_write_text
+    from kernel.cli import write_manifest
+    from kernel.files import atomic_write_text
 
     buf = io.StringIO()
     w = csv.writer(buf)

@@ -41,12 +41,12 @@ from typing import Any
 
 import numpy as np
 
-from worlds.fileutil import InputError, atomic_write_json, read_json
+from kernel.files import InputError, atomic_write_json, read_json
 
-from .exact2d import ExactPath2D, grown_circles, shortest_path_world
-from .optimizers.base import normalize_rng
-from .problem import Problem
-from .result import History, Result
+from planner.paths.exact2d import ExactPath2D, grown_circles, shortest_path_world
+from planner.optimizers.base import normalize_rng
+from planner.core.problem import Problem
+from planner.core.result import History, Result
 
 __all__ = ["SEFrame", "SELineProblem", "Path2DPlan", "MU_DEFAULT", "PENALTY_DEFAULT",
            "DEPTH_WEIGHT_DEFAULT",
@@ -621,7 +621,7 @@ def plan_path2d(world, optimizer="ibso", evals: int | None = None, rng=None, n_l
     **hyper
         Optimizer hyper-parameters (``pop_size``, ``step0``, ``d0``, ``preset``, ...).
     """
-    from . import minimize
+    from planner import minimize
 
     if evals is None:
         evals = DEFAULT_EVALS
@@ -670,7 +670,7 @@ def write_plan2d(plan: Path2DPlan, out_dir, plots: bool = True, command_args: di
     Path
         The plan file.
     """
-    from worlds.cliutil import write_manifest
+    from kernel.cli import write_manifest
 
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
@@ -680,7 +680,7 @@ def write_plan2d(plan: Path2DPlan, out_dir, plots: bool = True, command_args: di
     path = atomic_write_json(out / "plan.json", d)
     files = ["plan.json"]
     if plots:
-        from .plotting.path2d import save_plan_figures
+        from planner.plotting.path2d import save_plan_figures
         files += [p.name for p in save_plan_figures(d, out)]
     write_manifest(out, "ibso plan path2d", command_args or {}, seed=plan.result.seed,
                    extra={"files": files})

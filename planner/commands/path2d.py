@@ -5,7 +5,7 @@
 writes ``DIR/plan.json`` (the agreed 2D plan format, with the exact optimum, the gap and the
 encoding optimum), ``DIR/path2d.png`` (map, path, exact optimum, perpendicular lines),
 ``DIR/convergence.png`` and ``DIR/manifest.json``.  A thin layer over
-:func:`planner.path2d.plan_path2d`.
+:func:`planner.paths.path2d.plan_path2d`.
 """
 from __future__ import annotations
 
@@ -14,9 +14,9 @@ import json
 import logging
 from pathlib import Path
 
-from worlds.fileutil import InputError
+from kernel.files import InputError
 
-from .path2d import (DEFAULT_EVALS, DEPTH_WEIGHT_DEFAULT, INIT_DEFAULT, MU_DEFAULT,
+from planner.paths.path2d import (DEFAULT_EVALS, DEPTH_WEIGHT_DEFAULT, INIT_DEFAULT, MU_DEFAULT,
                      PENALTY_DEFAULT, plan_path2d, write_plan2d)
 
 log = logging.getLogger(__name__)

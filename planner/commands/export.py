@@ -12,13 +12,13 @@ import logging
 import time
 from pathlib import Path
 
-from worlds.fileutil import InputError, atomic_write_json
+from kernel.files import InputError, atomic_write_json
 
 log = logging.getLogger(__name__)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from .exports import FORMATS
+    from planner.paths.exports import FORMATS
 
     parser.add_argument("plan", type=Path, help="a plan.json written by ibso plan path3d")
     parser.add_argument("--format", required=True, choices=FORMATS, help="output format")
@@ -33,10 +33,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from worlds.cliutil import write_manifest
+    from kernel.cli import write_manifest
 
-    from .exports import DEFAULT_ORIGIN, export_plan, parse_origin
-    from .path3d import load_plan
+    from planner.paths.exports import DEFAULT_ORIGIN, export_plan, parse_origin
+    from planner.paths.path3d import load_plan
 
     origin = DEFAULT_ORIGIN if args.origin is None else parse_origin(args.origin)
     if args.out.is_dir():

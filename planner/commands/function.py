@@ -14,7 +14,7 @@ import json
 import math
 import sys
 
-from worlds.fileutil import InputError
+from kernel.files import InputError
 
 DEFAULT_EVALS = 80_000
 
@@ -79,8 +79,8 @@ def parse_sets(items) -> dict:
 
 
 def budget_from_args(args, pop_size: int | None = None):
-    """The :class:`~planner.termination.Termination` the arguments ask for (validated)."""
-    from .termination import Termination
+    """The :class:`~planner.core.termination.Termination` the arguments ask for (validated)."""
+    from planner.core.termination import Termination
 
     evals = None if args.evals is None else parse_int(args.evals, "--evals")
     iters = None if args.iters is None else parse_int(args.iters, "--iters")
@@ -95,7 +95,7 @@ def budget_from_args(args, pop_size: int | None = None):
 
 def make_optimizer(name: str, preset, pop_size, sets):
     """An optimizer by name with its hyper-parameters; bad names and options -> InputError."""
-    from .optimizers.registry import create, get
+    from planner.optimizers.registry import create, get
 
     hyper = dict(sets)
     if preset is not None:
@@ -115,7 +115,7 @@ def make_optimizer(name: str, preset, pop_size, sets):
 
 
 def run(args) -> int:
-    from .functions import get_function
+    from planner.core.functions import get_function
 
     try:
         fn = get_function(args.name)
