@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -72,7 +72,7 @@ class Follower(ABC):
         if not radius_m > 0:
             raise ValueError(f"{self.name}: radius_m must be positive, got {radius_m}")
         self.radius_m = float(radius_m)
-        self.sim = None
+        self.sim: Any = None  # the Simulation, set by spawn()
         self.body: int | None = None
         self._t = 0.0
 

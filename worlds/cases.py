@@ -10,20 +10,23 @@ that obstacle shortens the reference shortest path).
 """
 from __future__ import annotations
 
+from typing import Callable
+
 from worlds.model import Circle, Cylinder, Peak, Sphere, World2D, World3D
 
 __all__ = ["case", "CASE_NAMES", "ACTIVE"]
 
 CASE_NAMES = ("case1", "case2", "2d-a", "2d-b")
 
-_BOX = dict(bounds_min=(0.0, 0.0, 0.0), bounds_max=(500.0, 500.0, 500.0))
+_BOX_MIN, _BOX_MAX = (0.0, 0.0, 0.0), (500.0, 500.0, 500.0)
 _GEN = {"seed": None, "params": {"builtin": True}}
 
 
 def _paper3d(name, peaks, threats, start, goal) -> World3D:
     """The paper's setting: 500 m box, d_s = 10 m, k1 = k2 = 1, combine = max."""
     return World3D(name=name, peaks=peaks, threats=threats, start=start, goal=goal,
-                   safe_distance_m=10.0, generator=dict(_GEN), **_BOX)
+                   safe_distance_m=10.0, generator=dict(_GEN), bounds_min=_BOX_MIN,
+                   bounds_max=_BOX_MAX)
 
 
 def _case1() -> World3D:
@@ -62,7 +65,7 @@ def _case2d_b() -> World2D:
                    start=(5.0, 10.0), goal=(95.0, 90.0), safe_distance_m=1.0, generator=dict(_GEN))
 
 
-_BUILDERS = {"case1": _case1, "case2": _case2, "2d-a": _case2d_a, "2d-b": _case2d_b}
+_BUILDERS: dict[str, Callable[[], World3D | World2D]] = {"case1": _case1, "case2": _case2, "2d-a": _case2d_a, "2d-b": _case2d_b}
 
 # obstacles that actively constrain the reference shortest path (index into peaks / threats)
 ACTIVE: dict[str, dict[str, int]] = {"case1": {"peak": 0, "threat": 1},

@@ -408,12 +408,12 @@ def _terrain_sum(world: World3D, p: np.ndarray, dz: np.ndarray, cutoff: np.ndarr
     G = (X - q[:, 0, None]) ** 2 + (Y - q[:, 1, None]) ** 2 + (Z - q[:, 2, None]) ** 2
     best = np.argpartition(G, 3, axis=1)[:, :4]
     r = np.arange(k_n)[:, None]
-    sx, sy = [X[r, best]], [Y[r, best]]
+    sx_parts, sy_parts = [X[r, best]], [Y[r, best]]
     n_peaks = pk.h.size
     _, pf = _single_peak_distance(np.repeat(q, n_peaks, axis=0), pk, np.tile(np.arange(n_peaks), k_n))
-    sx.append(pf[:, 0].reshape(k_n, n_peaks))
-    sy.append(pf[:, 1].reshape(k_n, n_peaks))
-    sx, sy = np.concatenate(sx, axis=1), np.concatenate(sy, axis=1)   # (K, S)
+    sx_parts.append(pf[:, 0].reshape(k_n, n_peaks))
+    sy_parts.append(pf[:, 1].reshape(k_n, n_peaks))
+    sx, sy = np.concatenate(sx_parts, axis=1), np.concatenate(sy_parts, axis=1)   # (K, S)
     n_seeds = sx.shape[1]
     qq = np.repeat(q, n_seeds, axis=0)
     x, y = _newton_foot(pk, qq, sx.ravel(), sy.ravel(), np.repeat(radius / 4, n_seeds))

@@ -92,10 +92,10 @@ def grid_shortest_path(world: World3D, spacing_m: float = 10.0, step_m: float = 
     ends = [np.asarray(world.start, float), np.asarray(world.goal, float)]
     for e_i, e in enumerate(ends):   # connect start (node n) and goal (node n + 1)
         near = np.nonzero(free & (np.linalg.norm(grid - e, axis=1) <= 2.0 * spacing_m))[0]
-        near = [j for j in near if segment_is_clear(world, e, grid[j], step_m)]
+        near = np.array([j for j in near if segment_is_clear(world, e, grid[j], step_m)], dtype=int)
         rows.append(np.full(len(near), n + e_i))
         cols.append(np.asarray(near, dtype=int))
-        lens.append(np.linalg.norm(grid[near] - e, axis=1) if near else np.zeros(0))
+        lens.append(np.linalg.norm(grid[near] - e, axis=1) if len(near) else np.zeros(0))
     r, c, w = np.concatenate(rows), np.concatenate(cols), np.concatenate(lens)
     graph = coo_matrix((w, (r, c)), shape=(n + 2, n + 2)).tocsr()
     dist, pred = dijkstra(graph, directed=False, indices=n, return_predecessors=True)

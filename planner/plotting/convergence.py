@@ -98,7 +98,7 @@ def plot_convergence(curves: Mapping[str, Sequence[tuple[np.ndarray, np.ndarray]
     fig, ax = _figure(ax)
     import matplotlib.pyplot as plt
 
-    colors = plt.get_cmap("tab20").colors  # 20 distinct colours; styles cycle on top
+    colors = plt.get_cmap("tab20")(np.arange(20))  # 20 distinct colours; styles cycle on top
     styles = ("-", "--", "-.", ":")
     for i, (label, runs) in enumerate(curves.items()):
         if not runs:
