@@ -47,7 +47,8 @@ def _instance(shared: str, name: str):
     return read_tsp(Path(shared) / "tsplib" / f"{name}.tsp")
 
 
-def _thin(hist: dict, k: int = 150) -> dict:
+def _thin(hist, k: int = 150) -> dict:
+    hist = hist.to_dict()
     n = len(hist["n_evals"])
     idx = np.unique(np.linspace(0, n - 1, min(n, k)).round().astype(int)) if n else []
     return {key: [hist[key][i] for i in idx] for key in hist}

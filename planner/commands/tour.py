@@ -4,7 +4,7 @@
 [--min-size K --max-size K --optimum V] [--json]`` exits 0 when the solution is valid, 1 when it
 is not (every reason listed), 2 when an input cannot be read.
 
-``ibso tour solve INSTANCE [--salesmen M --objective minsum|minmax] --optimizer ibso|pso|aco
+``ibso tour solve INSTANCE [--salesmen M --objective minsum|minmax] --optimizer ibso|pso|aco|local-search
 --seed S [--time-limit T | --evals N] --out TOUR`` writes the tour (TSPLIB ``.tour``; for MTSP the
 LKH-3 form with depot copies, or ``{"routes": ...}`` when TOUR ends in ``.json``), a PNG next to
 it and ``manifest.json`` in its folder.
@@ -61,7 +61,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("instance", type=Path, help="TSPLIB .tsp file")
     s.add_argument("--salesmen", type=_positive_int, default=1)
     s.add_argument("--objective", choices=("minsum", "minmax"), default="minsum")
-    s.add_argument("--optimizer", choices=("ibso", "pso", "aco"), default="ibso")
+    s.add_argument("--optimizer", choices=("ibso", "pso", "aco", "local-search"), default="ibso")
     s.add_argument("--seed", type=int, default=None)
     g = s.add_mutually_exclusive_group()
     g.add_argument("--time-limit", type=_positive_float, default=None, help="seconds")

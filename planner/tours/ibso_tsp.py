@@ -7,13 +7,13 @@ continuous mechanisms are carried into permutation space as the project's spec (
 [decide]) says:
 
 * **swarm**: ``pop_size`` beetles, each a locally optimal tour; a beetle that fails to improve for
-  ``scout_limit`` iterations is re-seeded from the global best with a large kick (scout);
+  ``limit`` iterations is re-seeded from the global best with a large kick (scout);
 * **antennae**: each iteration a beetle smells two candidate moves (left and right antenna): two
   independently kicked and locally re-optimized copies of itself, and takes the better one;
 * **step** (decaying): the move size is the longest segment a kick may displace, decaying
   geometrically from ``step0`` to ``step_min`` over the budget;
 * **Levy flight**: the number of kicks per antenna is ``1 + floor(levy_scale |L(beta)|)`` (Mantegna
-  Levy steps), capped at ``max_kicks`` - mostly one double bridge, now and then many;
+  Levy steps of index ``beta``), capped at ``max_kicks`` - mostly one double bridge, now and then many;
 * **nonlinear sinusoidal disturbance**: a candidate that is worse by at most
   ``accept0 |N(0,1)| sin(pi/2 (1 - t/T))^omega`` (relative) is still accepted, a threshold that is
   large early and vanishes at the end;
@@ -23,7 +23,12 @@ continuous mechanisms are carried into permutation space as the project's spec (
   of Tao & Michalewicz 1998), then local search; kept only if better (greedy).
 
 Every candidate is brought to a 2-opt + Or-opt local optimum (:mod:`.local_search`), which makes
-the swarm an iterated-local-search swarm.  The search runs over a *space* (:class:`TourSpace` for
+the swarm an iterated-local-search swarm.  The knobs carry the continuous IBSO's names
+(:mod:`planner.optimizers.ibso`) where they mean the same thing: ``pop_size``, ``step0``,
+``step_min``, ``beta``, ``omega``, ``limit`` (scout), and the switches ``levy``,
+``disturbance``, ``bee_search``, ``scout``; ``onlookers`` counts employed-bee searches per
+iteration (the continuous ``onlooker`` is a whole phase of ``N``), ``accept0``, ``levy_scale``,
+``max_kicks`` and ``scout_kicks`` have no continuous counterpart.  The search runs over a *space* (:class:`TourSpace` for
 TSP and min-sum MTSP on the transformed graph, :class:`MinMaxSpace` for min-max MTSP route sets).
 """
 from __future__ import annotations
@@ -32,30 +37,24 @@ import math
 
 import numpy as np
 
-from planner.tours.budget import Budget, Tracker
+from kernel.files import InputError
+from planner.optimizers.levy import levy
+from planner.tours.base import TourSolver
 from planner.tours.local_search import LocalSearch, nearest_neighbour_tour
-from planner.tours.mtsp import MinMaxSearch, split_minmax
+from planner.tours.mtsp import MinMaxSearch, giant_to_routes, split_minmax, transform
+from planner.tours.registry import register
 
-__all__ = ["ibso_search", "TourSpace", "MinMaxSpace", "levy_steps", "IBSO_DEFAULTS"]
+__all__ = ["TourIBSO", "TourSpace", "MinMaxSpace", "IBSO_DEFAULTS", "make_space"]
 
-IBSO_DEFAULTS = dict(pop_size=2, onlookers=1, step0=50, step_min=8, levy_beta=1.5,
-                     levy_scale=0.5, max_kicks=8, accept0=0.0, omega=2.0, scout_limit=60,
-                     scout_kicks=6, use_levy=True, use_disturbance=True, use_bee=True,
-                     use_swarm=True)
-
-
-def levy_steps(rng: np.random.Generator, size: int, beta: float) -> np.ndarray:
-    """Levy-stable steps (Mantegna); uses :func:`planner.optimizers.levy.levy` when present."""
-    try:
-        from planner.optimizers.levy import levy
-    except ImportError:  # pragma: no cover - the core module is optional here
-        levy = None
-    if levy is not None:
-        return np.asarray(levy(rng, size, beta), dtype=float)
-    num = math.gamma(1 + beta) * math.sin(math.pi * beta / 2)  # pragma: no cover
-    den = math.gamma((1 + beta) / 2) * beta * 2 ** ((beta - 1) / 2)  # pragma: no cover
-    sigma = (num / den) ** (1 / beta)  # pragma: no cover
-    return rng.normal(0, sigma, size) / np.abs(rng.normal(0, 1, size)) ** (1 / beta)  # pragma: no cover
+#: the discrete IBSO's defaults; ``step0``/``step_min`` None: 50/8 segment cities for tours (at
+#: most n/4), 8/2 re-inserted cities for min-max route sets
+IBSO_DEFAULTS = dict(pop_size=2, onlookers=1, step0=None, step_min=None, beta=1.5,
+                     levy_scale=0.5, max_kicks=8, accept0=0.0, omega=2.0, limit=60,
+                     scout_kicks=6, levy=True, disturbance=True, bee_search=True, scout=True)
+#: options of the local search / the spaces
+SPACE_DEFAULTS = dict(k_2opt=8, k_or=6, max_segment=3, p_ruin=1.0)
+TOUR_STEP = (50, 8)
+MINMAX_STEP = (8, 2)
 
 
 class TourSpace:
@@ -174,93 +173,109 @@ class MinMaxSpace:
         return float(np.mean([s[2][0] for s in sols]))
 
 
-def ibso_search(space, rng: np.random.Generator, budget: Budget, tracker: Tracker,
-                pop_size: int = 2, onlookers: int = 1, step0: float = 50, step_min: float = 8,
-                levy_beta: float = 1.5, levy_scale: float = 0.5, max_kicks: int = 8,
-                accept0: float = 0.0, omega: float = 2.0, scout_limit: int = 60,
-                scout_kicks: int = 6, use_levy: bool = True, use_disturbance: bool = True,
-                use_bee: bool = True, use_swarm: bool = True):
-    """Run the discrete IBSO in ``space`` until ``budget`` is exhausted.
+def make_space(problem, **space_options):
+    """The search space of a :class:`~planner.tours.problem.TourProblem`."""
+    opts = {**SPACE_DEFAULTS, **space_options}
+    if problem.objective == "minmax":
+        return MinMaxSpace(problem.D, problem.salesmen, problem.depot, **opts)
+    opts.pop("p_ruin")
+    D = transform(problem.D, problem.salesmen, problem.depot) if problem.salesmen > 1 else problem.D
+    return TourSpace(D, **opts)
 
-    Parameters
-    ----------
-    space : TourSpace or MinMaxSpace
-    rng : numpy.random.Generator
-    budget : Budget
-    tracker : Tracker
-        Receives every evaluated solution (``offer``) and one history row per iteration.
-    pop_size, onlookers, step0, step_min, levy_beta, levy_scale, max_kicks, accept0, omega,
-    scout_limit, scout_kicks
-        See the module docstring; ``use_*`` switch the four mechanisms off for ablations.
 
-    Returns
-    -------
-    object
-        The best solution (also ``tracker.best``).
-    """
-    if pop_size < 1:
-        raise ValueError(f"pop_size must be >= 1, got {pop_size}")
-    step_min = max(1.0, min(step_min, step0))
-    beetles, stall = [], []
-    for i in range(pop_size):
-        if budget.exhausted() and beetles:
-            break
-        s = space.initial(rng, i)
-        budget.spend()
-        tracker.offer(space.key(s), lambda s=s: s)
-        beetles.append(s)
-        stall.append(0)
-    tracker.end_iteration(space.mean(beetles))
-    while not budget.exhausted():
-        prog = budget.progress()
-        step = step0 * (step_min / step0) ** prog
-        amp = (accept0 * math.sin(0.5 * math.pi * (1.0 - prog)) ** omega
-               if use_disturbance and accept0 > 0 else 0.0)
-        for i in range(len(beetles)):
-            cands = []
-            kicks = (1 + np.minimum(max_kicks - 1, np.floor(levy_scale * np.abs(
-                levy_steps(rng, 2, levy_beta)))).astype(int) if use_levy else np.ones(2, int))
-            for antenna in range(2):
-                if budget.exhausted():
-                    break
-                c = space.neighbour(beetles[i], rng, int(kicks[antenna]), step)
-                budget.spend()
-                tracker.offer(space.key(c), lambda c=c: c)
-                cands.append(c)
-            if not cands:
+@register("ibso")
+class TourIBSO(TourSolver):
+    """The discrete IBSO (see the module docstring for every knob)."""
+
+    def __init__(self, **hyper):
+        unknown = set(hyper) - set(IBSO_DEFAULTS) - set(SPACE_DEFAULTS)
+        if unknown:
+            raise InputError(f"unknown IBSO option(s): {', '.join(sorted(unknown))}; known: "
+                             f"{', '.join(list(IBSO_DEFAULTS) + list(SPACE_DEFAULTS))}")
+        p = {**IBSO_DEFAULTS, **SPACE_DEFAULTS, **hyper}
+        if int(p["pop_size"]) < 1:
+            raise InputError(f"IBSO pop_size must be >= 1, got {p['pop_size']}")
+        for k, v in p.items():
+            setattr(self, k, v)
+
+    def _search(self, problem, rng):
+        space = make_space(problem, **{k: getattr(self, k) for k in SPACE_DEFAULTS})
+        if problem.objective == "minmax":
+            step0 = MINMAX_STEP[0] if self.step0 is None else self.step0
+            step_min = MINMAX_STEP[1] if self.step_min is None else self.step_min
+        else:
+            step0 = min(TOUR_STEP[0] if self.step0 is None else self.step0,
+                        max(2, space.n // 4))
+            step_min = TOUR_STEP[1] if self.step_min is None else self.step_min
+        best = self._swarm(space, rng, float(step0), max(1.0, min(float(step_min), step0)))
+        if problem.objective == "minmax":
+            return best[0]
+        return giant_to_routes(best[0], problem.n, problem.depot)
+
+    def _eval(self, space, s):
+        self.evaluated(space.key(s), space.value(s), lambda: s)
+        return s
+
+    def _swarm(self, space, rng, step0: float, step_min: float):
+        beetles, stall = [], []
+        for i in range(int(self.pop_size)):
+            if self.done and beetles:
                 break
-            c = min(cands, key=space.key)
-            cur = beetles[i]
-            threshold = space.value(cur) * (1.0 + amp * abs(rng.standard_normal())) if amp else None
-            if space.key(c) < space.key(cur):
-                beetles[i], stall[i] = c, 0
-            elif space.value(c) <= (space.value(cur) if threshold is None else threshold):
-                beetles[i] = c
-                stall[i] += 1
-            else:
-                stall[i] += 1
-        if use_bee and len(beetles) > 1:
-            order = sorted(range(len(beetles)), key=lambda j: space.key(beetles[j]))
-            weights = np.empty(len(beetles))
-            weights[order] = np.arange(len(beetles), 0, -1, dtype=float)
-            weights /= weights.sum()
-            for _ in range(onlookers):
-                if budget.exhausted():
-                    break
-                i = int(rng.choice(len(beetles), p=weights))
-                k = int(rng.integers(len(beetles) - 1))
-                k += k >= i
-                c = space.bee(beetles[i], beetles[k], rng)
-                budget.spend()
-                tracker.offer(space.key(c), lambda c=c: c)
-                if space.key(c) < space.key(beetles[i]):
-                    beetles[i], stall[i] = c, 0
-        if use_swarm:
+            beetles.append(self._eval(space, space.initial(rng, i)))
+            stall.append(0)
+        self.end_iteration(space.mean(beetles))
+        while not self.done:
+            prog = self.progress()
+            step = step0 * (step_min / step0) ** prog
+            amp = (self.accept0 * math.sin(0.5 * math.pi * (1.0 - prog)) ** self.omega
+                   if self.disturbance and self.accept0 > 0 else 0.0)
             for i in range(len(beetles)):
-                if stall[i] > scout_limit and not budget.exhausted():
-                    beetles[i] = space.neighbour(tracker.best, rng, scout_kicks, step0)
-                    budget.spend()
-                    tracker.offer(space.key(beetles[i]), lambda b=beetles[i]: b)
-                    stall[i] = 0
-        tracker.end_iteration(space.mean(beetles))
-    return tracker.best
+                if self.done:
+                    break
+                kicks = (1 + np.minimum(self.max_kicks - 1, np.floor(self.levy_scale * np.abs(
+                    levy(rng, 2, self.beta)))).astype(int) if self.levy else np.ones(2, int))
+                cands = []
+                for antenna in range(2):
+                    if self.done:
+                        break
+                    cands.append(self._eval(space, space.neighbour(beetles[i], rng,
+                                                                   int(kicks[antenna]), step)))
+                if not cands:  # the run stopped (time) between the two checks
+                    break
+                c = min(cands, key=space.key)
+                cur = beetles[i]
+                threshold = (space.value(cur) * (1.0 + amp * abs(rng.standard_normal()))
+                             if amp else None)
+                if space.key(c) < space.key(cur):
+                    beetles[i], stall[i] = c, 0
+                elif space.value(c) <= (space.value(cur) if threshold is None else threshold):
+                    beetles[i] = c
+                    stall[i] += 1
+                else:
+                    stall[i] += 1
+            if self.bee_search and len(beetles) > 1:
+                self._bees(space, rng, beetles, stall)
+            if self.scout:
+                for i in range(len(beetles)):
+                    if stall[i] > self.limit and not self.done:
+                        beetles[i] = self._eval(space, space.neighbour(self.best, rng,
+                                                                       self.scout_kicks, step0))
+                        stall[i] = 0
+            self.end_iteration(space.mean(beetles))
+        return self.best
+
+    def _bees(self, space, rng, beetles, stall):
+        """Onlooker employed-bee searches around beetles picked by rank; greedy."""
+        order = sorted(range(len(beetles)), key=lambda j: space.key(beetles[j]))
+        weights = np.empty(len(beetles))
+        weights[order] = np.arange(len(beetles), 0, -1, dtype=float)
+        weights /= weights.sum()
+        for _ in range(int(self.onlookers)):
+            if self.done:
+                break
+            i = int(rng.choice(len(beetles), p=weights))
+            k = int(rng.integers(len(beetles) - 1))
+            k += k >= i
+            c = self._eval(space, space.bee(beetles[i], beetles[k], rng))
+            if space.key(c) < space.key(beetles[i]):
+                beetles[i], stall[i] = c, 0

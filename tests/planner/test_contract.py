@@ -204,3 +204,91 @@ def test_ask_tell_misuse_raises(name):
     opt.tell(sphere(X))
     with pytest.raises(RuntimeError):
         opt.tell(sphere(X))
+
+
+# ------------------------------------------------------------------ tour solvers
+# The permutation solvers (planner.tours.registry) keep the same contract on the same core
+# Termination / Result / History: exact budgets, seeding, history, every stop reason.
+from planner.tours.problem import TourProblem  # noqa: E402
+from planner.tours.registry import create as create_tour, names as tour_names  # noqa: E402
+
+TOUR_SOLVERS = tour_names()
+TOUR_KINDS = [(1, "minsum"), (3, "minsum"), (3, "minmax")]
+
+
+def tour_problem(m=1, objective="minsum", n=40, seed=5):
+    xy = np.random.default_rng(seed).uniform(0, 1000, (n, 2))
+    D = np.rint(np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))).astype(np.int64)
+    return TourProblem(D, m, objective, name=f"rand{n}")
+
+
+def _partition(p, res):
+    assert len(res.routes) == p.salesmen and all(res.routes)
+    assert sorted(c for r in res.routes for c in r) == [c for c in range(p.n) if c != p.depot]
+    assert res.route_lengths == p.route_lengths(res.routes).tolist()
+    assert res.f == p.value(res.routes)
+
+
+def test_tour_registry_holds_the_solvers():
+    assert {"ibso", "pso", "aco", "local-search"} <= set(TOUR_SOLVERS)
+
+
+@pytest.mark.parametrize("budget", [1, 7, 103])
+@pytest.mark.parametrize("m,objective", TOUR_KINDS)
+@pytest.mark.parametrize("name", TOUR_SOLVERS)
+def test_tour_budget_is_spent_exactly(name, m, objective, budget):
+    p = tour_problem(m, objective)
+    res = create_tour(name).run(p, budget, rng=0)
+    assert res.n_evals == budget and res.stop_reason == "max_evals"
+    assert res.history.n_evals[-1] == budget
+    _partition(p, res)
+    # the result is the best evaluated (the plain baselines may repair an empty route after)
+    assert res.f <= res.history.best[-1]
+    if name in ("ibso", "local-search"):
+        assert res.f == res.history.best[-1]
+    assert 1 <= res.evals_to_best <= budget
+
+
+@pytest.mark.parametrize("m,objective", TOUR_KINDS)
+@pytest.mark.parametrize("name", TOUR_SOLVERS)
+def test_tour_same_seed_same_result_different_seeds_differ(name, m, objective):
+    p = tour_problem(m, objective)
+    a = create_tour(name).run(p, 60, rng=11)
+    b = create_tour(name).run(p, 60, rng=11)
+    c = create_tour(name).run(p, 60, rng=np.random.default_rng(11))
+    for other in (b, c):
+        assert other.routes == a.routes and other.f == a.f
+        assert np.array_equal(other.x, a.x)
+        assert np.array_equal(other.history.best, a.history.best)
+        assert np.array_equal(other.history.n_evals, a.history.n_evals)
+    assert a.seed == 11 and c.seed is None
+    d = create_tour(name).run(p, 60, rng=12)
+    assert (d.routes, d.history.best.tolist()) != (a.routes, a.history.best.tolist())
+
+
+@pytest.mark.parametrize("name", TOUR_SOLVERS)
+def test_tour_history_is_consistent(name):
+    res = create_tour(name).run(tour_problem(3, "minmax"), 150, rng=4)
+    h = res.history
+    assert h.n_evals.shape == h.best.shape == h.mean.shape
+    assert np.all(np.diff(h.n_evals) > 0) and np.all(np.diff(h.best) <= 0)
+    assert h.n_evals[-1] == res.n_evals and len(h) >= res.n_iter
+    finite = np.isfinite(h.mean)
+    assert np.all(h.mean[finite] >= h.best[finite])
+
+
+@pytest.mark.parametrize("name", TOUR_SOLVERS)
+def test_tour_max_iter_stall_target_callback_time(name):
+    p = tour_problem()
+    res = create_tour(name).run(p, Termination(max_iter=3), rng=0)
+    assert (res.stop_reason, res.n_iter, len(res.history)) == ("max_iter", 3, 3)
+    res = create_tour(name).run(p, Termination(stall_iter=2, max_evals=100_000), rng=0)
+    assert res.stop_reason == "stall" and res.n_evals < 100_000
+    target = create_tour(name).run(p, 20, rng=1).f
+    res = create_tour(name).run(p, Termination(target=target, max_evals=100_000), rng=1)
+    assert res.stop_reason == "target" and res.f <= target and res.n_evals < 100_000
+    calls = []
+    res = create_tour(name).run(p, 100_000, rng=0, callback=lambda s: calls.append(1) or len(calls) >= 2)
+    assert res.stop_reason == "callback" and res.n_iter == 2
+    res = create_tour(name).run(p, Termination(max_time_s=0.05, max_evals=10**9), rng=0)
+    assert res.stop_reason == "max_time"

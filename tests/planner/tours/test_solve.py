@@ -35,12 +35,12 @@ def test_valid_exact_budget_and_reproducible(inst, optimizer, m, objective):
     a = solve(inst, optimizer, m, objective, rng=7, evals=evals)
     _valid(inst, a)
     assert a.n_evals == evals and a.stop_reason == "max_evals"
-    assert a.history["n_evals"][-1] == evals
-    assert all(x >= y for x, y in zip(a.history["best"], a.history["best"][1:]))
+    assert a.history.n_evals[-1] == evals
+    assert np.all(np.diff(a.history.best) <= 0)
     if optimizer == "ibso":  # the baselines' best may need an empty-route repair afterwards
-        assert a.value == min(a.history["best"])
+        assert a.value == a.f == a.history.best.min()
     b = solve(inst, optimizer, m, objective, rng=7, evals=evals)
-    assert a.routes == b.routes and a.history == b.history
+    assert a.routes == b.routes and np.array_equal(a.history.best, b.history.best)
 
 
 def test_ibso_finds_the_brute_force_optimum():
@@ -60,8 +60,8 @@ def test_ibso_beats_the_plain_baselines_at_equal_evaluations(inst):
 
 
 def test_ablation_switches_still_give_valid_tours(inst):
-    r = solve(inst, "ibso", rng=3, evals=50, use_levy=False, use_bee=False, use_swarm=False,
-              use_disturbance=False, pop_size=2)
+    r = solve(inst, "ibso", rng=3, evals=50, levy=False, bee_search=False, scout=False,
+              disturbance=False, pop_size=2)
     _valid(inst, r)
 
 
