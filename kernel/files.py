@@ -12,11 +12,19 @@ import tempfile
 from pathlib import Path
 from typing import Any, Callable
 
-__all__ = ["atomic_write", "atomic_write_text", "atomic_write_json", "read_json", "InputError"]
+__all__ = ["atomic_write", "atomic_write_text", "atomic_write_json", "read_json", "InputError",
+           "UnknownNameError"]
 
 
 class InputError(ValueError):
     """Bad user input (a file, a field, an argument); the message names it."""
+
+
+class UnknownNameError(InputError, KeyError):
+    """A name that is not in a registry (optimizer, function, ...): bad input, and still a
+    ``KeyError`` for callers that look names up."""
+
+    __str__ = BaseException.__str__  # the message, not KeyError's repr of it
 
 
 def atomic_write(path, write: Callable[[Path], None]) -> Path:

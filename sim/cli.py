@@ -18,7 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from kernel.cli import guarded, setup_logging, write_manifest
+from kernel.cli import ArgumentParser, guarded, setup_logging, write_manifest
 from kernel.files import InputError, atomic_write, atomic_write_json, read_json
 
 __all__ = ["verify_main", "run_main", "write_report", "load_plan_file"]
@@ -98,7 +98,7 @@ def _flight_kwargs(args) -> dict:
 
 
 def build_verify_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="ibso verify", description=__doc__.split("\n")[0])
+    p = ArgumentParser(prog="ibso verify", description=__doc__.split("\n")[0])
     p.add_argument("plan", type=Path, help="plan.json of ibso plan path3d / path2d")
     p.add_argument("--follower", choices=("pointmass", "quadrotor", "ground"), default=None,
                    help="vehicle (default pointmass for 3D plans, ground for 2D plans)")
@@ -132,7 +132,7 @@ def verify_main(argv=None) -> int:
 
 
 def build_run_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="ibso run",
+    p = ArgumentParser(prog="ibso run",
                                 description="plan a 3D path with IBSO, then fly it with the point "
                                             "mass and the quadrotor in PyBullet")
     p.add_argument("--world", default=RUN_DEFAULT_WORLD,

@@ -33,6 +33,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from sim._pybullet import pb
+from kernel.files import InputError
 
 __all__ = ["State", "Follower", "PointMass", "Quadrotor", "GroundRobot", "FOLLOWERS",
            "make_follower"]
@@ -70,7 +71,7 @@ class Follower(ABC):
 
     def __init__(self, radius_m: float):
         if not radius_m > 0:
-            raise ValueError(f"{self.name}: radius_m must be positive, got {radius_m}")
+            raise InputError(f"{self.name}: radius_m must be positive, got {radius_m}")
         self.radius_m = float(radius_m)
         self.sim: Any = None  # the Simulation, set by spawn()
         self.body: int | None = None
@@ -404,7 +405,7 @@ def make_follower(name: str, radius_m: float | None = None, **params) -> Followe
     try:
         cls = FOLLOWERS[name]
     except KeyError:
-        raise ValueError(f"follower: unknown follower {name!r}; choose from "
+        raise InputError(f"follower: unknown follower {name!r}; choose from "
                          f"{', '.join(FOLLOWERS)}") from None
     if radius_m is not None:
         params["radius_m"] = radius_m

@@ -37,6 +37,7 @@ import numpy as np
 from worlds.model import Cylinder, Sphere, World2D, World3D
 
 from sim._pybullet import pb
+from kernel.files import InputError
 
 __all__ = ["Simulation", "SceneInfo", "ErrorTiles", "spacing_for_accuracy", "MAX_VERTICES",
            "MAX_INDICES", "DEFAULT_SPACING_M"]
@@ -168,13 +169,13 @@ def spacing_for_accuracy(world: World3D, accuracy_m: float, min_spacing_m: float
     from worlds.mesh import height_error_bound
 
     if not accuracy_m > 0:
-        raise ValueError(f"accuracy_m must be positive, got {accuracy_m}")
+        raise InputError(f"accuracy_m must be positive, got {accuracy_m}")
     extent = min(world.bounds_max[0] - world.bounds_min[0], world.bounds_max[1] - world.bounds_min[1])
     lo, hi = float(min_spacing_m), max(float(min_spacing_m), extent / 4.0)
     if height_error_bound(world, hi) <= accuracy_m:
         return hi
     if height_error_bound(world, lo) > accuracy_m:
-        raise ValueError(f"accuracy_m: {accuracy_m} m is out of reach (the bound is "
+        raise InputError(f"accuracy_m: {accuracy_m} m is out of reach (the bound is "
                          f"{height_error_bound(world, lo):.3g} m at the finest spacing "
                          f"{lo:g} m)")
     for _ in range(40):
@@ -216,7 +217,7 @@ class Simulation:
 
     def __init__(self, dt_s: float = 1.0 / 240.0, gravity_mps2: float = 9.81):
         if not dt_s > 0:
-            raise ValueError(f"dt_s must be positive, got {dt_s}")
+            raise InputError(f"dt_s must be positive, got {dt_s}")
         self.dt_s = float(dt_s)
         self.gravity_mps2 = float(gravity_mps2)
         self.client: int | None = None
@@ -358,7 +359,7 @@ class Simulation:
             spacing_m = (DEFAULT_SPACING_M if accuracy_m is None
                          else spacing_for_accuracy(world, accuracy_m))
         if not spacing_m > 0:
-            raise ValueError(f"spacing_m must be positive, got {spacing_m}")
+            raise InputError(f"spacing_m must be positive, got {spacing_m}")
         mesh = terrain_mesh(world, spacing_m)
         vertices, faces = np.asarray(mesh.vertices), np.asarray(mesh.faces)
         xs, ys = np.unique(vertices[:, 0]), np.unique(vertices[:, 1])

@@ -31,6 +31,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import BSpline
 
+from kernel.files import InputError
+
 __all__ = ["SplinePath", "RoundedPolyline", "Trajectory", "TrajectorySample", "path_from_plan"]
 
 
@@ -63,15 +65,15 @@ class SplinePath:
         knots = np.asarray(knots, dtype=float)
         ctrl = np.asarray(control_points, dtype=float)
         if ctrl.ndim != 2 or ctrl.shape[0] < degree + 1:
-            raise ValueError(f"plan: control_points must have shape (n >= {degree + 1}, D), "
+            raise InputError(f"plan: control_points must have shape (n >= {degree + 1}, D), "
                              f"got {ctrl.shape}")
         if knots.shape != (ctrl.shape[0] + degree + 1,):
-            raise ValueError(f"plan: knots must have {ctrl.shape[0] + degree + 1} entries for "
+            raise InputError(f"plan: knots must have {ctrl.shape[0] + degree + 1} entries for "
                              f"{ctrl.shape[0]} control points of degree {degree}, got {knots.size}")
         if not (np.all(np.isfinite(knots)) and np.all(np.isfinite(ctrl))):
-            raise ValueError("plan: knots and control_points must be finite")
+            raise InputError("plan: knots and control_points must be finite")
         if np.any(np.diff(knots) < 0):
-            raise ValueError("plan: knots must be non-decreasing")
+            raise InputError("plan: knots must be non-decreasing")
         self.dim = ctrl.shape[1]
         self._u0, self._u1 = float(knots[degree]), float(knots[-degree - 1])
         self._c = BSpline(knots, ctrl, degree, extrapolate=False)
@@ -88,7 +90,7 @@ class SplinePath:
         self._u_tab, self._s_tab = u[keep], s[keep]
         self.length_m = float(s[-1])
         if self.length_m <= 0:
-            raise ValueError("plan: the path has zero length")
+            raise InputError("plan: the path has zero length")
 
     def _eval(self, spline, u):
         out = spline(np.clip(u, self._u0, self._u1))
@@ -132,15 +134,15 @@ class RoundedPolyline:
     def __init__(self, waypoints, corner_deviation_m: float = 0.05):
         pts = np.asarray(waypoints, dtype=float)
         if pts.ndim != 2 or pts.shape[0] < 2 or not np.all(np.isfinite(pts)):
-            raise ValueError(f"plan: waypoints must be a finite array of shape (n >= 2, D), "
+            raise InputError(f"plan: waypoints must be a finite array of shape (n >= 2, D), "
                              f"got {pts.shape}")
         if corner_deviation_m < 0:
-            raise ValueError("corner_deviation_m must be >= 0")
+            raise InputError("corner_deviation_m must be >= 0")
         seg = np.diff(pts, axis=0)
         seg_len = np.linalg.norm(seg, axis=1)
         pts, seg, seg_len = pts[np.r_[True, seg_len > 1e-9]], seg[seg_len > 1e-9], seg_len[seg_len > 1e-9]
         if len(seg) == 0:
-            raise ValueError("plan: the path has zero length")
+            raise InputError("plan: the path has zero length")
         self.dim = pts.shape[1]
         self.corner_deviation_m = float(corner_deviation_m)
         direc = seg / seg_len[:, None]
@@ -237,8 +239,8 @@ def path_from_plan(plan: dict, corner_deviation_m: float = 0.05, source: str = "
         if kind == "path2d":
             return RoundedPolyline(plan["waypoints"], corner_deviation_m)
     except KeyError as exc:
-        raise ValueError(f"{source}: missing field {exc.args[0]!r} for a {kind} plan") from None
-    raise ValueError(f"{source}: field 'kind' must be 'path3d' or 'path2d', got {kind!r}")
+        raise InputError(f"{source}: missing field {exc.args[0]!r} for a {kind} plan") from None
+    raise InputError(f"{source}: field 'kind' must be 'path3d' or 'path2d', got {kind!r}")
 
 
 class Trajectory:
@@ -261,9 +263,9 @@ class Trajectory:
                  lateral_accel_mps2: float | None = 4.0, ds_m: float = 0.25):
         for name, value in (("speed_mps", speed_mps), ("accel_mps2", accel_mps2)):
             if not (np.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be a positive number, got {value}")
+                raise InputError(f"{name} must be a positive number, got {value}")
         if lateral_accel_mps2 is not None and not lateral_accel_mps2 > 0:
-            raise ValueError(f"lateral_accel_mps2 must be positive, got {lateral_accel_mps2}")
+            raise InputError(f"lateral_accel_mps2 must be positive, got {lateral_accel_mps2}")
         self.path = path
         self.speed_mps, self.accel_mps2 = float(speed_mps), float(accel_mps2)
         self.lateral_accel_mps2 = lateral_accel_mps2

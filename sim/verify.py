@@ -50,6 +50,7 @@ from sim._pybullet import pb
 from sim.followers import make_follower
 from sim.scene import Simulation
 from sim.trajectory import RoundedPolyline, Trajectory, path_from_plan
+from kernel.files import InputError
 
 __all__ = ["verify", "FlightReport", "FlightLog", "DEFAULT_RADIUS_M"]
 
@@ -146,15 +147,15 @@ class FlightReport:
 def _plan_world(world, plan: dict, source: str):
     if world is None:
         if "world" not in plan:
-            raise ValueError(f"{source}: missing field 'world' (and no world was given)")
+            raise InputError(f"{source}: missing field 'world' (and no world was given)")
         from worlds.io import from_dict
 
         world = from_dict(plan["world"], source=f"{source}: world")
     kind = plan.get("kind")
     if kind == "path3d" and not isinstance(world, World3D):
-        raise ValueError(f"{source}: a path3d plan needs a 3D world, got {type(world).__name__}")
+        raise InputError(f"{source}: a path3d plan needs a 3D world, got {type(world).__name__}")
     if kind == "path2d" and not isinstance(world, World2D):
-        raise ValueError(f"{source}: a path2d plan needs a 2D world, got {type(world).__name__}")
+        raise InputError(f"{source}: a path2d plan needs a 2D world, got {type(world).__name__}")
     return world
 
 
@@ -228,9 +229,9 @@ def verify(world, plan: dict, follower: str = "pointmass", speed_mps: float = 10
     if is_2d and follower in ("pointmass", "ground"):
         follower = "ground"
     elif is_2d:
-        raise ValueError(f"follower: a 2D plan is flown by the ground robot, not {follower!r}")
+        raise InputError(f"follower: a 2D plan is flown by the ground robot, not {follower!r}")
     elif follower == "ground":
-        raise ValueError("follower: the ground robot flies 2D plans only; use pointmass or "
+        raise InputError("follower: the ground robot flies 2D plans only; use pointmass or "
                          "quadrotor for a 3D plan")
     d_s = float(world.safe_distance_m)
     if vehicle_radius_m is None:
@@ -238,7 +239,7 @@ def verify(world, plan: dict, follower: str = "pointmass", speed_mps: float = 10
         if d_s > 0:
             vehicle_radius_m = min(vehicle_radius_m, 0.5 * d_s)
     if not measure_hz > 0:
-        raise ValueError(f"measure_hz must be positive, got {measure_hz}")
+        raise InputError(f"measure_hz must be positive, got {measure_hz}")
     path = path_from_plan(plan, corner_deviation_m, source)
     traj = Trajectory(path, speed_mps, accel_mps2, lateral_accel_mps2)
     vehicle = make_follower(follower, vehicle_radius_m, **(follower_params or {}))

@@ -13,6 +13,7 @@ from __future__ import annotations
 from typing import Callable
 
 from worlds.model import Circle, Cylinder, Peak, Sphere, World2D, World3D
+from kernel.files import InputError
 
 __all__ = ["case", "CASE_NAMES", "ACTIVE"]
 
@@ -77,4 +78,4 @@ def case(name: str) -> World3D | World2D:
     try:
         return _BUILDERS[name]()
     except KeyError:
-        raise ValueError(f"unknown case {name!r}; choose from {', '.join(CASE_NAMES)}") from None
+        raise InputError(f"unknown case {name!r}; choose from {', '.join(CASE_NAMES)}") from None

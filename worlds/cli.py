@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from kernel.cli import guarded, setup_logging, write_manifest
+from kernel.cli import ArgumentParser, guarded, setup_logging, write_manifest
 from kernel.files import InputError, atomic_write
 
 __all__ = ["main", "build_parser", "summary"]
@@ -27,7 +27,7 @@ def build_parser() -> argparse.ArgumentParser:
     from worlds.cases import CASE_NAMES
     from worlds.mesh import FORMATS
 
-    parser = argparse.ArgumentParser(prog="ibso world", description=__doc__.split("\n")[0])
+    parser = ArgumentParser(prog="ibso world", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     p = sub.add_parser("case", help="write a built-in world file")
     p.add_argument("name", choices=CASE_NAMES)

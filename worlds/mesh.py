@@ -49,7 +49,7 @@ def _axis(lo: float, hi: float, spacing: float) -> np.ndarray:
 def terrain_grid(world: World3D, spacing_m: float):
     """Grid axes and heights: xs (nx,), ys (ny,), Z (ny, nx); spacing at most ``spacing_m``."""
     if not spacing_m > 0:
-        raise ValueError(f"spacing_m: must be > 0, got {spacing_m}")
+        raise InputError(f"spacing_m: must be > 0, got {spacing_m}")
     xs = _axis(world.bounds_min[0], world.bounds_max[0], spacing_m)
     ys = _axis(world.bounds_min[1], world.bounds_max[1], spacing_m)
     X, Y = np.meshgrid(xs, ys)

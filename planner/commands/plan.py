@@ -14,7 +14,7 @@ from __future__ import annotations
 import argparse
 import importlib
 
-from kernel.cli import guarded, setup_logging
+from kernel.cli import ArgumentParser, guarded, setup_logging
 
 SUBCOMMANDS = {
     "function": ("planner.commands.function", "one optimizer on one benchmark function"),
@@ -26,7 +26,7 @@ SUBCOMMANDS = {
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="ibso plan", description=__doc__.split("\n")[0])
+    parser = ArgumentParser(prog="ibso plan", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="subcommand", required=True, metavar="SUBCOMMAND")
     for name, (module, help_) in SUBCOMMANDS.items():
         try:

@@ -17,7 +17,7 @@ import logging
 import sys
 from pathlib import Path
 
-from kernel.cli import fail, guarded, setup_logging, write_manifest
+from kernel.cli import ArgumentParser, fail, guarded, setup_logging, write_manifest
 from kernel.files import InputError, atomic_write, atomic_write_json
 
 from planner.tours.tsplib import TsplibError, format_tour, read_tsp
@@ -44,7 +44,7 @@ def _positive_float(text: str) -> float:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="ibso tour", description="TSP/MTSP: validate and solve")
+    parser = ArgumentParser(prog="ibso tour", description="TSP/MTSP: validate and solve")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     v = sub.add_parser("validate", help="check a tour or MTSP route set, print its length and gap")
     v.add_argument("instance", type=Path, help="TSPLIB .tsp file")

@@ -20,6 +20,7 @@ from typing import Callable
 import numpy as np
 
 from planner.core.problem import Problem
+from kernel.files import InputError, UnknownNameError
 
 __all__ = ["BenchmarkFunction", "BenchmarkProblem", "FUNCTIONS", "get_function", "function_names",
            "sphere", "schwefel222", "schwefel12", "schwefel221", "rosenbrock", "step", "quartic",
@@ -147,7 +148,7 @@ class BenchmarkProblem(Problem):
 
     def __init__(self, function: BenchmarkFunction, dim: int, noise_seed=0):
         if isinstance(dim, bool) or int(dim) != dim or dim < function.min_dim:
-            raise ValueError(f"{function.name}: dim must be an integer >= {function.min_dim}, "
+            raise InputError(f"{function.name}: dim must be an integer >= {function.min_dim}, "
                              f"got {dim!r}")
         dim = int(dim)
         super().__init__(np.full(dim, function.lower), np.full(dim, function.upper),
@@ -187,5 +188,5 @@ def get_function(name: str) -> BenchmarkFunction:
     try:
         return _BY_NAME[key]
     except KeyError:
-        raise KeyError(f"unknown function {name!r}; known: "
+        raise UnknownNameError(f"unknown function {name!r}; known: "
                        f"{', '.join(f'{f.alias}={f.name}' for f in FUNCTIONS)}") from None

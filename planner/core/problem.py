@@ -12,6 +12,8 @@ from typing import Callable
 
 import numpy as np
 
+from kernel.files import InputError
+
 __all__ = ["Problem", "FunctionProblem"]
 
 
@@ -36,9 +38,9 @@ class Problem:
         if lb.size == 0:
             raise ValueError(f"{name}: a problem needs at least one variable")
         if not (np.all(np.isfinite(lb)) and np.all(np.isfinite(ub))):
-            raise ValueError(f"{name}: bounds must be finite")
+            raise InputError(f"{name}: bounds must be finite")
         if np.any(lb >= ub):
-            raise ValueError(f"{name}: every lower bound must be below its upper bound")
+            raise InputError(f"{name}: every lower bound must be below its upper bound")
         self.lb = lb
         self.ub = ub
         self.lb.setflags(write=False)

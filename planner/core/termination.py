@@ -10,6 +10,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from kernel.files import InputError
+
 __all__ = ["Termination", "as_termination"]
 
 
@@ -45,11 +47,11 @@ class Termination:
         for field, value in (("max_evals", self.max_evals), ("max_iter", self.max_iter),
                              ("stall_iter", self.stall_iter)):
             if value is not None and (int(value) != value or value < 1):
-                raise ValueError(f"termination: {field} must be a positive integer, got {value!r}")
+                raise InputError(f"termination: {field} must be a positive integer, got {value!r}")
         if self.max_time_s is not None and not (np.isfinite(self.max_time_s) and self.max_time_s > 0):
-            raise ValueError(f"termination: max_time_s must be positive, got {self.max_time_s!r}")
+            raise InputError(f"termination: max_time_s must be positive, got {self.max_time_s!r}")
         if self.stall_tol < 0:
-            raise ValueError("termination: stall_tol must be >= 0")
+            raise InputError("termination: stall_tol must be >= 0")
         if all(v is None for v in (self.max_evals, self.max_iter, self.max_time_s, self.stall_iter,
                                    self.target)):
             raise ValueError("termination: set at least one of max_evals, max_iter, max_time_s, "

@@ -26,6 +26,7 @@ import numpy as np
 
 from planner.optimizers.base import Optimizer, initial_population
 from planner.optimizers.registry import register
+from kernel.files import InputError
 
 __all__ = ["ACOR", "archive_weights", "kernel_sample", "best_of"]
 
@@ -101,11 +102,11 @@ class ACOR(Optimizer):
     def __init__(self, pop_size: int = 50, archive_size: int = 50, q: float = 0.1,
                  xi: float = 0.85):
         if pop_size < 1:
-            raise ValueError("aco-r: pop_size must be >= 1")
+            raise InputError("aco-r: pop_size must be >= 1")
         if archive_size < 2:
-            raise ValueError("aco-r: archive_size must be >= 2")
+            raise InputError("aco-r: archive_size must be >= 2")
         if q <= 0 or xi <= 0:
-            raise ValueError("aco-r: q and xi must be positive")
+            raise InputError("aco-r: q and xi must be positive")
         self.pop_size = int(pop_size)
         self.archive_size = int(archive_size)
         self.q, self.xi = float(q), float(xi)

@@ -32,6 +32,7 @@ import numpy as np
 from planner.optimizers.aco_r import best_of
 from planner.optimizers.base import Optimizer, initial_population
 from planner.optimizers.registry import register
+from kernel.files import InputError
 
 __all__ = ["ALO", "shrink_ratio", "normalized_walks"]
 
@@ -89,9 +90,9 @@ class ALO(Optimizer):
 
     def __init__(self, pop_size: int = 50, walk_steps: int = 32):
         if pop_size < 2:
-            raise ValueError("alo: pop_size must be >= 2")
+            raise InputError("alo: pop_size must be >= 2")
         if walk_steps < 1:
-            raise ValueError("alo: walk_steps must be >= 1")
+            raise InputError("alo: walk_steps must be >= 1")
         self.pop_size = int(pop_size)
         self.walk_steps = int(walk_steps)
 

@@ -29,6 +29,7 @@ import numpy as np
 
 from planner.optimizers.base import Optimizer, clip_to_bounds, initial_population
 from planner.optimizers.registry import register
+from kernel.files import InputError
 
 __all__ = ["BAS", "BASSwarm", "random_directions", "bas_move", "BAS_PRESETS"]
 
@@ -80,7 +81,7 @@ class _BeetleBase(Optimizer):
                  d_ratio: float | None = None, d0: float | None = None, eta: float | None = None):
         key = preset or "relative"
         if key not in BAS_PRESETS:
-            raise ValueError(f"{self.name}: unknown preset {preset!r}; known: {', '.join(BAS_PRESETS)}")
+            raise InputError(f"{self.name}: unknown preset {preset!r}; known: {', '.join(BAS_PRESETS)}")
         p = dict(BAS_PRESETS[key])
         for k, v in (("relative", relative), ("step0", step0), ("step_end", step_end),
                      ("d_ratio", d_ratio), ("d0", d0), ("eta", eta)):
@@ -94,9 +95,9 @@ class _BeetleBase(Optimizer):
         self.d0 = float(p.get("d0", 3.0))
         self.eta = float(p.get("eta", 0.95))
         if self.step0 <= 0 or self.step_end <= 0 or self.d_ratio <= 0 or self.d0 <= 0:
-            raise ValueError(f"{self.name}: step0, step_end, d_ratio and d0 must be positive")
+            raise InputError(f"{self.name}: step0, step_end, d_ratio and d0 must be positive")
         if not 0 < self.eta <= 1:
-            raise ValueError(f"{self.name}: eta must be in (0, 1]")
+            raise InputError(f"{self.name}: eta must be in (0, 1]")
 
     def _schedule(self, problem, t: int, state: dict) -> tuple[np.ndarray, np.ndarray]:
         """(step, antenna length) for iteration ``t``, each of shape ``(dim,)`` or scalar."""
@@ -160,7 +161,7 @@ class BASSwarm(_BeetleBase):
     def __init__(self, pop_size: int = 10, **kwargs):
         super().__init__(**kwargs)
         if pop_size < 1:
-            raise ValueError("bas-swarm: pop_size must be >= 1")
+            raise InputError("bas-swarm: pop_size must be >= 1")
         self.pop_size = int(pop_size)
 
     @property

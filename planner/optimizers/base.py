@@ -30,6 +30,7 @@ import numpy as np
 from planner.core.problem import Problem
 from planner.core.result import History, Result
 from planner.core.termination import Termination, as_termination
+from kernel.files import InputError
 
 __all__ = ["Optimizer", "normalize_rng", "clip_to_bounds", "uniform_population", "initial_population"]
 
@@ -42,7 +43,7 @@ def normalize_rng(rng) -> tuple[np.random.Generator, int | None]:
         return np.random.default_rng(), None
     if isinstance(rng, (int, np.integer)) and not isinstance(rng, bool):
         if rng < 0:
-            raise ValueError(f"seed must be >= 0, got {rng}")
+            raise InputError(f"seed must be >= 0, got {rng}")
         return np.random.default_rng(int(rng)), int(rng)
     if isinstance(rng, np.random.SeedSequence):
         return np.random.default_rng(rng), None

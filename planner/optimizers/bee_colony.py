@@ -31,6 +31,7 @@ import numpy as np
 
 from planner.optimizers.base import Optimizer, initial_population
 from planner.optimizers.registry import register
+from kernel.files import InputError
 
 __all__ = ["ABC", "GABC", "abc_fitness", "neighbour_moves"]
 
@@ -98,11 +99,11 @@ class ABC(Optimizer):
 
     def __init__(self, pop_size: int = 50, limit: int | None = None, C: float = 1.5):
         if pop_size < 4:
-            raise ValueError(f"{self.name}: pop_size must be >= 4 (two food sources)")
+            raise InputError(f"{self.name}: pop_size must be >= 4 (two food sources)")
         if limit is not None and limit < 1:
-            raise ValueError(f"{self.name}: limit must be >= 1")
+            raise InputError(f"{self.name}: limit must be >= 1")
         if C < 0:
-            raise ValueError(f"{self.name}: C must be >= 0")
+            raise InputError(f"{self.name}: C must be >= 0")
         self.pop_size = int(pop_size)
         self.limit = None if limit is None else int(limit)
         self.C = float(C)

@@ -44,6 +44,7 @@ import numpy as np
 from planner.optimizers.base import Optimizer, initial_population
 from planner.optimizers.levy import check_beta, levy
 from planner.optimizers.registry import register
+from kernel.files import InputError
 
 __all__ = ["IBSO", "PRESETS", "random_directions", "antennae", "bas_move", "disturbance_amplitude",
            "neighbour_search", "greedy_select", "repair", "step_schedule"]
@@ -292,10 +293,10 @@ class IBSO(Optimizer):
 
     def __init__(self, preset: str = "tuned", **hyper):
         if preset not in PRESETS:
-            raise ValueError(f"ibso: unknown preset {preset!r}; known: {', '.join(PRESETS)}")
+            raise InputError(f"ibso: unknown preset {preset!r}; known: {', '.join(PRESETS)}")
         unknown = set(hyper) - set(PRESETS[preset])
         if unknown:
-            raise ValueError(f"ibso: unknown hyper-parameter(s) {', '.join(sorted(unknown))}; "
+            raise InputError(f"ibso: unknown hyper-parameter(s) {', '.join(sorted(unknown))}; "
                              f"known: {', '.join(PRESETS[preset])}")
         p = {**PRESETS[preset], **hyper}
         self.preset = preset
@@ -305,12 +306,12 @@ class IBSO(Optimizer):
         self.step_min = None if p["step_min"] is None else _positive("step_min", p["step_min"])
         self.eta = float(p["eta"])
         if not (0.0 < self.eta <= 1.0):
-            raise ValueError(f"ibso: eta must be in (0, 1], got {p['eta']!r}")
+            raise InputError(f"ibso: eta must be in (0, 1], got {p['eta']!r}")
         self.relative = bool(p["relative"])
         try:
             self.beta = check_beta(p["beta"])
         except ValueError as exc:
-            raise ValueError(f"ibso: {exc}") from None
+            raise InputError(f"ibso: {exc}") from None
         self.omega = _positive("omega", p["omega"])
         for flag in ("levy", "disturbance", "bee_search", "onlooker", "scout", "greedy", "elite",
                      "antenna_select", "adapt_step", "diff_direction", "levy_raw",
@@ -318,12 +319,12 @@ class IBSO(Optimizer):
             setattr(self, flag, bool(p[flag]))
         self.limit = None if p["limit"] is None else _int_at_least("limit", p["limit"], 1)
         if p["repair"] not in ("clip", "midpoint"):
-            raise ValueError(f"ibso: repair must be 'clip' or 'midpoint', got {p['repair']!r}")
+            raise InputError(f"ibso: repair must be 'clip' or 'midpoint', got {p['repair']!r}")
         self.repair = p["repair"]
         self.diff_scale = _positive("diff_scale", p["diff_scale"])
         self.adapt_up = float(p["adapt_up"])
         if not (math.isfinite(self.adapt_up) and self.adapt_up > 1.0):
-            raise ValueError(f"ibso: adapt_up must be > 1, got {p['adapt_up']!r}")
+            raise InputError(f"ibso: adapt_up must be > 1, got {p['adapt_up']!r}")
 
     def evals_per_iteration(self) -> int:
         """Evaluations one full iteration costs (scouts excluded)."""
@@ -441,11 +442,11 @@ class IBSO(Optimizer):
 def _positive(name: str, value) -> float:
     v = float(value)
     if not (math.isfinite(v) and v > 0):
-        raise ValueError(f"ibso: {name} must be a positive number, got {value!r}")
+        raise InputError(f"ibso: {name} must be a positive number, got {value!r}")
     return v
 
 
 def _int_at_least(name: str, value, low: int) -> int:
     if isinstance(value, bool) or int(value) != value or value < low:
-        raise ValueError(f"ibso: {name} must be an integer >= {low}, got {value!r}")
+        raise InputError(f"ibso: {name} must be an integer >= {low}, got {value!r}")
     return int(value)

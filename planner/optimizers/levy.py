@@ -23,6 +23,8 @@ import math
 
 import numpy as np
 
+from kernel.files import InputError
+
 __all__ = ["levy", "mantegna_sigma", "check_beta"]
 
 
@@ -31,9 +33,9 @@ def check_beta(beta) -> float:
     try:
         b = float(beta)
     except (TypeError, ValueError):
-        raise ValueError(f"levy: beta must be a number in (0, 2], got {beta!r}") from None
+        raise InputError(f"levy: beta must be a number in (0, 2], got {beta!r}") from None
     if not (math.isfinite(b) and 0.0 < b <= 2.0):
-        raise ValueError(f"levy: beta must be in (0, 2] (beta = 2 is the Gaussian limit; the "
+        raise InputError(f"levy: beta must be in (0, 2] (beta = 2 is the Gaussian limit; the "
                          f"power-law exponent is beta + 1), got {beta!r}")
     return b
 
@@ -55,7 +57,7 @@ def mantegna_sigma(beta: float, raw: bool = False) -> float:
     """
     b = check_beta(beta)
     if b == 2.0 and not raw:
-        raise ValueError("levy: Mantegna's sigma_u vanishes at beta = 2 (sin(pi) = 0); "
+        raise InputError("levy: Mantegna's sigma_u vanishes at beta = 2 (sin(pi) = 0); "
                          "levy() uses the Gaussian limit there")
     num = math.gamma(1.0 + b) * math.sin(math.pi * b / 2.0)
     den = math.gamma((1.0 + b) / 2.0) * b * 2.0 ** ((b - 1.0) / 2.0)

@@ -21,6 +21,7 @@ import numpy as np
 
 from planner.optimizers.base import Optimizer, initial_population
 from planner.optimizers.registry import register
+from kernel.files import InputError
 
 __all__ = ["PSO", "pso_velocity"]
 
@@ -68,9 +69,9 @@ class PSO(Optimizer):
     def __init__(self, pop_size: int = 50, w_start: float = 0.9, w_end: float = 0.4,
                  c1: float = 2.0, c2: float = 2.0, vmax_ratio: float = 0.2):
         if pop_size < 1:
-            raise ValueError("pso: pop_size must be >= 1")
+            raise InputError("pso: pop_size must be >= 1")
         if vmax_ratio <= 0:
-            raise ValueError("pso: vmax_ratio must be positive")
+            raise InputError("pso: vmax_ratio must be positive")
         self.pop_size = int(pop_size)
         self.w_start, self.w_end = float(w_start), float(w_end)
         self.c1, self.c2 = float(c1), float(c2)

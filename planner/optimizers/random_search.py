@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from planner.optimizers.base import Optimizer, initial_population
 from planner.optimizers.registry import register
+from kernel.files import InputError
 
 
 @register("random")
@@ -22,7 +23,7 @@ class RandomSearch(Optimizer):
 
     def __init__(self, batch: int = 100):
         if batch < 1:
-            raise ValueError("random: batch must be >= 1")
+            raise InputError("random: batch must be >= 1")
         self.batch = int(batch)
 
     def _search(self, problem, rng):

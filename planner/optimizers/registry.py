@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import importlib
 
+from kernel.files import UnknownNameError
+
 __all__ = ["Registry", "OPTIMIZERS", "register", "get", "create", "names"]
 
 
@@ -60,8 +62,8 @@ class Registry:
         try:
             return self._classes[name]
         except KeyError:
-            raise KeyError(f"unknown {self.kind} {name!r}; known: "
-                           f"{', '.join(sorted(self._classes))}") from None
+            raise UnknownNameError(f"unknown {self.kind} {name!r}; known: "
+                                   f"{', '.join(sorted(self._classes))}") from None
 
     def create(self, name: str, **options):
         """An instance by registry name, with hyper-parameters."""

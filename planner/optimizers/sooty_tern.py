@@ -25,6 +25,7 @@ import numpy as np
 
 from planner.optimizers.base import Optimizer, initial_population
 from planner.optimizers.registry import register
+from kernel.files import InputError
 
 __all__ = ["STOA", "stoa_move"]
 
@@ -68,7 +69,7 @@ class STOA(Optimizer):
 
     def __init__(self, pop_size: int = 50, c_f: float = 2.0, u: float = 1.0, v: float = 1.0):
         if pop_size < 1:
-            raise ValueError("stoa: pop_size must be >= 1")
+            raise InputError("stoa: pop_size must be >= 1")
         self.pop_size = int(pop_size)
         self.c_f, self.u, self.v = float(c_f), float(u), float(v)
 

@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from kernel.files import InputError
+
 __all__ = ["clamped_uniform_knots", "basis_matrix", "ClampedBSpline", "polyline_length"]
 
 
@@ -37,9 +39,9 @@ def clamped_uniform_knots(n_ctrl: int, degree: int = 3) -> np.ndarray:
     knots : ndarray, shape (n_ctrl + degree + 1,)
     """
     if degree < 1:
-        raise ValueError(f"bspline: degree must be >= 1, got {degree}")
+        raise InputError(f"bspline: degree must be >= 1, got {degree}")
     if n_ctrl < degree + 1:
-        raise ValueError(f"bspline: a degree-{degree} spline needs at least {degree + 1} control "
+        raise InputError(f"bspline: a degree-{degree} spline needs at least {degree + 1} control "
                          f"points, got {n_ctrl}")
     inner = np.linspace(0.0, 1.0, n_ctrl - degree + 1)
     return np.concatenate([np.zeros(degree), inner, np.ones(degree)])
@@ -177,7 +179,7 @@ class ClampedBSpline:
         """
         ctrl = np.asarray(ctrl, dtype=float)
         if ctrl.shape[-2] != self.n_ctrl:
-            raise ValueError(f"bspline: expected {self.n_ctrl} control points, got {ctrl.shape[-2]}")
+            raise InputError(f"bspline: expected {self.n_ctrl} control points, got {ctrl.shape[-2]}")
         return self.design(u, deriv) @ ctrl
 
     def derivative_ctrl(self, ctrl) -> np.ndarray:

@@ -236,13 +236,13 @@ def shortest_path(start, goal, centers, radii, spacing_m: float | None = None,
     C = np.asarray(centers, dtype=float).reshape(-1, 2)
     R = np.asarray(radii, dtype=float).reshape(-1)
     if len(C) != len(R):
-        raise ValueError("exact2d: centers and radii must have the same length")
+        raise InputError("exact2d: centers and radii must have the same length")
     if np.any(R <= 0) or not np.all(np.isfinite(R)):
-        raise ValueError("exact2d: radii must be finite and > 0")
+        raise InputError("exact2d: radii must be finite and > 0")
     for label, p in (("start", S), ("goal", E)):
         inside = np.hypot(*(p - C).T) < R * (1 - REL_TOL)
         if inside.any():
-            raise ValueError(f"exact2d: {label} {p.tolist()} lies inside grown obstacle "
+            raise InputError(f"exact2d: {label} {p.tolist()} lies inside grown obstacle "
                              f"{int(np.argmax(inside))}")
     if spacing_m is None:
         spacing_m = max(float(np.hypot(*(E - S))), 1e-9) / 2000.0

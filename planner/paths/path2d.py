@@ -99,7 +99,7 @@ class SEFrame:
         v = E - S
         length = float(np.hypot(*v))
         if not length > 0:
-            raise ValueError("path2d: start and goal coincide")
+            raise InputError("path2d: start and goal coincide")
         return cls(S, E, float(np.arctan2(v[1], v[0])), length)
 
     @property

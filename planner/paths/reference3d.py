@@ -41,6 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from worlds.model import World3D
+from kernel.files import InputError
 
 __all__ = ["Reference", "reference_length", "elastic_band", "polyline_feasible"]
 
@@ -251,5 +252,5 @@ def reference_length(world: World3D, grid_spacings=(10.0,), n_vertices: int = 40
         if best is None or ref.length_m < best.length_m:
             best = ref
     if best is None:
-        raise ValueError(f"world {world.name!r}: no feasible grid route between start and goal")
+        raise InputError(f"world {world.name!r}: no feasible grid route between start and goal")
     return best

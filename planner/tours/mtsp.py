@@ -22,6 +22,7 @@ import numpy as np
 
 from planner.tours.local_search import LocalSearch
 from planner.tours.validate import route_lengths, split_at_depots
+from kernel.files import InputError
 
 __all__ = ["transform", "big_value", "giant_to_routes", "routes_to_giant", "split_minmax",
            "MinMaxSearch", "giant_costs"]
@@ -49,7 +50,7 @@ def transform(D: np.ndarray, m: int, depot: int = 0) -> np.ndarray:
     """
     n = len(D)
     if not 1 <= m <= n - 1:
-        raise ValueError(f"salesmen must be in 1..{n - 1} for {n} cities, got {m}")
+        raise InputError(f"salesmen must be in 1..{n - 1} for {n} cities, got {m}")
     N = n + m - 1
     T = np.empty((N, N), dtype=np.int64)
     idx = np.r_[np.arange(n), np.full(m - 1, depot)]

@@ -66,9 +66,11 @@ def test_bad_inputs_give_one_line_errors(tmp_path, capsys):
         code = ibso(["plan", "path3d", *extra, "--out", str(tmp_path / "o")])
         err = capsys.readouterr().err.strip().splitlines()
         assert code == 2 and len(err) == 1 and err[0].startswith("ibso: error:"), (extra, err)
-    with pytest.raises(SystemExit) as exc:                  # argparse: usage + error, exit 2
-        ibso(["plan", "path3d", "--world", "case1", "--evals", "0", "--out", str(tmp_path / "o")])
-    assert exc.value.code == 2 and "positive integer" in capsys.readouterr().err
+    # argparse errors are one line too (no usage block), exit 2
+    assert ibso(["plan", "path3d", "--world", "case1", "--evals", "0",
+                 "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("ibso: error:") and "--evals" in err[0], err
     bad = tmp_path / "w.json"
     bad.write_text("{")
     assert ibso(["plan", "path3d", "--world", str(bad), "--out", str(tmp_path / "o")]) == 2
