@@ -163,9 +163,8 @@ def _load_world(spec: str):
 @guarded
 def run_main(argv=None) -> int:
     from planner.paths.path3d import plan_path, write_plan
-    from worlds.model import World3D
-
     from sim.verify import verify
+    from worlds.model import World3D
 
     args = build_run_parser().parse_args(argv)
     setup_logging(args.quiet)

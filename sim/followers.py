@@ -32,8 +32,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from sim._pybullet import pb
 from kernel.files import InputError
+from sim._pybullet import pb
 
 __all__ = ["State", "Follower", "PointMass", "Quadrotor", "GroundRobot", "FOLLOWERS",
            "make_follower"]

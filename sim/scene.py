@@ -34,10 +34,9 @@ from pathlib import Path
 
 import numpy as np
 
-from worlds.model import Cylinder, Sphere, World2D, World3D
-
-from sim._pybullet import pb
 from kernel.files import InputError
+from sim._pybullet import pb
+from worlds.model import Cylinder, Sphere, World2D, World3D
 
 __all__ = ["Simulation", "SceneInfo", "ErrorTiles", "spacing_for_accuracy", "MAX_VERTICES",
            "MAX_INDICES", "DEFAULT_SPACING_M"]

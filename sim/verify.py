@@ -44,13 +44,12 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from worlds.model import World2D, World3D
-
+from kernel.files import InputError
 from sim._pybullet import pb
 from sim.followers import make_follower
 from sim.scene import Simulation
 from sim.trajectory import RoundedPolyline, Trajectory, path_from_plan
-from kernel.files import InputError
+from worlds.model import World2D, World3D
 
 __all__ = ["verify", "FlightReport", "FlightLog", "DEFAULT_RADIUS_M"]
 

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 from typing import Callable
 
-from worlds.model import Circle, Cylinder, Peak, Sphere, World2D, World3D
 from kernel.files import InputError
+from worlds.model import Circle, Cylinder, Peak, Sphere, World2D, World3D
 
 __all__ = ["case", "CASE_NAMES", "ACTIVE"]
 

@@ -19,9 +19,8 @@ from pathlib import Path
 
 from kernel.cli import ArgumentParser, fail, guarded, setup_logging, write_manifest
 from kernel.files import InputError, atomic_write, atomic_write_json
-
 from planner.tours.tsplib import TsplibError, format_tour, read_tsp
-from planner.tours.validate import known_value, gap_percent, read_solution, validate_routes
+from planner.tours.validate import gap_percent, known_value, read_solution, validate_routes
 
 __all__ = ["main", "validate_main", "solve_main", "build_parser"]
 

@@ -19,8 +19,8 @@ from typing import Callable
 
 import numpy as np
 
-from planner.core.problem import Problem
 from kernel.files import InputError, UnknownNameError
+from planner.core.problem import Problem
 
 __all__ = ["BenchmarkFunction", "BenchmarkProblem", "FUNCTIONS", "get_function", "function_names",
            "sphere", "schwefel222", "schwefel12", "schwefel221", "rosenbrock", "step", "quartic",

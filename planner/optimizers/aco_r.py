@@ -24,9 +24,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from kernel.files import InputError
 from planner.optimizers.base import Optimizer, initial_population
 from planner.optimizers.registry import register
-from kernel.files import InputError
 
 __all__ = ["ACOR", "archive_weights", "kernel_sample", "best_of"]
 

@@ -29,10 +29,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from kernel.files import InputError
 from planner.optimizers.aco_r import best_of
 from planner.optimizers.base import Optimizer, initial_population
 from planner.optimizers.registry import register
-from kernel.files import InputError
 
 __all__ = ["ALO", "shrink_ratio", "normalized_walks"]
 

@@ -27,9 +27,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from kernel.files import InputError
 from planner.optimizers.base import Optimizer, clip_to_bounds, initial_population
 from planner.optimizers.registry import register
-from kernel.files import InputError
 
 __all__ = ["BAS", "BASSwarm", "random_directions", "bas_move", "BAS_PRESETS"]
 

@@ -27,10 +27,10 @@ from typing import Callable, Iterator
 
 import numpy as np
 
+from kernel.files import InputError
 from planner.core.problem import Problem
 from planner.core.result import History, Result
 from planner.core.termination import Termination, as_termination
-from kernel.files import InputError
 
 __all__ = ["Optimizer", "normalize_rng", "clip_to_bounds", "uniform_population", "initial_population"]
 

@@ -29,9 +29,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from kernel.files import InputError
 from planner.optimizers.base import Optimizer, initial_population
 from planner.optimizers.registry import register
-from kernel.files import InputError
 
 __all__ = ["ABC", "GABC", "abc_fitness", "neighbour_moves"]
 

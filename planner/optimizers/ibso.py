@@ -41,10 +41,10 @@ import math
 
 import numpy as np
 
+from kernel.files import InputError
 from planner.optimizers.base import Optimizer, initial_population
 from planner.optimizers.levy import check_beta, levy
 from planner.optimizers.registry import register
-from kernel.files import InputError
 
 __all__ = ["IBSO", "PRESETS", "random_directions", "antennae", "bas_move", "disturbance_amplitude",
            "neighbour_search", "greedy_select", "repair", "step_schedule"]

@@ -19,9 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from kernel.files import InputError
 from planner.optimizers.base import Optimizer, initial_population
 from planner.optimizers.registry import register
-from kernel.files import InputError
 
 __all__ = ["PSO", "pso_velocity"]
 

@@ -6,9 +6,9 @@ Operations Research 6(2), 244-251.
 """
 from __future__ import annotations
 
+from kernel.files import InputError
 from planner.optimizers.base import Optimizer, initial_population
 from planner.optimizers.registry import register
-from kernel.files import InputError
 
 
 @register("random")

@@ -42,11 +42,10 @@ from typing import Any
 import numpy as np
 
 from kernel.files import InputError, atomic_write_json, read_json
-
-from planner.paths.exact2d import ExactPath2D, grown_circles, shortest_path_world
-from planner.optimizers.base import normalize_rng
 from planner.core.problem import Problem
 from planner.core.result import History, Result
+from planner.optimizers.base import normalize_rng
+from planner.paths.exact2d import ExactPath2D, grown_circles, shortest_path_world
 
 __all__ = ["SEFrame", "SELineProblem", "Path2DPlan", "MU_DEFAULT", "PENALTY_DEFAULT",
            "DEPTH_WEIGHT_DEFAULT",

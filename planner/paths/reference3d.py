@@ -40,8 +40,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from worlds.model import World3D
 from kernel.files import InputError
+from worlds.model import World3D
 
 __all__ = ["Reference", "reference_length", "elastic_band", "polyline_feasible"]
 

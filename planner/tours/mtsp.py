@@ -20,9 +20,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from kernel.files import InputError
 from planner.tours.local_search import LocalSearch
 from planner.tours.validate import route_lengths, split_at_depots
-from kernel.files import InputError
 
 __all__ = ["transform", "big_value", "giant_to_routes", "routes_to_giant", "split_minmax",
            "MinMaxSearch", "giant_costs"]
