@@ -381,8 +381,8 @@ def _save(plt, fig, path: Path) -> None:
 
 
 def plot_cases(records, ref, path: Path) -> None:
+    from planner.paths.plan import WaypointPlan
     from planner.plotting.path2d import plot_plan2d
-    from worlds.io import to_dict
 
     panels = _case_axes(ref, 7)
     if panels is None:
@@ -393,8 +393,8 @@ def plot_cases(records, ref, path: Path) -> None:
     for ax, case in zip(axes, cases):
         w = world_of(case)
         ex = shortest_path_world(w)
-        plan = {"world": to_dict(w), "waypoints": [list(w.start), list(w.goal)], "length_m": 0,
-                "model": {"n_lines": 30}, "optimum_path": ex.to_dict(), "optimizer": ""}
+        plan = WaypointPlan(world=w, waypoints=[w.start, w.goal], length_m=0.0, optimizer="",
+                            info={"model": {"n_lines": 30}, "optimum_path": ex.to_dict()})
         plot_plan2d(plan, ax=ax, show_lines=True, show_plan=False)
         for algo in ALGOS:
             rows = [r for r in records if r["kwargs"]["protocol"] == "paper"

@@ -55,7 +55,7 @@ def run(args) -> dict:
     for seed in seeds:
         t0 = time.perf_counter()
         plan = plan_path(world, "ibso", evals=args.evals, rng=seed)
-        plans.append(plan.to_dict())
+        plans.append(plan.to_plan())
         _log(f"plan seed {seed}: {plan.length_m:.1f} m, clearance {plan.min_clearance_m:.3f} m, "
              f"feasible {plan.feasible}, {time.perf_counter() - t0:.1f} s", args.quiet)
 

@@ -1,8 +1,9 @@
 """sim: PyBullet scenes built from worlds, followers (point mass, quadrotor, ground robot), flight
 verification.  The only layer that imports pybullet (always in DIRECT mode).
 
+    from planner.paths.plan import load_plan
     from sim import verify
-    report = verify(world, plan_dict, follower="quadrotor", speed_mps=10)
+    report = verify(world, load_plan("plan.json"), follower="quadrotor", speed_mps=10)
 """
 from sim.followers import Follower, GroundRobot, PointMass, Quadrotor, State
 from sim.scene import SceneInfo, Simulation

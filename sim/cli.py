@@ -30,18 +30,12 @@ RUN_DEFAULT_WORLD = "case2"
 RUN_DEFAULT_EVALS = 6000
 
 
-def load_plan_file(path) -> dict:
-    """Read a ``plan.json`` (3D or 2D); :class:`InputError` naming the file and field."""
-    path = Path(path)
-    plan = read_json(path, "plan")
-    if not isinstance(plan, dict):
-        raise InputError(f"{path}: a plan must be a JSON object")
-    if plan.get("kind") not in ("path3d", "path2d"):
-        raise InputError(f"{path}: field 'kind' must be 'path3d' or 'path2d', "
-                         f"got {plan.get('kind')!r}")
-    if "world" not in plan:
-        raise InputError(f"{path}: missing field 'world'")
-    return plan
+def load_plan_file(path):
+    """Read a ``plan.json`` (3D or 2D) into a plan object; :class:`InputError` naming the file
+    and field."""
+    from planner.paths.plan import load_plan
+
+    return load_plan(path)
 
 
 def _save_figure(fig, path: Path) -> None:
@@ -116,10 +110,10 @@ def verify_main(argv=None) -> int:
     args = build_verify_parser().parse_args(argv)
     setup_logging(args.quiet)
     plan = load_plan_file(args.plan)
-    follower = args.follower or ("ground" if plan["kind"] == "path2d" else "pointmass")
+    follower = args.follower or ("ground" if plan.kind == "path2d" else "pointmass")
     if args.radius is not None and not args.radius > 0:
         raise InputError(f"--radius must be positive, got {args.radius}")
-    report = verify(None, plan, follower, vehicle_radius_m=args.radius, source=str(args.plan),
+    report = verify(None, plan, follower, vehicle_radius_m=args.radius,
                     **_flight_kwargs(args))
     if args.out is not None:
         write_report(report, args.out)
@@ -163,6 +157,7 @@ def _load_world(spec: str):
 @guarded
 def run_main(argv=None) -> int:
     from planner.paths.path3d import plan_path, write_plan
+    from planner.plotting.path3d import save_plan_figures
     from sim.verify import verify
     from worlds.model import World3D
 
@@ -186,11 +181,12 @@ def run_main(argv=None) -> int:
              args.seed)
     plan = plan_path(world, "ibso", evals=args.evals, rng=args.seed)
     plan_file = write_plan(plan, out / "plan")
-    plan_dict = plan.to_dict()
+    flown = plan.to_plan()
+    save_plan_figures(flown, out / "plan")
     reports = []
     for f in followers:
         log.info("run: flying the plan with the %s", f)
-        rep = verify(world, plan_dict, f, **flight)
+        rep = verify(world, flown, f, **flight)
         write_report(rep, out / f"verify-{f}")
         reports.append(rep)
     ok = bool(plan.feasible) and all(r.passed for r in reports)

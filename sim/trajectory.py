@@ -229,18 +229,18 @@ class RoundedPolyline:
         return pos, tangent, curvature
 
 
-def path_from_plan(plan: dict, corner_deviation_m: float = 0.05, source: str = "plan"):
-    """The path of a plan dict: a :class:`SplinePath` for ``kind == "path3d"``, a
-    :class:`RoundedPolyline` of the waypoints for ``kind == "path2d"``."""
-    kind = plan.get("kind")
-    try:
-        if kind == "path3d":
-            return SplinePath(plan["knots"], plan["control_points"], int(plan.get("degree", 3)))
-        if kind == "path2d":
-            return RoundedPolyline(plan["waypoints"], corner_deviation_m)
-    except KeyError as exc:
-        raise InputError(f"{source}: missing field {exc.args[0]!r} for a {kind} plan") from None
-    raise InputError(f"{source}: field 'kind' must be 'path3d' or 'path2d', got {kind!r}")
+def path_from_plan(plan, corner_deviation_m: float = 0.05):
+    """The path of a plan object: a :class:`SplinePath` of a
+    :class:`planner.paths.plan.BSplinePlan`, a :class:`RoundedPolyline` of the waypoints of a
+    :class:`planner.paths.plan.WaypointPlan`."""
+    from planner.paths.plan import BSplinePlan, WaypointPlan
+
+    if isinstance(plan, BSplinePlan):
+        return SplinePath(plan.knots, plan.control_points, int(plan.degree))
+    if isinstance(plan, WaypointPlan):
+        return RoundedPolyline(plan.waypoints, corner_deviation_m)
+    raise TypeError(f"path_from_plan: expected a BSplinePlan or a WaypointPlan, got "
+                    f"{type(plan).__name__}")
 
 
 class Trajectory:

@@ -1,6 +1,6 @@
 """Flight verification: fly a plan in PyBullet and hold the measured clearance against the analytic.
 
-A plan (the ``plan.json`` dict of ``planner.paths.path3d`` or ``planner.paths.path2d``) is time-parameterised
+A plan (a :mod:`planner.paths.plan` object, e.g. ``load_plan("plan.json")``) is time-parameterised
 (:mod:`sim.trajectory`), flown by a follower (:mod:`sim.followers`) through the world's collision
 scene (:mod:`sim.scene`) at 240 Hz, and measured:
 
@@ -143,18 +143,16 @@ class FlightReport:
         return {k: (float(v) if isinstance(v, (np.floating, float)) else v) for k, v in out.items()}
 
 
-def _plan_world(world, plan: dict, source: str):
-    if world is None:
-        if "world" not in plan:
-            raise InputError(f"{source}: missing field 'world' (and no world was given)")
-        from worlds.io import from_dict
+def _plan_world(world, plan):
+    from planner.paths.plan import Plan
 
-        world = from_dict(plan["world"], source=f"{source}: world")
-    kind = plan.get("kind")
-    if kind == "path3d" and not isinstance(world, World3D):
-        raise InputError(f"{source}: a path3d plan needs a 3D world, got {type(world).__name__}")
-    if kind == "path2d" and not isinstance(world, World2D):
-        raise InputError(f"{source}: a path2d plan needs a 2D world, got {type(world).__name__}")
+    if not isinstance(plan, Plan):
+        raise TypeError(f"verify: expected a plan object (planner.paths.plan), got "
+                        f"{type(plan).__name__}")
+    world = plan.world if world is None else world
+    if not isinstance(world, plan.world_type):
+        raise InputError(f"world: a {plan.kind} plan needs a {plan.world_type.__name__}, got "
+                         f"{type(world).__name__}")
     return world
 
 
@@ -179,22 +177,21 @@ def _analytic_clearance(world, points: np.ndarray) -> np.ndarray:
     return geometry.clearance(world, points)
 
 
-def verify(world, plan: dict, follower: str = "pointmass", speed_mps: float = 10.0,
+def verify(world, plan, follower: str = "pointmass", speed_mps: float = 10.0,
            accel_mps2: float = 3.0, lateral_accel_mps2: float | None = 4.0,
            vehicle_radius_m: float | None = None, spacing_m: float | None = None,
            accuracy_m: float | None = None, heightfield: bool = False,
            measure_hz: float = 60.0, probe_range_m: float | None = None, settle_s: float = 1.0,
            corner_deviation_m: float = 0.05, follower_params: dict | None = None,
-           keep_log: bool = True, source: str = "plan") -> FlightReport:
+           keep_log: bool = True) -> FlightReport:
     """Fly ``plan`` over ``world`` with a follower and report the measured clearance.
 
     Parameters
     ----------
     world : World3D, World2D or None
-        None: the world stored in ``plan["world"]``.
-    plan : dict
-        A ``plan.json`` dict: ``kind`` ``"path3d"`` (``knots``, ``control_points``, ``degree``)
-        or ``"path2d"`` (``waypoints``).
+        None: the world stored in the plan (``plan.world``).
+    plan : BSplinePlan or WaypointPlan
+        A plan object (:mod:`planner.paths.plan`; ``load_plan("plan.json")``).
     follower : {"pointmass", "quadrotor", "ground"}
         2D plans are always flown by the ground robot (``pointmass`` is accepted and mapped).
     speed_mps, accel_mps2, lateral_accel_mps2 : float
@@ -223,7 +220,7 @@ def verify(world, plan: dict, follower: str = "pointmass", speed_mps: float = 10
     -------
     FlightReport
     """
-    world = _plan_world(world, plan, source)
+    world = _plan_world(world, plan)
     is_2d = isinstance(world, World2D)
     if is_2d and follower in ("pointmass", "ground"):
         follower = "ground"
@@ -239,7 +236,7 @@ def verify(world, plan: dict, follower: str = "pointmass", speed_mps: float = 10
             vehicle_radius_m = min(vehicle_radius_m, 0.5 * d_s)
     if not measure_hz > 0:
         raise InputError(f"measure_hz must be positive, got {measure_hz}")
-    path = path_from_plan(plan, corner_deviation_m, source)
+    path = path_from_plan(plan, corner_deviation_m)
     traj = Trajectory(path, speed_mps, accel_mps2, lateral_accel_mps2)
     vehicle = make_follower(follower, vehicle_radius_m, **(follower_params or {}))
     r = vehicle.radius_m
@@ -376,7 +373,7 @@ def verify(world, plan: dict, follower: str = "pointmass", speed_mps: float = 10
         reason = "; ".join(parts)
     duration = n_steps * dt
     report = FlightReport(
-        passed=bool(passed), reason=reason, follower=follower, plan_kind=str(plan.get("kind")),
+        passed=bool(passed), reason=reason, follower=follower, plan_kind=plan.kind,
         world=world.name, speed_mps=float(speed_mps), vehicle_radius_m=r, safe_distance_m=d_s,
         required_clearance_m=float(required), min_clearance_sim_m=min_sim,
         min_clearance_analytic_m=float(analytic.min()), planned_min_clearance_m=planned,

@@ -36,12 +36,12 @@ def run(args: argparse.Namespace) -> int:
     from kernel.cli import write_manifest
 
     from planner.paths.exports import DEFAULT_ORIGIN, export_plan, parse_origin
-    from planner.paths.path3d import load_plan
+    from planner.paths.plan import load_plan
 
     origin = DEFAULT_ORIGIN if args.origin is None else parse_origin(args.origin)
     if args.out.is_dir():
         raise InputError(f"--out: {args.out} is a folder; give a file name")
-    plan = load_plan(args.plan)
+    plan = load_plan(args.plan, kind="path3d")
     path = export_plan(plan, args.format, args.out, spacing_m=args.spacing, origin=origin,
                        frame=args.frame)
     entry = {"command": "ibso plan export", "plan": str(args.plan), "format": args.format,

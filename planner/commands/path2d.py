@@ -101,7 +101,13 @@ def run(args: argparse.Namespace) -> int:
     except TypeError as exc:  # an unknown hyper-parameter of the optimizer class
         raise InputError(f"--hyper: {exc}") from None
     cmd_args = {k: v for k, v in vars(args).items() if not k.startswith("_")}
-    path = write_plan2d(plan, out, plots=not args.no_plots, command_args=cmd_args)
+    figures = []
+    if not args.no_plots:
+        from planner.plotting.path2d import save_plan_figures
+
+        out.mkdir(parents=True, exist_ok=True)
+        figures = [p.name for p in save_plan_figures(plan.to_plan(), out)]
+    path = write_plan2d(plan, out, command_args=cmd_args, files=figures)
     gap = plan.gap_percent
     print(f"{path}: length {plan.length_m:.3f} m, "
           f"optimum {plan.optimum_length_m:.3f} m (gap {gap:.3f} %), "

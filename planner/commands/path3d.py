@@ -81,7 +81,11 @@ def run(args: argparse.Namespace) -> int:
              args.seed)
     plan = plan_path(world, args.optimizer, evals=args.evals, rng=args.seed, n_ctrl=args.n_ctrl,
                      **hyper)
-    path = write_plan(plan, args.out, plots=not args.no_plots)
+    path = write_plan(plan, args.out)
+    if not args.no_plots:
+        from planner.plotting.path3d import save_plan_figures
+
+        save_plan_figures(plan.to_plan(), args.out)
     write_manifest(args.out, "ibso plan path3d", {k: v for k, v in vars(args).items()
                                                   if not k.startswith("_")}, seed=args.seed,
                    extra={"outputs": sorted(p.name for p in args.out.iterdir()

@@ -37,6 +37,8 @@ import numpy as np
 
 from kernel.files import InputError, atomic_write_text
 
+from planner.paths.plan import BSplinePlan
+
 __all__ = ["DEFAULT_ORIGIN", "FORMATS", "sample_waypoints", "enu_to_wgs84", "wgs84_to_enu",
            "to_csv", "to_geojson", "to_qgc_plan", "to_qgc_wpl", "export_plan", "parse_origin"]
 
@@ -108,13 +110,15 @@ def wgs84_to_enu(geo, origin=DEFAULT_ORIGIN) -> np.ndarray:
                             np.radians(g[:, 0] - lat0) * M, g[:, 2] - alt0])
 
 
-def sample_waypoints(plan: dict, spacing_m: float = 25.0) -> tuple[np.ndarray, np.ndarray]:
+def sample_waypoints(plan: BSplinePlan, spacing_m: float = 25.0
+                     ) -> tuple[np.ndarray, np.ndarray]:
     """Waypoints at (nearly) equal arc-length spacing along the plan's curve, ends included.
 
     Parameters
     ----------
-    plan : dict
-        A ``plan.json`` dictionary.
+    plan : BSplinePlan
+        Its knots must be valid (clamped, non-decreasing, the right count): an exported
+        mission of a curve that does not start and end where the plan says is refused.
     spacing_m : float
         Target spacing; the curve is split into ``ceil(L / spacing)`` equal arc-length pieces.
 
@@ -124,11 +128,14 @@ def sample_waypoints(plan: dict, spacing_m: float = 25.0) -> tuple[np.ndarray, n
         Arc length of each waypoint from the start (m).
     points : ndarray, shape (m, 3)
     """
-    from planner.paths.path3d import plan_curve
-
+    if not isinstance(plan, BSplinePlan):
+        raise InputError(f"plan: exports take a 3D plan (path3d), got {type(plan).__name__}")
+    problem = plan.knot_problem()
+    if problem:
+        raise InputError(f"plan: field 'knots': {problem}")
     if not (isinstance(spacing_m, (int, float)) and math.isfinite(spacing_m) and spacing_m > 0):
         raise InputError(f"--spacing must be a positive number of metres, got {spacing_m!r}")
-    dense = plan_curve(plan, np.linspace(0.0, 1.0, 20001))
+    dense = plan.curve(np.linspace(0.0, 1.0, 20001))
     cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
     n = max(1, int(math.ceil(cum[-1] / spacing_m)))
     s = np.linspace(0.0, cum[-1], n + 1)
@@ -137,7 +144,7 @@ def sample_waypoints(plan: dict, spacing_m: float = 25.0) -> tuple[np.ndarray, n
     return s, pts
 
 
-def to_csv(plan: dict, spacing_m: float = 25.0, origin=DEFAULT_ORIGIN) -> str:
+def to_csv(plan: BSplinePlan, spacing_m: float = 25.0, origin=DEFAULT_ORIGIN) -> str:
     """CSV text: ``index, s_m, x_m, y_m, z_m, lat_deg, lon_deg, alt_amsl_m``."""
     s, pts = sample_waypoints(plan, spacing_m)
     geo = enu_to_wgs84(pts, origin)
@@ -150,7 +157,7 @@ def to_csv(plan: dict, spacing_m: float = 25.0, origin=DEFAULT_ORIGIN) -> str:
     return buf.getvalue()
 
 
-def to_geojson(plan: dict, spacing_m: float = 25.0, origin=DEFAULT_ORIGIN) -> dict:
+def to_geojson(plan: BSplinePlan, spacing_m: float = 25.0, origin=DEFAULT_ORIGIN) -> dict:
     """A GeoJSON Feature with a LineString ``[lon, lat, alt AMSL]`` (RFC 7946)."""
     s, pts = sample_waypoints(plan, spacing_m)
     geo = enu_to_wgs84(pts, origin)
@@ -158,10 +165,10 @@ def to_geojson(plan: dict, spacing_m: float = 25.0, origin=DEFAULT_ORIGIN) -> di
             "geometry": {"type": "LineString",
                          "coordinates": [[round(g[1], 9), round(g[0], 9), round(g[2], 3)]
                                          for g in geo]},
-            "properties": {"name": plan["world"].get("name", "path3d"), "kind": "path3d",
-                           "length_m": plan["length_m"], "feasible": plan["feasible"],
-                           "min_clearance_m": plan["min_clearance_m"],
-                           "optimizer": plan.get("optimizer"), "seed": plan.get("seed"),
+            "properties": {"name": plan.world.name or "path3d", "kind": "path3d",
+                           "length_m": plan.length_m, "feasible": plan.feasible,
+                           "min_clearance_m": plan.min_clearance_m,
+                           "optimizer": plan.optimizer, "seed": plan.seed,
                            "origin_lat_lon_alt": list(check_origin(origin)),
                            "altitude": "metres above mean sea level",
                            "waypoint_spacing_m": spacing_m}}
@@ -173,8 +180,8 @@ def _frame_alt(pts: np.ndarray, geo: np.ndarray, frame: int) -> np.ndarray:
     return geo[:, 2] if frame == 0 else pts[:, 2]
 
 
-def to_qgc_plan(plan: dict, spacing_m: float = 25.0, origin=DEFAULT_ORIGIN, frame: int = 3,
-                cruise_speed_mps: float = 10.0) -> dict:
+def to_qgc_plan(plan: BSplinePlan, spacing_m: float = 25.0, origin=DEFAULT_ORIGIN,
+                frame: int = 3, cruise_speed_mps: float = 10.0) -> dict:
     """A QGroundControl ``.plan`` mission: one ``SimpleItem`` NAV_WAYPOINT per waypoint."""
     _, pts = sample_waypoints(plan, spacing_m)
     geo = enu_to_wgs84(pts, origin)
@@ -195,7 +202,8 @@ def to_qgc_plan(plan: dict, spacing_m: float = 25.0, origin=DEFAULT_ORIGIN, fram
                         "plannedHomePosition": [lat0, lon0, alt0], "items": items}}
 
 
-def to_qgc_wpl(plan: dict, spacing_m: float = 25.0, origin=DEFAULT_ORIGIN, frame: int = 3) -> str:
+def to_qgc_wpl(plan: BSplinePlan, spacing_m: float = 25.0, origin=DEFAULT_ORIGIN,
+               frame: int = 3) -> str:
     """``QGC WPL 110`` text: line 0 is home (frame 0, AMSL), then one NAV_WAYPOINT per line.
 
     Columns (tab separated): index, current, frame, command, param1..param4, lat, lon, alt,
@@ -214,7 +222,7 @@ def to_qgc_wpl(plan: dict, spacing_m: float = 25.0, origin=DEFAULT_ORIGIN, frame
     return "\n".join(rows) + "\n"
 
 
-def export_plan(plan: dict, fmt: str, out_file, spacing_m: float = 25.0,
+def export_plan(plan: BSplinePlan, fmt: str, out_file, spacing_m: float = 25.0,
                 origin=DEFAULT_ORIGIN, frame: int = 3) -> Path:
     """Write one export format atomically to ``out_file``; returns its path."""
     if fmt not in FORMATS:

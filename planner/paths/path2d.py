@@ -41,15 +41,16 @@ from typing import Any
 
 import numpy as np
 
-from kernel.files import InputError, atomic_write_json, read_json
+from kernel.files import InputError
 from planner.core.problem import Problem
-from planner.core.result import History, Result
+from planner.core.result import Result
 from planner.optimizers.base import normalize_rng
 from planner.paths.exact2d import ExactPath2D, grown_circles, shortest_path_world
+from planner.paths.plan import WaypointPlan
 
 __all__ = ["SEFrame", "SELineProblem", "Path2DPlan", "MU_DEFAULT", "PENALTY_DEFAULT",
            "DEPTH_WEIGHT_DEFAULT",
-           "DEFAULT_EVALS", "plan_path2d", "write_plan2d", "load_plan2d", "check_path",
+           "DEFAULT_EVALS", "plan_path2d", "write_plan2d", "check_path",
            "encoding_optimum", "EncodingOptimum", "segment_terms", "polish"]
 
 log = logging.getLogger(__name__)
@@ -565,20 +566,13 @@ class Path2DPlan:
             return None
         return 100.0 * (self.length_m - self.optimum.length_m) / self.optimum.length_m
 
-    def to_dict(self) -> dict[str, Any]:
-        """The agreed ``plan.json`` content (``kind = "path2d"``)."""
-        from worlds.io import to_dict as world_to_dict
-
+    def to_plan(self) -> WaypointPlan:
+        """The plan artifact (what ``plan.json`` holds, ``kind = "path2d"``)."""
         r = self.result
         enc = self.encoding
         opt = self.optimum
-        return {"kind": "path2d", "world": world_to_dict(self.world),
-                "waypoints": np.asarray(self.waypoints).tolist(),
-                "length_m": self.length_m, "min_clearance_m": self.min_clearance_m,
-                "feasible": self.feasible, "optimizer": r.optimizer, "seed": r.seed,
-                "n_evals": r.n_evals + (self.polish_evals or 0), "n_iter": r.n_iter,
-                "optimizer_evals": r.n_evals, "polish_evals": self.polish_evals, "wall_time_s": r.wall_time_s,
-                "stop_reason": r.stop_reason, "history": r.history.to_dict(),
+        info = {"n_iter": r.n_iter, "optimizer_evals": r.n_evals,
+                "polish_evals": self.polish_evals, "stop_reason": r.stop_reason,
                 "optimum_length_m": self.optimum_length_m, "gap_percent": self.gap_percent,
                 "encoding_optimum_m": None if enc is None else enc.length_m,
                 "encoding_gap_percent": (None if enc is None or opt is None
@@ -591,6 +585,15 @@ class Path2DPlan:
                           "depth_weight": self.depth_weight, "init": self.init,
                           "safe_distance_m": self.world.safe_distance_m},
                 "hyper": self.hyper}
+        return WaypointPlan(world=self.world, waypoints=self.waypoints, length_m=self.length_m,
+                            min_clearance_m=self.min_clearance_m, feasible=bool(self.feasible),
+                            optimizer=r.optimizer, seed=r.seed,
+                            n_evals=r.n_evals + (self.polish_evals or 0),
+                            wall_time_s=r.wall_time_s, history=r.history, info=info)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The agreed ``plan.json`` content (``kind = "path2d"``)."""
+        return self.to_plan().to_dict()
 
 
 def plan_path2d(world, optimizer="ibso", evals: int | None = None, rng=None, n_lines: int = 30,
@@ -660,9 +663,10 @@ def _with_seed(res: Result, seed: int) -> Result:
     return replace(res, seed=seed)
 
 
-def write_plan2d(plan: Path2DPlan, out_dir, plots: bool = True, command_args: dict | None = None
-                 ) -> Path:
-    """Write ``out_dir/plan.json`` (+ ``path2d.png``, ``convergence.png``) and ``manifest.json``.
+def write_plan2d(plan: Path2DPlan, out_dir, command_args: dict | None = None,
+                 files: tuple[str, ...] | list[str] = ()) -> Path:
+    """Write ``out_dir/plan.json`` and ``manifest.json`` (listing ``plan.json`` and ``files``,
+    e.g. the figures the command drew with :func:`planner.plotting.path2d.save_plan_figures`).
 
     Returns
     -------
@@ -675,32 +679,7 @@ def write_plan2d(plan: Path2DPlan, out_dir, plots: bool = True, command_args: di
     if out.exists() and not out.is_dir():
         raise InputError(f"path2d: output {out} exists and is not a folder")
     out.mkdir(parents=True, exist_ok=True)
-    d = plan.to_dict()
-    path = atomic_write_json(out / "plan.json", d)
-    files = ["plan.json"]
-    if plots:
-        from planner.plotting.path2d import save_plan_figures
-        files += [p.name for p in save_plan_figures(d, out)]
+    path = plan.to_plan().save(out / "plan.json")
     write_manifest(out, "ibso plan path2d", command_args or {}, seed=plan.result.seed,
-                   extra={"files": files})
+                   extra={"files": ["plan.json", *files]})
     return path
-
-
-def load_plan2d(path) -> dict:
-    """Read a 2D ``plan.json``; raises :class:`InputError` naming the file and field."""
-    p = Path(path)
-    d = read_json(p, "plan")
-    if not isinstance(d, dict) or d.get("kind") != "path2d":
-        raise InputError(f"{p}: field 'kind' must be 'path2d'")
-    for key in ("world", "waypoints", "length_m"):
-        if key not in d:
-            raise InputError(f"{p}: missing field {key!r}")
-    W = np.asarray(d["waypoints"], dtype=float)
-    if W.ndim != 2 or W.shape[1] != 2 or len(W) < 2 or not np.all(np.isfinite(W)):
-        raise InputError(f"{p}: field 'waypoints' must be a list of at least two [x, y] pairs")
-    return d
-
-
-def history_of(d: dict) -> History:
-    """The history stored in a plan dict."""
-    return History.from_dict(d["history"])

@@ -41,15 +41,16 @@ from typing import Any
 
 import numpy as np
 
-from kernel.files import InputError, atomic_write_json, read_json
+from kernel.files import InputError
 from worlds.model import World3D
 
 from planner.paths.bspline import ClampedBSpline, basis_matrix, polyline_length
+from planner.paths.plan import BSplinePlan
 from planner.core.problem import Problem
 from planner.core.result import History
 
 __all__ = ["Path3DProblem", "Certificate", "certify", "PathPlan", "plan_path", "write_plan",
-           "load_plan", "DEFAULT_N_CTRL", "DEFAULT_EVALS", "plan_curve"]
+           "DEFAULT_N_CTRL", "DEFAULT_EVALS", "plan_curve"]
 
 log = logging.getLogger(__name__)
 
@@ -372,27 +373,32 @@ class PathPlan:
     terms: dict[str, float] = field(default_factory=dict)
     extra: dict[str, Any] = field(default_factory=dict)
 
+    def to_plan(self) -> BSplinePlan:
+        """The plan artifact (what ``plan.json`` holds and verification flies)."""
+        return BSplinePlan(world=self.world, control_points=self.control_points,
+                           knots=self.knots, degree=int(self.degree), length_m=self.length_m,
+                           min_clearance_m=self.min_clearance_m,
+                           clearance_lower_bound_m=self.clearance_lower_bound_m,
+                           feasible=bool(self.feasible), optimizer=self.optimizer, seed=self.seed,
+                           n_evals=int(self.n_evals), wall_time_s=float(self.wall_time_s),
+                           history=self.history,
+                           info={"safe_distance_m": float(self.world.safe_distance_m),
+                                 "terms": {k: float(v) for k, v in self.terms.items()},
+                                 **self.extra})
+
     def curve(self, u) -> np.ndarray:
         """Points of the path at parameters ``u (m,)`` -> ``(m, 3)``."""
-        return plan_curve(self.to_dict(), u)
+        return self.to_plan().curve(u)
 
     def to_dict(self) -> dict[str, Any]:
-        from worlds import io as wio
-
-        return {"kind": "path3d", "world": wio.to_dict(self.world), "degree": int(self.degree),
-                "knots": np.asarray(self.knots, float).tolist(),
-                "control_points": np.asarray(self.control_points, float).tolist(),
-                "length_m": float(self.length_m), "min_clearance_m": float(self.min_clearance_m),
-                "clearance_lower_bound_m": float(self.clearance_lower_bound_m),
-                "safe_distance_m": float(self.world.safe_distance_m),
-                "feasible": bool(self.feasible), "optimizer": self.optimizer, "seed": self.seed,
-                "n_evals": int(self.n_evals), "wall_time_s": float(self.wall_time_s),
-                "history": self.history.to_dict(),
-                "terms": {k: float(v) for k, v in self.terms.items()}, **self.extra}
+        return self.to_plan().to_dict()
 
 
-def plan_curve(plan: dict, u) -> np.ndarray:
-    """Points of a plan dictionary's curve at ``u (m,)`` in [0, 1] -> ``(m, 3)``."""
+def plan_curve(plan, u) -> np.ndarray:
+    """Points of a plan's curve at ``u (m,)`` in [0, 1] -> ``(m, 3)`` (a :class:`BSplinePlan`,
+    a :class:`PathPlan` or a ``plan.json`` dict)."""
+    if isinstance(plan, (BSplinePlan, PathPlan)):
+        return plan.curve(u)
     ctrl = np.asarray(plan["control_points"], float)
     return basis_matrix(u, np.asarray(plan["knots"], float), int(plan["degree"])) @ ctrl
 
@@ -462,42 +468,7 @@ def plan_path(world: World3D, optimizer="ibso", evals: int | None = None, rng=No
                            "sampled_length_m": cert.length_m})
 
 
-def write_plan(plan: PathPlan, out_dir, plots: bool = True) -> Path:
-    """Write ``out_dir/plan.json`` (and, with ``plots``, ``path3d.png``, ``top.png``,
-    ``convergence.png``); returns the path of ``plan.json``."""
-    out_dir = Path(out_dir)
-    d = plan.to_dict()
-    path = atomic_write_json(out_dir / "plan.json", d)
-    if plots:
-        from planner.plotting import path3d as p3plot
-
-        p3plot.save_plan_figures(d, out_dir)
-    return path
-
-
-_REQUIRED = ("world", "degree", "knots", "control_points", "length_m", "min_clearance_m",
-             "feasible")
-
-
-def load_plan(path) -> dict:
-    """Read and check a ``plan.json`` written by :func:`write_plan`.
-
-    Raises
-    ------
-    InputError
-        Naming the file and the field when the file is not a valid 3D plan.
-    """
-    path = Path(path)
-    d = read_json(path, "plan")
-    if not isinstance(d, dict) or d.get("kind") != "path3d":
-        raise InputError(f"{path}: field kind must be 'path3d'")
-    for key in _REQUIRED:
-        if key not in d:
-            raise InputError(f"{path}: missing field {key!r}")
-    ctrl = np.asarray(d["control_points"], dtype=float)
-    if ctrl.ndim != 2 or ctrl.shape[1] != 3 or ctrl.shape[0] < d["degree"] + 1:
-        raise InputError(f"{path}: field control_points must be a list of at least "
-                         f"{d['degree'] + 1} [x, y, z] points")
-    if len(d["knots"]) != ctrl.shape[0] + d["degree"] + 1:
-        raise InputError(f"{path}: field knots must have len(control_points) + degree + 1 values")
-    return d
+def write_plan(plan: PathPlan, out_dir) -> Path:
+    """Write ``out_dir/plan.json``; returns its path (the commands draw the figures:
+    :func:`planner.plotting.path3d.save_plan_figures`)."""
+    return plan.to_plan().save(Path(out_dir) / "plan.json")

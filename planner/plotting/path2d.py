@@ -1,4 +1,5 @@
-"""Plots of 2D plans, drawn from a saved ``plan.json`` dict (matplotlib imported inside, Agg).
+"""Plots of 2D plans, drawn from plan objects (:class:`planner.paths.plan.WaypointPlan`, e.g.
+``load_plan("plan.json")``; matplotlib imported inside, Agg).
 
 * :func:`plot_plan2d` - the map: obstacles and their d_s margins, the perpendicular lines of the
   SE-line model, the planned path, the exact optimum and the encoding optimum;
@@ -24,13 +25,14 @@ def _figure(ax, size):
     return ax.figure, ax
 
 
-def plot_plan2d(plan: dict, ax=None, show_lines: bool = True, show_plan: bool = True):
+def plot_plan2d(plan, ax=None, show_lines: bool = True, show_plan: bool = True):
     """The map of a 2D plan.
 
     Parameters
     ----------
-    plan : dict
-        A ``plan.json`` content (``kind = "path2d"``).
+    plan : WaypointPlan
+        Its ``info`` may hold the references (``optimum_path``, ``encoding_optimum_waypoints``,
+        ``gap_percent``, ``model``) that ``ibso plan path2d`` writes.
     ax : matplotlib Axes, optional
         Draw onto it; otherwise a new figure.
     show_lines : bool
@@ -44,41 +46,40 @@ def plot_plan2d(plan: dict, ax=None, show_lines: bool = True, show_plan: bool = 
     """
     from matplotlib.patches import Circle as CirclePatch
 
-    from worlds.io import from_dict
-
     from planner.paths.path2d import SELineProblem
 
     fig, ax = _figure(ax, (7, 7))
-    world = from_dict(plan["world"], source="plan.json:world")
+    world = plan.world
+    info = plan.info
     ds = float(world.safe_distance_m)
     for o in world.obstacles:
         ax.add_patch(CirclePatch((o.x, o.y), o.r, facecolor="0.55", edgecolor="0.3", lw=0.8))
         if ds > 0:
             ax.add_patch(CirclePatch((o.x, o.y), o.r + ds, fill=False, edgecolor="0.45", lw=0.6,
                                      ls="--"))
-    model = plan.get("model", {})
+    model = info.get("model") or {}
+    W = plan.waypoints
     if show_lines:
-        prob = SELineProblem(world, int(model.get("n_lines", len(plan["waypoints"]) - 2)))
+        prob = SELineProblem(world, int(model.get("n_lines", len(W) - 2)))
         lo = prob.decode(prob.lb)[1:-1]
         hi = prob.decode(prob.ub)[1:-1]
         for a, b in zip(lo, hi):
             ax.plot([a[0], b[0]], [a[1], b[1]], color="tab:blue", lw=0.4, alpha=0.35)
-    opt = plan.get("optimum_path")
+    opt = info.get("optimum_path")
     if opt and opt.get("polyline"):
         P = np.asarray(opt["polyline"])
         ax.plot(P[:, 0], P[:, 1], color="tab:green", lw=2.2, alpha=0.8,
                 label=f"exact optimum {opt['length_m']:.2f} m")
-    enc = plan.get("encoding_optimum_waypoints")
+    enc = info.get("encoding_optimum_waypoints")
     if enc:
         P = np.asarray(enc)
         ax.plot(P[:, 0], P[:, 1], color="tab:purple", lw=1.0, ls=":",
-                label=f"encoding optimum {plan['encoding_optimum_m']:.2f} m")
-    W = np.asarray(plan["waypoints"])
-    gap = plan.get("gap_percent")
-    label = f"{plan.get('optimizer', 'plan')} {plan['length_m']:.2f} m"
+                label=f"encoding optimum {info['encoding_optimum_m']:.2f} m")
+    gap = info.get("gap_percent")
+    label = f"{plan.optimizer or 'plan'} {plan.length_m:.2f} m"
     if gap is not None:
         label += f" (+{gap:.2f} %)"
-    if not plan.get("feasible", True):
+    if not plan.feasible:
         label += ", COLLIDES"
     if show_plan:
         ax.plot(W[:, 0], W[:, 1], "-o", color="tab:red", lw=1.4, ms=2.5, label=label)
@@ -94,7 +95,7 @@ def plot_plan2d(plan: dict, ax=None, show_lines: bool = True, show_plan: bool = 
     return fig
 
 
-def plot_convergence2d(plan: dict, ax=None):
+def plot_convergence2d(plan, ax=None):
     """Best optimizer cost against evaluations, with the exact and encoding optima.
 
     Returns
@@ -102,18 +103,20 @@ def plot_convergence2d(plan: dict, ax=None):
     matplotlib.figure.Figure
     """
     fig, ax = _figure(ax, (7, 4))
-    h = plan["history"]
-    n = np.asarray(h["n_evals"], dtype=float)
-    best = np.array([np.nan if v is None else v for v in h["best"]], dtype=float)
-    ax.plot(n, best, color="tab:red", label=f"{plan.get('optimizer', '')} best cost")
-    if plan.get("optimum_length_m") is not None:
-        ax.axhline(plan["optimum_length_m"], color="tab:green", ls="--", label="exact optimum")
-    if plan.get("encoding_optimum_m") is not None:
-        ax.axhline(plan["encoding_optimum_m"], color="tab:purple", ls=":",
+    if plan.history is None:
+        raise ValueError("plot_convergence2d: the plan has no history")
+    info = plan.info
+    n = np.asarray(plan.history.n_evals, dtype=float)
+    best = np.where(np.isfinite(plan.history.best), plan.history.best, np.nan)
+    ax.plot(n, best, color="tab:red", label=f"{plan.optimizer or ''} best cost")
+    if info.get("optimum_length_m") is not None:
+        ax.axhline(info["optimum_length_m"], color="tab:green", ls="--", label="exact optimum")
+    if info.get("encoding_optimum_m") is not None:
+        ax.axhline(info["encoding_optimum_m"], color="tab:purple", ls=":",
                    label="encoding optimum")
     finite = best[np.isfinite(best)]
     if finite.size:
-        ref = plan.get("optimum_length_m") or finite[-1]
+        ref = info.get("optimum_length_m") or finite[-1]
         ax.set_ylim(0.98 * min(ref, finite.min()), min(finite.max(), 1.6 * ref))
     ax.set_xlabel("evaluations")
     ax.set_ylabel("cost (m)")
@@ -123,7 +126,7 @@ def plot_convergence2d(plan: dict, ax=None):
     return fig
 
 
-def save_plan_figures(plan: dict, out_dir) -> list[Path]:
+def save_plan_figures(plan, out_dir) -> list[Path]:
     """Write ``path2d.png`` and ``convergence.png`` into ``out_dir``; returns the paths."""
     import matplotlib
     matplotlib.use("Agg")
@@ -133,7 +136,10 @@ def save_plan_figures(plan: dict, out_dir) -> list[Path]:
 
     out = Path(out_dir)
     paths = []
-    for name, draw in (("path2d.png", plot_plan2d), ("convergence.png", plot_convergence2d)):
+    draws = [("path2d.png", plot_plan2d)]
+    if plan.history is not None:
+        draws.append(("convergence.png", plot_convergence2d))
+    for name, draw in draws:
         fig = draw(plan)
         try:
             paths.append(atomic_write(out / name,

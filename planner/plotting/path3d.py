@@ -1,5 +1,6 @@
-"""Figures of 3D plans, drawn from plan dictionaries (``plan.json``): the 3D view, the top-down
-route over terrain contours with threats, and convergence against evaluations.
+"""Figures of 3D plans, drawn from plan objects (:class:`planner.paths.plan.BSplinePlan`, e.g.
+``load_plan("plan.json")``): the 3D view, the top-down route over terrain contours with threats,
+and convergence against evaluations.
 
 matplotlib is imported inside the functions (Agg backend); each returns a Figure.
 """
@@ -14,22 +15,14 @@ __all__ = ["plot_plan_3d", "plot_plan_top", "plot_plan_convergence", "plot_route
            "save_plan_figures"]
 
 
-def _world(plan: dict):
-    from worlds import from_dict
-
-    return from_dict(plan["world"], source="plan.json")
+def _curve(plan, n: int = 400) -> np.ndarray:
+    return plan.curve(np.linspace(0.0, 1.0, n))
 
 
-def _curve(plan: dict, n: int = 400) -> np.ndarray:
-    from planner.paths.path3d import plan_curve
-
-    return plan_curve(plan, np.linspace(0.0, 1.0, n))
-
-
-def _label(plan: dict) -> str:
-    ok = "feasible" if plan.get("feasible") else "INFEASIBLE"
-    return (f"{plan.get('optimizer', '?')} seed {plan.get('seed')}: {plan['length_m']:.1f} m, "
-            f"d_min {plan['min_clearance_m']:.2f} m ({ok})")
+def _label(plan) -> str:
+    ok = "feasible" if plan.feasible else "INFEASIBLE"
+    return (f"{plan.optimizer or '?'} seed {plan.seed}: {plan.length_m:.1f} m, "
+            f"d_min {plan.min_clearance_m:.2f} m ({ok})")
 
 
 def _axes(ax):
@@ -44,14 +37,14 @@ def _axes(ax):
     return fig, fig.add_subplot(111)
 
 
-def plot_plan_3d(plan: dict, ax=None):
+def plot_plan_3d(plan, ax=None):
     """The world in 3D with the planned curve and its control polygon."""
     from worlds.plotting import plot_world_3d
 
-    fig = plot_world_3d(_world(plan), ax=ax)
+    fig = plot_world_3d(plan.world, ax=ax)
     ax = fig.axes[0] if ax is None else ax
     C = _curve(plan)
-    P = np.asarray(plan["control_points"], float)
+    P = plan.control_points
     ax.computed_zorder = False           # draw the path over the terrain, not hidden behind it
     for coll in ax.collections:
         coll.set_alpha(0.55)
@@ -62,10 +55,10 @@ def plot_plan_3d(plan: dict, ax=None):
     return fig
 
 
-def plot_plan_top(plan: dict, ax=None):
+def plot_plan_top(plan, ax=None):
     """Top-down route over the terrain contours with threats, start and goal."""
-    return plot_routes_top(_world(plan), {_label(plan): _curve(plan)}, ax=ax,
-                           ctrl=np.asarray(plan["control_points"], float))
+    return plot_routes_top(plan.world, {_label(plan): _curve(plan)}, ax=ax,
+                           ctrl=plan.control_points)
 
 
 def plot_routes_top(world, routes: Mapping[str, np.ndarray], ax=None, ctrl=None):
@@ -83,20 +76,22 @@ def plot_routes_top(world, routes: Mapping[str, np.ndarray], ax=None, ctrl=None)
     return fig
 
 
-def plot_plan_convergence(plan: dict, ax=None):
+def plot_plan_convergence(plan, ax=None):
     """Best cost (and population mean) against evaluations for one plan."""
     fig, ax = _axes(ax)
-    h = plan["history"]
-    n = np.asarray(h["n_evals"], float)
-    nan = lambda seq: np.array([np.nan if v is None else v for v in seq], float)
-    best, mean = nan(h["best"]), nan(h["mean"])
+    if plan.history is None:
+        raise ValueError("plot_plan_convergence: the plan has no history")
+    h = plan.history
+    n = np.asarray(h.n_evals, float)
+    best = np.where(np.isfinite(h.best), h.best, np.nan)
+    mean = np.where(np.isfinite(h.mean), h.mean, np.nan)
     ax.plot(n, best, lw=1.6, label="best cost")
     ax.plot(n, mean, lw=0.8, alpha=0.6, label="population mean")
     finite = best[np.isfinite(best)]
     if finite.size:
         top = np.nanpercentile(np.r_[finite, mean[np.isfinite(mean)]], 90)
         ax.set_ylim(finite.min() * 0.98, max(top, finite.min() * 1.2))
-    ax.axhline(plan["length_m"], color="k", lw=0.6, ls=":", label="final length")
+    ax.axhline(plan.length_m, color="k", lw=0.6, ls=":", label="final length")
     ax.set_xlabel("function evaluations")
     ax.set_ylabel("cost (m: length + penalty)")
     ax.set_title(_label(plan), fontsize=8)
@@ -104,14 +99,16 @@ def plot_plan_convergence(plan: dict, ax=None):
     return fig
 
 
-def save_plan_figures(plan: dict, out_dir) -> list[Path]:
+def save_plan_figures(plan, out_dir) -> list[Path]:
     """Write ``path3d.png``, ``top.png`` and ``convergence.png`` into ``out_dir`` atomically."""
     from kernel.files import atomic_write
 
     out_dir = Path(out_dir)
     written = []
-    for name, draw in (("path3d.png", plot_plan_3d), ("top.png", plot_plan_top),
-                       ("convergence.png", plot_plan_convergence)):
+    draws = [("path3d.png", plot_plan_3d), ("top.png", plot_plan_top)]
+    if plan.history is not None:
+        draws.append(("convergence.png", plot_plan_convergence))
+    for name, draw in draws:
         fig = draw(plan)
         written.append(atomic_write(out_dir / name,
                                     lambda p, fig=fig: fig.savefig(p, format="png", dpi=110)))

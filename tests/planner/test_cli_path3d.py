@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from ibso.main import main as ibso
-from planner.paths.path3d import certify, load_plan
+from planner.paths.path3d import certify
 
 
 def test_plan_then_export(tmp_path, capsys):
@@ -17,9 +17,10 @@ def test_plan_then_export(tmp_path, capsys):
     assert code == 0
     for name in ("plan.json", "path3d.png", "top.png", "convergence.png", "manifest.json"):
         assert (out / name).stat().st_size > 0
-    plan = load_plan(out / "plan.json")
-    for key in ("world", "degree", "knots", "control_points", "length_m", "min_clearance_m",
-                "feasible", "optimizer", "seed", "n_evals", "wall_time_s", "history"):
+    plan = json.loads((out / "plan.json").read_text())
+    for key in ("schema_version", "kind", "world", "degree", "knots", "control_points",
+                "length_m", "min_clearance_m", "feasible", "optimizer", "seed", "n_evals",
+                "wall_time_s", "history"):
         assert key in plan
     assert plan["optimizer"] == "pso" and plan["seed"] == 3 and plan["n_evals"] == 900
     from worlds import from_dict

@@ -11,6 +11,8 @@ import pytest
 from kernel.files import InputError
 
 from planner.paths.bspline import ClampedBSpline
+from planner.paths.plan import BSplinePlan
+from worlds.model import World3D
 from planner.paths.exports import (enu_to_wgs84, export_plan, parse_origin, sample_waypoints, to_csv,
                              to_geojson, to_qgc_plan, to_qgc_wpl, wgs84_to_enu)
 
@@ -22,19 +24,20 @@ def plan():
     ctrl = np.array([[10, 30, 190], [100, 80, 220], [250, 200, 260], [350, 380, 300],
                      [420, 460, 320]], float)
     spline = ClampedBSpline(len(ctrl))
-    return {"kind": "path3d", "world": {"name": "t"}, "degree": 3,
-            "knots": spline.knots.tolist(), "control_points": ctrl.tolist(),
-            "length_m": float(spline.arc_length(ctrl, 16)), "min_clearance_m": 12.0,
-            "feasible": True, "optimizer": "pso", "seed": 1}
+    world = World3D(name="t", bounds_min=(0, 0, 0), bounds_max=(500, 500, 500), peaks=(),
+                    threats=(), start=tuple(ctrl[0]), goal=tuple(ctrl[-1]), safe_distance_m=10)
+    return BSplinePlan(world=world, degree=3, knots=spline.knots, control_points=ctrl,
+                       length_m=float(spline.arc_length(ctrl, 16)), min_clearance_m=12.0,
+                       feasible=True, optimizer="pso", seed=1)
 
 
 def test_waypoints_are_evenly_spaced_and_keep_the_ends(plan):
     s, pts = sample_waypoints(plan, 30.0)
-    np.testing.assert_allclose(pts[0], plan["control_points"][0])
-    np.testing.assert_allclose(pts[-1], plan["control_points"][-1])
+    np.testing.assert_allclose(pts[0], plan.control_points[0])
+    np.testing.assert_allclose(pts[-1], plan.control_points[-1])
     gaps = np.diff(s)
     assert np.allclose(gaps, gaps[0]) and gaps[0] <= 30.0
-    assert s[-1] == pytest.approx(plan["length_m"], rel=1e-6)
+    assert s[-1] == pytest.approx(plan.length_m, rel=1e-6)
     chords = np.linalg.norm(np.diff(pts, axis=0), axis=1)
     assert np.all(chords <= gaps + 1e-9)
 
@@ -63,8 +66,8 @@ def test_geojson_is_a_linestring_of_lon_lat_alt(plan):
     coords = np.array(g["geometry"]["coordinates"])
     assert coords.shape[1] == 3
     back = wgs84_to_enu(coords[:, [1, 0, 2]], ORIGIN)
-    np.testing.assert_allclose(back[0], plan["control_points"][0], atol=1e-3)
-    np.testing.assert_allclose(back[-1], plan["control_points"][-1], atol=1e-3)
+    np.testing.assert_allclose(back[0], plan.control_points[0], atol=1e-3)
+    np.testing.assert_allclose(back[-1], plan.control_points[-1], atol=1e-3)
 
 
 @pytest.mark.parametrize("frame", [3, 0])

@@ -12,7 +12,8 @@ from worlds import geometry
 from kernel.files import InputError
 from worlds.model import Cylinder, Peak, Sphere, World3D
 
-from planner.paths.path3d import Path3DProblem, certify, load_plan, plan_path, write_plan
+from planner.paths.path3d import Path3DProblem, certify, plan_path, write_plan
+from planner.paths.plan import load_plan
 
 
 def mountain_world(**kw) -> World3D:
@@ -131,24 +132,27 @@ def test_plan_case1_small_budget_is_feasible_and_the_file_loads_back(tmp_path):
     straight_len = np.linalg.norm(np.subtract(world.goal, world.start))
     assert straight_len < plan.length_m < 1.6 * straight_len
     assert plan.n_evals == 1200
-    path = write_plan(plan, tmp_path, plots=False)
+    path = write_plan(plan, tmp_path)
     d = load_plan(path)
-    assert d["kind"] == "path3d" and d["feasible"] is True and d["seed"] == 7
-    assert worlds.from_dict(d["world"]) == world
-    np.testing.assert_allclose(d["control_points"], plan.control_points)
-    np.testing.assert_allclose(d["control_points"][0], world.start)
+    assert d.kind == "path3d" and d.feasible is True and d.seed == 7
+    assert d.world == world
+    np.testing.assert_allclose(d.control_points, plan.control_points)
+    np.testing.assert_allclose(d.control_points[0], world.start)
     again = plan_path(world, "pso", evals=1200, rng=7)           # same seed, same plan
     np.testing.assert_array_equal(again.control_points, plan.control_points)
-    cert = certify(world, np.asarray(d["control_points"]))
-    assert cert.feasible and cert.min_clearance_m == pytest.approx(d["min_clearance_m"])
+    cert = certify(world, d.control_points)
+    assert cert.feasible and cert.min_clearance_m == pytest.approx(d.min_clearance_m)
 
 
 def test_load_plan_rejects_bad_files_naming_the_field(tmp_path):
     bad = tmp_path / "p.json"
-    bad.write_text(json.dumps({"kind": "path2d"}))
+    bad.write_text(json.dumps({"kind": "tour"}))
     with pytest.raises(InputError, match="kind"):
         load_plan(bad)
-    bad.write_text(json.dumps({"kind": "path3d", "world": {}, "degree": 3, "knots": [0, 1],
+    import worlds
+
+    w = worlds.to_dict(worlds.case("case1"))
+    bad.write_text(json.dumps({"kind": "path3d", "world": w, "degree": 3, "knots": [0, 1],
                                "control_points": [[0, 0, 0]] * 5, "length_m": 1,
                                "min_clearance_m": 1, "feasible": True}))
     with pytest.raises(InputError, match="knots"):

@@ -11,19 +11,18 @@ def clamped_knots(n: int, k: int = 3) -> np.ndarray:
     return np.concatenate([np.zeros(k), np.linspace(0, 1, n - k + 1), np.ones(k)])
 
 
-def spline_plan(world, ctrl) -> dict:
-    from worlds.io import to_dict
+def spline_plan(world, ctrl):
+    from planner.paths.plan import BSplinePlan
 
     ctrl = np.asarray(ctrl, dtype=float)
-    return {"kind": "path3d", "world": to_dict(world), "degree": 3,
-            "knots": clamped_knots(len(ctrl)).tolist(), "control_points": ctrl.tolist()}
+    return BSplinePlan(world=world, control_points=ctrl, knots=clamped_knots(len(ctrl)),
+                       degree=3, feasible=True)
 
 
-def polyline_plan(world, waypoints) -> dict:
-    from worlds.io import to_dict
+def polyline_plan(world, waypoints):
+    from planner.paths.plan import WaypointPlan
 
-    return {"kind": "path2d", "world": to_dict(world),
-            "waypoints": np.asarray(waypoints, float).tolist()}
+    return WaypointPlan(world=world, waypoints=np.asarray(waypoints, float), feasible=True)
 
 
 @pytest.fixture(scope="session")

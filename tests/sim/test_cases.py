@@ -20,7 +20,7 @@ def case1_plan():
     world = case("case1")
     plan = plan_path(world, "ibso", evals=EVALS, rng=1)
     assert plan.feasible
-    return world, plan.to_dict()
+    return world, plan.to_plan()
 
 
 @pytest.mark.parametrize("follower", ["pointmass", "quadrotor"])
@@ -30,7 +30,7 @@ def test_ibso_plan_on_case1_passes(case1_plan, follower):
     assert rep.passed, rep.reason
     assert rep.contacts == 0 and rep.first_violation is None
     assert rep.planned_min_clearance_m >= world.safe_distance_m - 1e-3
-    assert rep.planned_min_clearance_m == pytest.approx(plan["min_clearance_m"], abs=0.05)
+    assert rep.planned_min_clearance_m == pytest.approx(plan.min_clearance_m, abs=0.05)
     assert rep.max_discrepancy_m <= rep.discrepancy_bound_m
     assert rep.n_beyond_probe < rep.n_samples  # the closest approach was measured by the probe
     assert abs(rep.min_clearance_sim_m - rep.min_clearance_analytic_m) <= rep.discrepancy_bound_m

@@ -15,6 +15,8 @@ from .conftest import polyline_plan, spline_plan
 
 def _write(tmp_path, name, plan):
     path = tmp_path / name
+    if not isinstance(plan, dict):
+        plan = plan.to_dict()
     path.write_text(json.dumps(plan), encoding="utf-8")
     return path
 
@@ -63,7 +65,7 @@ def test_verify_bad_input_exits_2_with_one_line(tmp_path, capsys, content, messa
 
 
 def test_verify_bad_world_and_options_exit_2(tmp_path, hills, capsys):
-    plan = spline_plan(hills, np.linspace(hills.start, hills.goal, 4))
+    plan = spline_plan(hills, np.linspace(hills.start, hills.goal, 4)).to_dict()
     bad_world = _write(tmp_path, "bw.json", {**plan, "world": {**plan["world"], "kind": "moon"}})
     assert verify_main([str(bad_world), "--quiet"]) == 2
     assert "kind" in capsys.readouterr().err

@@ -37,10 +37,8 @@ def test_spline_path_matches_scipy_and_is_unit_speed():
 def test_spline_path_rejects_bad_plans():
     with pytest.raises(ValueError, match="knots"):
         SplinePath(clamped_knots(5)[:-1], CTRL)
-    with pytest.raises(ValueError, match="kind"):
-        path_from_plan({"kind": "tour"})
-    with pytest.raises(ValueError, match="waypoints"):
-        path_from_plan({"kind": "path2d"})
+    with pytest.raises(TypeError, match="BSplinePlan"):
+        path_from_plan({"kind": "path3d"})
 
 
 @pytest.mark.parametrize("speed", [5.0, 10.0, 15.0])

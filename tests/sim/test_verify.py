@@ -143,10 +143,10 @@ def test_bad_requests_are_rejected(hills, arena):
     plan = spline_plan(hills, _safe_ctrl(hills))
     with pytest.raises(ValueError, match="ground robot"):
         verify(hills, plan, "ground")
-    with pytest.raises(ValueError, match="3D world"):
+    with pytest.raises(ValueError, match="World3D"):
         verify(arena, plan)
-    with pytest.raises(ValueError, match="kind"):
-        verify(hills, {**plan, "kind": "tour"})
+    with pytest.raises(TypeError, match="plan object"):
+        verify(hills, {"kind": "path3d"})
     with pytest.raises(ValueError, match="speed_mps"):
         verify(hills, plan, speed_mps=-1)
 
