@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 from kernel.cli import ArgumentParser, guarded, setup_logging, write_manifest
-from kernel.files import InputError, atomic_write, atomic_write_json, read_json
+from kernel.files import InputError, atomic_write, atomic_write_json
 
 __all__ = ["verify_main", "run_main", "write_report", "load_plan_file"]
 

@@ -49,7 +49,7 @@ from sim._pybullet import pb
 from sim.followers import make_follower
 from sim.scene import Simulation
 from sim.trajectory import RoundedPolyline, Trajectory, path_from_plan
-from worlds.model import World2D, World3D
+from worlds.model import World2D
 
 __all__ = ["verify", "FlightReport", "FlightLog", "DEFAULT_RADIUS_M"]
 

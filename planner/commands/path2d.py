@@ -15,9 +15,15 @@ import logging
 from pathlib import Path
 
 from kernel.files import InputError
-
-from planner.paths.path2d import (DEFAULT_EVALS, DEPTH_WEIGHT_DEFAULT, INIT_DEFAULT, MU_DEFAULT,
-                     PENALTY_DEFAULT, plan_path2d, write_plan2d)
+from planner.paths.path2d import (
+    DEFAULT_EVALS,
+    DEPTH_WEIGHT_DEFAULT,
+    INIT_DEFAULT,
+    MU_DEFAULT,
+    PENALTY_DEFAULT,
+    plan_path2d,
+    write_plan2d,
+)
 
 log = logging.getLogger(__name__)
 

@@ -36,7 +36,6 @@ from pathlib import Path
 import numpy as np
 
 from kernel.files import InputError, atomic_write_text
-
 from planner.paths.plan import BSplinePlan
 
 __all__ = ["DEFAULT_ORIGIN", "FORMATS", "sample_waypoints", "enu_to_wgs84", "wgs84_to_enu",

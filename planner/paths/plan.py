@@ -29,14 +29,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NoReturn
 
 import numpy as np
 
 from kernel.files import InputError, atomic_write_json, read_json
-from worlds.model import World2D, World3D
-
 from planner.core.result import History
+from worlds.model import World2D, World3D
 
 __all__ = ["SCHEMA_VERSION", "KINDS", "MAX_COORD_M", "Plan", "BSplinePlan", "WaypointPlan",
            "plan_from_dict", "load_plan", "knot_problem"]
@@ -75,7 +74,7 @@ class _Fields:
     def __init__(self, d: dict, source: str):
         self.d, self.source = d, source
 
-    def fail(self, name: str, what: str):
+    def fail(self, name: str, what: str) -> NoReturn:
         raise InputError(f"{self.source}: field {name!r}: {what}")
 
     def has(self, name: str) -> bool:
@@ -185,7 +184,7 @@ class Plan:
         return atomic_write_json(path, self.to_dict())
 
     @classmethod
-    def from_dict(cls, d: dict, source: str = "plan") -> "Plan":
+    def from_dict(cls, d: dict, source: str = "plan") -> Plan:
         """Read and check a plan dict of this class's kind (see the module text)."""
         plan = plan_from_dict(d, source)
         if not isinstance(plan, cls):
@@ -193,7 +192,7 @@ class Plan:
         return plan
 
     @classmethod
-    def _read(cls, f: _Fields, world, common: dict) -> "Plan":
+    def _read(cls, f: _Fields, world, common: dict) -> Plan:
         raise NotImplementedError
 
     # --------------------------------------------------------------- geometry
@@ -246,10 +245,10 @@ class BSplinePlan(Plan):
         return out
 
     @classmethod
-    def _read(cls, f: _Fields, world, common: dict) -> "BSplinePlan":
+    def _read(cls, f: _Fields, world, common: dict) -> BSplinePlan:
         degree = f.integer("degree", 1, 10)
         if degree is None:
-            f.fail("degree", "missing")
+            return f.fail("degree", "missing")
         ctrl = f.points("control_points", 3, degree + 1)
         if "knots" not in f.d:
             f.fail("knots", "missing")
@@ -318,7 +317,7 @@ class WaypointPlan(Plan):
         return {"waypoints": self.waypoints.tolist()}
 
     @classmethod
-    def _read(cls, f: _Fields, world, common: dict) -> "WaypointPlan":
+    def _read(cls, f: _Fields, world, common: dict) -> WaypointPlan:
         return cls(world=world, waypoints=f.points("waypoints", 2, 2), **common)
 
     @property
@@ -373,7 +372,7 @@ def plan_from_dict(d, source: str = "plan") -> Plan:
         f.fail("kind", f"missing (one of {', '.join(KINDS)})")
     cls = KINDS.get(d["kind"]) if isinstance(d["kind"], str) else None
     if cls is None:
-        f.fail("kind", f"must be one of {', '.join(KINDS)}, got {d['kind']!r}")
+        return f.fail("kind", f"must be one of {', '.join(KINDS)}, got {d['kind']!r}")
     world = _read_world(d, source, cls)
     feasible = d.get("feasible", False)
     if not isinstance(feasible, bool):

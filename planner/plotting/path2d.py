@@ -143,7 +143,7 @@ def save_plan_figures(plan, out_dir) -> list[Path]:
         fig = draw(plan)
         try:
             paths.append(atomic_write(out / name,
-                                      lambda p: fig.savefig(p, format="png", dpi=120)))
+                                      lambda p, fig=fig: fig.savefig(p, format="png", dpi=120)))
         finally:
             plt.close(fig)
     return paths

@@ -6,8 +6,8 @@ matplotlib is imported inside the functions (Agg backend); each returns a Figure
 """
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Mapping, Sequence
 
 import numpy as np
 

@@ -9,12 +9,20 @@ import numpy as np
 import pytest
 
 from kernel.files import InputError
-
 from planner.paths.bspline import ClampedBSpline
+from planner.paths.exports import (
+    enu_to_wgs84,
+    export_plan,
+    parse_origin,
+    sample_waypoints,
+    to_csv,
+    to_geojson,
+    to_qgc_plan,
+    to_qgc_wpl,
+    wgs84_to_enu,
+)
 from planner.paths.plan import BSplinePlan
 from worlds.model import World3D
-from planner.paths.exports import (enu_to_wgs84, export_plan, parse_origin, sample_waypoints, to_csv,
-                             to_geojson, to_qgc_plan, to_qgc_wpl, wgs84_to_enu)
 
 ORIGIN = (47.0, 8.0, 400.0)
 

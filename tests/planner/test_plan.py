@@ -11,8 +11,14 @@ import worlds
 from kernel.files import InputError
 from planner.core.result import History
 from planner.paths.bspline import ClampedBSpline
-from planner.paths.plan import (SCHEMA_VERSION, BSplinePlan, WaypointPlan, knot_problem,
-                                load_plan, plan_from_dict)
+from planner.paths.plan import (
+    SCHEMA_VERSION,
+    BSplinePlan,
+    WaypointPlan,
+    knot_problem,
+    load_plan,
+    plan_from_dict,
+)
 
 
 @pytest.fixture(scope="module")
