@@ -15,6 +15,7 @@ GROUPS = {
     "tour": ("planner.commands.tour", "main", "tour: TSP/MTSP solve and validate"),
     "verify": ("sim.cli", "verify_main", "verify: fly a plan in PyBullet and check clearance"),
     "run": ("sim.cli", "run_main", "run: plan with IBSO, then verify in simulation"),
+    "mission": ("ibso.mission", "main", "mission: plan, generate and verify fleet missions"),
 }
 
 USAGE = "usage: ibso {" + ",".join(GROUPS) + "} ...\n\n" + "\n".join(

@@ -21,7 +21,7 @@ from pathlib import Path
 from kernel.cli import ArgumentParser, guarded, setup_logging, write_manifest
 from kernel.files import InputError, atomic_write, atomic_write_json
 
-__all__ = ["verify_main", "run_main", "write_report", "load_plan_file"]
+__all__ = ["verify_main", "run_main", "mission_verify_main", "write_report", "load_plan_file"]
 
 log = logging.getLogger(__name__)
 
@@ -205,3 +205,61 @@ def run_main(argv=None) -> int:
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(verify_main())
+
+
+def build_mission_verify_parser() -> argparse.ArgumentParser:
+    from sim.mission import TARGET_TOLERANCE_M
+
+    p = argparse.ArgumentParser(prog="ibso mission verify",
+                                description="fly every vehicle of a planned mission in one "
+                                            "PyBullet scene and judge it")
+    p.add_argument("plan", type=Path, help="mission.json of ibso mission plan")
+    p.add_argument("--follower", choices=("pointmass", "quadrotor"), default="pointmass")
+    p.add_argument("--out", type=Path, default=None,
+                   help="folder for report.json (and with --animate, fleet.gif)")
+    p.add_argument("--spacing", type=float, default=None,
+                   help="terrain mesh spacing (m), default 2")
+    p.add_argument("--tolerance", type=float, default=TARGET_TOLERANCE_M,
+                   help=f"target reach tolerance (m), default {TARGET_TOLERANCE_M:g}")
+    p.add_argument("--animate", action="store_true", help="write OUT/fleet.gif (needs --out)")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    return p
+
+
+@guarded
+def mission_verify_main(argv=None) -> int:
+    from planner.missions.plan import load_mission_plan
+
+    from sim.mission import verify_mission
+
+    args = build_mission_verify_parser().parse_args(argv)
+    setup_logging(args.quiet)
+    for name in ("spacing", "tolerance"):
+        value = getattr(args, name)
+        if value is not None and not value > 0:
+            raise InputError(f"--{name} must be positive, got {value}")
+    if args.animate and args.out is None:
+        raise InputError("--animate: needs --out (the folder for fleet.gif)")
+    plan = load_mission_plan(args.plan)
+    report, flog, reports = verify_mission(plan, args.follower, spacing_m=args.spacing,
+                                           target_tolerance_m=args.tolerance,
+                                           source=str(args.plan))
+    if args.out is not None:
+        atomic_write_json(args.out / "report.json", report)
+        outputs = ["report.json"]
+        if args.animate:
+            from planner.plotting.missions import animate_fleet
+
+            animate_fleet(plan, flog.t, flog.position, args.out / "fleet.gif")
+            outputs.append("fleet.gif")
+        write_manifest(args.out, "ibso mission verify", vars(args),
+                       extra={"passed": report["passed"], "outputs": outputs})
+    for rep in reports:
+        print(_summary_line(rep))
+    print(f"mission {'PASS' if report['passed'] else 'FAIL'}: {report['n_reached']}/"
+          f"{report['n_targets']} targets within {report['target_tolerance_m']:g} m, min "
+          f"separation {report['min_separation_m']:.2f} m (>= {report['separation_m']:g}), fleet "
+          f"{report['fleet_duration_s']:.0f} s simulated in {report['fleet_wall_time_s']:.1f} s")
+    if not report["passed"]:
+        print(f"verification FAILED: {report['reason']}")
+    return 0 if report["passed"] else EXIT_FAILED

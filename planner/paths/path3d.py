@@ -405,7 +405,7 @@ def plan_curve(plan, u) -> np.ndarray:
 
 def plan_path(world: World3D, optimizer="ibso", evals: int | None = None, rng=None,
               n_ctrl: int | None = None, problem_options: dict | None = None,
-              **hyper) -> PathPlan:
+              problem: Path3DProblem | None = None, **hyper) -> PathPlan:
     """Plan a 3D path over ``world`` with a registry optimizer.
 
     Parameters
@@ -422,6 +422,9 @@ def plan_path(world: World3D, optimizer="ibso", evals: int | None = None, rng=No
         Interior control points.
     problem_options : dict or None
         Keyword arguments of :class:`Path3DProblem` (spacing, margin, weights, seeding).
+    problem : Path3DProblem or None
+        A ready problem over ``world`` (e.g. a subclass with more pinned control points, as
+        mission legs use); ``n_ctrl`` and ``problem_options`` are then ignored.
     **hyper
         Optimizer hyper-parameters (``pop_size``, ``preset``, ...).
 
@@ -442,7 +445,8 @@ def plan_path(world: World3D, optimizer="ibso", evals: int | None = None, rng=No
     else:
         budget = int(evals)
     t0 = time.perf_counter()
-    problem = Path3DProblem(world, n_ctrl=n_ctrl, **(problem_options or {}))
+    if problem is None:
+        problem = Path3DProblem(world, n_ctrl=n_ctrl, **(problem_options or {}))
     gen, seed = normalize_rng(rng)
     res = minimize(problem, optimizer, budget, rng=gen, **hyper)
     ctrl = problem.decode(res.x)

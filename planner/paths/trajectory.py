@@ -45,6 +45,54 @@ class TrajectorySample:
     acceleration: np.ndarray
 
 
+class _Pieces:
+    """A B-spline split at its interior knots of multiplicity >= degree (where it is only
+    continuous, e.g. mission routes joined from legs): one scipy ``BSpline`` per piece, so the
+    derivatives exist on each piece (scipy refuses them across such knots)."""
+
+    def __init__(self, pieces, breaks):
+        self.pieces, self.breaks = pieces, np.asarray(breaks, float)
+
+    def __call__(self, u):
+        u = np.asarray(u, dtype=float)
+        k = np.clip(np.searchsorted(self.breaks, u, side="right") - 1, 0, len(self.pieces) - 1)
+        out = np.empty(u.shape + (self.pieces[0].c.shape[1],))
+        for i, piece in enumerate(self.pieces):
+            sel = k == i
+            if sel.any():
+                out[sel] = piece(u[sel])
+        return out
+
+    def derivative(self, nu: int = 1) -> "_Pieces":
+        return _Pieces([p.derivative(nu) for p in self.pieces], self.breaks)
+
+
+def _spline(knots: np.ndarray, ctrl: np.ndarray, degree: int):
+    """``BSpline(knots, ctrl, degree)``, or :class:`_Pieces` when interior knots repeat
+    ``degree`` times or more."""
+    inner = knots[degree + 1:-degree - 1]
+    values, counts = np.unique(inner, return_counts=True)
+    cuts = values[counts >= degree]
+    if cuts.size == 0:
+        return BSpline(knots, ctrl, degree, extrapolate=False)
+    if np.any(counts > degree):
+        raise ValueError("plan: interior knots may repeat at most degree times (the curve "
+                         "would be discontinuous)")
+    pieces, breaks, c0, start, pre = [], [float(knots[degree])], 0, 0, []
+    for u in [*cuts, None]:
+        if u is None:
+            t = np.concatenate([pre, knots[start:]])
+        else:
+            idx = np.flatnonzero(knots == u)
+            t = np.concatenate([pre, knots[start:idx[-1] + 1], [u]])
+        n = len(t) - degree - 1
+        pieces.append(BSpline(t, ctrl[c0:c0 + n], degree, extrapolate=False))
+        if u is not None:   # the next piece starts at the shared control point
+            breaks.append(float(u))
+            c0, start, pre = c0 + n - 1, int(idx[0]), [u]
+    return _Pieces(pieces, breaks)
+
+
 class SplinePath:
     """A B-spline curve re-parameterised by arc length.
 
@@ -72,7 +120,7 @@ class SplinePath:
             raise InputError("plan: knots must be non-decreasing")
         self.dim = ctrl.shape[1]
         self._u0, self._u1 = float(knots[degree]), float(knots[-degree - 1])
-        self._c = BSpline(knots, ctrl, degree, extrapolate=False)
+        self._c = _spline(knots, ctrl, degree)
         self._d1 = self._c.derivative(1)
         self._d2 = self._c.derivative(2) if degree >= 2 else None
         # arc-length table: coarse estimate of the length, then the dense table

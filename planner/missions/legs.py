@@ -1,0 +1,178 @@
+"""Mission legs: 3D paths between two mission points, and the leg-cost matrix.
+
+A leg from ``a`` to ``b`` is a 3D plan of :mod:`planner.paths.path3d` (a clamped cubic B-spline,
+certified ``clearance >= d_s`` along the whole curve) over the mission's world with start ``a`` and
+goal ``b``.  Costs are lengths in metres.
+
+* **Straight legs.**  When the straight segment ``a -> b`` is itself certified clear (a B-spline
+  with collinear control points *is* that segment), the leg is the segment and its length
+  ``|b - a|`` is optimal: no optimizer runs.
+* **Planned legs.**  Otherwise the 3D planner (IBSO by default) plans it at ``evals``
+  evaluations.
+* **Pinned tangents.**  Inside a route a vehicle passes a target without stopping: the legs
+  before and after a target leave and arrive along one unit tangent.  :class:`LegProblem` pins
+  the second (and/or penultimate) control point at ``a + lead t_a`` (``b - lead t_b``), so the
+  curve's tangent there is ``t_a`` (``t_b``), and the optimizer moves the remaining interior
+  points.  Reversing a leg reverses its control polygon (uniform clamped knots are symmetric).
+
+The straight-line distance bounds every leg from below, so :func:`lazy_cost_matrix` starts from
+it and plans only the legs that a tour over the current (optimistic) costs uses, until the tour
+uses planned legs only (see :mod:`planner.missions.plan`).
+"""
+from __future__ import annotations
+
+import dataclasses
+import logging
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+from planner.paths.bspline import ClampedBSpline
+from planner.paths.path3d import DEGREE, Path3DProblem, certify, plan_path
+from worlds.model import World3D
+
+__all__ = ["LegProblem", "leg_world", "straight_leg", "plan_leg", "reverse_leg", "run_tasks",
+           "DEFAULT_LEG_EVALS"]
+
+log = logging.getLogger(__name__)
+
+#: evaluation budget of one planned leg
+DEFAULT_LEG_EVALS = 1500
+
+
+def leg_world(world: World3D, a, b) -> World3D:
+    """The mission world with start ``a`` and goal ``b``."""
+    return dataclasses.replace(world, start=tuple(float(v) for v in a),
+                               goal=tuple(float(v) for v in b))
+
+
+class LegProblem(Path3DProblem):
+    """:class:`Path3DProblem` with optionally pinned end tangents and a warm start.
+
+    Parameters
+    ----------
+    world : World3D
+        Start and goal are the leg's ends.
+    tangent_start, tangent_goal : array_like (3,) or None
+        Unit tangents to leave the start / reach the goal along (None: free).
+    lead_m : float or None
+        Distance of a pinned control point from its end (default ``min(0.15 chord, d_s)``).
+    warm : array_like (n_ctrl, 3) or None
+        Free interior control points to put first in the initial population.
+    **kw
+        :class:`Path3DProblem` options (``n_ctrl``, ...).
+    """
+
+    def __init__(self, world: World3D, tangent_start=None, tangent_goal=None,
+                 lead_m: float | None = None, warm=None, **kw):
+        super().__init__(world, **kw)
+        chord = float(np.linalg.norm(self.goal - self.start))
+        lead = min(0.15 * chord, self.d_s) if lead_m is None else float(lead_m)
+        self.head = (np.empty((0, 3)) if tangent_start is None else
+                     (self.start + lead * _unit(tangent_start))[None])
+        self.tail = (np.empty((0, 3)) if tangent_goal is None else
+                     (self.goal - lead * _unit(tangent_goal))[None])
+        self.warm = None if warm is None else np.asarray(warm, float).reshape(self.n_ctrl, 3)
+        n_total = self.n_ctrl + 2 + len(self.head) + len(self.tail)
+        if n_total != self.spline.n_ctrl:  # more pinned points: a longer polygon, new samples
+            self.spline = ClampedBSpline(n_total, DEGREE)
+            per_span = max(2, int(np.ceil(1.3 * chord / self.spacing_m / self.spline.n_spans)))
+            self.u = self.spline.params(per_span)
+            self.B = self.spline.design(self.u)
+            self.B2 = self.spline.design(self.u, deriv=2)
+
+    def decode(self, X) -> np.ndarray:
+        """Control polygons ``(S, n_total, 3)`` (or ``(n_total, 3)``): start, pinned head,
+        the free interior points, pinned tail, goal."""
+        X = np.asarray(X, dtype=float)
+        single = X.ndim == 1
+        X = np.atleast_2d(X)
+        S = X.shape[0]
+        inner = X.reshape(S, self.n_ctrl, 3)
+        parts = [np.broadcast_to(self.start, (S, 1, 3)),
+                 np.broadcast_to(self.head, (S,) + self.head.shape), inner,
+                 np.broadcast_to(self.tail, (S,) + self.tail.shape),
+                 np.broadcast_to(self.goal, (S, 1, 3))]
+        ctrl = np.concatenate(parts, axis=1)
+        return ctrl[0] if single else ctrl
+
+    def encode(self, ctrl) -> np.ndarray:
+        ctrl = np.asarray(ctrl, dtype=float)
+        h, t = len(self.head), len(self.tail)
+        inner = np.clip(ctrl[..., 1 + h:ctrl.shape[-2] - 1 - t, :], self.lo, self.hi)
+        return inner.reshape(ctrl.shape[:-2] + (3 * self.n_ctrl,))
+
+    def initial_population(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        X = super().initial_population(n, rng)
+        if self.warm is not None and n:
+            X[0] = np.clip(self.warm, self.lo, self.hi).reshape(-1)
+        return X
+
+
+def _unit(v) -> np.ndarray:
+    v = np.asarray(v, float)
+    return v / max(float(np.linalg.norm(v)), 1e-12)
+
+
+def straight_leg(world: World3D, a, b, n_ctrl: int = 3) -> dict | None:
+    """The straight segment ``a -> b`` as a certified plan dict, or None when it is not clear."""
+    from planner.core.result import History
+    from planner.paths.path3d import PathPlan
+
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    ctrl = a + np.linspace(0.0, 1.0, n_ctrl + 2)[:, None] * (b - a)
+    w = leg_world(world, a, b)
+    cert = certify(w, ctrl)
+    if not cert.feasible:
+        return None
+    plan = PathPlan(world=w, control_points=ctrl, knots=ClampedBSpline(n_ctrl + 2, DEGREE).knots,
+                    degree=DEGREE, length_m=float(np.linalg.norm(b - a)),
+                    min_clearance_m=cert.min_clearance_m,
+                    clearance_lower_bound_m=cert.lower_bound_m, feasible=True,
+                    optimizer="straight", seed=None, n_evals=0, wall_time_s=0.0,
+                    history=History(np.zeros(0, int), np.zeros(0), np.zeros(0)))
+    return plan.to_dict()
+
+
+def plan_leg(world: World3D, a, b, evals: int = DEFAULT_LEG_EVALS, seed: int = 0,
+             optimizer: str = "ibso", tangent_start=None, tangent_goal=None, warm=None,
+             lead_m: float | None = None, try_straight: bool = True) -> dict:
+    """One leg ``a -> b`` as a plan dict (``kind`` ``path3d``), straight when that is clear.
+
+    With pinned tangents the straight segment is used only when both tangents point along it.
+    A leg the planner could not certify is returned with ``feasible: false``.
+    """
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    d = _unit(b - a)
+    aligned = all(t is None or float(_unit(t) @ d) > 1 - 1e-9 for t in (tangent_start, tangent_goal))
+    if try_straight and aligned:
+        plan = straight_leg(world, a, b)
+        if plan is not None:
+            return plan
+    w = leg_world(world, a, b)
+    problem = LegProblem(w, tangent_start=tangent_start, tangent_goal=tangent_goal, warm=warm,
+                         lead_m=lead_m)
+    return plan_path(w, optimizer, evals=int(evals), rng=int(seed), problem=problem).to_dict()
+
+
+def reverse_leg(plan: dict) -> dict:
+    """The same curve flown the other way (control polygon reversed, start and goal swapped)."""
+    out = dict(plan)
+    out["control_points"] = plan["control_points"][::-1]
+    world = dict(plan["world"])
+    world["start"], world["goal"] = plan["world"]["goal"], plan["world"]["start"]
+    out["world"] = world
+    return out
+
+
+def _task(kw: dict) -> dict:
+    return plan_leg(**kw)
+
+
+def run_tasks(tasks: list[dict], jobs: int = 1) -> list[dict]:
+    """:func:`plan_leg` on every keyword set, in order; ``jobs > 1`` uses worker processes
+    (results do not depend on it: every task carries its own seed)."""
+    if jobs <= 1 or len(tasks) <= 1:
+        return [_task(t) for t in tasks]
+    with ProcessPoolExecutor(max_workers=min(jobs, len(tasks))) as pool:
+        return list(pool.map(_task, tasks, chunksize=1))
