@@ -20,30 +20,16 @@ from pathlib import Path
 
 from kernel.cli import guarded, setup_logging, write_manifest
 from kernel.files import InputError, atomic_write_text
+from planner.commands.path3d import positive_int
 
 log = logging.getLogger(__name__)
 
 EXIT_INFEASIBLE = 1
 
 
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
-    return value
-
-
-def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
-    return value
+def _check_seed(seed: int) -> None:
+    if seed < 0:
+        raise InputError(f"--seed must be >= 0, got {seed}")
 
 
 def build_plan_parser() -> argparse.ArgumentParser:
@@ -54,10 +40,10 @@ def build_plan_parser() -> argparse.ArgumentParser:
                                             "take-off times")
     p.add_argument("mission", type=Path, help="mission file (JSON, schema_version 1)")
     p.add_argument("--out", required=True, type=Path, help="output folder")
-    p.add_argument("--seed", type=_seed, default=0, help="random seed (default 0)")
-    p.add_argument("--jobs", type=_positive_int, default=1,
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--jobs", type=positive_int, default=1,
                    help="worker processes for the legs (default 1)")
-    p.add_argument("--leg-evals", type=_positive_int, default=DEFAULT_LEG_EVALS,
+    p.add_argument("--leg-evals", type=positive_int, default=DEFAULT_LEG_EVALS,
                    help=f"evaluation budget per planned leg (default {DEFAULT_LEG_EVALS})")
     p.add_argument("--no-plots", action="store_true", help="no PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
@@ -87,6 +73,7 @@ def plan_main(argv=None) -> int:
 
     args = build_plan_parser().parse_args(argv)
     setup_logging(args.quiet)
+    _check_seed(args.seed)
     if args.out.exists() and not args.out.is_dir():
         raise InputError(f"--out: {args.out} exists and is not a folder")
     mission = load_mission(args.mission)
@@ -117,9 +104,9 @@ def build_generate_parser() -> argparse.ArgumentParser:
                                 description="write a random valid mission file")
     p.add_argument("--world", required=True,
                    help="built-in case name or world file (stored in the mission as given)")
-    p.add_argument("--targets", required=True, type=_positive_int, help="number of targets")
-    p.add_argument("--vehicles", required=True, type=_positive_int, help="number of vehicles")
-    p.add_argument("--seed", type=_seed, default=0, help="random seed (default 0)")
+    p.add_argument("--targets", required=True, type=positive_int, help="number of targets")
+    p.add_argument("--vehicles", required=True, type=positive_int, help="number of vehicles")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--objective", choices=("minsum", "minmax"), default="minsum")
     p.add_argument("--separation", type=float, default=5.0, help="separation (m), default 5")
     p.add_argument("--speed", type=float, default=10.0, help="cruise speed (m/s), default 10")
@@ -135,6 +122,7 @@ def generate_main(argv=None) -> int:
 
     args = build_generate_parser().parse_args(argv)
     setup_logging(args.quiet)
+    _check_seed(args.seed)
     if args.out.is_dir():
         raise InputError(f"--out: {args.out} is a folder; give a file name")
     for name in ("separation", "speed"):
