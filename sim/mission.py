@@ -145,8 +145,12 @@ def _targets_reached(plan: dict, flog: FleetLog, tolerance_m: float) -> list[dic
 
 def verify_mission(plan: dict, follower: str = "pointmass", spacing_m: float | None = None,
                    target_tolerance_m: float = TARGET_TOLERANCE_M, radius_m: float | None = None,
-                   source: str = "mission.json"):
-    """Fly and judge a mission plan; returns ``(report dict, FleetLog, vehicle reports)``."""
+                   source: str = "mission.json", judge_vehicles: bool = True):
+    """Fly and judge a mission plan; returns ``(report dict, FleetLog, vehicle reports)``.
+
+    ``judge_vehicles=False`` skips the per-vehicle ``ibso verify`` judgement (the fleet rules
+    only: separation and targets); such a report never passes.
+    """
     from planner.missions.mission import from_dict as mission_from_dict
 
     from sim.verify import verify
@@ -165,8 +169,10 @@ def verify_mission(plan: dict, follower: str = "pointmass", spacing_m: float | N
                       accel_mps2=float(plan["accel_mps2"]),
                       lateral_accel_mps2=float(plan["lateral_accel_mps2"]),
                       vehicle_radius_m=radius_m, spacing_m=spacing_m)
-               for veh in plan["vehicles"]]
+               for veh in plan["vehicles"]] if judge_vehicles else []
     reasons = [f"vehicle {v}: {rep.reason}" for v, rep in enumerate(reports) if not rep.passed]
+    if not judge_vehicles:
+        reasons.append("the vehicles were not judged one by one (judge_vehicles=False)")
     missed = [e["name"] for e in targets if not e["reached"]]
     if missed:
         reasons.append(f"targets not reached within {target_tolerance_m:g} m: "

@@ -44,3 +44,15 @@ def shared_dir() -> Path:
 @pytest.fixture(scope="session")
 def data_dir() -> Path:
     return DATA
+
+
+@pytest.fixture(scope="session")
+def small_mission():
+    """A 4-target, 2-vehicle mission on case2, planned at a small leg budget (shared by the
+    planner and simulator tests): ``(Mission, mission.json dict)``."""
+    import worlds
+    from planner.missions.mission import generate_mission
+    from planner.missions.plan import plan_mission
+
+    mission = generate_mission(worlds.case("case2"), 4, 2, rng=3, world_ref="case2")
+    return mission, plan_mission(mission, seed=1, leg_evals=300).to_dict()

@@ -1,0 +1,78 @@
+"""Mission planning: joined routes, deconfliction, and a small mission planned end to end."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import worlds
+from planner.missions.legs import plan_leg, run_tasks, straight_leg
+from planner.missions.plan import check_mission_plan
+from planner.missions.routes import join_legs
+from planner.missions.schedule import deconflict, min_separation
+from planner.paths.bspline import basis_matrix
+from planner.paths.path3d import plan_curve
+from planner.paths.trajectory import SplinePath, Trajectory
+
+
+@pytest.fixture(scope="module")
+def case2():
+    return worlds.case("case2")
+
+
+def test_joined_legs_are_the_legs_one_after_another(case2):
+    a, b, c = (300.0, 60.0, 400.0), (350.0, 120.0, 420.0), (420.0, 60.0, 400.0)
+    legs = [straight_leg(case2, a, b), plan_leg(case2, b, c, evals=200, seed=1,
+                                                tangent_start=(1.0, 0.0, 0.0))]
+    curve = join_legs(legs, legs[0]["world"])
+    assert len(curve["knots"]) == len(curve["control_points"]) + 4
+    u = np.linspace(0.0, 1.0, 41)
+    for i, leg in enumerate(legs):
+        assert np.allclose(plan_curve(curve, (i + u) / 2), plan_curve(leg, u), atol=1e-9)
+    assert np.allclose(plan_curve(curve, [0.5])[0], b)
+    assert SplinePath(curve["knots"], curve["control_points"]).length_m == pytest.approx(
+        sum(leg["length_m"] for leg in legs), rel=1e-3)
+
+
+def _straight(a, b, speed=10.0):
+    ctrl = np.linspace(a, b, 5)
+    knots = np.concatenate([[0.0] * 3, np.linspace(0, 1, 3), [1.0] * 3])
+    return Trajectory(SplinePath(knots, ctrl), speed)
+
+
+def test_take_off_delays_separate_two_vehicles_crossing_at_the_same_time():
+    t1 = _straight((0.0, 0.0, 100.0), (200.0, 0.0, 100.0))
+    t2 = _straight((100.0, -100.0, 100.0), (100.0, 100.0, 100.0))
+    tracks = [t.sample(np.arange(0, t.duration_s, 0.05)).position for t in (t1, t2)]
+    assert min_separation(tracks, [0, 0]) < 1.0          # they meet in the middle
+    s = deconflict([t1, t2], separation_m=5.0, speed_mps=10.0)
+    assert s.min_separation_m >= s.required_m >= 5.0
+    assert sorted(s.takeoff_s)[0] == 0.0 and max(s.takeoff_s) > 0.0
+
+
+def test_leg_tasks_do_not_depend_on_the_number_of_processes(case2):
+    tasks = [dict(world=case2, a=(50.0, 50.0, 200.0), b=(150.0, 200.0, 250.0), evals=150, seed=s,
+                  try_straight=False) for s in (1, 2)]
+    one, two = run_tasks(tasks, 1), run_tasks(tasks, 2)
+    assert [p["control_points"] for p in one] == [p["control_points"] for p in two]
+
+
+def test_a_small_mission_visits_every_target_once_on_smooth_certified_routes(small_mission):
+    mission, d = small_mission
+    check_mission_plan(d)
+    visited = sorted(t for v in d["vehicles"] for t in v["route"])
+    assert visited == [0, 1, 2, 3]
+    assert all(v["route"] for v in d["vehicles"])
+    assert d["feasible"] and d["total_length_m"] >= d["lower_bound_total_m"] - 1e-6
+    for v in d["vehicles"]:
+        path = v["path"]
+        n = len(v["legs"])
+        nodes = [mission.depot] + [mission.targets[t].position for t in v["route"]] + [mission.depot]
+        assert np.allclose(plan_curve(path, np.arange(n + 1) / n), nodes, atol=1e-6)
+        knots, ctrl = np.asarray(path["knots"]), np.asarray(path["control_points"])
+        for k in range(1, n):   # the tangent direction is continuous at every target
+            eps = 1e-7
+            left = basis_matrix([k / n - eps], knots, 3, 1) @ ctrl
+            right = basis_matrix([k / n + eps], knots, 3, 1) @ ctrl
+            cos = float(left[0] @ right[0] / np.linalg.norm(left) / np.linalg.norm(right))
+            assert cos > 1 - 1e-6
+    assert d["deconfliction"]["min_separation_planned_m"] >= mission.separation_m
