@@ -1,6 +1,7 @@
 """Fly a planned mission: every vehicle in one PyBullet scene at the same time.
 
-:func:`verify_mission` takes a ``mission.json`` dict of :mod:`planner.missions.plan` and
+:func:`verify_mission` takes a ``mission.json`` dict of :mod:`planner.missions.plan` (checked by
+:func:`planner.missions.plan.check_mission_plan`, paths as plan objects) and
 
 * **flies the fleet together** (:func:`fly_fleet`): one :class:`sim.scene.Simulation` with the
   world's collision scene; each vehicle (a follower of :mod:`sim.followers`) enters the scene at
@@ -152,9 +153,10 @@ def verify_mission(plan: dict, follower: str = "pointmass", spacing_m: float | N
     only: separation and targets); such a report never passes.
     """
     from planner.missions.mission import from_dict as mission_from_dict
-
+    from planner.missions.plan import check_mission_plan
     from sim.verify import verify
 
+    plan = check_mission_plan(plan, source)
     mission = mission_from_dict(plan["mission"], source=f"{source}: mission")
     world = mission.world
     t0 = time.perf_counter()

@@ -53,10 +53,10 @@ def build_plan_parser() -> argparse.ArgumentParser:
 def write_plan_outputs(d: dict, out: Path, plots: bool = True) -> list[Path]:
     """``mission.json``, the figures and one QGroundControl plan per vehicle."""
     from kernel.files import atomic_write_json
-
-    from planner.missions.plan import vehicle_qgc_plan
+    from planner.missions.plan import check_mission_plan, vehicle_qgc_plan
 
     written = [atomic_write_json(out / "mission.json", d)]
+    d = check_mission_plan(d, str(out / "mission.json"))   # plan objects, and a self-check
     for v, veh in enumerate(d["vehicles"]):
         qgc = vehicle_qgc_plan(veh, cruise_speed_mps=d["speed_mps"])
         written.append(atomic_write_text(out / f"vehicle-{v}.plan", json.dumps(qgc, indent=1) + "\n"))

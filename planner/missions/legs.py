@@ -1,6 +1,6 @@
 """Mission legs: 3D paths between two mission points, and the leg-cost matrix.
 
-A leg from ``a`` to ``b`` is a 3D plan of :mod:`planner.paths.path3d` (a clamped cubic B-spline,
+A leg from ``a`` to ``b`` is a :class:`planner.paths.plan.BSplinePlan` of :mod:`planner.paths.path3d` (a clamped cubic B-spline,
 certified ``clearance >= d_s`` along the whole curve) over the mission's world with start ``a`` and
 goal ``b``.  Costs are lengths in metres.
 
@@ -27,8 +27,10 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
+from planner.missions.mission import xyz
 from planner.paths.bspline import ClampedBSpline
 from planner.paths.path3d import DEGREE, Path3DProblem, certify, plan_path
+from planner.paths.plan import BSplinePlan
 from worlds.model import World3D
 
 __all__ = ["LegProblem", "leg_world", "straight_leg", "plan_leg", "reverse_leg", "run_tasks",
@@ -42,8 +44,7 @@ DEFAULT_LEG_EVALS = 1500
 
 def leg_world(world: World3D, a, b) -> World3D:
     """The mission world with start ``a`` and goal ``b``."""
-    return dataclasses.replace(world, start=tuple(float(v) for v in a),
-                               goal=tuple(float(v) for v in b))
+    return dataclasses.replace(world, start=xyz(a), goal=xyz(b))
 
 
 class LegProblem(Path3DProblem):
@@ -114,30 +115,25 @@ def _unit(v) -> np.ndarray:
     return v / max(float(np.linalg.norm(v)), 1e-12)
 
 
-def straight_leg(world: World3D, a, b, n_ctrl: int = 3) -> dict | None:
-    """The straight segment ``a -> b`` as a certified plan dict, or None when it is not clear."""
-    from planner.core.result import History
-    from planner.paths.path3d import PathPlan
-
+def straight_leg(world: World3D, a, b, n_ctrl: int = 3) -> BSplinePlan | None:
+    """The straight segment ``a -> b`` as a certified plan, or None when it is not clear."""
     a, b = np.asarray(a, float), np.asarray(b, float)
     ctrl = a + np.linspace(0.0, 1.0, n_ctrl + 2)[:, None] * (b - a)
     w = leg_world(world, a, b)
     cert = certify(w, ctrl)
     if not cert.feasible:
         return None
-    plan = PathPlan(world=w, control_points=ctrl, knots=ClampedBSpline(n_ctrl + 2, DEGREE).knots,
-                    degree=DEGREE, length_m=float(np.linalg.norm(b - a)),
-                    min_clearance_m=cert.min_clearance_m,
-                    clearance_lower_bound_m=cert.lower_bound_m, feasible=True,
-                    optimizer="straight", seed=None, n_evals=0, wall_time_s=0.0,
-                    history=History(np.zeros(0, int), np.zeros(0), np.zeros(0)))
-    return plan.to_dict()
+    return BSplinePlan(world=w, control_points=ctrl,
+                       knots=ClampedBSpline(n_ctrl + 2, DEGREE).knots, degree=DEGREE,
+                       length_m=float(np.linalg.norm(b - a)), min_clearance_m=cert.min_clearance_m,
+                       clearance_lower_bound_m=cert.lower_bound_m, feasible=True,
+                       optimizer="straight", seed=None, n_evals=0, wall_time_s=0.0)
 
 
 def plan_leg(world: World3D, a, b, evals: int = DEFAULT_LEG_EVALS, seed: int = 0,
              optimizer: str = "ibso", tangent_start=None, tangent_goal=None, warm=None,
-             lead_m: float | None = None, try_straight: bool = True) -> dict:
-    """One leg ``a -> b`` as a plan dict (``kind`` ``path3d``), straight when that is clear.
+             lead_m: float | None = None, try_straight: bool = True) -> BSplinePlan:
+    """One leg ``a -> b`` as a plan, straight when that is clear.
 
     With pinned tangents the straight segment is used only when both tangents point along it.
     A leg the planner could not certify is returned with ``feasible: false``.
@@ -152,24 +148,21 @@ def plan_leg(world: World3D, a, b, evals: int = DEFAULT_LEG_EVALS, seed: int = 0
     w = leg_world(world, a, b)
     problem = LegProblem(w, tangent_start=tangent_start, tangent_goal=tangent_goal, warm=warm,
                          lead_m=lead_m)
-    return plan_path(w, optimizer, evals=int(evals), rng=int(seed), problem=problem).to_dict()
+    return plan_path(w, optimizer, evals=int(evals), rng=int(seed), problem=problem).to_plan()
 
 
-def reverse_leg(plan: dict) -> dict:
+def reverse_leg(plan: BSplinePlan) -> BSplinePlan:
     """The same curve flown the other way (control polygon reversed, start and goal swapped)."""
-    out = dict(plan)
-    out["control_points"] = plan["control_points"][::-1]
-    world = dict(plan["world"])
-    world["start"], world["goal"] = plan["world"]["goal"], plan["world"]["start"]
-    out["world"] = world
-    return out
+    w = plan.world
+    return dataclasses.replace(plan, control_points=plan.control_points[::-1].copy(),
+                               world=dataclasses.replace(w, start=w.goal, goal=w.start))
 
 
-def _task(kw: dict) -> dict:
+def _task(kw: dict) -> BSplinePlan:
     return plan_leg(**kw)
 
 
-def run_tasks(tasks: list[dict], jobs: int = 1) -> list[dict]:
+def run_tasks(tasks: list[dict], jobs: int = 1) -> list[BSplinePlan]:
     """:func:`plan_leg` on every keyword set, in order; ``jobs > 1`` uses worker processes
     (results do not depend on it: every task carries its own seed)."""
     if jobs <= 1 or len(tasks) <= 1:

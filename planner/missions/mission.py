@@ -35,7 +35,7 @@ from worlds.io import _Reader
 from worlds.model import World3D
 
 __all__ = ["Target", "Mission", "from_dict", "to_dict", "load_mission", "save_mission",
-           "generate_mission", "resolve_world", "SCHEMA_VERSION", "OBJECTIVES"]
+           "generate_mission", "resolve_world", "xyz", "SCHEMA_VERSION", "OBJECTIVES"]
 
 SCHEMA_VERSION = 1
 OBJECTIVES = ("minsum", "minmax")
@@ -89,6 +89,11 @@ class Mission:
     def points(self) -> np.ndarray:
         """Depot then targets, shape ``(1 + K, 3)``: node 0 is the depot, node ``i`` target i-1."""
         return np.array([self.depot] + [t.position for t in self.targets], dtype=float)
+
+
+def xyz(v) -> tuple[float, float, float]:
+    """Three floats from any sequence of three numbers."""
+    return float(v[0]), float(v[1]), float(v[2])
 
 
 def resolve_world(spec, source: str = "mission", base_dir: Path | None = None) -> World3D:
@@ -175,14 +180,13 @@ def from_dict(d: Any, source: str = "<dict>", base_dir: Path | None = None) -> M
             r.fail(f"{path}.name", f"target name {tname!r} is used twice")
         names.add(tname)
         _check_point(r, world, pos, path, f"target {tname!r} at")
-        targets.append(Target(tname, pos))
+        targets.append(Target(tname, xyz(pos)))
     pts = np.array([depot] + [t.position for t in targets])
     gap = np.linalg.norm(pts[:, None] - pts[None], axis=2) + np.eye(len(pts)) * 1e9
-    i, j = np.unravel_index(int(np.argmin(gap)), gap.shape)
-    if gap[i, j] < MIN_GAP_M:
-        a, b = sorted((int(i), int(j)))
+    a, b = sorted(int(k) for k in np.unravel_index(int(np.argmin(gap)), gap.shape))
+    if gap[a, b] < MIN_GAP_M:
         first = "the depot" if a == 0 else f"target {targets[a - 1].name!r}"
-        r.fail(f"targets[{b - 1}]", f"target {targets[b - 1].name!r} is {gap[i, j]:.3f} m from "
+        r.fail(f"targets[{b - 1}]", f"target {targets[b - 1].name!r} is {gap[a, b]:.3f} m from "
                f"{first}; targets must be at least {MIN_GAP_M:g} m apart and from the depot")
     m = d["vehicles"]
     if isinstance(m, bool) or not isinstance(m, int) or m < 1:
@@ -194,7 +198,7 @@ def from_dict(d: Any, source: str = "<dict>", base_dir: Path | None = None) -> M
     sep = r.num(d.get("separation_m", DEFAULT_SEPARATION_M), "separation_m", ge=0)
     speed = r.num(d.get("speed_mps", DEFAULT_SPEED_MPS), "speed_mps", gt=0)
     ref = d["world"] if isinstance(d["world"], str) else None
-    return Mission(world=world, depot=depot, targets=tuple(targets), vehicles=m,
+    return Mission(world=world, depot=xyz(depot), targets=tuple(targets), vehicles=m,
                    objective=objective, separation_m=sep, speed_mps=speed, name=name,
                    world_ref=ref)
 
@@ -265,7 +269,7 @@ def generate_mission(world: World3D, n_targets: int, vehicles: int, rng=None,
         if pts and min(math.dist(p[:2], q[:2]) for q in pts) < min_gap_m:
             continue
         pts.append(np.round(p, 2))
-    targets = tuple(Target(f"T{i + 1}", tuple(float(v) for v in p)) for i, p in enumerate(pts[1:]))
-    return Mission(world=world, depot=tuple(float(v) for v in pts[0]), targets=targets,
+    targets = tuple(Target(f"T{i + 1}", xyz(p)) for i, p in enumerate(pts[1:]))
+    return Mission(world=world, depot=xyz(pts[0]), targets=targets,
                    vehicles=vehicles, objective=objective, separation_m=float(separation_m),
                    speed_mps=float(speed_mps), name=name, world_ref=world_ref)

@@ -23,6 +23,7 @@ Steps of :func:`plan_mission` (``K`` targets, node 0 the depot, node ``i`` targe
 """
 from __future__ import annotations
 
+import dataclasses
 import logging
 import time
 from dataclasses import dataclass, field
@@ -30,10 +31,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from planner.missions.legs import DEFAULT_LEG_EVALS, reverse_leg, run_tasks
-from planner.missions.mission import Mission, to_dict as mission_to_dict
+from planner.missions.mission import Mission
+from planner.missions.mission import to_dict as mission_to_dict
 from planner.missions.routes import join_legs, route_edges, solve_routes, target_tangents
-from planner.missions.schedule import (DEFAULT_ACCEL_MPS2, DEFAULT_LATERAL_ACCEL_MPS2, deconflict,
-                                       timed_route)
+from planner.missions.schedule import DEFAULT_ACCEL_MPS2, DEFAULT_LATERAL_ACCEL_MPS2, deconflict, timed_route
+from planner.paths.plan import BSplinePlan
 
 __all__ = ["plan_mission", "MissionPlan", "leg_seed", "INFEASIBLE_FACTOR"]
 
@@ -66,11 +68,11 @@ class MissionPlan:
 
     @property
     def lengths_m(self) -> list[float]:
-        return [float(c["length_m"]) for c in self.curves]
+        return [float(c.length_m) for c in self.curves]
 
     @property
     def feasible(self) -> bool:
-        return all(bool(c["feasible"]) for c in self.curves)
+        return all(bool(c.feasible) for c in self.curves)
 
     def to_dict(self) -> dict:
         m = self.mission
@@ -79,11 +81,11 @@ class MissionPlan:
             vehicles.append({
                 "vehicle": v, "route": [int(t) for t in route],
                 "route_names": [m.targets[t].name for t in route],
-                "length_m": float(curve["length_m"]), "feasible": bool(curve["feasible"]),
-                "min_clearance_m": float(curve["min_clearance_m"]),
+                "length_m": float(curve.length_m), "feasible": bool(curve.feasible),
+                "min_clearance_m": float(curve.min_clearance_m),
                 "takeoff_s": float(self.schedule["takeoff_s"][v]),
                 "duration_s": float(self.schedule["duration_s"][v]),
-                "path": curve, "legs": legs})
+                "path": curve.to_dict(), "legs": [leg.to_dict() for leg in legs]})
         lengths = self.lengths_m
         return {"schema_version": SCHEMA_VERSION, "kind": KIND,
                 "mission": mission_to_dict(m, embed_world=True),
@@ -124,7 +126,7 @@ def plan_mission(mission: Mission, seed: int = 0, jobs: int = 1,
     D = np.linalg.norm(P[:, None] - P[None], axis=2)
     C = D.copy()
     planned = np.eye(N, dtype=bool)
-    free: dict[tuple[int, int], dict] = {}
+    free: dict[tuple[int, int], BSplinePlan] = {}
     m, objective = mission.vehicles, mission.objective
     lower_routes = solve_routes(D, m, objective, seed, tour_evals)
     penalty = INFEASIBLE_FACTOR * float(D.max())
@@ -135,7 +137,7 @@ def plan_mission(mission: Mission, seed: int = 0, jobs: int = 1,
                       optimizer=optimizer) for i, j in todo]
         for (i, j), plan in zip(todo, run_tasks(tasks, jobs)):
             free[(i, j)] = plan
-            C[i, j] = C[j, i] = plan["length_m"] if plan["feasible"] else penalty + plan["length_m"]
+            C[i, j] = C[j, i] = plan.length_m if plan.feasible else penalty + plan.length_m
             planned[i, j] = planned[j, i] = True
         return len(todo)
 
@@ -157,18 +159,15 @@ def plan_mission(mission: Mission, seed: int = 0, jobs: int = 1,
     log.info("mission: %d of %d legs planned in %d passes (%.1f s)", n_planned,
              N * (N - 1) // 2, passes, leg_time)
 
-    def leg(a: int, b: int) -> dict:
+    def leg(a: int, b: int) -> BSplinePlan:
         return free[(a, b)] if a < b else reverse_leg(free[(b, a)])
 
-    vehicle_legs, curves = _smooth_routes(mission, routes, leg, seed, jobs, leg_evals, optimizer)
-    from worlds.io import to_dict as world_to_dict
-
-    wd = world_to_dict(world)
-    wd["start"] = wd["goal"] = [float(v) for v in mission.depot]
-    curves = [join_legs(legs, wd) for legs in vehicle_legs]
+    vehicle_legs = _smooth_routes(mission, routes, leg, seed, jobs, leg_evals, optimizer)
+    depot_world = dataclasses.replace(world, start=mission.depot, goal=mission.depot)
+    curves = [join_legs(legs, depot_world) for legs in vehicle_legs]
     trajs = [timed_route(c, mission.speed_mps) for c in curves]
     sched = deconflict(trajs, mission.separation_m, mission.speed_mps)
-    straight = sum(1 for p in free.values() if p.get("optimizer") == "straight")
+    straight = sum(1 for p in free.values() if p.optimizer == "straight")
     lb_value = _objective_value(lower_routes, D, "minsum")
     lb_longest = _objective_value(lower_routes, D, "minmax")
     stats = {"lower_bound_total_m": lb_value, "lower_bound_longest_m": lb_longest,
@@ -195,7 +194,7 @@ def _smooth_routes(mission, routes, leg, seed, jobs, leg_evals, optimizer):
         nodes = [0] + list(r) + [0]
         tang = target_tangents(nodes, leg)
         for k, (a, b) in enumerate(zip(nodes[:-1], nodes[1:])):
-            warm = np.asarray(leg(a, b)["control_points"], float)[1:-1]
+            warm = leg(a, b).control_points[1:-1]
             jobs_list.append(dict(world=world, a=P[a], b=P[b], evals=leg_evals,
                                   seed=leg_seed(seed, a, b, 1), optimizer=optimizer,
                                   tangent_start=tang.get(a), tangent_goal=tang.get(b),
@@ -203,7 +202,7 @@ def _smooth_routes(mission, routes, leg, seed, jobs, leg_evals, optimizer):
             where.append((v, k))
     plans = run_tasks(jobs_list, jobs)
     for attempt in (2, 3):
-        bad = [i for i, p in enumerate(plans) if not p["feasible"]]
+        bad = [i for i, p in enumerate(plans) if not p.feasible]
         if not bad:
             break
         retry = []
@@ -213,12 +212,12 @@ def _smooth_routes(mission, routes, leg, seed, jobs, leg_evals, optimizer):
                       lead_m=0.3 * float(mission.world.safe_distance_m) / attempt)
             retry.append(kw)
         for i, p in zip(bad, run_tasks(retry, jobs)):
-            if p["feasible"]:
+            if p.feasible:
                 plans[i] = p
     vehicle_legs = [[] for _ in routes]
     for (v, _), p in zip(where, plans):
         vehicle_legs[v].append(p)
-    return vehicle_legs, None
+    return vehicle_legs
 
 
 _PLAN_FIELDS = ("mission", "vehicles", "speed_mps", "accel_mps2", "lateral_accel_mps2",
@@ -227,9 +226,10 @@ _VEHICLE_FIELDS = ("route", "path", "legs", "takeoff_s", "length_m", "feasible")
 
 
 def check_mission_plan(d, source: str = "mission.json") -> dict:
-    """Check a ``mission.json`` object (InputError naming the file and the field); returns it."""
+    """Check a ``mission.json`` object (InputError naming the file and the field) and return it
+    with every vehicle's ``path`` and ``legs`` as :class:`BSplinePlan` objects (plans already
+    given as objects are kept)."""
     from kernel.files import InputError
-
     from planner.missions.mission import from_dict as mission_from_dict
 
     if not isinstance(d, dict) or d.get("kind") != KIND:
@@ -243,22 +243,27 @@ def check_mission_plan(d, source: str = "mission.json") -> dict:
     mission = mission_from_dict(d["mission"], source=f"{source}: mission")
     if not isinstance(d["vehicles"], list) or len(d["vehicles"]) != mission.vehicles:
         raise InputError(f"{source}: vehicles: must be a list of {mission.vehicles} vehicles")
+    out = dict(d, vehicles=[])
     for v, veh in enumerate(d["vehicles"]):
         for key in _VEHICLE_FIELDS:
             if not isinstance(veh, dict) or key not in veh:
                 raise InputError(f"{source}: vehicles[{v}].{key}: missing")
-        bad = [t for t in veh["route"] if not isinstance(t, int) or not 0 <= t < mission.n_targets]
+        bad = [t for t in veh["route"] if isinstance(t, bool) or not isinstance(t, int)
+               or not 0 <= t < mission.n_targets]
         if bad:
             raise InputError(f"{source}: vehicles[{v}].route: target indices must be integers in "
                              f"0..{mission.n_targets - 1}, got {bad[0]!r}")
-        path = veh["path"]
-        if not isinstance(path, dict) or path.get("kind") != "path3d":
-            raise InputError(f"{source}: vehicles[{v}].path: must be a path3d plan")
-        n = len(path.get("control_points", []))
-        if len(path.get("knots", [])) != n + int(path.get("degree", 3)) + 1 or n < 4:
-            raise InputError(f"{source}: vehicles[{v}].path.knots: must have "
-                             "len(control_points) + degree + 1 values")
-    return d
+        where = f"{source}: vehicles[{v}]"
+        path = _as_plan(veh["path"], f"{where}.path")
+        legs = [_as_plan(leg, f"{where}.legs[{k}]") for k, leg in enumerate(veh["legs"])]
+        out["vehicles"].append(dict(veh, path=path, legs=legs))
+    return out
+
+
+def _as_plan(p, source: str) -> BSplinePlan:
+    plan = p if isinstance(p, BSplinePlan) else BSplinePlan.from_dict(p, source)
+    assert isinstance(plan, BSplinePlan)   # from_dict checked the kind
+    return plan
 
 
 def load_mission_plan(path) -> dict:
@@ -270,17 +275,18 @@ def load_mission_plan(path) -> dict:
 
 def vehicle_qgc_plan(vehicle: dict, spacing_m: float = 25.0, origin=None,
                      cruise_speed_mps: float = 10.0) -> dict:
-    """A QGroundControl ``.plan`` of one vehicle: the waypoints of each leg in turn (every
-    target is a waypoint), written by :func:`planner.paths.exports.to_qgc_plan` leg by leg."""
+    """A QGroundControl ``.plan`` of one vehicle (a ``vehicles`` entry with plan objects): the
+    waypoints of each leg in turn (every target is a waypoint), written by
+    :func:`planner.paths.exports.to_qgc_plan` leg by leg."""
     from planner.paths.exports import DEFAULT_ORIGIN, to_qgc_plan
 
     origin = DEFAULT_ORIGIN if origin is None else origin
-    out, items = None, []
-    for i, leg in enumerate(vehicle["legs"]):
-        q = to_qgc_plan(leg, spacing_m, origin, cruise_speed_mps=cruise_speed_mps)
-        items += q["mission"]["items"][1 if i else 0:]   # a leg starts where the last ended
-        out = out or q
+    parts = [to_qgc_plan(leg, spacing_m, origin, cruise_speed_mps=cruise_speed_mps)
+             for leg in vehicle["legs"]]
+    items = [item for i, q in enumerate(parts)
+             for item in q["mission"]["items"][1 if i else 0:]]  # a leg starts where the last ended
     for k, item in enumerate(items):
         item["doJumpId"] = k + 1
+    out = parts[0]
     out["mission"]["items"] = items
     return out

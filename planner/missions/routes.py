@@ -14,12 +14,17 @@
   B-spline with a knot of multiplicity 3 passes through that control point and splits into the
   two clamped pieces on either side, so the joined curve is exactly the legs one after the
   other, certified where every leg is; with pinned tangents it is tangent-continuous (G1) at the
-  targets.  The result is an ordinary ``path3d`` plan dict, so the simulator and the exporters
-  take it unchanged.
+  targets.  The result is an ordinary :class:`planner.paths.plan.BSplinePlan`, so the simulator
+  and the exporters take it unchanged.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:
+    from planner.paths.plan import BSplinePlan
 
 __all__ = ["solve_routes", "route_edges", "target_tangents", "join_legs", "COST_SCALE"]
 
@@ -65,9 +70,9 @@ def _unit(v) -> np.ndarray:
     return v / max(float(np.linalg.norm(v)), 1e-12)
 
 
-def end_tangents(plan: dict) -> tuple[np.ndarray, np.ndarray]:
-    """Unit tangents of a leg at its start and at its goal."""
-    P = np.asarray(plan["control_points"], float)
+def end_tangents(plan) -> tuple[np.ndarray, np.ndarray]:
+    """Unit tangents of a leg (a BSplinePlan) at its start and at its goal."""
+    P = plan.control_points
     return _unit(P[1] - P[0]), _unit(P[-1] - P[-2])
 
 
@@ -89,32 +94,25 @@ def target_tangents(nodes: list[int], leg) -> dict[int, np.ndarray]:
     return out
 
 
-def join_legs(legs: list[dict], world_dict: dict) -> dict:
-    """One ``path3d`` plan dict for the legs flown one after another (see the module text)."""
+def join_legs(legs: list, world) -> BSplinePlan:
+    """One :class:`BSplinePlan` for the legs flown one after another (see the module text);
+    ``world`` is the mission world (its start and goal the depot)."""
+    from planner.paths.plan import BSplinePlan
+
     n = len(legs)
+    deg = int(legs[0].degree)
     ctrl, knots = [], []
     for i, leg in enumerate(legs):
-        P = np.asarray(leg["control_points"], float)
-        t = np.asarray(leg["knots"], float)
-        t = (t - t[0]) / (t[-1] - t[0])
+        t = (leg.knots - leg.knots[0]) / (leg.knots[-1] - leg.knots[0])
         mapped = (i + t) / n
-        deg = int(leg["degree"])
-        if i == 0:
-            ctrl.append(P)
-            knots.append(mapped[:-1])            # the last knot comes with the next leg
-        else:
-            ctrl.append(P[1:])
-            knots.append(mapped[deg + 1:-1])     # drop the clamped start (shared end point)
-        if i == n - 1:
-            knots.append(mapped[-1:])
-    ctrl = np.concatenate(ctrl)
-    knots = np.concatenate(knots)  # junctions i/n: 3 copies (the previous leg's clamped end)
-    return {"kind": "path3d", "world": world_dict, "degree": int(legs[0]["degree"]),
-            "knots": knots.tolist(), "control_points": ctrl.tolist(),
-            "length_m": float(sum(l["length_m"] for l in legs)),
-            "min_clearance_m": float(min(l["min_clearance_m"] for l in legs)),
-            "clearance_lower_bound_m": float(min(l["clearance_lower_bound_m"] for l in legs)),
-            "safe_distance_m": float(world_dict["safe_distance_m"]),
-            "feasible": bool(all(l["feasible"] for l in legs)), "optimizer": "mission",
-            "seed": None, "n_legs": n}
-
+        ctrl.append(leg.control_points if i == 0 else leg.control_points[1:])  # shared ends once
+        knots.append(mapped[:-1] if i == 0 else mapped[deg + 1:-1])  # junctions keep 3 copies
+    knots.append([1.0])
+    bounds = [leg.clearance_lower_bound_m for leg in legs]
+    return BSplinePlan(world=world, control_points=np.concatenate(ctrl),
+                       knots=np.concatenate(knots), degree=deg,
+                       length_m=float(sum(leg.length_m for leg in legs)),
+                       min_clearance_m=float(min(leg.min_clearance_m for leg in legs)),
+                       clearance_lower_bound_m=(None if None in bounds else float(min(bounds))),
+                       feasible=bool(all(leg.feasible for leg in legs)), optimizer="mission",
+                       info={"safe_distance_m": float(world.safe_distance_m), "n_legs": n})

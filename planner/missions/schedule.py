@@ -32,11 +32,10 @@ HOLD_S = 1.0
 TRACKING_M = 0.5
 
 
-def timed_route(route_plan: dict, speed_mps: float, accel_mps2: float = DEFAULT_ACCEL_MPS2,
+def timed_route(route_plan, speed_mps: float, accel_mps2: float = DEFAULT_ACCEL_MPS2,
                 lateral_accel_mps2: float = DEFAULT_LATERAL_ACCEL_MPS2) -> Trajectory:
-    """The trajectory a vehicle flies along a route plan dict."""
-    path = SplinePath(route_plan["knots"], route_plan["control_points"],
-                      int(route_plan.get("degree", 3)))
+    """The trajectory a vehicle flies along a route (a BSplinePlan)."""
+    path = SplinePath(route_plan.knots, route_plan.control_points, int(route_plan.degree))
     return Trajectory(path, speed_mps, accel_mps2, lateral_accel_mps2)
 
 

@@ -63,7 +63,7 @@ class _Pieces:
                 out[sel] = piece(u[sel])
         return out
 
-    def derivative(self, nu: int = 1) -> "_Pieces":
+    def derivative(self, nu: int = 1) -> _Pieces:
         return _Pieces([p.derivative(nu) for p in self.pieces], self.breaks)
 
 
@@ -78,7 +78,8 @@ def _spline(knots: np.ndarray, ctrl: np.ndarray, degree: int):
     if np.any(counts > degree):
         raise ValueError("plan: interior knots may repeat at most degree times (the curve "
                          "would be discontinuous)")
-    pieces, breaks, c0, start, pre = [], [float(knots[degree])], 0, 0, []
+    pieces, breaks, c0, start = [], [float(knots[degree])], 0, 0
+    pre: list[float] = []
     for u in [*cuts, None]:
         if u is None:
             t = np.concatenate([pre, knots[start:]])

@@ -1,4 +1,5 @@
-"""Figures of missions, drawn from ``mission.json`` dicts: the top-down map with every route,
+"""Figures of missions, drawn from checked ``mission.json`` dicts (vehicles' paths as plan objects,
+:func:`planner.missions.plan.load_mission_plan`): the top-down map with every route,
 the 3D view, and an animation of a flown fleet (GIF, headless).
 
 matplotlib is imported inside the functions (Agg backend); each returns a Figure (the animation
@@ -17,15 +18,11 @@ COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab
 
 
 def _world(plan: dict):
-    from worlds import from_dict
-
-    return from_dict(plan["vehicles"][0]["path"]["world"], source="mission.json")
+    return plan["vehicles"][0]["path"].world
 
 
-def _curve(path: dict, n: int = 1500) -> np.ndarray:
-    from planner.paths.path3d import plan_curve
-
-    return plan_curve(path, np.linspace(0.0, 1.0, n))
+def _curve(path, n: int = 1500) -> np.ndarray:
+    return path.curve(np.linspace(0.0, 1.0, n))
 
 
 def _targets(plan: dict) -> np.ndarray:
@@ -91,8 +88,11 @@ def save_mission_figures(plan: dict, out_dir) -> list[Path]:
     out = []
     for name, draw in (("top.png", plot_mission_top), ("view3d.png", plot_mission_3d)):
         fig = draw(plan)
-        out.append(atomic_write(Path(out_dir) / name,
-                                lambda p, fig=fig: fig.savefig(p, format="png", dpi=110)))
+
+        def save(p: Path, fig=fig) -> None:
+            fig.savefig(p, format="png", dpi=110)
+
+        out.append(atomic_write(Path(out_dir) / name, save))
     return out
 
 

@@ -8,8 +8,7 @@ import pytest
 
 import worlds
 from kernel.files import InputError
-from planner.missions.mission import (from_dict, generate_mission, load_mission, save_mission,
-                                      to_dict)
+from planner.missions.mission import from_dict, generate_mission, load_mission, save_mission, to_dict
 
 
 def _mission(**over) -> dict:

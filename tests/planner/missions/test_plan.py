@@ -10,7 +10,6 @@ from planner.missions.plan import check_mission_plan
 from planner.missions.routes import join_legs
 from planner.missions.schedule import deconflict, min_separation
 from planner.paths.bspline import basis_matrix
-from planner.paths.path3d import plan_curve
 from planner.paths.trajectory import SplinePath, Trajectory
 
 
@@ -23,14 +22,14 @@ def test_joined_legs_are_the_legs_one_after_another(case2):
     a, b, c = (300.0, 60.0, 400.0), (350.0, 120.0, 420.0), (420.0, 60.0, 400.0)
     legs = [straight_leg(case2, a, b), plan_leg(case2, b, c, evals=200, seed=1,
                                                 tangent_start=(1.0, 0.0, 0.0))]
-    curve = join_legs(legs, legs[0]["world"])
-    assert len(curve["knots"]) == len(curve["control_points"]) + 4
+    curve = join_legs(legs, legs[0].world)
+    assert curve.knot_problem() is None
     u = np.linspace(0.0, 1.0, 41)
     for i, leg in enumerate(legs):
-        assert np.allclose(plan_curve(curve, (i + u) / 2), plan_curve(leg, u), atol=1e-9)
-    assert np.allclose(plan_curve(curve, [0.5])[0], b)
-    assert SplinePath(curve["knots"], curve["control_points"]).length_m == pytest.approx(
-        sum(leg["length_m"] for leg in legs), rel=1e-3)
+        assert np.allclose(curve.curve((i + u) / 2), leg.curve(u), atol=1e-9)
+    assert np.allclose(curve.curve([0.5])[0], b)
+    assert SplinePath(curve.knots, curve.control_points).length_m == pytest.approx(
+        sum(leg.length_m for leg in legs), rel=1e-3)
 
 
 def _straight(a, b, speed=10.0):
@@ -53,12 +52,12 @@ def test_leg_tasks_do_not_depend_on_the_number_of_processes(case2):
     tasks = [dict(world=case2, a=(50.0, 50.0, 200.0), b=(150.0, 200.0, 250.0), evals=150, seed=s,
                   try_straight=False) for s in (1, 2)]
     one, two = run_tasks(tasks, 1), run_tasks(tasks, 2)
-    assert [p["control_points"] for p in one] == [p["control_points"] for p in two]
+    assert all(np.array_equal(p.control_points, q.control_points) for p, q in zip(one, two))
 
 
 def test_a_small_mission_visits_every_target_once_on_smooth_certified_routes(small_mission):
-    mission, d = small_mission
-    check_mission_plan(d)
+    mission, raw = small_mission
+    d = check_mission_plan(raw)
     visited = sorted(t for v in d["vehicles"] for t in v["route"])
     assert visited == [0, 1, 2, 3]
     assert all(v["route"] for v in d["vehicles"])
@@ -67,8 +66,8 @@ def test_a_small_mission_visits_every_target_once_on_smooth_certified_routes(sma
         path = v["path"]
         n = len(v["legs"])
         nodes = [mission.depot] + [mission.targets[t].position for t in v["route"]] + [mission.depot]
-        assert np.allclose(plan_curve(path, np.arange(n + 1) / n), nodes, atol=1e-6)
-        knots, ctrl = np.asarray(path["knots"]), np.asarray(path["control_points"])
+        assert np.allclose(path.curve(np.arange(n + 1) / n), nodes, atol=1e-6)
+        knots, ctrl = path.knots, path.control_points
         for k in range(1, n):   # the tangent direction is continuous at every target
             eps = 1e-7
             left = basis_matrix([k / n - eps], knots, 3, 1) @ ctrl
