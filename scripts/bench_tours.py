@@ -11,7 +11,15 @@ Parts (``--parts a,b,c``):
 (c) MTSP, 5 salesmen, both objectives, IBSO at ``--mtsp-time`` s on every shared instance, against
     the LKH-3 best-known values;
 (e) IBSO on the paper's three TSPs at ``--paper-evals`` evaluations per run (seeded, so the table
-    is reproducible on any machine, whatever its load).
+    is reproducible on any machine, whatever its load);
+(f) MTSP at scale (issue 16): m in ``--scale-m`` (default 3,5,10; 2 and 20 when asked), both
+    objectives, every shared instance up to ``--scale-max-n`` cities, ``--scale-runs`` runs of
+    ``--scale-time`` s, against LKH-3's best known (m = 2 has none: values only);
+(g) TSP past 1,000 cities: IBSO ``--tsp-runs`` runs of ``--time-limit`` s against fast-tsp at the
+    same time limit (bench extra).
+
+(a), (b), (c), (e) write ``OUT/summary.md``; (f) and (g) write ``OUT/scale.md`` (so either set can
+be refreshed alone), each with its CSV files and a per-run trace of (time, best) for time-to-gap.
 
 Every run is one JSON under ``OUT/runs/`` (resumable, see ``batchrun``); the tables go to
 ``OUT/*.csv`` and ``OUT/summary.md``, plots to ``OUT/*.png``.  Run it niced::
@@ -56,16 +64,23 @@ def _thin(hist, k: int = 150) -> dict:
 
 def task_solve(seed, shared, name, optimizer, salesmen, objective, time_limit_s, evals=None):
     inst = _instance(shared, name)
+    trace: list = []
+
+    def record(solver):  # (wall s, CPU s, best) whenever the best improves
+        if not trace or solver.best_f < trace[-1][2]:
+            trace.append((round(solver.elapsed(), 4), round(time.process_time() - cpu0, 4),
+                          float(solver.best_f)))
+
     cpu0 = time.process_time()
     r = solve(inst, optimizer, salesmen, objective, rng=seed, time_limit_s=time_limit_s,
-              evals=evals)
+              evals=evals, callback=record)
     cpu_s = time.process_time() - cpu0
     v = validate_routes(inst, [[c + 1 for c in x] for x in r.routes], salesmen=salesmen,
                         objective=objective)
     return {"value": r.value, "length": r.length, "longest": r.longest, "valid": v.valid,
             "n_evals": r.n_evals, "n_iter": r.n_iter, "wall_time_s": r.wall_time_s, "cpu_s": cpu_s,
             "iter_to_best": r.iter_to_best, "time_to_best_s": r.time_to_best_s,
-            "evals_to_best": r.evals_to_best, "history": _thin(r.history),
+            "evals_to_best": r.evals_to_best, "history": _thin(r.history), "trace": trace,
             "routes": r.routes if name in ("pcb442", "eil51", "kroA100") else None}
 
 
@@ -221,6 +236,97 @@ def _plot_tour(shared, rec, path: Path) -> None:
     plt.close(fig)
 
 
+def _dist(vals) -> dict:
+    v = np.asarray([x for x in vals if x is not None], dtype=float)
+    if not v.size:
+        return {"median": None, "p95": None, "worst": None}
+    return {"median": float(np.median(v)), "p95": float(np.percentile(v, 95)),
+            "worst": float(v.max())}
+
+
+def _time_to(trace, ref, pct, col=0):
+    """First time (wall s by default) the best was within ``pct`` % of ``ref``; None if never."""
+    for row in trace or []:
+        if row[2] <= ref * (1 + pct / 100.0):
+            return row[col]
+    return None
+
+
+def _scale_mtsp(by_key, names, dims, ms, objs, args, out, files) -> list[str]:
+    rows, summary = [], []
+    for m in ms:
+        for obj in objs:
+            gaps = []
+            for name in names:
+                keys = [f"f_{name}_m{m}_{obj}_t{args.scale_time:g}_r{r}" for r in range(args.scale_runs)]
+                recs = [by_key[k] for k in keys if k in by_key]
+                if not recs:
+                    continue
+                ref = known_value(name, m, obj)
+                vals = [r["result"]["value"] for r in recs]
+                g = [_gap(v, ref) for v in vals]
+                tt1 = [_time_to(r["result"].get("trace"), ref, 1.0) if ref else None for r in recs]
+                row = {"instance": name, "n": dims[name], "m": m, "objective": obj, "lkh3": ref,
+                       "runs": len(vals), "best": min(vals), "median": float(np.median(vals)),
+                       "worst": max(vals), "median_gap_%": _dist(g)["median"],
+                       "worst_gap_%": _dist(g)["worst"],
+                       "time_to_1%_s": _dist(tt1)["median"] if all(t is not None for t in tt1) else None,
+                       "evals": float(np.mean([r["result"]["n_evals"] for r in recs])),
+                       "cpu_s": float(np.mean([r["result"]["cpu_s"] for r in recs])),
+                       "valid": all(r["result"]["valid"] for r in recs)}
+                rows.append(row)
+                if ref is not None:
+                    gaps.append((name, dims[name], row["median_gap_%"]))
+            if gaps:
+                d = _dist([x[2] for x in gaps])
+                summary.append({"m": m, "objective": obj, "instances": len(gaps),
+                                "within_0.5%": sum(x[2] <= 0.5 for x in gaps),
+                                "within_1%": sum(x[2] <= 1.0 for x in gaps),
+                                "median_gap_%": d["median"], "p95_gap_%": d["p95"],
+                                "worst_gap_%": d["worst"],
+                                "worst_instance": max(gaps, key=lambda x: x[2])[0]})
+    atomic_write_text(out / "scale_mtsp.csv", _csv(rows))
+    atomic_write_text(out / "scale_mtsp_summary.csv", _csv(summary))
+    files["scale_mtsp"], files["scale_mtsp_summary"] = "scale_mtsp.csv", "scale_mtsp_summary.csv"
+    note = (f"IBSO {args.scale_runs} run(s) x {args.scale_time:g} s wall per case, instances up to "
+            f"{args.scale_max_n} cities; gaps over LKH-3's best known (`../shared/mtsp/BEST_KNOWN.md`, "
+            "integer TSPLIB distances, depot = node 1, every salesman >= 1 city), per instance the "
+            "median over runs. A wall-clock limit on a loaded machine: `cpu_s` is what a run got.\n\n")
+    return [f"## (f) MTSP at scale: summary ({args.scale_time:g} s)\n\n{note}{_md(summary)}",
+            f"## (f) MTSP at scale: every case ({args.scale_time:g} s)\n\n{_md(rows)}"]
+
+
+def _scale_tsp(by_key, large, dims, args, out, files) -> list[str]:
+    rows = []
+    for name in large:
+        ref = known_value(name)
+        recs = [by_key[k] for k in (f"g_{name}_ibso_t{args.time_limit:g}_r{r}"
+                                    for r in range(args.tsp_runs)) if k in by_key]
+        if not recs:
+            continue
+        vals = [r["result"]["value"] for r in recs]
+        g = _dist([_gap(v, ref) for v in vals])
+        fast = by_key.get(f"g_{name}_fasttsp_t{args.time_limit:g}")
+        fv = fast["result"]["value"] if fast else None
+        rows.append({"instance": name, "n": dims[name], "optimum": ref, "runs": len(vals),
+                     "ibso_median_gap_%": g["median"], "ibso_worst_gap_%": g["worst"],
+                     "ibso_best_gap_%": _gap(min(vals), ref),
+                     "ibso_cpu_s": float(np.mean([r["result"]["cpu_s"] for r in recs])),
+                     "ibso_evals": float(np.mean([r["result"]["n_evals"] for r in recs])),
+                     "fasttsp_gap_%": _gap(fv, ref),
+                     "fasttsp_cpu_s": fast["result"].get("cpu_s") if fast else None,
+                     "ibso_median<=fasttsp": None if fv is None else bool(np.median(vals) <= fv),
+                     "valid": all(r["result"]["valid"] for r in recs)})
+    atomic_write_text(out / "scale_tsp.csv", _csv(rows))
+    files["scale_tsp"] = "scale_tsp.csv"
+    cmp_ = [r for r in rows if r["ibso_median<=fasttsp"] is not None]
+    note = (f"IBSO {args.tsp_runs} runs x {args.time_limit:g} s wall; fast-tsp (C++ 2-opt/Or-opt, "
+            f"1 thread) {args.time_limit:g} s, one run, same machine, same invocation. "
+            f"IBSO median <= 0.5 % on {sum(r['ibso_median_gap_%'] <= 0.5 for r in rows)}/{len(rows)}; "
+            f"no worse than fast-tsp on {sum(r['ibso_median<=fasttsp'] for r in cmp_)}/{len(cmp_)}.\n\n")
+    return [f"## (g) TSP past 1,000 cities ({args.time_limit:g} s)\n\n{note}{_md(rows)}"]
+
+
 # ------------------------------------------------------------------------------------- main
 
 def build_parser() -> argparse.ArgumentParser:
@@ -237,6 +343,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mtsp-time", type=float, default=10.0, help="(c) seconds per MTSP run")
     p.add_argument("--mtsp-runs", type=int, default=1, help="(c) runs per instance, objective")
     p.add_argument("--salesmen", type=int, default=5)
+    p.add_argument("--scale-m", default="3,5,10", help="(f) salesmen, comma list")
+    p.add_argument("--scale-max-n", type=int, default=150, help="(f) largest instance")
+    p.add_argument("--scale-time", type=float, default=10.0, help="(f) seconds per run")
+    p.add_argument("--scale-runs", type=int, default=1, help="(f) runs per case")
+    p.add_argument("--scale-objectives", default="minmax,minsum", help="(f) objectives")
     p.add_argument("--instances", default=None, help="comma list (default: all shared)")
     p.add_argument("--seed", type=int, default=2026)
     p.add_argument("--quiet", action="store_true")
@@ -307,6 +418,30 @@ def main(argv=None) -> int:
                                   dict(shared=sh, name=name, optimizer="ibso",
                                        salesmen=args.salesmen, objective=obj,
                                        time_limit_s=args.mtsp_time), r))
+    dims = {n: read_tsp(shared / "tsplib" / f"{n}.tsp").dimension for n in names}
+    scale_m = [int(v) for v in args.scale_m.split(",")]
+    scale_objs = args.scale_objectives.split(",")
+    if "f" in parts:
+        for m in scale_m:
+            for name in names:
+                if dims[name] > args.scale_max_n or m > dims[name] - 2:
+                    continue
+                for obj in scale_objs:
+                    for r in range(args.scale_runs):
+                        specs.append((f"f_{name}_m{m}_{obj}_t{args.scale_time:g}_r{r}", task_solve,
+                                      dict(shared=sh, name=name, optimizer="ibso", salesmen=m,
+                                           objective=obj, time_limit_s=args.scale_time), r))
+    large = [n for n in names if dims[n] >= 1000]
+    if "g" in parts:
+        have_fast = _available("fast_tsp")
+        for name in large:
+            for r in range(args.tsp_runs):
+                specs.append((f"g_{name}_ibso_t{args.time_limit:g}_r{r}", task_solve,
+                              dict(shared=sh, name=name, optimizer="ibso", salesmen=1,
+                                   objective="minsum", time_limit_s=args.time_limit), r))
+            if have_fast:
+                refs.append((f"g_{name}_fasttsp_t{args.time_limit:g}", task_fasttsp,
+                             dict(shared=sh, name=name, time_limit_s=args.time_limit), 0))
     tasks = make_tasks(specs + refs, seed=args.seed)
     t0 = time.perf_counter()
     records = run_batch(tasks, runs_dir, jobs=1, progress_every=10)
@@ -424,12 +559,26 @@ def main(argv=None) -> int:
     pick = by_key.get("b_pcb442_ibso_r0")
     if pick and pick["result"].get("routes"):
         _plot_tour(shared, pick, out / "tsp_pcb442.png")
-    sections.append(f"Total benchmark wall time this invocation: "
-                    f"{time.perf_counter() - t0:.0f} s (runs already stored were not repeated).\n")
-    atomic_write_text(out / "summary.md", "\n".join(sections))
+    wall = (f"Total benchmark wall time this invocation: "
+            f"{time.perf_counter() - t0:.0f} s (runs already stored were not repeated).\n")
+    written = []
+    if parts & {"a", "b", "c", "e"}:
+        sections.append(wall)
+        atomic_write_text(out / "summary.md", "\n".join(sections))
+        written.append("summary.md")
+    if parts & {"f", "g"}:
+        scale = [f"# TSP / MTSP at scale ({time.strftime('%Y-%m-%d', time.gmtime())})\n",
+                 sections[1]]
+        if "f" in parts:
+            scale += _scale_mtsp(by_key, names, dims, scale_m, scale_objs, args, out, files)
+        if "g" in parts:
+            scale += _scale_tsp(by_key, large, dims, args, out, files)
+        scale.append(wall)
+        atomic_write_text(out / "scale.md", "\n".join(scale))
+        written.append("scale.md")
     write_manifest(out, "scripts/bench_tours.py", vars(args), args.seed,
-                   {"files": sorted(files.values()) + ["summary.md"]})
-    print(f"wrote {out / 'summary.md'}")
+                   {"files": sorted(files.values()) + written})
+    print(f"wrote {', '.join(str(out / w) for w in written)}")
     return 0
 
 

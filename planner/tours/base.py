@@ -18,7 +18,7 @@ depends on the machine.
 from __future__ import annotations
 
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -37,7 +37,7 @@ class TourSolver:
     name: str = "tour-solver"
 
     def run(self, problem: TourProblem, termination, rng=None,
-            callback: Callable[["TourSolver"], object] | None = None) -> TourResult:
+            callback: Callable[[TourSolver], object] | None = None) -> TourResult:
         """Solve ``problem`` until ``termination`` (an ``int`` is an exact evaluation budget).
 
         ``callback(self)`` runs after every iteration; a true return value stops the run.

@@ -18,7 +18,7 @@ of the transformed graph (:func:`planner.tours.mtsp.transform`) with the vectori
 """
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

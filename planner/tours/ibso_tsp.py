@@ -43,6 +43,7 @@ from planner.tours.base import TourSolver
 from planner.tours.local_search import LocalSearch, nearest_neighbour_tour
 from planner.tours.mtsp import MinMaxSearch, giant_to_routes, split_minmax, transform
 from planner.tours.registry import register
+from planner.tours.routes import RouteSearch
 
 __all__ = ["TourIBSO", "TourSpace", "MinMaxSpace", "IBSO_DEFAULTS", "make_space"]
 
@@ -52,7 +53,8 @@ IBSO_DEFAULTS = dict(pop_size=2, onlookers=1, step0=None, step_min=None, beta=1.
                      levy_scale=0.5, max_kicks=8, accept0=0.0, omega=2.0, limit=60,
                      scout_kicks=6, levy=True, disturbance=True, bee_search=True, scout=True)
 #: options of the local search / the spaces
-SPACE_DEFAULTS = dict(k_2opt=8, k_or=6, max_segment=3, p_ruin=1.0)
+SPACE_DEFAULTS = dict(k_2opt=8, k_or=6, max_segment=3, p_ruin=1.0, p_route=0.5,
+                      p_longest=1.0, routes=False)
 TOUR_STEP = (50, 8)
 MINMAX_STEP = (8, 2)
 
@@ -106,19 +108,25 @@ class TourSpace:
 class MinMaxSpace:
     """Min-max MTSP route sets as (routes, lens, (longest, total)).
 
-    An antenna's move is ruin and recreate (Schrimpf et al. 2000) with probability ``p_ruin``:
-    ``1 + step * n_kicks`` neighbouring cities are taken out and re-inserted greedily, so the
-    step counts cities here; otherwise ``n_kicks + 1`` random relocations.  Then the min-max local
-    search of :class:`~planner.tours.mtsp.MinMaxSearch`.
+    An antenna's move is, with probability ``p_route``, ``n_kicks`` local double bridges inside
+    the longest route (segments up to ``step`` cities; only the longest route counts, and a route
+    that is merely 2-opt/Or-opt optimal is a few per cent too long); otherwise ruin and recreate
+    (Schrimpf et al. 2000) with probability ``p_ruin``: ``1 + step * n_kicks`` neighbouring cities
+    are taken out and re-inserted greedily, so the step counts cities here; else ``n_kicks + 1``
+    random relocations.  Then the min-max local search of :class:`~planner.tours.routes.RouteSearch`
+    (moves priced in O(1), changed routes re-optimized from their changed edges).
     """
 
     def __init__(self, D: np.ndarray, m: int, depot: int = 0, p_ruin: float = 1.0,
+                 p_route: float = 0.5, p_longest: float = 1.0, objective: str = "minmax",
                  **ls_options):
-        self.p_ruin = p_ruin
+        self.p_ruin, self.p_route, self.p_longest = p_ruin, p_route, p_longest
+        self.minsum = objective == "minsum"
         self.Dnp = np.asarray(D)
         self.m, self.depot = m, depot
         self.tsp = LocalSearch(D, **ls_options)
         self.mm = MinMaxSearch(D, depot, np.asarray(self.tsp.neigh2))
+        self.rs = RouteSearch(D, depot, objective)
 
     @staticmethod
     def key(s):
@@ -128,12 +136,19 @@ class MinMaxSpace:
     def value(s):
         return s[2][0]
 
-    def _finish(self, routes, changed=None):
-        routes, lens = self.mm.improve(routes, changed)
-        return (routes, lens, (max(lens), sum(lens)))
+    def _finish(self, routes, changed=None, dirty=None):
+        routes, lens = self.rs.improve(routes, changed, dirty)
+        key = (sum(lens), max(lens)) if self.minsum else (max(lens), sum(lens))
+        return (routes, lens, key)
 
     def initial(self, rng, index: int):
         n = len(self.Dnp)
+        if self.minsum:  # a locally optimal tour of the transformed graph, cut at the depots
+            T = transform(self.Dnp, self.m, self.depot)
+            ls = LocalSearch(T)
+            t = nearest_neighbour_tour(T, int(rng.integers(len(T)))).tolist()
+            ls.improve(t, ls.make_pos(t))
+            return self._finish(giant_to_routes(t, n, self.depot))
         t = nearest_neighbour_tour(self.Dnp, int(rng.integers(n))).tolist()
         pos = self.tsp.make_pos(t)
         self.tsp.improve(t, pos)
@@ -145,8 +160,14 @@ class MinMaxSpace:
 
     def neighbour(self, s, rng, n_kicks: int, step: float):
         changed: set = set()
+        if rng.random() < self.p_route:
+            R = (int(np.argmax(s[1])) if rng.random() < self.p_longest and not self.minsum
+                 else int(rng.integers(len(s[1]))))
+            routes, dirty = self.rs.kick_route(s[0], R, rng, n_kicks, max(2, int(step)))
+            return self._finish(routes, {R}, dirty)
         if rng.random() < self.p_ruin:
-            routes = self.mm.ruin_recreate(s[0], rng, 1 + int(step) * n_kicks, changed)
+            routes = self.mm.ruin_recreate(s[0], rng, 1 + int(step) * n_kicks, changed,
+                                           minsum=self.minsum)
         else:
             routes = self.mm.perturb(s[0], rng, n_kicks + 1, changed)
         return self._finish(routes, changed)
@@ -176,9 +197,13 @@ class MinMaxSpace:
 def make_space(problem, **space_options):
     """The search space of a :class:`~planner.tours.problem.TourProblem`."""
     opts = {**SPACE_DEFAULTS, **space_options}
-    if problem.objective == "minmax":
-        return MinMaxSpace(problem.D, problem.salesmen, problem.depot, **opts)
+    on_routes = opts.pop("routes")
+    if problem.objective == "minmax" or (on_routes and problem.salesmen > 1):
+        return MinMaxSpace(problem.D, problem.salesmen, problem.depot,
+                           objective=problem.objective, **opts)
     opts.pop("p_ruin")
+    opts.pop("p_route")
+    opts.pop("p_longest")
     D = transform(problem.D, problem.salesmen, problem.depot) if problem.salesmen > 1 else problem.D
     return TourSpace(D, **opts)
 
@@ -195,12 +220,19 @@ class TourIBSO(TourSolver):
         p = {**IBSO_DEFAULTS, **SPACE_DEFAULTS, **hyper}
         if int(p["pop_size"]) < 1:
             raise InputError(f"IBSO pop_size must be >= 1, got {p['pop_size']}")
-        for k, v in p.items():
-            setattr(self, k, v)
+        self.pop_size, self.onlookers = int(p["pop_size"]), int(p["onlookers"])
+        self.step0, self.step_min = p["step0"], p["step_min"]
+        self.beta, self.levy_scale, self.max_kicks = float(p["beta"]), p["levy_scale"], p["max_kicks"]
+        self.accept0, self.omega = float(p["accept0"]), float(p["omega"])
+        self.limit, self.scout_kicks = int(p["limit"]), int(p["scout_kicks"])
+        self.levy, self.disturbance = bool(p["levy"]), bool(p["disturbance"])
+        self.bee_search, self.scout = bool(p["bee_search"]), bool(p["scout"])
+        self.space_options = {k: p[k] for k in SPACE_DEFAULTS}
 
     def _search(self, problem, rng):
-        space = make_space(problem, **{k: getattr(self, k) for k in SPACE_DEFAULTS})
-        if problem.objective == "minmax":
+        space = make_space(problem, **self.space_options)
+        on_routes = isinstance(space, MinMaxSpace)
+        if on_routes:
             step0 = MINMAX_STEP[0] if self.step0 is None else self.step0
             step_min = MINMAX_STEP[1] if self.step_min is None else self.step_min
         else:
@@ -208,7 +240,7 @@ class TourIBSO(TourSolver):
                         max(2, space.n // 4))
             step_min = TOUR_STEP[1] if self.step_min is None else self.step_min
         best = self._swarm(space, rng, float(step0), max(1.0, min(float(step_min), step0)))
-        if problem.objective == "minmax":
+        if on_routes:
             return best[0]
         return giant_to_routes(best[0], problem.n, problem.depot)
 
@@ -217,7 +249,8 @@ class TourIBSO(TourSolver):
         return s
 
     def _swarm(self, space, rng, step0: float, step_min: float):
-        beetles, stall = [], []
+        beetles: list = []
+        stall: list[int] = []
         for i in range(int(self.pop_size)):
             if self.done and beetles:
                 break

@@ -94,7 +94,7 @@ class LocalSearch:
     # ------------------------------------------------------------------ primitives
     def _reverse(self, t, pos, i, j):
         """Reverse the cyclic stretch of positions ``i .. j`` (the shorter side of the tour)."""
-        n = self.n
+        n = len(t)
         length = (j - i) % n + 1
         if 2 * length > n:
             i, j, length = (j + 1) % n, (i - 1) % n, n - length
@@ -113,7 +113,7 @@ class LocalSearch:
 
     def _move_segment(self, t, pos, i, length, x, reverse):
         """Move the segment at positions ``i .. i+length-1`` between ``x`` and ``succ x``."""
-        n = self.n
+        n = len(t)
         seg = [t[(i + q) % n] for q in range(length)]
         if reverse:
             seg.reverse()
@@ -134,7 +134,7 @@ class LocalSearch:
 
     # ------------------------------------------------------------------ moves at one city
     def _two_opt(self, t, pos, a):
-        D, n = self.D, self.n
+        D, n = self.D, len(t)
         Da = D[a]
         ia = pos[a]
         for step in (1, -1):  # b = succ a (then d = succ c), or b = pred a (d = pred c)
@@ -158,7 +158,7 @@ class LocalSearch:
         return 0, ()
 
     def _or_opt(self, t, pos, a):
-        D, n, NO = self.D, self.n, self.neigh_or
+        D, n, NO = self.D, len(t), self.neigh_or
         ia = pos[a]
         for length in range(1, self.max_segment + 1):
             for first in ((ia,) if length == 1 else (ia, (ia - length + 1) % n)):
@@ -212,9 +212,11 @@ class LocalSearch:
         int
             The total gain (old length - new length), >= 0.
         """
-        if self.n < 5:
+        if len(t) < 5:
             return 0
-        queue = deque(range(self.n) if dirty is None else dirty)
+        if dirty is None:  # a sub-cycle (one MTSP route) starts from its own cities
+            dirty = range(self.n) if len(t) == self.n else list(t)
+        queue = deque(dirty)
         inq = bytearray(self.n)
         for c in queue:
             inq[c] = 1
@@ -240,7 +242,7 @@ class LocalSearch:
         Segment lengths are uniform in ``1 .. max_len`` (capped so both fit); returns the six
         cities whose edges changed and the change of the tour length.
         """
-        n = self.n
+        n = len(t)
         cap = max(1, min(max_len, (n - 2) // 2))
         l1, l2 = (int(v) for v in rng.integers(1, cap + 1, size=2))
         i = int(rng.integers(n))

@@ -8,11 +8,8 @@ Two objectives: *min-sum* (total length) and *min-max* (the longest route).
   and depot-to-depot edges cost ``BIG`` so that no salesman stays home.  Node ids ``n .. n+m-2``
   are the copies - the same convention as LKH-3's MTSP tours (1-based ``n+1 .. n+m-1``).
 * Min-max works on route sets: an optimal split of a TSP tour into ``m`` consecutive routes
-  (dynamic programming, as in C. Prins' route-first cluster-second), then a local search on the
-  longest route: relocate a city, exchange two cities, exchange route tails (2-opt*), each
-  accepted only when both changed routes end shorter than the longest one was (so the sorted
-  vector of route lengths decreases lexicographically), and 2-opt/Or-opt inside changed routes;
-  kicks are ruin and recreate (G. Schrimpf, J. Schneider, H. Stamm-Wilbrandt, G. Dueck, "Record
+  (dynamic programming, as in C. Prins' route-first cluster-second), then the route-set local
+  search of :mod:`planner.tours.routes` (moves priced in O(1)); kicks are ruin and recreate (G. Schrimpf, J. Schneider, H. Stamm-Wilbrandt, G. Dueck, "Record
   breaking optimization results using the ruin and recreate principle", J. Comput. Phys. 159
   (2000)) of a city and its nearest neighbours, or random relocations.
 """
@@ -21,7 +18,6 @@ from __future__ import annotations
 import numpy as np
 
 from kernel.files import InputError
-from planner.tours.local_search import LocalSearch
 from planner.tours.validate import route_lengths, split_at_depots
 
 __all__ = ["transform", "big_value", "giant_to_routes", "routes_to_giant", "split_minmax",
@@ -149,7 +145,9 @@ def split_minmax(D: np.ndarray, order, m: int, depot: int = 0) -> list[list[int]
 
 
 class MinMaxSearch:
-    """Local search for the min-max MTSP on route sets (0-based, depot excluded).
+    """Kicks for MTSP route sets (0-based, depot excluded): random relocations, ruin and recreate.
+
+    The local search itself is :class:`planner.tours.routes.RouteSearch`.
 
     Parameters
     ----------
@@ -175,20 +173,6 @@ class MinMaxSearch:
             s += D[a][b]
         return s
 
-    def optimize_route(self, r: list) -> list:
-        """2-opt + Or-opt inside one closed route (depot + ``r``); tiny routes by enumeration."""
-        k = len(r)
-        if k <= 3:
-            if k <= 2:
-                return list(r)
-            return min((list(r), [r[1], r[0], r[2]], [r[0], r[2], r[1]]), key=self.route_len)
-        nodes = [self.depot] + list(r)
-        ls = LocalSearch(self.Dnp[np.ix_(nodes, nodes)])
-        t = list(range(k + 1))
-        ls.improve(t, ls.make_pos(t))
-        z = t.index(0)
-        return [nodes[i] for i in t[z + 1:] + t[:z]]
-
     # ----------------------------------------------------------------- inter-route moves
     @staticmethod
     def _best_insertion(D, dep, r, u):
@@ -202,125 +186,6 @@ class MinMaxSearch:
                 best, where = delta, q
             prev = nxt
         return best, where
-
-    def _try_relocate(self, routes, lens, R, owner):
-        D, dep = self.D, self.depot
-        r = routes[R]
-        if len(r) <= 1:
-            return False
-        LR = lens[R]
-        best = None
-        for q, u in enumerate(r):
-            p = r[q - 1] if q else dep
-            nx = r[q + 1] if q + 1 < len(r) else dep
-            newR = LR - (D[p][u] + D[u][nx] - D[p][nx])
-            seen = set()
-            for c in self.neigh[u]:
-                S = owner[c]
-                if S == R or S in seen or S < 0:
-                    continue
-                seen.add(S)
-                delta, where = self._best_insertion(D, dep, routes[S], u)
-                newS = lens[S] + delta
-                worst = max(newR, newS)
-                if worst < LR and (best is None or (worst, newR + newS - LR - lens[S]) < best[0]):
-                    best = ((worst, newR + newS - LR - lens[S]), q, S, where, newR, newS)
-        if best is None:
-            return False
-        _, q, S, where, newR, newS = best
-        u = r.pop(q)
-        routes[S].insert(where, u)
-        owner[u] = S
-        return (R, S)
-
-    def _try_exchange(self, routes, lens, R, owner):
-        D, dep = self.D, self.depot
-        r = routes[R]
-        LR = lens[R]
-        for q, u in enumerate(r):
-            p = r[q - 1] if q else dep
-            nx = r[q + 1] if q + 1 < len(r) else dep
-            for v in self.neigh[u]:
-                S = owner[v]
-                if S == R or S < 0:
-                    continue
-                s = routes[S]
-                w = s.index(v)
-                sp = s[w - 1] if w else dep
-                sn = s[w + 1] if w + 1 < len(s) else dep
-                newR = LR - D[p][u] - D[u][nx] + D[p][v] + D[v][nx]
-                newS = lens[S] - D[sp][v] - D[v][sn] + D[sp][u] + D[u][sn]
-                if max(newR, newS) < LR:
-                    r[q], s[w] = v, u
-                    owner[u], owner[v] = S, R
-                    return (R, S)
-        return False
-
-    def _try_tails(self, routes, lens, R):
-        """2-opt*: exchange the tails of route ``R`` and another route."""
-        D, dep = self.D, self.depot
-        r = routes[R]
-        LR = lens[R]
-        pr = [0]
-        seqr = [dep] + r + [dep]
-        for a, b in zip(seqr, seqr[1:]):
-            pr.append(pr[-1] + D[a][b])
-        for S, s in enumerate(routes):
-            if S == R or not s:
-                continue
-            seqs = [dep] + s + [dep]
-            ps = [0]
-            for a, b in zip(seqs, seqs[1:]):
-                ps.append(ps[-1] + D[a][b])
-            # cut r after position i (edge seqr[i]-seqr[i+1]) and s after position j
-            for i in range(len(seqr) - 1):
-                headR, a, b = pr[i], seqr[i], seqr[i + 1]
-                tailR = pr[-1] - pr[i + 1]
-                for j in range(len(seqs) - 1):
-                    c, d = seqs[j], seqs[j + 1]
-                    newR = headR + D[a][d] + (ps[-1] - ps[j + 1])
-                    if newR >= LR:
-                        continue
-                    if ps[j] + D[c][b] + tailR < LR:
-                        nr = seqr[1:i + 1] + seqs[j + 1:-1]
-                        ns = seqs[1:j + 1] + seqr[i + 1:-1]
-                        if nr and ns:
-                            routes[R], routes[S] = nr, ns
-                            return (R, S)
-        return False
-
-    def improve(self, routes: list, changed=None) -> tuple[list, list]:
-        """Min-max local search to a local optimum, in place.
-
-        Parameters
-        ----------
-        routes : list of list of int
-        changed : iterable of int, optional
-            Routes to re-optimize internally first (default all).
-
-        Returns
-        -------
-        routes, lens : list of list of int, list of int
-        """
-        for k in (range(len(routes)) if changed is None else set(changed)):
-            routes[k] = self.optimize_route(routes[k])
-        lens = [self.route_len(r) for r in routes]
-        owner = [-1] * len(self.D)
-        for k, r in enumerate(routes):
-            for c in r:
-                owner[c] = k
-        while True:
-            R = max(range(len(routes)), key=lambda k: lens[k])
-            changed = (self._try_relocate(routes, lens, R, owner)
-                       or self._try_exchange(routes, lens, R, owner)
-                       or self._try_tails(routes, lens, R))
-            if not changed:
-                return routes, lens
-            for k in changed:
-                routes[k] = self.optimize_route(routes[k])
-                lens[k] = self.route_len(routes[k])
-                for c in routes[k]:
-                    owner[c] = k
 
     def perturb(self, routes: list, rng: np.random.Generator, n_moves: int,
                 changed: set | None = None) -> list:
@@ -352,12 +217,13 @@ class MinMaxSearch:
         return routes
 
     def ruin_recreate(self, routes: list, rng: np.random.Generator, k: int,
-                      changed: set | None = None) -> list:
+                      changed: set | None = None, minsum: bool = False) -> list:
         """Remove a random city and its ``k - 1`` nearest neighbours, re-insert them greedily.
 
         Cities go back farthest from the depot first, each at its cheapest position in the route
         where it keeps the longest route lowest (the cheapest among those that stay under the
-        current longest route, else the one that ends shortest).
+        current longest route, else the one that ends shortest); with ``minsum`` simply at the
+        cheapest position.
         """
         D, dep = self.D, self.depot
         routes = [list(r) for r in routes]
@@ -374,7 +240,7 @@ class MinMaxSearch:
         lens = [self.route_len(r) for r in routes]
         removed.sort(key=lambda c: -D[dep][c])
         for c in removed:
-            top = max(lens)
+            top = float("inf") if minsum else max(lens)
             best = None
             for S, r in enumerate(routes):
                 delta, where = self._best_insertion(D, dep, r, c)

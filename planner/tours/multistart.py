@@ -25,15 +25,14 @@ class MultiStartLocalSearch(TourSolver):
         if unknown:
             raise InputError(f"unknown local-search option(s): {', '.join(sorted(unknown))}; "
                              f"known: {', '.join(SPACE_DEFAULTS)}")
-        for k, v in {**SPACE_DEFAULTS, **space_options}.items():
-            setattr(self, k, v)
+        self.space_options = {**SPACE_DEFAULTS, **space_options}
 
     def _search(self, problem, rng):
-        space = make_space(problem, **{k: getattr(self, k) for k in SPACE_DEFAULTS})
+        space = make_space(problem, **self.space_options)
         i = 0
         while not self.done:
             s = space.initial(rng, i)
-            self.evaluated(space.key(s), space.value(s), lambda: s)
+            self.evaluated(space.key(s), space.value(s), lambda s=s: s)
             self.end_iteration(space.value(s))
             i += 1
         if problem.objective == "minmax":

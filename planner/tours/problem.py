@@ -60,7 +60,7 @@ class TourProblem:
 
     @classmethod
     def from_instance(cls, inst, salesmen: int = 1, objective: str = "minsum",
-                      depot: int = 0) -> "TourProblem":
+                      depot: int = 0) -> TourProblem:
         """From a TSPLIB :class:`~planner.tours.tsplib.Instance`."""
         return cls(inst.weights, salesmen, objective, depot, name=inst.name)
 

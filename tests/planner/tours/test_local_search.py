@@ -111,15 +111,17 @@ def test_split_minmax_is_optimal_against_brute_force():
 
 
 def test_minmax_search_keeps_a_partition_and_never_raises_the_longest_route():
+    from planner.tours.routes import RouteSearch
     D, rng = _matrix(25, 6)
     ls = LocalSearch(D)
     mm = MinMaxSearch(D, 0, np.asarray(ls.neigh2))
+    rs = RouteSearch(D, 0, "minmax")
     for seed in range(4):
         r = np.random.default_rng(seed)
         cities = r.permutation(np.arange(1, 25)).tolist()
         routes = [cities[:12], cities[12:18], cities[18:]]
         before = route_lengths(D, routes).max()
-        routes, lens = mm.improve([list(x) for x in routes])
+        routes, lens = rs.improve([list(x) for x in routes])
         assert sorted(c for x in routes for c in x) == list(range(1, 25)) and all(routes)
         assert lens == route_lengths(D, routes).tolist()
         assert max(lens) <= before
