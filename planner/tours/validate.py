@@ -22,7 +22,6 @@ from pathlib import Path
 import numpy as np
 
 from kernel.files import InputError
-
 from planner.tours.tsplib import Instance, parse_tour
 
 __all__ = ["Validation", "validate_routes", "validate_tour", "read_solution", "route_lengths",
