@@ -1,9 +1,10 @@
 """``ibso verify`` and ``ibso run``: the simulation layer's command face.
 
 * ``ibso verify PLAN.json --follower pointmass|quadrotor|ground --speed 10 --out DIR`` flies a
-  3D or 2D plan and writes ``report.json``, ``clearance.png``, ``tracking.png`` and
-  ``manifest.json`` into DIR.  Exit 0 when the verification passes, 1 when it fails, 2 on bad
-  input.
+  3D or 2D plan (in the plan's own world, or ``--world``) and writes ``report.json``,
+  ``flight.npz`` (the flight log), ``clearance.png``, ``tracking.png`` and ``manifest.json`` into
+  DIR.  ``--judge DIR/flight.npz`` judges a saved flight again without flying.  Exit 0 when the
+  verification passes, 1 when it fails, 2 on bad input.
 * ``ibso run [--world case2] [--out DIR] [--seed 1] [--evals N]`` plans with IBSO
   (:func:`planner.paths.path3d.plan_path`), writes the plan, verifies it with the point mass and the
   quadrotor and prints one summary.  Without ``--out`` it writes into a fresh temporary directory
@@ -13,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import sys
 import tempfile
 import time
@@ -45,12 +47,15 @@ def _save_figure(fig, path: Path) -> None:
     plt.close(fig)
 
 
-def write_report(report, out_dir) -> list[Path]:
-    """``report.json``, ``clearance.png`` and ``tracking.png`` into ``out_dir``."""
+def write_report(report, out_dir, flight_log: bool = True) -> list[Path]:
+    """``report.json``, ``flight.npz`` (with ``flight_log``), ``clearance.png`` and
+    ``tracking.png`` into ``out_dir``."""
     from sim.plotting import plot_clearance, plot_tracking
 
     out_dir = Path(out_dir)
     paths = [atomic_write_json(out_dir / "report.json", report.to_dict())]
+    if report.log is not None and flight_log:
+        paths.append(report.log.save(out_dir / "flight.npz"))
     if report.log is not None:
         for name, plot in (("clearance.png", plot_clearance), ("tracking.png", plot_tracking)):
             _save_figure(plot(report), out_dir / name)
@@ -97,26 +102,48 @@ def build_verify_parser() -> argparse.ArgumentParser:
     p.add_argument("--follower", choices=("pointmass", "quadrotor", "ground"), default=None,
                    help="vehicle (default pointmass for 3D plans, ground for 2D plans)")
     p.add_argument("--radius", type=float, default=None, help="vehicle safety radius (m)")
+    p.add_argument("--world", default=None,
+                   help="fly in this world (built-in case or world file; default the plan's own)")
+    p.add_argument("--tracking-tolerance", type=float, default=None,
+                   help="largest allowed distance from the reference (m; default the radius)")
+    p.add_argument("--judge", type=Path, default=None, metavar="LOG",
+                   help="judge this saved flight log (flight.npz) again instead of flying")
     p.add_argument("--out", type=Path, default=None,
-                   help="folder for report.json, PNGs and manifest.json (nothing written without)")
+                   help="folder for report.json, flight.npz, PNGs and manifest.json (nothing "
+                        "written without)")
     _add_flight_options(p)
     return p
 
 
+def _positive_or_none(args, name: str) -> None:
+    value = getattr(args, name.replace("-", "_"))
+    if value is not None and not (math.isfinite(value) and value > 0):
+        raise InputError(f"--{name} must be a positive number, got {value}")
+
+
 @guarded
 def verify_main(argv=None) -> int:
+    from sim.flightlog import load_flight_log
+    from sim.judge import judge
     from sim.verify import verify
 
     args = build_verify_parser().parse_args(argv)
     setup_logging(args.quiet)
+    for name in ("radius", "tracking-tolerance"):
+        _positive_or_none(args, name)
+    if args.out is not None and args.out.exists() and not args.out.is_dir():
+        raise InputError(f"--out: {args.out} exists and is not a folder")
     plan = load_plan_file(args.plan)
-    follower = args.follower or ("ground" if plan.kind == "path2d" else "pointmass")
-    if args.radius is not None and not args.radius > 0:
-        raise InputError(f"--radius must be positive, got {args.radius}")
-    report = verify(None, plan, follower, vehicle_radius_m=args.radius,
-                    **_flight_kwargs(args))
+    world = plan.world if args.world is None else _load_world(args.world)
+    if args.judge is not None:
+        report = judge(world, plan, load_flight_log(args.judge),
+                       tracking_tolerance_m=args.tracking_tolerance)
+    else:
+        follower = args.follower or ("ground" if plan.kind == "path2d" else "pointmass")
+        report = verify(world, plan, follower, vehicle_radius_m=args.radius,
+                        tracking_tolerance_m=args.tracking_tolerance, **_flight_kwargs(args))
     if args.out is not None:
-        write_report(report, args.out)
+        write_report(report, args.out, flight_log=args.judge is None)
         write_manifest(args.out, "ibso verify", vars(args), extra={"passed": report.passed})
     print(_summary_line(report))
     if not report.passed:
@@ -166,6 +193,9 @@ def run_main(argv=None) -> int:
     if args.evals < 1:
         raise InputError(f"--evals must be a positive integer, got {args.evals}")
     followers = [f.strip() for f in args.followers.split(",") if f.strip()]
+    if not followers:
+        raise InputError(f"--followers: no follower given in {args.followers!r} (pointmass, "
+                         "quadrotor)")
     for f in followers:
         if f not in ("pointmass", "quadrotor"):
             raise InputError(f"--followers: unknown follower {f!r} (pointmass, quadrotor)")

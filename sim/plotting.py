@@ -1,4 +1,4 @@
-"""Plots of a verification flight, drawn from a :class:`sim.verify.FlightReport` with its log.
+"""Plots of a verification flight, drawn from a :class:`sim.judge.FlightReport` with its log.
 
 matplotlib is imported inside the functions (Agg backend); each returns a Figure.
 """
@@ -33,15 +33,16 @@ def plot_clearance(report, ax=None):
     lg = _need_log(report)
     fig, ax = _figure(ax)
     sim_c = np.where(np.isfinite(lg.clearance_sim), lg.clearance_sim, np.nan)
-    ax.plot(lg.sample_t, lg.clearance_analytic, color="0.55", lw=2.2, label="analytic (same positions)")
+    analytic = report.analytic_at_samples
+    ax.plot(lg.sample_t, analytic, color="0.55", lw=2.2, label="analytic (same positions)")
     ax.plot(lg.sample_t, sim_c, color="tab:blue", lw=1.0,
             label=f"PyBullet (probe range {report.probe_range_m:g} m)")
     ax.axhline(report.safe_distance_m, color="tab:green", ls="--", lw=1, label="d_s")
-    ax.plot(lg.sample_t, lg.required, color="tab:red", ls=":", lw=1.2,
+    ax.plot(lg.sample_t, report.required_at_samples, color="tab:red", ls=":", lw=1.2,
             label="pass threshold d_s - r - local mesh bound")
     if report.first_violation is not None:
         ax.axvline(report.first_violation["t"], color="tab:red", lw=0.8)
-    finite = lg.clearance_analytic[np.isfinite(lg.clearance_analytic)]
+    finite = analytic[np.isfinite(analytic)]
     low = min(0.0, float(finite.min()) if finite.size else 0.0)
     # the interesting band: up to a few d_s (the whole curve when it stays lower)
     top = max(4 * report.safe_distance_m, 2 * report.min_clearance_sim_m,

@@ -21,7 +21,8 @@ File rules (``schema_version`` :data:`SCHEMA_VERSION`)
     version is refused.  ``kind`` is required (every plan file this project ever wrote has
     it); an unknown kind, or a kind other than the one asked for (``load_plan(path,
     kind="path3d")``), is an error.  Knots must be clamped (first and last ``degree + 1``
-    equal), non-decreasing, of count ``n + degree + 1``, spanning a positive range; control
+    equal), non-decreasing, of count ``n + degree + 1``, spanning a positive range, no interior
+    knot repeated more than ``degree`` times; control
     points and waypoints finite and within :data:`MAX_COORD_M` of the origin.
 """
 from __future__ import annotations
@@ -51,7 +52,8 @@ def knot_problem(knots: np.ndarray, n_ctrl: int, degree: int) -> str | None:
     """What is wrong with a knot vector for ``n_ctrl`` control points of ``degree`` (None: valid).
 
     Valid: ``n_ctrl + degree + 1`` finite values, non-decreasing, clamped (the first and the
-    last ``degree + 1`` equal) and spanning a positive range.
+    last ``degree + 1`` equal), spanning a positive range, no interior knot repeated more than
+    ``degree`` times (the curve would break there).
     """
     knots = np.asarray(knots, dtype=float)
     need = n_ctrl + degree + 1
@@ -65,6 +67,11 @@ def knot_problem(knots: np.ndarray, n_ctrl: int, degree: int) -> str | None:
         return f"must be clamped (the first and the last {degree + 1} values equal)"
     if not knots[-1] > knots[0]:
         return "must span a positive range"
+    inner = knots[degree + 1:-degree - 1]
+    if inner.size:
+        _, counts = np.unique(inner, return_counts=True)
+        if counts.max() > degree:
+            return f"an interior knot repeated more than degree = {degree} times"
     return None
 
 

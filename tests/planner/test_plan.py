@@ -149,3 +149,17 @@ def test_knot_problem_accepts_the_planners_knots():
     for n in (4, 5, 9):
         assert knot_problem(ClampedBSpline(n).knots, n, 3) is None
     assert "len" in knot_problem(ClampedBSpline(5).knots, 6, 3)
+
+
+@pytest.mark.parametrize("knots", [list(np.linspace(0, 1, 9)),           # unclamped
+                                   [0, 0, 0, 0, 0.7, 0.3, 1, 1, 1]])     # decreasing
+def test_plan_export_refuses_invalid_knots_and_writes_nothing(tmp_path, capsys, plan3d, knots):
+    from ibso.main import main as ibso
+
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps({**plan3d.to_dict(), "knots": knots}))
+    out = tmp_path / "m.plan"
+    assert ibso(["plan", "export", str(path), "--format", "qgc-plan", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("ibso: error:") and "knots" in err and "\n" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["plan.json"]

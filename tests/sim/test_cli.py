@@ -74,3 +74,49 @@ def test_verify_bad_world_and_options_exit_2(tmp_path, hills, capsys):
     assert "--speed" in capsys.readouterr().err
     assert verify_main([str(good), "--follower", "ground", "--quiet"]) == 2
     assert "ground robot" in capsys.readouterr().err
+
+
+def test_verify_saves_the_flight_and_judge_judges_it_again_without_flying(tmp_path, arena,
+                                                                          monkeypatch, capsys):
+    plan = _write(tmp_path, "plan.json", polyline_plan(
+        arena, [arena.start, (12, 30), (30, 30), (40, 24), (50, 22), arena.goal]))
+    out = tmp_path / "out"
+    assert verify_main([str(plan), "--speed", "5", "--out", str(out), "--quiet"]) == 0
+    first = json.loads((out / "report.json").read_text())
+    assert (out / "flight.npz").stat().st_size > 0
+
+    def no_flying(*a, **k):
+        raise AssertionError("--judge must not fly")
+
+    import importlib
+
+    for name in ("sim.fly", "sim.verify"):
+        monkeypatch.setattr(importlib.import_module(name), "fly", no_flying)
+    again = tmp_path / "again"
+    assert verify_main([str(plan), "--judge", str(out / "flight.npz"), "--out", str(again),
+                        "--quiet"]) == 0
+    second = json.loads((again / "report.json").read_text())
+    assert second == first
+    assert not (again / "flight.npz").exists()
+    # a stricter tracking tolerance turns the same flight into a FAIL, with the reason
+    assert verify_main([str(plan), "--judge", str(out / "flight.npz"), "--tracking-tolerance",
+                        "1e-6", "--quiet"]) == 1
+    assert "tracking error" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("content", [b"not a zip", None])
+def test_judge_of_a_bad_log_exits_2_with_one_line(tmp_path, arena, capsys, content):
+    plan = _write(tmp_path, "plan.json", polyline_plan(arena, [arena.start, arena.goal]))
+    log = tmp_path / "flight.npz"
+    if content is not None:
+        log.write_bytes(content)
+    assert verify_main([str(plan), "--judge", str(log), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("ibso: error:") and str(log) in err and "\n" not in err
+
+
+def test_run_without_a_follower_is_a_usage_error(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert ibso_main(["run", "--followers", ",", "--out", str(out), "--quiet"]) == 2
+    assert "--followers" in capsys.readouterr().err
+    assert not out.exists()  # refused before any work

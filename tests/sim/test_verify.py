@@ -90,8 +90,10 @@ def test_grazing_a_threat_closer_than_d_s_fails_without_contact():
     assert rep.planned_min_clearance_m == pytest.approx(2.5, abs=1e-3)
     assert not rep.passed and rep.contacts == 0
     assert rep.min_clearance_sim_m == pytest.approx(2.5, abs=0.2)
-    assert rep.first_violation["cause"] == "clearance"
+    # the analytic check of every step sees it no later than the 60 Hz measurements
+    assert rep.first_violation["cause"] in ("clearance", "analytic clearance")
     assert abs(rep.first_violation["position"][0] - 100) < 10  # where the sphere is
+    assert rep.plan_passed is False and "clearance 2.500 m < d_s" in rep.reason
     assert rep.mesh_error_bound_m == 0.0  # flat ground: the mesh is exact
 
 
