@@ -140,8 +140,16 @@ def _box_problem(world, plan) -> str | None:
             f"({', '.join(f'{v:.1f}' for v in pts[i])})")
 
 
-def check_plan(world, plan) -> PlanCheck:
+def _endpoints(world, endpoints) -> tuple[np.ndarray, np.ndarray]:
+    a, b = (world.start, world.goal) if endpoints is None else endpoints
+    return np.asarray(a, float), np.asarray(b, float)
+
+
+def check_plan(world, plan, endpoints=None) -> PlanCheck:
     """The plan's verdict against ``world`` (see the module text).
+
+    ``endpoints``: the points the plan must start and end at (default the world's start and
+    goal; a mission's route starts and ends at its depot).
 
     Raises
     ------
@@ -159,14 +167,16 @@ def check_plan(world, plan) -> PlanCheck:
         if knots:
             raise InputError(f"plan: field 'knots': {knots}")
     problems = []
+    start, goal = _endpoints(world, endpoints)
     a, b = plan.endpoints
-    start_err = float(np.linalg.norm(a - np.asarray(world.start, float)))
-    goal_err = float(np.linalg.norm(b - np.asarray(world.goal, float)))
+    start_err = float(np.linalg.norm(a - start))
+    goal_err = float(np.linalg.norm(b - goal))
+    what = "the world's" if endpoints is None else "the required"
     if start_err > ENDPOINT_TOLERANCE_M:
-        problems.append(f"starts {start_err:.3f} m from the world's start (tolerance "
+        problems.append(f"starts {start_err:.3f} m from {what} start (tolerance "
                         f"{ENDPOINT_TOLERANCE_M:g} m)")
     if goal_err > ENDPOINT_TOLERANCE_M:
-        problems.append(f"ends {goal_err:.3f} m from the world's goal (tolerance "
+        problems.append(f"ends {goal_err:.3f} m from {what} goal (tolerance "
                         f"{ENDPOINT_TOLERANCE_M:g} m)")
     box = _box_problem(world, plan)
     if box:
@@ -291,8 +301,7 @@ def _first_violation(lg: FlightLog, margin: np.ndarray, analytic_step: int):
     return {"t": float(t_v), "position": [float(v) for v in p_v], "cause": what}
 
 
-def _goal_distance(world, lg: FlightLog) -> float:
-    goal = np.asarray(world.goal, float)
+def _goal_distance(goal: np.ndarray, lg: FlightLog) -> float:
     return float(np.linalg.norm(lg.position[-1, :goal.size] - goal))
 
 
@@ -316,7 +325,8 @@ def _flight_problems(lg: FlightLog, sim_c, need, margin, tight, analytic_min, an
     return problems
 
 
-def judge(world, plan, lg: FlightLog, tracking_tolerance_m: float | None = None) -> FlightReport:
+def judge(world, plan, lg: FlightLog, tracking_tolerance_m: float | None = None,
+          endpoints=None) -> FlightReport:
     """The verdict on ``plan`` flown as ``lg`` in ``world`` (see the module text).
 
     Parameters
@@ -327,6 +337,8 @@ def judge(world, plan, lg: FlightLog, tracking_tolerance_m: float | None = None)
     lg : FlightLog
     tracking_tolerance_m : float, optional
         Largest allowed distance from the reference (default: the vehicle's radius r).
+    endpoints : (start, goal), optional
+        Where the plan must start and end (default the world's start and goal).
 
     Returns
     -------
@@ -335,7 +347,7 @@ def judge(world, plan, lg: FlightLog, tracking_tolerance_m: float | None = None)
     if lg.world != world.name or lg.plan_kind != plan.kind:
         raise InputError(f"flight log: field 'world': flown in {lg.world!r} with a "
                          f"{lg.plan_kind} plan, judged against {world.name!r} and a {plan.kind}")
-    pc = check_plan(world, plan)
+    pc = check_plan(world, plan, endpoints)
     d_s, r = float(world.safe_distance_m), lg.vehicle_radius_m
     tol_track = r if tracking_tolerance_m is None else float(tracking_tolerance_m)
     sim_c, local = lg.clearance_sim, lg.mesh_bound
@@ -350,7 +362,7 @@ def judge(world, plan, lg: FlightLog, tracking_tolerance_m: float | None = None)
     margin = np.where(finite, sim_c - need, np.inf)
     tight = int(np.argmin(margin))
     err = lg.tracking_error
-    goal_dist = _goal_distance(world, lg)
+    goal_dist = _goal_distance(_endpoints(world, endpoints)[1], lg)
     flight = _flight_problems(lg, sim_c, need, margin, tight, between_min, analytic_step, err,
                               goal_dist, tol_track, d_s)
     passed = pc.passed and not flight

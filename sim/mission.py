@@ -170,7 +170,8 @@ def verify_mission(plan: dict, follower: str = "pointmass", spacing_m: float | N
     reports = [verify(world, veh["path"], follower, speed_mps=mission.speed_mps,
                       accel_mps2=float(plan["accel_mps2"]),
                       lateral_accel_mps2=float(plan["lateral_accel_mps2"]),
-                      vehicle_radius_m=radius_m, spacing_m=spacing_m)
+                      vehicle_radius_m=radius_m, spacing_m=spacing_m,
+                      endpoints=(mission.depot, mission.depot))
                for veh in plan["vehicles"]] if judge_vehicles else []
     reasons = [f"vehicle {v}: {rep.reason}" for v, rep in enumerate(reports) if not rep.passed]
     if not judge_vehicles:

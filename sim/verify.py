@@ -26,7 +26,7 @@ def _checked_world(world, plan):
 
 
 def verify(world, plan, follower: str = "pointmass", *, tracking_tolerance_m: float | None = None,
-           keep_log: bool = True, **flight) -> FlightReport:
+           endpoints=None, keep_log: bool = True, **flight) -> FlightReport:
     """Fly ``plan`` over ``world`` with a follower and judge the flight.
 
     Parameters
@@ -39,6 +39,8 @@ def verify(world, plan, follower: str = "pointmass", *, tracking_tolerance_m: fl
         2D plans are always flown by the ground robot (``pointmass`` is accepted and mapped).
     tracking_tolerance_m : float, optional
         See :func:`sim.judge.judge` (default: the vehicle's radius).
+    endpoints : (start, goal), optional
+        Where the plan must start and end (default the world's start and goal).
     keep_log : bool
         Keep the flight log (``report.log``) for plots and saving.
     **flight
@@ -50,7 +52,8 @@ def verify(world, plan, follower: str = "pointmass", *, tracking_tolerance_m: fl
     """
     world = _checked_world(world, plan)
     resolve_follower(world, follower, flight.get("vehicle_radius_m"))
-    check_plan(world, plan)  # raises before flying when the plan cannot be a path at all
+    check_plan(world, plan, endpoints)  # raises before flying when the plan cannot be a path at all
     lg = fly(world, plan, follower, **flight)
-    report = judge(world, plan, lg, tracking_tolerance_m=tracking_tolerance_m)
+    report = judge(world, plan, lg, tracking_tolerance_m=tracking_tolerance_m,
+                   endpoints=endpoints)
     return report if keep_log else replace(report, log=None)
