@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import csv
 import logging
+import os
 import platform
 import sys
 import time
@@ -62,6 +63,12 @@ def make_world(name: str):
     return worlds.case(name)
 
 
+def _cpu() -> float:
+    """CPU seconds of this process and its finished children (the leg workers)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
 def run_mission(seed: int, world: str, targets: int, vehicles: int, objective: str,
                 jobs: int = 1, followers: tuple = ("pointmass",)) -> dict:
     from planner.missions import generate_mission, plan_mission
@@ -71,9 +78,9 @@ def run_mission(seed: int, world: str, targets: int, vehicles: int, objective: s
     w = make_world(world)
     mission = generate_mission(w, targets, vehicles, rng=seed, objective=objective,
                                name=f"{world}-{targets}-{vehicles}-{objective}")
-    cpu0, t0 = time.process_time(), time.perf_counter()
+    cpu0, t0 = _cpu(), time.perf_counter()
     plan = plan_mission(mission, seed=seed, jobs=jobs)
-    plan_wall, plan_cpu = time.perf_counter() - t0, time.process_time() - cpu0
+    plan_wall, plan_cpu = time.perf_counter() - t0, _cpu() - cpu0
     d = plan.to_dict()
     checked = check_mission_plan(d)
     route_edges = [(min(a, b), max(a, b)) for r in plan.routes
@@ -81,7 +88,7 @@ def run_mission(seed: int, world: str, targets: int, vehicles: int, objective: s
     straight = [plan.planned[e] and abs(plan.cost_matrix_m[e] - np.linalg.norm(
         mission.points()[e[0]] - mission.points()[e[1]])) < 1e-6 for e in route_edges]
     rec = {"world": world, "targets": targets, "vehicles": vehicles, "objective": objective,
-           "jobs": jobs, "plan_wall_s": plan_wall, "plan_cpu_s_main": plan_cpu,
+           "jobs": jobs, "plan_wall_s": plan_wall, "plan_cpu_s": plan_cpu,
            "feasible": d["feasible"], "total_length_m": d["total_length_m"],
            "longest_m": d["longest_m"], "lower_bound_total_m": d["lower_bound_total_m"],
            "lower_bound_longest_m": d["lower_bound_longest_m"],
@@ -135,7 +142,7 @@ def summarize(records: list[dict], out: Path) -> None:
         w = csv.DictWriter(fh, fieldnames=fields)
         w.writeheader()
         w.writerows(rows)
-    load = " ".join(f"{x:.1f}" for x in __import__("os").getloadavg())
+    load = " ".join(f"{x:.1f}" for x in os.getloadavg())
     lines += ["# Mission benchmark", "",
               f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {platform.platform()}, "
               f"Python {platform.python_version()}, 2 shared cores (load average at the end "
@@ -152,7 +159,7 @@ def summarize(records: list[dict], out: Path) -> None:
                         else (r["longest_m"], r["lower_bound_longest_m"]))
         r["gap_pct"] = 100 * (value / bound - 1)
         lines.append(f"| {r['world']} | {r['targets']} | {r['vehicles']} | {r['objective']} | "
-                     f"{r['plan_wall_s']:.1f} | {r['plan_cpu_s_main']:.1f} | "
+                     f"{r['plan_wall_s']:.1f} | {r['plan_cpu_s']:.1f} | "
                      f"{r['total_length_m']:.0f} | {r['longest_m']:.0f} | {bound:.0f} | "
                      f"{r['gap_pct']:.1f} | {r['route_legs_straight']}/{r['route_legs']} | "
                      f"{r['legs_planned']}/{r['legs_total']} | "
@@ -174,13 +181,13 @@ def summarize(records: list[dict], out: Path) -> None:
         ok = sum(r["verified_pointmass"] for r in sel)
         lines.append(f"| {label} | {len(sel)} | {ok}/{len(sel)} | {_dist([r['gap_pct'] for r in sel])} | "
                      f"{_dist([r['plan_wall_s'] for r in sel])} | "
-                     f"{_dist([r['plan_cpu_s_main'] for r in sel])} |")
+                     f"{_dist([r['plan_cpu_s'] for r in sel])} |")
     target = [r for r in rows if r["key"].startswith("target_")]
     lines += ["", "## Target: 20 targets, 3 vehicles, case2, --jobs 2", "",
-              "| seed | plan wall s | plan CPU s (main process) | total m | bound m | gap % | "
+              "| seed | plan wall s | plan CPU s (all processes) | total m | bound m | gap % | "
               "point mass | quadrotor | min separation m (quadrotor) |", "|" + "---|" * 9]
     for r in target:
-        lines.append(f"| {r['seed']} | {r['plan_wall_s']:.1f} | {r['plan_cpu_s_main']:.1f} | "
+        lines.append(f"| {r['seed']} | {r['plan_wall_s']:.1f} | {r['plan_cpu_s']:.1f} | "
                      f"{r['total_length_m']:.0f} | {r['lower_bound_total_m']:.0f} | "
                      f"{100 * (r['total_length_m'] / r['lower_bound_total_m'] - 1):.1f} | "
                      f"{'pass' if r['verified_pointmass'] else 'FAIL'} | "

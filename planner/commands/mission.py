@@ -43,6 +43,8 @@ def build_plan_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--jobs", type=positive_int, default=1,
                    help="worker processes for the legs (default 1)")
+    p.add_argument("--scheduler", default=None,
+                   help="Dask scheduler address (tcp://host:8786) for the legs (the dask extra)")
     p.add_argument("--leg-evals", type=positive_int, default=DEFAULT_LEG_EVALS,
                    help=f"evaluation budget per planned leg (default {DEFAULT_LEG_EVALS})")
     p.add_argument("--no-plots", action="store_true", help="no PNG figures")
@@ -79,7 +81,8 @@ def plan_main(argv=None) -> int:
     mission = load_mission(args.mission)
     log.info("mission: %s on %s: %d targets, %d vehicles, %s", mission.name, mission.world.name,
              mission.n_targets, mission.vehicles, mission.objective)
-    plan = plan_mission(mission, seed=args.seed, jobs=args.jobs, leg_evals=args.leg_evals)
+    plan = plan_mission(mission, seed=args.seed, jobs=args.jobs, leg_evals=args.leg_evals,
+                        scheduler=args.scheduler)
     d = plan.to_dict()
     files = write_plan_outputs(d, args.out, plots=not args.no_plots)
     write_manifest(args.out, "ibso mission plan", vars(args), seed=args.seed,

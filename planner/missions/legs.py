@@ -27,6 +27,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
+from kernel.files import InputError
 from planner.missions.mission import xyz
 from planner.paths.bspline import ClampedBSpline
 from planner.paths.path3d import DEGREE, Path3DProblem, certify, plan_path
@@ -162,10 +163,23 @@ def _task(kw: dict) -> BSplinePlan:
     return plan_leg(**kw)
 
 
-def run_tasks(tasks: list[dict], jobs: int = 1) -> list[BSplinePlan]:
-    """:func:`plan_leg` on every keyword set, in order; ``jobs > 1`` uses worker processes
-    (results do not depend on it: every task carries its own seed)."""
+def run_tasks(tasks: list[dict], jobs: int = 1, scheduler: str | None = None) -> list[BSplinePlan]:
+    """:func:`plan_leg` on every keyword set, in order; ``jobs > 1`` uses worker processes,
+    ``scheduler`` (``tcp://host:8786``) a Dask cluster, as ``scripts/batchrun.py`` does (the
+    ``dask`` extra).  Results do not depend on either: every task carries its own seed."""
+    if scheduler:
+        return _run_dask(tasks, scheduler)
     if jobs <= 1 or len(tasks) <= 1:
         return [_task(t) for t in tasks]
     with ProcessPoolExecutor(max_workers=min(jobs, len(tasks))) as pool:
         return list(pool.map(_task, tasks, chunksize=1))
+
+
+def _run_dask(tasks: list[dict], scheduler: str) -> list[BSplinePlan]:
+    try:
+        from distributed import Client
+    except ImportError as exc:
+        raise InputError("--scheduler needs the dask extra (pip install 'ibso-planner[dask]')") from exc
+    with Client(scheduler) as client:
+        futures = [client.submit(_task, t, pure=False) for t in tasks]
+        return client.gather(futures)

@@ -115,9 +115,9 @@ def _knn_edges(D: np.ndarray, k: int) -> set:
 def plan_mission(mission: Mission, seed: int = 0, jobs: int = 1,
                  leg_evals: int = DEFAULT_LEG_EVALS, tour_evals: int | None = None,
                  neighbours: int = 3, all_legs_max_k: int = 6, optimizer: str = "ibso",
-                 max_passes: int = 50) -> MissionPlan:
+                 max_passes: int = 50, scheduler: str | None = None) -> MissionPlan:
     """Plan ``mission`` (see the module text); the same seed gives the same plan for any
-    ``jobs``."""
+    ``jobs`` (worker processes) or Dask ``scheduler`` address."""
     t0 = time.perf_counter()
     cpu0 = time.process_time()
     P = mission.points()
@@ -135,7 +135,7 @@ def plan_mission(mission: Mission, seed: int = 0, jobs: int = 1,
         todo = sorted(e for e in set(edges) if not planned[e])
         tasks = [dict(world=world, a=P[i], b=P[j], evals=leg_evals, seed=leg_seed(seed, i, j),
                       optimizer=optimizer) for i, j in todo]
-        for (i, j), plan in zip(todo, run_tasks(tasks, jobs)):
+        for (i, j), plan in zip(todo, run_tasks(tasks, jobs, scheduler)):
             free[(i, j)] = plan
             C[i, j] = C[j, i] = plan.length_m if plan.feasible else penalty + plan.length_m
             planned[i, j] = planned[j, i] = True
@@ -162,7 +162,8 @@ def plan_mission(mission: Mission, seed: int = 0, jobs: int = 1,
     def leg(a: int, b: int) -> BSplinePlan:
         return free[(a, b)] if a < b else reverse_leg(free[(b, a)])
 
-    vehicle_legs = _smooth_routes(mission, routes, leg, seed, jobs, leg_evals, optimizer)
+    vehicle_legs = _smooth_routes(mission, routes, leg, seed, (jobs, scheduler), leg_evals,
+                                  optimizer)
     depot_world = dataclasses.replace(world, start=mission.depot, goal=mission.depot)
     curves = [join_legs(legs, depot_world) for legs in vehicle_legs]
     trajs = [timed_route(c, mission.speed_mps) for c in curves]
@@ -185,7 +186,7 @@ def plan_mission(mission: Mission, seed: int = 0, jobs: int = 1,
                        stats=stats)
 
 
-def _smooth_routes(mission, routes, leg, seed, jobs, leg_evals, optimizer):
+def _smooth_routes(mission, routes, leg, seed, jobs: tuple, leg_evals, optimizer):
     """Every leg of every route again, with pinned pass-through tangents (retries included)."""
     P = mission.points()
     world = mission.world
@@ -200,7 +201,7 @@ def _smooth_routes(mission, routes, leg, seed, jobs, leg_evals, optimizer):
                                   tangent_start=tang.get(a), tangent_goal=tang.get(b),
                                   warm=warm if len(warm) == 3 else None))
             where.append((v, k))
-    plans = run_tasks(jobs_list, jobs)
+    plans = run_tasks(jobs_list, *jobs)
     for attempt in (2, 3):
         bad = [i for i, p in enumerate(plans) if not p.feasible]
         if not bad:
@@ -211,7 +212,7 @@ def _smooth_routes(mission, routes, leg, seed, jobs, leg_evals, optimizer):
             kw.update(seed=leg_seed(seed, *where[i], attempt), evals=2 * leg_evals,
                       lead_m=0.3 * float(mission.world.safe_distance_m) / attempt)
             retry.append(kw)
-        for i, p in zip(bad, run_tasks(retry, jobs)):
+        for i, p in zip(bad, run_tasks(retry, *jobs)):
             if p.feasible:
                 plans[i] = p
     vehicle_legs = [[] for _ in routes]

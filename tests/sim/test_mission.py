@@ -13,10 +13,15 @@ def mission_plan(small_mission):
     return small_mission[1]
 
 
-def test_a_four_target_two_vehicle_mission_verifies(mission_plan):
+def test_a_four_target_two_vehicle_mission_verifies(mission_plan, tmp_path):
+    from planner.missions.plan import check_mission_plan
+    from planner.plotting.missions import animate_fleet
     from sim.mission import verify_mission
 
     report, flog, _ = verify_mission(mission_plan, "pointmass", spacing_m=5.0)
+    gif = animate_fleet(check_mission_plan(mission_plan), flog.t, flog.position,
+                        tmp_path / "fleet.gif", max_frames=4)
+    assert gif.read_bytes()[:4] == b"GIF8"
     assert report["passed"], report["reason"]
     assert report["n_reached"] == 4 and len(report["vehicles"]) == 2
     assert all(v["passed"] for v in report["vehicles"])
