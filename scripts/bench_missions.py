@@ -106,17 +106,20 @@ def run_mission(seed: int, world: str, targets: int, vehicles: int, objective: s
         rec[f"min_separation_{f}_m"] = report["min_separation_m"]
         rec[f"reached_{f}"] = report["n_reached"]
         rec[f"verify_wall_s_{f}"] = time.perf_counter() - t1
+        rec[f"pass_speed_min_{f}_mps"] = report.get("target_pass_speed_min_mps")
+        rec[f"pass_speed_median_{f}_mps"] = report.get("target_pass_speed_median_mps")
     return rec
 
 
 def specs(only: str | None):
     out = []
-    if only in (None, "grid"):
-        for world in WORLDS:
-            for (k, m) in GRID + (LARGE if world in LARGE_WORLDS else []):
-                for obj in ("minsum", "minmax"):
-                    out.append((f"grid_{world}_{k}_{m}_{obj}", run_mission,
-                                dict(world=world, targets=k, vehicles=m, objective=obj)))
+    if only in (None, "grid"):  # the small missions of every world first, the 50-target last
+        cells = [(w, k, m) for w in WORLDS for (k, m) in GRID]
+        cells += [(w, k, m) for w in LARGE_WORLDS for (k, m) in LARGE]
+        for world, k, m in cells:
+            for obj in ("minsum", "minmax"):
+                out.append((f"grid_{world}_{k}_{m}_{obj}", run_mission,
+                            dict(world=world, targets=k, vehicles=m, objective=obj)))
     if only in (None, "target"):
         for r in range(3):
             out.append((f"target_case2_20_3_minsum_{r}", run_mission,
@@ -134,6 +137,11 @@ def _dist(values) -> str:
     return f"{_q(values, 0.5):.1f} / {_q(values, 0.95):.1f} / {max(values):.1f}"
 
 
+def _m(value) -> str:
+    """A distance, or '-' for one vehicle (no pair to separate: inf, stored as null)."""
+    return "-" if value is None else f"{value:.2f}"
+
+
 def summarize(records: list[dict], out: Path) -> None:
     rows = [r["result"] | {"key": r["key"], "seed": r["seed"]} for r in records]
     fields = sorted({k for r in rows for k in r})
@@ -149,7 +157,8 @@ def summarize(records: list[dict], out: Path) -> None:
               f"{load}). Gap = length / straight-line MTSP bound - 1 (min-sum: total, min-max: "
               "longest route). 'open' = every leg of the final routes was a straight segment "
               "in the cost phase (the terrain did not bind).", ""]
-    grid = [r for r in rows if r["key"].startswith("grid_")]
+    grid = sorted((r for r in rows if r["key"].startswith("grid_")),
+                  key=lambda r: (r["world"], r["targets"], r["objective"]))
     lines += ["## Missions", "",
               "| world | targets | vehicles | objective | plan wall s | plan CPU s | total m | "
               "longest m | bound m | gap % | open legs | legs planned | verified (point mass) "
@@ -164,7 +173,7 @@ def summarize(records: list[dict], out: Path) -> None:
                      f"{r['gap_pct']:.1f} | {r['route_legs_straight']}/{r['route_legs']} | "
                      f"{r['legs_planned']}/{r['legs_total']} | "
                      f"{'yes' if r['verified_pointmass'] else 'NO'} | "
-                     f"{r['min_separation_pointmass_m']:.2f} |")
+                     f"{_m(r['min_separation_pointmass_m'])} |")
     lines += ["", "## Distributions (median / p95 / worst)", "",
               "| set | missions | verified | gap % | plan wall s | plan CPU s |",
               "|---|---|---|---|---|---|"]
@@ -192,7 +201,7 @@ def summarize(records: list[dict], out: Path) -> None:
                      f"{100 * (r['total_length_m'] / r['lower_bound_total_m'] - 1):.1f} | "
                      f"{'pass' if r['verified_pointmass'] else 'FAIL'} | "
                      f"{'pass' if r['verified_quadrotor'] else 'FAIL'} | "
-                     f"{r['min_separation_quadrotor_m']:.2f} |")
+                     f"{_m(r['min_separation_quadrotor_m'])} |")
     atomic_write_text(out / "summary.md", "\n".join(lines) + "\n")
 
 

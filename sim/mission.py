@@ -12,7 +12,8 @@
 * **separation**: the smallest centre distance between two airborne vehicles at any step must
   be at least the mission's ``separation_m``;
 * **targets**: every target must be passed within ``target_tolerance_m`` (default 1 m, centre to
-  target) by the vehicle whose route holds it, and the routes must hold every target once;
+  target) by the vehicle whose route holds it, and the routes must hold every target once (the
+  speed at each pass is reported: the vehicles do not stop at targets);
 * **each vehicle** gets the judgement of ``ibso verify`` (:func:`sim.verify.verify`: contacts,
   measured and analytic clearance against ``d_s - r`` and the mesh bound) on its route, flown by
   the same follower with the same trajectory.  That flight is separate from the fleet flight:
@@ -134,12 +135,15 @@ def _targets_reached(plan: dict, flog: FleetLog, tolerance_m: float) -> list[dic
     for v, veh in enumerate(plan["vehicles"]):
         P = flog.position[:, v]
         ok = ~np.isnan(P[:, 0])
+        Q, T = P[ok], flog.t[ok]
         for t in veh["route"]:
             q = np.asarray(targets[t]["position"], float)
-            d = np.linalg.norm(P[ok] - q, axis=1)
+            d = np.linalg.norm(Q - q, axis=1)
             i = int(np.argmin(d))
+            a, b = max(i - 1, 0), min(i + 1, len(Q) - 1)
+            speed = float(np.linalg.norm(Q[b] - Q[a]) / max(T[b] - T[a], 1e-12))
             out.append({"target": int(t), "name": targets[t]["name"], "vehicle": v,
-                        "distance_m": float(d[i]), "t": float(flog.t[ok][i]),
+                        "distance_m": float(d[i]), "t": float(T[i]), "speed_mps": speed,
                         "reached": bool(d[i] <= tolerance_m)})
     return sorted(out, key=lambda e: e["target"])
 
@@ -194,6 +198,8 @@ def verify_mission(plan: dict, follower: str = "pointmass", spacing_m: float | N
     report = {"passed": passed, "reason": reason, "follower": follower,
               "vehicles": [r.to_dict() for r in reports], "targets_reached": targets,
               "n_targets": K, "n_reached": int(sum(e["reached"] for e in targets)),
+              "target_pass_speed_min_mps": min(e["speed_mps"] for e in targets),
+              "target_pass_speed_median_mps": float(np.median([e["speed_mps"] for e in targets])),
               "target_tolerance_m": float(target_tolerance_m),
               "min_separation_m": min_sep, "separation_m": float(mission.separation_m),
               "min_separation_t": float(flog.t[k]) if math.isfinite(min_sep) else None,

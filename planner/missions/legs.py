@@ -41,6 +41,8 @@ log = logging.getLogger(__name__)
 
 #: evaluation budget of one planned leg
 DEFAULT_LEG_EVALS = 1500
+#: a pinned control point sits min(LEAD_CHORD * chord, LEAD_DS * d_s) from its end
+LEAD_CHORD, LEAD_DS = 0.15, 1.0
 
 
 def leg_world(world: World3D, a, b) -> World3D:
@@ -58,7 +60,8 @@ class LegProblem(Path3DProblem):
     tangent_start, tangent_goal : array_like (3,) or None
         Unit tangents to leave the start / reach the goal along (None: free).
     lead_m : float or None
-        Distance of a pinned control point from its end (default ``min(0.15 chord, d_s)``).
+        Distance of a pinned control point from its end (default
+        ``min(LEAD_CHORD chord, LEAD_DS d_s)``).
     warm : array_like (n_ctrl, 3) or None
         Free interior control points to put first in the initial population.
     **kw
@@ -69,7 +72,8 @@ class LegProblem(Path3DProblem):
                  lead_m: float | None = None, warm=None, **kw):
         super().__init__(world, **kw)
         chord = float(np.linalg.norm(self.goal - self.start))
-        lead = min(0.15 * chord, self.d_s) if lead_m is None else float(lead_m)
+        lead = (min(LEAD_CHORD * chord, LEAD_DS * self.d_s) if lead_m is None
+                else float(lead_m))
         self.head = (np.empty((0, 3)) if tangent_start is None else
                      (self.start + lead * _unit(tangent_start))[None])
         self.tail = (np.empty((0, 3)) if tangent_goal is None else
