@@ -106,18 +106,34 @@ class Path3DProblem(Problem):
         Initial populations: ``lifted`` puts half of them on the start-goal line bent sideways
         and lifted above the terrain at random (the optimizer still does the work), the other
         half uniform in the box; ``uniform`` samples the box only.
+    clearance : {"field", "exact"}
+        What the cost uses: ``field`` (default) is :class:`worlds.field.ClearanceField`, a
+        terrain distance field with threats in closed form (millions of points/s, error bound
+        in its docstring), built once per world; ``exact`` is :func:`worlds.geometry.clearance`.
+        Either way only :func:`certify` (exact) decides feasibility.
+    field_options : dict or None
+        Keyword arguments of :func:`worlds.field.field_for` (``spacing_m``, ``cap_m``).
     """
 
     def __init__(self, world: World3D, n_ctrl: int | None = None, spacing_m: float | None = None,
                  margin_m: float = 0.1, curvature_radius_m: float = 20.0, w_area: float = 10.0,
                  w_max: float = 100.0, w_altitude: float = 0.0, w_smooth: float = 0.0,
-                 seeding: str = "lifted"):
+                 seeding: str = "lifted", clearance: str = "field",
+                 field_options: dict | None = None):
         self.world = _check_world(world)
         n = DEFAULT_N_CTRL if n_ctrl is None else int(n_ctrl)
         if n < 2:
             raise InputError(f"path3d: n_ctrl must be >= 2 interior control points, got {n}")
         if seeding not in ("lifted", "uniform"):
             raise InputError(f"path3d: seeding must be 'lifted' or 'uniform', got {seeding!r}")
+        if clearance not in ("field", "exact"):
+            raise InputError(f"path3d: clearance must be 'field' or 'exact', got {clearance!r}")
+        self.clearance = clearance
+        self.field = None
+        if clearance == "field":
+            from worlds.field import field_for
+
+            self.field = field_for(world, **(field_options or {}))
         self.n_ctrl = n
         self.lo = np.asarray(world.bounds_min, float)
         self.hi = np.asarray(world.bounds_max, float)
@@ -220,8 +236,11 @@ class Path3DProblem(Problem):
         length = seg.sum(axis=1)
         dip = seg ** 2 / (8.0 * self.curvature_radius_m)
         # clearance matters only below the violation threshold plus the largest dip allowance
-        cap = self.d_s + self.margin_m + float(dip.max(initial=0.0)) + 1.0
-        d = _clearance(self.world, pts.reshape(-1, 3), max_distance=cap).reshape(S, m)
+        if self.field is not None:
+            d = self.field.clearance(pts.reshape(-1, 3)).reshape(S, m)
+        else:
+            cap = self.d_s + self.margin_m + float(dip.max(initial=0.0)) + 1.0
+            d = _clearance(self.world, pts.reshape(-1, 3), max_distance=cap).reshape(S, m)
         c = np.minimum(d[:, 1:], d[:, :-1]) - dip
         v = np.maximum(0.0, self.d_s + self.margin_m - c)
         area = (v * seg).sum(axis=1)

@@ -191,3 +191,32 @@ def test_reference_band_brackets_the_exact_detour_around_a_sphere():
     assert polyline_feasible(world, up)[0]
     assert L_lo <= exact + 1e-6 < L_up + 1e-6
     assert L_up - exact < 0.002 * exact
+
+
+def test_a_plan_the_fast_field_passes_but_the_exact_rule_fails_is_not_feasible(monkeypatch):
+    """The optimizer sees a fast field that reads every point clear; the straight line it then
+    returns cuts through the mountain, and only the exact certification may say so."""
+    from worlds import field as wfield
+
+    world = mountain_world()
+    monkeypatch.setattr(wfield.ClearanceField, "clearance",
+                        lambda self, points: np.full(np.asarray(points).shape[0], 1e3))
+    plan = plan_path(world, "ibso", evals=400, rng=0)
+    assert plan.terms["min_clearance"] >= world.safe_distance_m     # the field said: clear
+    ctrl = plan.control_points
+    exact = geometry.clearance(world, plan.curve(np.linspace(0, 1, 400)))
+    assert exact.min() < world.safe_distance_m                      # the truth: it is not
+    assert not plan.feasible and not certify(world, ctrl).feasible
+
+
+def test_field_and_exact_costs_agree_within_the_field_bound():
+    world = mountain_world()
+    fast = Path3DProblem(world, clearance="field")
+    slow = Path3DProblem(world, clearance="exact")
+    X = fast.initial_population(40, np.random.default_rng(5))
+    a, b = fast.evaluate_terms(X), slow.evaluate_terms(X)
+    np.testing.assert_allclose(a["length"], b["length"])
+    # the smallest sampled clearance: within the field's Lipschitz bound (terrain) or exact
+    bound = fast.field.h * np.sqrt(3) / 2 + fast.field.node_tol_m
+    clipped = np.clip(b["min_clearance"], -fast.field.below_m, fast.field.cap_m)
+    assert np.all(np.abs(a["min_clearance"] - clipped) <= bound + 1e-9)

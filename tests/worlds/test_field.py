@@ -1,0 +1,112 @@
+"""The fast clearance field against the exact geometry: its stated error bound, threats, memory."""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from worlds import geometry
+from worlds.field import ClearanceField, grid_shape
+from worlds.generate import generate_peaks3d
+
+
+def small_world(combine: str, seed: int):
+    """A 200 m box with steep and broad peaks (both kinds of error) and a few threats."""
+    return generate_peaks3d(6, 3, seed, combine=combine, bounds_max=(200.0, 200.0, 200.0),
+                            height_m=(60.0, 140.0), sigma_m=(15.0, 40.0),
+                            threat_radius_m=(8.0, 15.0), threat_top_m=(80.0, 180.0),
+                            safe_distance_m=5.0)
+
+
+@pytest.fixture(scope="module")
+def fields():
+    return {c: ClearanceField(small_world(c, 3), spacing_m=2.0) for c in ("max", "sum")}
+
+
+@settings(max_examples=15, deadline=None)
+@given(combine=st.sampled_from(["max", "sum"]), seed=st.integers(0, 2**31 - 1),
+       lift_lo=st.sampled_from([-6.0, -1.0, 0.0, 3.0, 8.0]))
+def test_terrain_field_is_within_its_bound_of_the_exact_distance(fields, combine, seed, lift_lo):
+    f = fields[combine]
+    w = f.world
+    rng = np.random.default_rng(seed)
+    lo, hi = np.array(w.bounds_min), np.array(w.bounds_max)
+    xy = lo[:2] + rng.random((200, 2)) * (hi[:2] - lo[:2])
+    z = geometry.terrain_height(w, xy) + rng.uniform(lift_lo, lift_lo + 20.0, 200)
+    p = np.column_stack([xy, z])
+    p = p[(p[:, 2] >= lo[2]) & (p[:, 2] <= hi[2])]
+    exact = geometry.terrain_clearance(w, p)[0]
+    F = f.terrain(p)
+    D = np.clip(exact, -f.below_m, f.cap_m)
+    pess, opt = f.error_bound(exact)
+    lip = f.h * np.sqrt(3) / 2 + f.node_tol_m
+    # everywhere (above, near and below the terrain): never optimistic by more than the
+    # Lipschitz bound; inside, the exact value's magnitude is only a lower bound of the depth,
+    # so the truth (and the field) may be deeper than it
+    assert np.all(F - D <= lip + 1e-6)
+    above = exact >= 0
+    assert np.all(F[above] - D[above] <= opt[above] + 1e-6)
+    # both sides once every cell corner is above the surface (d >= h sqrt(3))
+    far = exact >= f.h * np.sqrt(3)
+    assert np.all(F[far] - D[far] >= -pess[far] - 1e-6)
+    # deep inside stays negative
+    deep = exact < -lip
+    assert np.all(F[deep] < 0)
+
+
+def test_semiconcave_bound_is_tighter_than_lipschitz_near_the_safe_distance(fields):
+    f = fields["max"]
+    pess, opt = f.error_bound(np.array([f.h * 5, f.h * 10]))
+    assert opt[0] < pess[0] and opt[1] < opt[0]
+
+
+def test_threats_are_exact_and_combined_by_min(fields):
+    f = fields["max"]
+    w = f.world
+    rng = np.random.default_rng(0)
+    p = np.asarray(w.bounds_min) + rng.random((2000, 3)) * (np.asarray(w.bounds_max) - w.bounds_min)
+    td, _ = geometry.threat_clearance(w, p)
+    np.testing.assert_allclose(f.threats(p), td.min(axis=1), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(f.clearance(p), np.minimum(f.terrain(p), td.min(axis=1)))
+
+
+def test_gradient_matches_finite_differences(fields):
+    f = fields["sum"]
+    w = f.world
+    rng = np.random.default_rng(1)
+    xy = 20 + rng.random((200, 2)) * 160
+    p = np.column_stack([xy, geometry.terrain_height(w, xy) + rng.uniform(2, 12, 200)])
+    v, g = f.clearance_and_gradient(p)
+    eps = 1e-4
+    fd = np.column_stack([(f.clearance(p + eps * e) - f.clearance(p - eps * e)) / (2 * eps)
+                          for e in np.eye(3)])
+    # the interpolant is piecewise trilinear: compare away from cell faces only
+    frac = np.abs(((p - f.origin) / f.h) % 1.0 - 0.5) < 0.45
+    ok = frac.all(axis=1)
+    np.testing.assert_allclose(g[ok], fd[ok], atol=1e-5)
+    np.testing.assert_allclose(v, f.clearance(p))
+
+
+def test_points_above_the_grid_read_the_cap(fields):
+    f = fields["max"]
+    p = np.array([[100.0, 100.0, f.z_top + 1.0]])
+    assert f.terrain(p)[0] == f.cap_m
+
+
+@pytest.mark.parametrize("combine", ["max", "sum"])
+def test_a_500_m_box_fits_the_memory_budget_at_2_m(combine):
+    w = dataclasses.replace(generate_peaks3d(24, 4, 7), combine=combine)   # shape only
+    h, shape = grid_shape(w)
+    assert h == 2.0 and 4 * np.prod(shape) <= 200e6
+    # a 2 km box keeps the budget by coarsening
+    big = dataclasses.replace(w, bounds_max=(2000.0, 2000.0, 500.0))
+    h, shape = grid_shape(big)
+    assert h > 2.0 and 4 * np.prod(shape) <= 200e6
+
+
+def test_the_field_uses_the_grid_it_announces(fields):
+    f = fields["sum"]
+    h, shape = grid_shape(f.world, spacing_m=f.h)
+    assert f.shape[:2] == shape[:2] and f.shape[2] <= shape[2]

@@ -1,0 +1,553 @@
+"""Fast clearance for optimizers: a sampled signed distance field of the terrain, threats exact.
+
+:func:`worlds.geometry.clearance` is exact (to 1e-3 m) but costs 10-20 us per point (far more
+for ``combine="sum"``); optimizers and sampling planners call clearance millions of times, and
+only need it to a known accuracy.  :class:`ClearanceField` answers at several million points/s
+with a stated error bound; every verdict on a plan (``planner.paths.path3d.certify``) still uses
+the exact method.
+
+What is stored
+    The terrain's signed distance ``d`` (negative below the surface), clipped to
+    ``[-below_m, cap_m]``, at the nodes of a regular grid of spacing ``h`` covering the world's
+    box from its floor up to ``max terrain height + cap_m`` (above that ``d >= cap_m`` is known).
+    Only nodes in the *band* where the clipped value is not trivially ``cap_m`` or ``-below_m``
+    are computed: a column's band ends ``cap_m`` above the highest terrain within ``cap_m``
+    horizontally (a point higher than that is ``>= cap_m`` from the terrain) and starts
+    ``below_m`` under the lowest.  Threats (capped cylinders, spheres) are evaluated exactly in
+    closed form at query time and combined by ``min``.
+
+How nodes are computed
+    ``d(p)^2 = min_{x', y'} (x - x')^2 + (y - y')^2 + (z - Z(x', y'))^2`` is separable: a pass
+    along x, ``g(x, y', z) = min_{x'} (x - x')^2 + (z - Z(x', y'))^2``, then a pass along y,
+    ``d^2 = min_{y'} (y - y')^2 + g(x, y', z)``.  Each pass takes the minimum over the grid
+    offsets within ``cap_m`` (exact heights ``Z`` at the grid columns, computed once), which is
+    the distance to the nearest *sampled* surface point: never below the truth, but coarse on
+    steep walls (samples ``h sqrt(1 + slope^2)`` apart).  The parabola through each pass's
+    minimum and its neighbours gives a foot estimate between columns, and three damped Newton
+    steps on the exact terrain (the two highest peaks there, one at a time, for ``max``; the six
+    highest for ``sum``, then the exact height) move it onto the surface.  Every node value
+    above the terrain is the distance to a point on or under the surface, so it is an upper
+    bound of the true distance; below the surface the sampled value (deeper than the truth) is
+    kept.  The error left (``node_tol_m``) is measured against the exact method by
+    ``scripts/bench_field.py``: below 1e-5 m at almost every node, larger (a wrong basin near a
+    medial surface, where two foot points are almost equally near) at a few in 10^4.
+
+Query and error bound
+    Trilinear interpolation of the node values (weights ``w_i >= 0``, ``sum w_i c_i = p``,
+    ``sum w_i |c_i - p|^2 <= 3 h^2 / 4``).  Let ``F`` be the field value and ``D`` the clipped
+    exact terrain distance at a point in the box, and ``e`` the node error.  Because ``D`` is
+    1-Lipschitz, ``|F - D| <= h sqrt(3) / 2 + e`` everywhere.  Above the terrain the distance
+    is *semiconcave*: each ``|p - q|`` (``q`` a surface point) has Hessian ``<= I / |p - q|``, so on
+    a cell where ``d >= rho > 0`` the function ``d - |p|^2 / (2 rho)`` is concave, and the
+    interpolant can exceed the truth (the unsafe side) by at most
+    ``3 h^2 / (8 rho) + e``, with ``rho >= d(p) - h sqrt(3)`` (every corner lies within
+    ``h sqrt(3)`` of ``p``).  So at the clearance a planner tests (``d ~ d_s = 10 m``, ``h = 2 m``)
+    the field is at most 0.23 m + ``e`` too optimistic and at most 1.73 m + ``e`` too
+    pessimistic; :meth:`ClearanceField.error_bound` returns both sides per point.  The
+    pessimistic side is reached only at the medial surfaces (points with two nearest surface
+    points), where interpolation cuts the corner.
+
+Memory and build time
+    Float32 nodes: a 500 m box with 380 m peaks and ``cap_m = 15`` at ``h = 2 m`` is about
+    251 x 251 x 201 nodes (51 MB).  The spacing grows (``h ~ n_max^(-1/3)``) when the box would
+    need more than ``max_nodes``; the figures per box size are in ``results/worlds/field.md``.
+"""
+from __future__ import annotations
+
+import functools
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from worlds.model import Cylinder, World3D
+
+__all__ = ["ClearanceField", "field_for", "grid_shape", "DEFAULT_MAX_NODES", "NODE_TOL_M"]
+
+#: largest number of grid nodes before the spacing is coarsened (float32: 4 bytes per node)
+DEFAULT_MAX_NODES = 40_000_000
+#: node error of the separable transform, the value the error bound uses (measured: see
+#: scripts/bench_field.py and results/worlds/field.md; the property tests check the bound)
+NODE_TOL_M = 0.05
+_SQRT3 = float(np.sqrt(3.0))
+_CHUNK = 65536
+
+
+@dataclass(frozen=True)
+class _Threats:
+    cyl: np.ndarray   # (Mc, 5): x, y, r, z_min, z_max
+    sph: np.ndarray   # (Ms, 4): x, y, z, r
+
+
+def _threats(world: World3D) -> _Threats:
+    cyl = [(t.x, t.y, t.r, t.z_min, t.z_max) for t in world.threats if isinstance(t, Cylinder)]
+    sph = [(t.x, t.y, t.z, t.r) for t in world.threats if not isinstance(t, Cylinder)]
+    return _Threats(np.array(cyl, float).reshape(-1, 5), np.array(sph, float).reshape(-1, 4))
+
+
+def _parabola_min(a: np.ndarray, b: np.ndarray, c: np.ndarray, ok: np.ndarray) -> np.ndarray:
+    """Minimum of the parabola through (-1, a), (0, b), (1, c) where ``ok`` and it is convex."""
+    curv = a - 2.0 * b + c
+    good = ok & (curv > 0) & (a >= b) & (c >= b)
+    drop = np.where(good, (a - c) ** 2 / (8.0 * np.where(good, curv, 1.0)), 0.0)
+    return b - drop
+
+
+class ClearanceField:
+    """Signed clearance to terrain (sampled field) and threats (closed form) of one world.
+
+    Parameters
+    ----------
+    world : World3D
+    spacing_m : float or None
+        Grid spacing ``h``; default ``clip(d_s / 5, 1, 4)`` m, coarsened to fit ``max_nodes``.
+    cap_m : float or None
+        Terrain distances above it are stored as ``cap_m`` (default ``d_s + 5`` m).  Values a
+        planner needs exactly (the violation test) must lie below it.
+    below_m : float or None
+        Depth below the surface down to which the field is signed-exact (default ``d_s / 2``,
+        at least ``2 h``); deeper points read ``-below_m``.
+    max_nodes : int
+        Memory guard (4 bytes per node).
+
+    Attributes
+    ----------
+    h, cap_m, below_m : float
+    shape : tuple (nx, ny, nz)
+    origin : ndarray (3,)
+    n_band : int
+        Nodes computed by the transform (the rest are constant).
+    build_time_s : float
+    node_tol_m : float
+        Node error the bound assumes (:data:`NODE_TOL_M`).
+    """
+
+    def __init__(self, world: World3D, spacing_m: float | None = None, cap_m: float | None = None,
+                 below_m: float | None = None, max_nodes: int = DEFAULT_MAX_NODES):
+        t0 = time.perf_counter()
+        self.world = world
+        d_s = float(world.safe_distance_m)
+        self.cap_m = float(cap_m) if cap_m is not None else d_s + 5.0
+        lo = np.asarray(world.bounds_min, float)
+        hi = np.asarray(world.bounds_max, float)
+        from worlds import geometry
+
+        h, (nx, ny, _) = grid_shape(world, spacing_m, self.cap_m, max_nodes)
+        self.h = h
+        self.below_m = float(below_m) if below_m is not None else max(d_s / 2.0, 2.0 * h)
+        W = int(np.ceil(self.cap_m / h)) + 1                    # window half-width (cells)
+        self._W = W
+        # exact heights on the grid columns, padded by W cells (the terrain goes on outside)
+        gx = lo[0] + h * np.arange(-W, nx + W)
+        gy = lo[1] + h * np.arange(-W, ny + W)
+        XX, YY = np.meshgrid(gx, gy, indexing="ij")
+        Zp = geometry.terrain_height(world, np.column_stack([XX.ravel(), YY.ravel()]))
+        Zp = Zp.reshape(XX.shape)
+        z_max = float(Zp.max()) if Zp.size else 0.0
+        top = min(hi[2], z_max + self.cap_m + 2 * h)
+        nz = max(2, int(np.ceil((top - lo[2]) / h)) + 1)
+        self.shape = (nx, ny, nz)
+        self.origin = lo.copy()
+        self.z_top = lo[2] + (nz - 1) * h
+        self.values = self._build(Zp, nx, ny, nz, W)
+        self._flat = self.values.reshape(-1)
+        self._threats = _threats(world)
+        self.node_tol_m = NODE_TOL_M
+        self.build_time_s = time.perf_counter() - t0
+
+    # ------------------------------------------------------------------------------ build
+    def _build(self, Zp: np.ndarray, nx: int, ny: int, nz: int, W: int) -> np.ndarray:
+        from scipy import ndimage
+
+        h, cap, below = self.h, self.cap_m, self.below_m
+        z0 = self.origin[2]
+        lo_xy = self.origin[:2]
+        top = _top_peaks(self.world, Zp.shape, lo_xy - W * h, h)
+        # band of each column: the clipped distance is cap above zhi and -below under zlo.  A
+        # point is >= cap from the sampled surface when it lies above every sample's dome
+        # Z(q) + sqrt(cap^2 - r^2) (a grey dilation); 2 h covers the surface between samples.
+        size = 2 * W + 1
+        zhi = _dome(Zp, h, cap, W, +1)[W:-W, W:-W] + 2 * h
+        wb = int(np.ceil(below / h)) + 1
+        zlo = _dome(Zp, h, below, wb, -1)[W:-W, W:-W] - 2 * h
+        khi = np.clip(np.ceil((zhi - z0) / h), -1, nz - 1).astype(np.int64)     # (nx, ny)
+        klo = np.clip(np.floor((zlo - z0) / h), 0, nz).astype(np.int64)
+        kk = np.arange(nz)
+        khi1 = ndimage.maximum_filter1d(np.pad(khi, ((0, 0), (W, W)), constant_values=-1),
+                                        size, axis=1, mode="constant", cval=-1)
+        klo1 = ndimage.minimum_filter1d(np.pad(klo, ((0, 0), (W, W)), constant_values=nz),
+                                        size, axis=1, mode="constant", cval=nz)
+        out = np.where(kk[None, None, :] > khi[:, :, None], np.float32(cap), np.float32(-below))
+        # pass-1 band: rows y' within W of a band column need g there
+        nyp = ny + 2 * W
+        Zf = Zp.astype(np.float32).reshape(-1)
+        out_flat = out.reshape(-1)
+        n_band = 0
+        slab = 8                      # x columns per slab: keeps every temporary in cache
+        for i0 in range(0, nx, slab):
+            i1 = min(nx, i0 + slab)
+            il, jj, k = _band_nodes(klo[i0:i1], khi[i0:i1], nz)
+            if il.size == 0:
+                continue
+            # the foot of a band node is at most min(cap, |vertical clearance|) away, which
+            # bounds its window in y (pass 2) and, row by row, the windows it needs in x
+            zc = Zp[W + i0 + il, W + jj]
+            zk = z0 + h * k
+            win = np.minimum(W, np.ceil(np.minimum(np.abs(zk - zc), cap) / h).astype(np.int64) + 1)
+            tgt = (il * nyp + jj + W) * nz + k
+            # ---- pass 1 (along x): G[i, j', k] = min_o (o h)^2 + (z_k - Z[i + o, j'])^2 on
+            # the rows within W of the band (full window)
+            G = np.full((i1 - i0, nyp, nz), np.inf, dtype=np.float32)
+            GX = np.zeros((i1 - i0, nyp, nz), dtype=np.float32)      # foot x offset (cells)
+            il1, jj1, k1 = _band_nodes(klo1[i0:i1], khi1[i0:i1], nz)
+            f1 = (il1 * nyp + jj1) * nz + k1
+            w1 = np.full(f1.size, W)
+            z = (z0 + h * k1).astype(np.float32)
+            zb = (W + i0 + il1) * nyp + jj1            # flat index of Z[W + i, j']
+            g, _, fx = _min_plus(Zf, zb, nyp, h, W, w1, z)
+            G.reshape(-1)[f1] = g
+            GX.reshape(-1)[f1] = fx
+            # ---- pass 2 (along y): d^2 = min_o (o h)^2 + G[i, j + W + o, k] on the band
+            order = np.argsort(-win, kind="stable")
+            il, jj, k, zc, zk, win = il[order], jj[order], k[order], zc[order], zk[order], win[order]
+            tgt = tgt[order]
+            d2, ay, fy = _min_plus(G.reshape(-1), tgt, nz, h, W, win)
+            fx = GX.reshape(-1)[tgt + ay * nz].astype(np.float64)
+            d = np.sqrt(np.maximum(d2, 0.0))
+            # polish the foot with Newton steps on the exact terrain (the sampled surface is
+            # coarse on steep walls); keep the nearer of the two true surface points
+            p = np.column_stack([lo_xy[0] + h * (i0 + il), lo_xy[1] + h * jj, zk])
+            live = (d < cap + h) & (zk >= zc) & (top is not None)
+            if live.any():
+                foot = np.column_stack([p[live, 0] + h * fx[live], p[live, 1] + h * fy[live]])
+                ci = np.clip(np.rint((foot[:, 0] - lo_xy[0]) / h) + W, 0, Zp.shape[0] - 1)
+                cj = np.clip(np.rint((foot[:, 1] - lo_xy[1]) / h) + W, 0, Zp.shape[1] - 1)
+                near = top[ci.astype(np.int64), cj.astype(np.int64)]
+                if self.world.combine == "max":     # the highest peaks, one at a time
+                    dn = np.full(foot.shape[0], np.inf)
+                    for c in range(near.shape[1]):
+                        dn = np.minimum(dn, _newton_distance(self.world, p[live], foot,
+                                                             near[:, c:c + 1], h))
+                else:
+                    dn = _newton_distance(self.world, p[live], foot, near, h)
+                d[live] = np.minimum(d[live], dn)
+            sign = np.where(zk < zc, -1.0, 1.0)
+            out_flat[((i0 + il) * ny + jj) * nz + k] = np.clip(sign * d, -below, cap)
+            n_band += il.size
+        self.n_band = n_band
+        return out
+
+    # ------------------------------------------------------------------------------ query
+    def terrain(self, points) -> np.ndarray:
+        """Field value of the terrain distance (clipped to ``[-below_m, cap_m]``), ``(N,)``."""
+        p = _as_points(points)
+        out = np.empty(p.shape[0])
+        for a in range(0, p.shape[0], _CHUNK):
+            out[a:a + _CHUNK] = self._terrain(p[a:a + _CHUNK])[0]
+        return out
+
+    def _terrain(self, p: np.ndarray, grad: bool = False):
+        nx, ny, nz = self.shape
+        inv = 1.0 / self.h
+        f = (p - self.origin) * inv
+        fx = np.clip(f[:, 0], 0.0, nx - 1.000001)
+        fy = np.clip(f[:, 1], 0.0, ny - 1.000001)
+        fz = np.clip(f[:, 2], 0.0, nz - 1.000001)
+        i, j, k = fx.astype(np.intp), fy.astype(np.intp), fz.astype(np.intp)
+        tx, ty, tz = fx - i, fy - j, fz - k
+        base = (i * ny + j) * nz + k
+        v = self._flat
+        sy, sx = nz, ny * nz
+        c000, c001 = v[base], v[base + 1]
+        c010, c011 = v[base + sy], v[base + sy + 1]
+        c100, c101 = v[base + sx], v[base + sx + 1]
+        c110, c111 = v[base + sx + sy], v[base + sx + sy + 1]
+        e00 = c000 + (c001 - c000) * tz
+        e01 = c010 + (c011 - c010) * tz
+        e10 = c100 + (c101 - c100) * tz
+        e11 = c110 + (c111 - c110) * tz
+        e0 = e00 + (e01 - e00) * ty
+        e1 = e10 + (e11 - e10) * ty
+        val = e0 + (e1 - e0) * tx
+        above = p[:, 2] > self.z_top
+        if above.any():
+            val = np.where(above, self.cap_m, val)
+        if not grad:
+            return val, None
+        gx = (e1 - e0) * inv
+        gy = ((e01 - e00) + ((e11 - e10) - (e01 - e00)) * tx) * inv
+        d00 = c001 - c000
+        d01 = c011 - c010
+        d10 = c101 - c100
+        d11 = c111 - c110
+        d0 = d00 + (d01 - d00) * ty
+        d1 = d10 + (d11 - d10) * ty
+        gz = (d0 + (d1 - d0) * tx) * inv
+        g = np.column_stack([gx, gy, gz])
+        g[above] = 0.0
+        return val, g
+
+    def threats(self, points) -> np.ndarray:
+        """Exact signed distance to the nearest threat, ``(N,)`` (+inf without threats)."""
+        return self._threat_dist(_as_points(points))[0]
+
+    def _threat_dist(self, p: np.ndarray, grad: bool = False):
+        n = p.shape[0]
+        best = np.full(n, np.inf)
+        g = np.zeros((n, 3)) if grad else None
+        T = self._threats
+        for x, y, r, z_min, z_max in T.cyl:
+            dx, dy = p[:, 0] - x, p[:, 1] - y
+            rho = np.sqrt(dx * dx + dy * dy)
+            dr = rho - r
+            dz = np.maximum(z_min - p[:, 2], p[:, 2] - z_max)
+            pr, pz = np.maximum(dr, 0.0), np.maximum(dz, 0.0)
+            out_d = np.sqrt(pr * pr + pz * pz)
+            d = np.where((dr > 0) | (dz > 0), out_d, np.maximum(dr, dz))
+            if grad:
+                closer = d < best
+                if closer.any():
+                    # gradient of the exact distance: radial and vertical parts
+                    inside = (dr <= 0) & (dz <= 0)
+                    wr = np.where(inside, (dr >= dz).astype(float), pr / np.maximum(out_d, 1e-12))
+                    wz = np.where(inside, (dz > dr).astype(float), pz / np.maximum(out_d, 1e-12))
+                    sz = np.where(p[:, 2] > (z_min + z_max) / 2, 1.0, -1.0)
+                    rr = np.maximum(rho, 1e-12)
+                    gc = np.column_stack([wr * dx / rr, wr * dy / rr, wz * sz])
+                    g[closer] = gc[closer]
+            best = np.minimum(best, d)
+        for x, y, z, r in T.sph:
+            dv = p - (x, y, z)
+            rho = np.sqrt(np.einsum("ij,ij->i", dv, dv))
+            d = rho - r
+            if grad:
+                closer = d < best
+                g[closer] = dv[closer] / np.maximum(rho[closer, None], 1e-12)
+            best = np.minimum(best, d)
+        return best, g
+
+    def clearance(self, points) -> np.ndarray:
+        """Signed clearance ``min(terrain field, exact threats)``, ``(N,)``.
+
+        Terrain values are clipped to ``[-below_m, cap_m]`` (``cap_m`` means "at least about
+        ``cap_m``"); see :meth:`error_bound` for the accuracy.  Points must lie in the box.
+        """
+        p = _as_points(points)
+        out = np.empty(p.shape[0])
+        for a in range(0, p.shape[0], _CHUNK):
+            q = p[a:a + _CHUNK]
+            out[a:a + _CHUNK] = np.minimum(self._terrain(q)[0], self._threat_dist(q)[0])
+        return out
+
+    __call__ = clearance
+
+    def clearance_and_gradient(self, points) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`clearance` and the gradient of the nearer obstacle's distance, ``(N, 3)``
+        (the trilinear interpolant's gradient for the terrain, exact for threats)."""
+        p = _as_points(points)
+        tv, tg = self._terrain(p, grad=True)
+        dv, dg = self._threat_dist(p, grad=True)
+        use = dv < tv
+        return np.where(use, dv, tv), np.where(use[:, None], dg, tg)
+
+    def error_bound(self, d) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds ``(pessimistic, optimistic)`` of the terrain error at true distance ``d``:
+        ``-pessimistic <= F - clip(d, -below_m, cap_m) <= optimistic``.
+
+        ``pessimistic = h sqrt(3)/2 + e``; ``optimistic = min(h sqrt(3)/2, 3 h^2 / (8 rho)) + e``
+        with ``rho = d - h sqrt(3)`` where positive (semiconcavity, see the module text)."""
+        d = np.asarray(d, float)
+        lip = self.h * _SQRT3 / 2.0
+        rho = d - self.h * _SQRT3
+        semi = np.where(rho > 0, 3.0 * self.h ** 2 / (8.0 * np.where(rho > 0, rho, 1.0)), np.inf)
+        e = self.node_tol_m
+        return np.full(d.shape, lip + e), np.minimum(lip, semi) + e
+
+    def optimistic_bound_at(self, d: float) -> float:
+        """How far the field can read *above* the truth at distance ``d`` (m)."""
+        return float(self.error_bound(np.array([d]))[1][0])
+
+    @property
+    def nbytes(self) -> int:
+        return int(self.values.nbytes)
+
+
+def grid_shape(world: World3D, spacing_m: float | None = None, cap_m: float | None = None,
+               max_nodes: int = DEFAULT_MAX_NODES) -> tuple[float, tuple[int, int, int]]:
+    """The spacing and the largest grid ``(nx, ny, nz)`` a field of ``world`` may use (the z
+    extent from the bound on the terrain height: the highest peak, or the sum of all for
+    ``combine="sum"``); the spacing grows by 10 % steps until the grid has at most
+    ``max_nodes`` nodes."""
+    d_s = float(world.safe_distance_m)
+    cap = float(cap_m) if cap_m is not None else d_s + 5.0
+    lo = np.asarray(world.bounds_min, float)
+    hi = np.asarray(world.bounds_max, float)
+    heights = [p.h for p in world.peaks]
+    z_peak = float(sum(heights) if world.combine == "sum" else max(heights, default=0.0))
+    h = float(spacing_m) if spacing_m else float(np.clip(d_s / 5.0, 1.0, 4.0))
+    while True:
+        nx, ny = (int(v) + 1 for v in np.ceil((hi[:2] - lo[:2]) / h))
+        top = min(hi[2], z_peak + cap + 2 * h)
+        nz = max(2, int(np.ceil((top - lo[2]) / h)) + 1)
+        if nx * ny * nz <= max_nodes:
+            return h, (nx, ny, nz)
+        h *= 1.1
+
+
+def _as_points(points) -> np.ndarray:
+    p = np.asarray(points, dtype=float)
+    if p.ndim == 1 and p.shape[0] == 3:
+        p = p[None, :]
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise ValueError(f"points: expected shape (N, 3), got {p.shape}")
+    return p
+
+
+def _newton_distance(world: World3D, p: np.ndarray, foot: np.ndarray, peaks: np.ndarray,
+                     h: float, n_iter: int = 3) -> np.ndarray:
+    """Distance from ``p (K, 3)`` (above the terrain) to the surface point reached by damped
+    Newton steps on ``|(u, Z'(u)) - p|^2`` from the foot estimate ``foot (K, 2)``.
+
+    ``Z'`` is the sum (``combine="sum"``) or the single peak (``"max"``) of the peaks listed per
+    point in ``peaks (K, m)`` (the ones that shape the terrain near the estimate).  The result
+    is the distance to ``(u, Z(u))`` (``sum``: a surface point) or to ``(u, Z_i(u))`` (``max``:
+    on or under the terrain, so the segment to it crosses the surface); either way it is never
+    below the true distance.  Steps are at most ``h`` long."""
+    from worlds.geometry import _peaks
+
+    pk = _peaks(world)
+    u = foot.copy()
+    px, py, ph, ax, by = (a[peaks] for a in (pk.x, pk.y, pk.h, pk.alpha, pk.beta))
+
+    def heights(u):
+        du = u[:, 0, None] - px
+        dv = u[:, 1, None] - py
+        return du, dv, ph * np.exp(-ax * du * du - by * dv * dv)
+
+    for _ in range(n_iter):
+        du, dv, w = heights(u)
+        zx = (-2 * ax * du * w).sum(1)
+        zy = (-2 * by * dv * w).sum(1)
+        zxx = (w * (4 * ax * ax * du * du - 2 * ax)).sum(1)
+        zyy = (w * (4 * by * by * dv * dv - 2 * by)).sum(1)
+        zxy = (w * 4 * ax * by * du * dv).sum(1)
+        e = w.sum(1) - p[:, 2]
+        gx = (u[:, 0] - p[:, 0]) + e * zx
+        gy = (u[:, 1] - p[:, 1]) + e * zy
+        hxx, hyy, hxy = 1 + zx * zx + e * zxx, 1 + zy * zy + e * zyy, zx * zy + e * zxy
+        det = hxx * hyy - hxy * hxy
+        ok = (det > 1e-9) & (hxx > 0)
+        # Gauss-Newton (always a descent direction) where the Hessian is not positive
+        hxx = np.where(ok, hxx, 1 + zx * zx)
+        hyy = np.where(ok, hyy, 1 + zy * zy)
+        hxy = np.where(ok, hxy, zx * zy)
+        det = hxx * hyy - hxy * hxy
+        sx = (hyy * gx - hxy * gy) / det
+        sy = (hxx * gy - hxy * gx) / det
+        scale = np.minimum(1.0, h / np.maximum(np.hypot(sx, sy), 1e-300))
+        u -= scale[:, None] * np.column_stack([sx, sy])
+    if world.combine == "sum":      # the surface point itself (all peaks)
+        from worlds.geometry import terrain_height
+
+        Z = terrain_height(world, u)
+    else:
+        Z = heights(u)[2].sum(1)
+    return np.sqrt((u[:, 0] - p[:, 0]) ** 2 + (u[:, 1] - p[:, 1]) ** 2 + (Z - p[:, 2]) ** 2)
+
+
+def _top_peaks(world: World3D, shape, origin, h: float, m_max: int = 2, m_sum: int = 6):
+    """Per grid column, the indices of the peaks that shape the terrain there: the highest one
+    and the second (``combine="max"``) or the ``m_sum`` highest (``"sum"``)."""
+    from worlds.geometry import _peak_heights, _peaks
+
+    pk = _peaks(world)
+    if pk.h.size == 0:
+        return None
+    gx = origin[0] + h * np.arange(shape[0])
+    gy = origin[1] + h * np.arange(shape[1])
+    X, Y = np.meshgrid(gx, gy, indexing="ij")
+    Zi = _peak_heights(pk, X.ravel(), Y.ravel())
+    m = min(m_max if world.combine == "max" else m_sum, pk.h.size)
+    if m == pk.h.size:
+        idx = np.broadcast_to(np.arange(m), (Zi.shape[0], m))
+    else:
+        idx = np.argpartition(-Zi, m - 1, axis=1)[:, :m]
+    return np.ascontiguousarray(idx).reshape(shape[0], shape[1], m)
+
+
+def _dome(Z: np.ndarray, h: float, radius: float, w: int, sign: int) -> np.ndarray:
+    """``max_q Z(q) + sqrt(radius^2 - |q - p|^2)`` over grid columns ``q`` within ``radius``
+    (``sign = +1``), or ``min_q Z(q) - sqrt(...)`` (``sign = -1``)."""
+    from scipy import ndimage
+
+    o = np.arange(-w, w + 1) * h
+    r2 = o[:, None] ** 2 + o[None, :] ** 2
+    foot = r2 <= radius ** 2
+    cap = np.sqrt(np.maximum(radius ** 2 - r2, 0.0))
+    if sign > 0:
+        return ndimage.grey_dilation(Z, footprint=foot, structure=np.where(foot, cap, 0.0),
+                                     mode="nearest")
+    return ndimage.grey_erosion(Z, footprint=foot, structure=np.where(foot, cap, 0.0),
+                                mode="nearest")
+
+
+def _band_nodes(klo: np.ndarray, khi: np.ndarray, nz: int):
+    """Index arrays ``(i, j, k)`` of every node with ``klo[i, j] <= k <= khi[i, j]``."""
+    kk = np.arange(nz, dtype=np.int32)
+    mask = (kk >= klo[:, :, None]) & (kk <= khi[:, :, None])
+    flat = np.flatnonzero(mask)
+    col, k = np.divmod(flat, nz)
+    i, j = np.divmod(col, klo.shape[1])
+    return i, j, k
+
+
+def _min_plus(src: np.ndarray, base: np.ndarray, stride: int, h: float, W: int,
+              win: np.ndarray, z: np.ndarray | None = None):
+    """One separable pass: ``min_{|o| <= win} (o h)^2 + s(o)`` per element.
+
+    ``s(o) = src[base + o stride]`` (pass along y) or ``(z - src[base + o stride])^2`` (pass
+    along x, ``src`` the heights).  ``win`` must be sorted in decreasing order; elements are
+    processed in blocks of equal window.  Returns the sampled minimum (the squared distance to
+    a sampled surface point, never below the truth), the minimizing offset and that offset
+    moved to the vertex of the parabola through its neighbours (a foot estimate between
+    columns, in cells).
+    """
+    n = base.size
+    out = np.empty(n)
+    arg = np.empty(n, np.int64)
+    frac = np.empty(n)
+    block = 8192                                   # temporaries stay in cache
+    for a in range(0, n, block):
+        b = slice(a, min(n, a + block))
+        w = int(win[b.start]) if win.size else W
+        offs = np.arange(-w, w + 1)
+        idx = base[b, None] + offs[None, :] * stride            # (B, 2w + 1)
+        V = np.take(src, idx)
+        if z is not None:
+            np.subtract(z[b, None], V, out=V)
+            np.square(V, out=V)
+        V += ((offs * h) ** 2).astype(np.float32)
+        j = V.argmin(axis=1)
+        rows = np.arange(V.shape[0])
+        best = V[rows, j].astype(np.float64)
+        va = V[rows, np.maximum(j - 1, 0)].astype(np.float64)
+        vc = V[rows, np.minimum(j + 1, 2 * w)].astype(np.float64)
+        curv = va - 2.0 * best + vc
+        ok = (j > 0) & (j < 2 * w) & np.isfinite(curv) & (curv > 0)
+        shift = np.where(ok, (va - vc) / (2.0 * np.where(ok, curv, 1.0)), 0.0)
+        out[b] = best
+        arg[b] = j - w
+        frac[b] = (j - w) + np.clip(shift, -0.5, 0.5)
+    return out, arg, frac
+
+
+@functools.lru_cache(maxsize=4)
+def _cached(world: World3D, spacing_m, cap_m, below_m) -> ClearanceField:
+    return ClearanceField(world, spacing_m=spacing_m, cap_m=cap_m, below_m=below_m)
+
+
+def field_for(world: World3D, spacing_m: float | None = None, cap_m: float | None = None,
+              below_m: float | None = None) -> ClearanceField:
+    """A :class:`ClearanceField` of ``world``, built once per (world, parameters) and cached
+    (the last 4)."""
+    return _cached(world, spacing_m, cap_m, below_m)
