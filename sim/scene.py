@@ -4,9 +4,10 @@ PyBullet runs only in DIRECT mode here (no display, ever); every call names its
 ``physicsClientId``.  :class:`Simulation` is a context manager that connects, owns a temporary
 directory (generated URDF and OBJ files) and disconnects on exit.
 
-Terrain is the :func:`worlds.mesh.terrain_mesh` of the world at a grid spacing (chosen from a
-requested accuracy through :func:`worlds.mesh.height_error_bound` when not given), loaded as one
-static concave triangle mesh (``GEOM_MESH`` + ``GEOM_FORCE_CONCAVE_TRIMESH``).  PyBullet accepts at
+Terrain is the :func:`worlds.terrain_mesh.adaptive_terrain` of the world (a 2 m base grid with
+vertices on the creases between peaks and local refinement, so that its two-sided height error
+bound is at most 0.1 m everywhere), loaded as static concave triangle meshes (``GEOM_MESH`` +
+``GEOM_FORCE_CONCAVE_TRIMESH``), cut into column strips that fit PyBullet's direct limits.  PyBullet accepts at
 most 131,072 vertices and 524,288 indices through ``vertices=``/``indices=``; a larger mesh goes
 through an OBJ file written to the temporary directory.  Besides the global bound the scene
 keeps per-tile bounds (:class:`ErrorTiles`, 10 m tiles, computed where needed) so that a verification can use the bound
@@ -46,6 +47,7 @@ log = logging.getLogger(__name__)
 MAX_VERTICES = 131_072  # PyBullet's limit for createCollisionShape(vertices=...)
 MAX_INDICES = 524_288  # ... and for indices=
 MAX_CLOSEST_PAIRS = 4_000  # more pairs than this from one getClosestPoints call: distrust it
+OBJ_ROUNDING_M = 2e-6  # vertices written to an OBJ file with 6 decimals (half a unit per axis)
 DEFAULT_SPACING_M = 2.0  # a direct (fast) mesh of a 500 m world: 63,001 vertices
 
 
@@ -69,6 +71,10 @@ class SceneInfo:
         ``"vertices"``, ``"obj"`` or ``"heightfield"``.
     n_vertices, n_triangles : int
     build_time_s : float
+    tiles : ErrorTiles or None
+        Per-tile bounds of the same mesh.
+    mesh_bound_where_xy : (float, float) or None
+        Where the largest face bound is (the centroid of that face).
     """
 
     obstacle_bodies: tuple[int, ...]
@@ -81,6 +87,7 @@ class SceneInfo:
     n_triangles: int
     build_time_s: float
     tiles: ErrorTiles | None = None
+    mesh_bound_where_xy: tuple[float, float] | None = None
 
     def error_bound_near(self, points, radius_m: float) -> np.ndarray:
         """Mesh error bound that applies to distances up to ``radius_m`` from ``points`` (N, 2+):
@@ -111,13 +118,34 @@ class ErrorTiles:
     """
 
     def __init__(self, world: World3D, xs: np.ndarray, ys: np.ndarray, tile_m: float = 10.0):
-        self.world, self.xs, self.ys = world, np.asarray(xs), np.asarray(ys)
+        self.world: World3D | None = world
+        self.xs, self.ys = np.asarray(xs), np.asarray(ys)
         self.h = float(self.xs[1] - self.xs[0])
         self.cells = max(1, int(round(tile_m / self.h)))
         self.width_m = self.cells * self.h
         self.shape = (int(np.ceil((len(self.xs) - 1) / self.cells)),
                       int(np.ceil((len(self.ys) - 1) / self.cells)))
         self._cache: dict[tuple[int, int], float] = {}
+
+    @classmethod
+    def from_mesh(cls, tm, tile_m: float = 10.0, extra_m: float = 0.0) -> ErrorTiles:
+        """Tiles of an adaptive :class:`worlds.terrain_mesh.TerrainMesh`: each tile's bound is
+        the largest face bound of the base cells in it (computed at once)."""
+        self = cls.__new__(cls)
+        self.world, self.xs, self.ys = None, np.asarray(tm.xs), np.asarray(tm.ys)
+        self.h = float(self.xs[1] - self.xs[0])
+        self.cells = max(1, int(round(tile_m / self.h)))
+        self.width_m = self.cells * self.h
+        ncx, ncy = len(self.xs) - 1, len(self.ys) - 1
+        self.shape = (int(np.ceil(ncx / self.cells)), int(np.ceil(ncy / self.cells)))
+        cb = tm.cell_bounds()                                  # (ncy, ncx)
+        out = np.zeros(self.shape)
+        jj, ii = np.meshgrid(np.arange(ncy) // self.cells, np.arange(ncx) // self.cells,
+                             indexing="ij")
+        np.maximum.at(out, (ii.ravel(), jj.ravel()), cb.ravel())
+        self._cache = {(i, j): float(out[i, j]) + extra_m for i in range(self.shape[0])
+                       for j in range(self.shape[1])}
+        return self
 
     def tile_bound(self, i: int, j: int) -> float:
         """Height error bound of tile ``(i, j)``."""
@@ -127,6 +155,7 @@ class ErrorTiles:
 
             from worlds.mesh import height_error_bound
 
+            assert self.world is not None  # tiles made from a mesh are all computed
             xs, ys, c = self.xs, self.ys, self.cells
             x0, x1 = xs[i * c], xs[min((i + 1) * c, len(xs) - 1)]
             y0, y1 = ys[j * c], ys[min((j + 1) * c, len(ys) - 1)]
@@ -223,7 +252,7 @@ class Simulation:
         self._tmp: tempfile.TemporaryDirectory | None = None
 
     # -- lifetime ---------------------------------------------------------------------------
-    def __enter__(self) -> "Simulation":
+    def __enter__(self) -> Simulation:
         self.client = pb.connect(pb.DIRECT)
         if self.client < 0:  # pragma: no cover - PyBullet failure
             raise RuntimeError("pybullet: could not connect in DIRECT mode")
@@ -280,7 +309,8 @@ class Simulation:
                                             physicsClientId=self.cid)
             method = "vertices"
         else:
-            path = self.tmp_dir / f"mesh_{len(vertices)}_{len(faces)}.obj"
+            # a fresh name per mesh: PyBullet caches meshes by file name
+            path = self.tmp_dir / f"mesh_{len(list(self.tmp_dir.glob('mesh_*.obj')))}.obj"
             with open(path, "w", encoding="ascii") as fh:
                 np.savetxt(fh, vertices, fmt="v %.6f %.6f %.6f")
                 np.savetxt(fh, faces + 1, fmt="f %d %d %d")
@@ -293,6 +323,34 @@ class Simulation:
         body = pb.createMultiBody(baseMass=0, baseCollisionShapeIndex=shape,
                                   basePosition=list(position), physicsClientId=self.cid)
         return body, method
+
+    def add_terrain_chunks(self, tm) -> tuple[tuple[int, ...], str]:
+        """An adaptive terrain mesh as one or more static bodies, cut along base-cell columns
+        so that each fits PyBullet's direct limits (faster to load than one OBJ file)."""
+        ncx = len(tm.xs) - 1
+        col = tm.face_cell % ncx
+        order = np.argsort(col, kind="stable")
+        n = max(1, int(np.ceil(max(len(tm.vertices) / (0.8 * MAX_VERTICES),
+                                   3 * len(tm.faces) / (0.8 * MAX_INDICES)))))
+        while True:
+            sc = col[order]                 # equal face counts, cut at column boundaries
+            cuts = np.searchsorted(sc, sc[(np.arange(1, n) * len(sc)) // n])
+            groups = np.split(order, cuts)
+            parts = []
+            for g in groups:
+                f = tm.faces[g]
+                used, inv = np.unique(f, return_inverse=True)
+                parts.append((tm.vertices[used], inv.reshape(-1, 3)))
+            if all(len(v) <= MAX_VERTICES and f.size <= MAX_INDICES for v, f in parts) or n >= ncx:
+                break
+            n += 1
+        bodies, methods = [], set()
+        for v, f in parts:
+            if len(f):
+                body, method = self.add_mesh(v, f)
+                bodies.append(body)
+                methods.add(method)
+        return tuple(bodies), ("obj" if "obj" in methods else "vertices")
 
     def add_heightfield(self, heights: np.ndarray, x0: float, y0: float, spacing_m: float) -> int:
         """A static heightfield; ``heights[i, j]`` is the height at ``(x0 + i dx, y0 + j dy)``."""
@@ -333,12 +391,15 @@ class Simulation:
         ----------
         world : World3D or World2D
         spacing_m : float, optional
-            Terrain grid spacing (default :data:`DEFAULT_SPACING_M`, or from ``accuracy_m``).
+            Base grid spacing of the terrain mesh (default :data:`DEFAULT_SPACING_M`).
         accuracy_m : float, optional
-            Without ``spacing_m``: the largest spacing whose global height error bound is at
-            most this (:func:`spacing_for_accuracy`).
+            The two-sided height error bound the mesh is refined to reach everywhere
+            (default :data:`worlds.terrain_mesh.DEFAULT_TARGET_M`, 0.1 m;
+            :func:`worlds.terrain_mesh.adaptive_terrain`).  With ``heightfield`` and no
+            ``spacing_m``: the largest regular spacing whose (grid) bound is at most this.
         heightfield : bool
-            Terrain as a ``GEOM_HEIGHTFIELD`` instead of a triangle mesh.
+            Terrain as a ``GEOM_HEIGHTFIELD`` on a regular grid instead of the adaptive mesh
+            (its bound is the regular grid's, metres at the creases).
         obstacle_height_m : float
             Height of the cylinders of a 2D world.
         """
@@ -353,34 +414,45 @@ class Simulation:
         if not isinstance(world, World3D):
             raise ValueError(f"world: expected a World3D or World2D, got {type(world).__name__}")
         from worlds.mesh import height_error_bound, terrain_mesh
+        from worlds.terrain_mesh import DEFAULT_TARGET_M, adaptive_terrain
 
         if spacing_m is None:
-            spacing_m = (DEFAULT_SPACING_M if accuracy_m is None
+            spacing_m = (DEFAULT_SPACING_M if accuracy_m is None or not heightfield
                          else spacing_for_accuracy(world, accuracy_m))
         if not spacing_m > 0:
             raise InputError(f"spacing_m must be positive, got {spacing_m}")
-        mesh = terrain_mesh(world, spacing_m)
-        vertices, faces = np.asarray(mesh.vertices), np.asarray(mesh.faces)
-        xs, ys = np.unique(vertices[:, 0]), np.unique(vertices[:, 1])
-        regular = len(xs) * len(ys) == len(vertices)
-        if heightfield:
-            if not regular:
+        tiles, where = None, None
+        if heightfield:  # a regular grid (PyBullet's heightfield) with the grid's bound
+            mesh = terrain_mesh(world, spacing_m)
+            vertices, faces = np.asarray(mesh.vertices), np.asarray(mesh.faces)
+            xs, ys = np.unique(vertices[:, 0]), np.unique(vertices[:, 1])
+            if len(xs) * len(ys) != len(vertices):
                 raise ValueError("heightfield: the terrain mesh is not a regular grid")
             order = np.lexsort((vertices[:, 1], vertices[:, 0]))
             heights = vertices[order, 2].reshape(len(xs), len(ys))
             terrain = self.add_heightfield(heights, xs[0], ys[0], float(xs[1] - xs[0]))
-            method = "heightfield"
-        else:
-            terrain, method = self.add_mesh(vertices, faces)
+            bodies, method = (terrain,), "heightfield"
+            bound = float(height_error_bound(world, spacing_m))
+        else:  # crease vertices + local refinement: the bound is <= the target everywhere
+            target = DEFAULT_TARGET_M if accuracy_m is None else float(accuracy_m)
+            tm = adaptive_terrain(world, spacing_m, target)
+            vertices, faces = tm.vertices, tm.faces
+            bodies, method = self.add_terrain_chunks(tm)
+            bound = tm.bound_m + OBJ_ROUNDING_M * (method == "obj")
+            tiles = ErrorTiles.from_mesh(tm, extra_m=OBJ_ROUNDING_M * (method == "obj"))
+            where = tm.where_xy
+            if accuracy_m is not None and tm.bound_m > accuracy_m:
+                raise InputError(f"--accuracy: {accuracy_m:g} m is out of reach: the mesh bound "
+                                 f"is {tm.bound_m:.3g} m at ({where[0]:.1f}, {where[1]:.1f}) "
+                                 f"at the finest refinement")
         threats = tuple(self.add_threat(t) for t in world.threats)
-        bound = float(height_error_bound(world, spacing_m))
-        tiles = ErrorTiles(world, xs, ys) if regular and not heightfield else None
-        info = SceneInfo((terrain,) + threats, terrain, None, float(spacing_m), bound, method,
-                         len(vertices), len(faces), time.perf_counter() - t0, tiles)
-        log.info("scene: %s terrain %d vertices at %.3g m (%s), global bound %.3g m, %d threats, "
-                 "%.2f s",
-                 world.name, len(vertices), spacing_m, method, bound, len(threats),
-                 info.build_time_s)
+        info = SceneInfo(bodies + threats, bodies[0], None, float(spacing_m), bound, method,
+                         len(vertices), len(faces), time.perf_counter() - t0, tiles, where)
+        log.info("scene: %s terrain %d vertices on a %.3g m base grid (%s, %d bodies), bound "
+                 "%.3g m%s, %d threats, %.2f s",
+                 world.name, len(vertices), spacing_m, method, len(bodies), bound,
+                 "" if where is None else f" (largest at x={where[0]:.1f}, y={where[1]:.1f})",
+                 len(threats), info.build_time_s)
         return info
 
     # -- measuring --------------------------------------------------------------------------

@@ -1,6 +1,11 @@
 """Meshes of worlds (trimesh) and their export: OBJ, STL, GLB, URDF, GeoJSON.
 
-The terrain mesh samples the analytic terrain on a regular grid of spacing
+Exports, scenes and the simulator use the tight adaptive mesh (:func:`tight_terrain_mesh`,
+:mod:`worlds.terrain_mesh`: crease vertices and local refinement, two-sided bound <= 0.1 m at a
+2 m base spacing).  The regular grid below (:func:`terrain_mesh`) stays for heightfields and as
+the reference it is compared with; its bound is the loose one described here.
+
+The regular terrain mesh samples the analytic terrain on a regular grid of spacing
 ``h`` over the world's bounds (vertex heights are exactly ``Z``) and splits each
 cell into two right triangles (legs ``h``).
 
@@ -33,7 +38,7 @@ from kernel.files import InputError, atomic_write, atomic_write_text
 from worlds.geometry import _peaks, terrain_height
 from worlds.model import Cylinder, World2D, World3D
 
-__all__ = ["terrain_grid", "terrain_mesh", "terrain_solid", "height_error_bound",
+__all__ = ["terrain_grid", "terrain_mesh", "tight_terrain_mesh", "terrain_solid", "height_error_bound",
            "height_error_bound_below", "mesh_height", "threat_meshes",
            "scene", "export", "geojson", "FORMATS"]
 
@@ -88,10 +93,48 @@ def mesh_height(world: World3D, spacing_m: float, xy) -> np.ndarray:
                     z00 + (z11 - z01) * fx + (z01 - z00) * fy)
 
 
-def terrain_solid(world: World3D, spacing_m: float = 2.0, base_z: float = -5.0):
-    """A closed (watertight) terrain block: the surface, four side walls and a bottom at ``base_z``."""
+def tight_terrain_mesh(world: World3D, spacing_m: float = 2.0, target_m: float | None = None):
+    """The adaptive terrain surface (:func:`worlds.terrain_mesh.adaptive_terrain`: two-sided
+    height error bound <= ``target_m``, default 0.1 m, everywhere) as a ``trimesh.Trimesh``;
+    ``mesh.metadata`` holds ``error_bound_m`` and where it is largest (``bound_where_xy``)."""
+    from worlds.terrain_mesh import DEFAULT_TARGET_M, adaptive_terrain
+
+    tm = adaptive_terrain(world, spacing_m, DEFAULT_TARGET_M if target_m is None else target_m)
+    m = tm.to_trimesh()
+    m.metadata.update({"error_bound_m": tm.bound_m, "error_bound_below_m": tm.bound_below_m,
+                       "bound_where_xy": list(tm.where_xy), "base_spacing_m": float(spacing_m)})
+    return m
+
+
+def _closed_block(top, base_z: float):
+    """Close a terrain surface over a rectangle: walls from its boundary edges to ``base_z`` and
+    a bottom fanned from the centre of the rectangle (watertight)."""
     import trimesh
 
+    V, F = np.asarray(top.vertices), np.asarray(top.faces)
+    e = np.vstack([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+    key = np.sort(e, axis=1)
+    _, inv, cnt = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    bd = e[cnt[inv.ravel()] == 1]                              # boundary edges, CCW seen from above
+    n = len(V)
+    bottom = V.copy()
+    bottom[:, 2] = base_z
+    centre = np.array([[*(0.5 * (V[:, :2].min(axis=0) + V[:, :2].max(axis=0))), base_z]])
+    u, v = bd[:, 0], bd[:, 1]
+    walls = np.vstack([np.column_stack([u, u + n, v + n]), np.column_stack([u, v + n, v])])
+    floor = np.column_stack([np.full(len(bd), 2 * n), v + n, u + n])
+    return trimesh.Trimesh(vertices=np.vstack([V, bottom, centre]),
+                           faces=np.vstack([F, walls, floor]), process=False)
+
+
+def terrain_solid(world: World3D, spacing_m: float = 2.0, base_z: float = -5.0,
+                  tight: bool = True, target_m: float | None = None):
+    """A closed (watertight) terrain block: the surface (the tight adaptive mesh, or the regular
+    grid with ``tight=False``), side walls and a bottom at ``base_z``."""
+    import trimesh
+
+    if tight:
+        return _closed_block(tight_terrain_mesh(world, spacing_m, target_m), base_z)
     xs, ys, Z = terrain_grid(world, spacing_m)
     nx, ny = len(xs), len(ys)
     X, Y = np.meshgrid(xs, ys)
@@ -176,12 +219,12 @@ def threat_meshes(world: World3D) -> list:
     return out
 
 
-def scene(world: World3D, spacing_m: float = 2.0):
+def scene(world: World3D, spacing_m: float = 2.0, target_m: float | None = None):
     """A ``trimesh.Scene`` with the terrain (``terrain``) and threats (``threat_0`` ...)."""
     import trimesh
 
     sc = trimesh.Scene()
-    sc.add_geometry(terrain_mesh(world, spacing_m), geom_name="terrain")
+    sc.add_geometry(tight_terrain_mesh(world, spacing_m, target_m), geom_name="terrain")
     for i, m in enumerate(threat_meshes(world)):
         sc.add_geometry(m, geom_name=f"threat_{i}")
     return sc
@@ -221,7 +264,8 @@ def _export_mesh(mesh, path: Path, file_type: str) -> Path:
     return atomic_write(path, lambda p: mesh.export(p, file_type=file_type))
 
 
-def export(world, fmt: str, out_dir, spacing_m: float = 2.0) -> list[Path]:
+def export(world, fmt: str, out_dir, spacing_m: float = 2.0,
+           target_m: float | None = None) -> list[Path]:
     """Write ``world`` in ``fmt`` into ``out_dir``; returns the files written.
 
     * ``obj``, ``stl``: ``terrain.<fmt>`` and ``threats.<fmt>`` (all threats in one mesh)
@@ -229,6 +273,9 @@ def export(world, fmt: str, out_dir, spacing_m: float = 2.0) -> list[Path]:
     * ``urdf``: ``terrain_solid.obj`` (closed block, base at z = -5 m) and ``terrain.urdf``
       (a static link loading it; ``concave`` collision)
     * ``geojson``: ``world.geojson`` (2D worlds only)
+
+    Terrain surfaces are the tight adaptive mesh on a ``spacing_m`` base grid with a two-sided
+    height error bound of at most ``target_m`` (default 0.1 m) everywhere.
     """
     out = Path(out_dir)
     if fmt not in FORMATS:
@@ -243,15 +290,17 @@ def export(world, fmt: str, out_dir, spacing_m: float = 2.0) -> list[Path]:
 
     written = []
     if fmt in ("obj", "stl"):
-        written.append(_export_mesh(terrain_mesh(world, spacing_m), out / f"terrain.{fmt}", fmt))
+        surface = tight_terrain_mesh(world, spacing_m, target_m)
+        written.append(_export_mesh(surface, out / f"terrain.{fmt}", fmt))
         threats = threat_meshes(world)
         if threats:
             written.append(_export_mesh(trimesh.util.concatenate(threats), out / f"threats.{fmt}", fmt))
     elif fmt == "glb":
-        sc = scene(world, spacing_m)
+        sc = scene(world, spacing_m, target_m)
         written.append(atomic_write(out / "scene.glb", lambda p: sc.export(p, file_type="glb")))
     else:
-        written.append(_export_mesh(terrain_solid(world, spacing_m), out / "terrain_solid.obj", "obj"))
+        solid = terrain_solid(world, spacing_m, target_m=target_m)
+        written.append(_export_mesh(solid, out / "terrain_solid.obj", "obj"))
         written.append(atomic_write_text(out / "terrain.urdf",
                                          _URDF.format(name=world.name, mesh="terrain_solid.obj")))
     return written

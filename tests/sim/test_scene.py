@@ -31,7 +31,7 @@ def _probe_points(world, rng, n=40, lo=0.5, hi=9.0):
     return np.column_stack([xy, z])
 
 
-def _measure(sim, info, points, cap=30.0, radius=0.05):
+def _measure(sim, info, points, cap=15.0, radius=0.05):
     shape = pb.createCollisionShape(pb.GEOM_SPHERE, radius=radius, physicsClientId=sim.cid)
     probe = pb.createMultiBody(0, shape, basePosition=[0, 0, -100], physicsClientId=sim.cid)
     out = []
@@ -43,14 +43,19 @@ def _measure(sim, info, points, cap=30.0, radius=0.05):
 
 @pytest.mark.parametrize("spacing", [5.0, 2.0])
 def test_measured_clearance_agrees_with_analytic_within_the_mesh_bound(hills, spacing):
+    from worlds.terrain_mesh import adaptive_terrain
+
     pts = _probe_points(hills, np.random.default_rng(3))
     with Simulation() as sim:
         info = sim.add_world(hills, spacing_m=spacing)
         measured = _measure(sim, info, pts)
     analytic = geometry.clearance(hills, pts)
-    bound = height_error_bound(hills, spacing)
-    assert info.mesh_error_bound_m == pytest.approx(bound)
-    assert info.terrain_method == "vertices" and info.n_vertices <= scene_mod.MAX_VERTICES
+    bound = adaptive_terrain(hills, spacing).bound_m
+    # the stated bound is the tight mesh's (<= 0.1 m), far below the regular grid's
+    assert info.mesh_error_bound_m == pytest.approx(bound) and bound <= 0.1
+    assert bound < height_error_bound(hills, spacing) / 5
+    assert info.mesh_bound_where_xy is not None
+    assert info.terrain_method == "vertices"
     assert np.abs(measured - analytic).max() <= bound + 2e-3
 
 
@@ -75,6 +80,20 @@ def test_large_meshes_go_through_an_obj_file_with_the_same_geometry(hills, monke
         assert any(sim.tmp_dir.glob("*.obj"))
         via_obj = _measure(sim, info, pts)
     np.testing.assert_allclose(via_obj, direct, atol=1e-4)
+
+
+def test_a_large_tight_mesh_is_cut_into_bodies_within_the_direct_limits(hills, monkeypatch):
+    pts = _probe_points(hills, np.random.default_rng(6), n=15)
+    with Simulation() as sim:
+        one = sim.add_world(hills, spacing_m=5.0)
+        whole = _measure(sim, one, pts)
+    monkeypatch.setattr(scene_mod, "MAX_VERTICES", one.n_vertices // 3)
+    with Simulation() as sim:
+        info = sim.add_world(hills, spacing_m=5.0)
+        assert info.terrain_method == "vertices"
+        assert len(info.obstacle_bodies) - len(hills.threats) >= 3
+        cut = _measure(sim, info, pts)
+    np.testing.assert_allclose(cut, whole, atol=1e-6)
 
 
 def test_heightfield_terrain_is_within_the_bound(hills):

@@ -72,12 +72,13 @@ def test_straight_line_through_terrain_fails_where_it_enters(hills, name):
     assert rep.contacts > 0
     assert rep.min_clearance_sim_m < rep.required_clearance_m
     fv = rep.first_violation
-    # the flown positions leave d_s - r of the analytic terrain before the measured clearance
-    # drops below its (mesh-bound relaxed) threshold: the first violation is that entry
-    assert fv is not None and fv["cause"] == "analytic clearance"
+    # the flown positions leave d_s - r of the analytic terrain, and with the tight mesh bound
+    # (<= 0.1 m) the measured clearance drops below its threshold at the same place: the
+    # first violation is that entry, whichever check sees it first
+    assert fv is not None and fv["cause"] in ("analytic clearance", "clearance")
     entry = _entry_point(hills, rep.safe_distance_m - rep.vehicle_radius_m)
     # the sample spacing at 15 m/s and 60 Hz is 0.25 m; tracking error is millimetres
-    assert np.linalg.norm(np.array(fv["position"]) - entry) < 0.5
+    assert np.linalg.norm(np.array(fv["position"]) - entry) < 0.5, (fv, entry)
 
 
 def test_grazing_a_threat_closer_than_d_s_fails_without_contact():
@@ -94,7 +95,7 @@ def test_grazing_a_threat_closer_than_d_s_fails_without_contact():
     assert rep.first_violation["cause"] in ("clearance", "analytic clearance")
     assert abs(rep.first_violation["position"][0] - 100) < 10  # where the sphere is
     assert rep.plan_passed is False and "clearance 2.500 m < d_s" in rep.reason
-    assert rep.mesh_error_bound_m == 0.0  # flat ground: the mesh is exact
+    assert rep.mesh_error_bound_m <= 1e-6  # flat ground: the mesh is exact (bar rounding)
 
 
 def test_a_lax_local_mesh_bound_cannot_pass_an_analytically_unsafe_flight(monkeypatch):

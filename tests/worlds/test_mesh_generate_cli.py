@@ -53,16 +53,16 @@ def test_threat_meshes_contain_threats_and_solid_is_closed():
         # convex mesh: inside iff on the inner side of every face plane
         side = np.einsum("fj,pfj->pf", m.face_normals, P[:, None, :] - m.triangles[None, :, 0, :])
         assert (side <= 1e-9).all()
-    solid = mesh.terrain_solid(w, 10.0)
+    solid = mesh.terrain_solid(w, 10.0, target_m=1.0)
     assert solid.is_watertight and solid.volume > 0
 
 
 @pytest.mark.parametrize("fmt", ["obj", "stl", "glb", "urdf"])
 def test_exports_load_back(tmp_path, fmt):
     w = worlds.case("case1")
-    files = mesh.export(w, fmt, tmp_path, spacing_m=10.0)
+    files = mesh.export(w, fmt, tmp_path, spacing_m=10.0, target_m=1.0)
     assert all(f.parent == tmp_path for f in files)
-    ref = mesh.terrain_mesh(w, 10.0)
+    ref = mesh.tight_terrain_mesh(w, 10.0, 1.0)   # exports carry the tight adaptive mesh
     if fmt == "glb":
         sc = trimesh.load(files[0])
         assert {"terrain", "threat_0", "threat_3"} <= set(sc.geometry)
@@ -192,3 +192,55 @@ def test_plots_draw_on_given_axes_and_return_figure():
     assert plot_world_3d(worlds.case("case2"), ax=ax3) is fig
     f2 = plot_world_2d(worlds.case("2d-b"))
     assert isinstance(f2, Figure) and len(f2.axes[0].patches) == 2 * len(worlds.case("2d-b").obstacles)
+
+
+# -- the tight adaptive mesh (issue 13): bound <= 0.1 m at 2 m everywhere, creases included --
+@pytest.mark.parametrize("combine", ["max", "sum"])
+def test_tight_mesh_bound_is_within_target_and_holds(combine):
+    import dataclasses
+
+    from worlds.terrain_mesh import adaptive_terrain
+
+    w = dataclasses.replace(worlds.case("case2"), combine=combine)
+    tm = adaptive_terrain(w, 2.0)
+    assert tm.bound_m <= 0.1 and tm.bound_below_m <= tm.bound_m
+    # the regular grid's stated bound at the same spacing is metres (max) or > 0.1 m (sum)
+    assert mesh.height_error_bound(w, 2.0) > 2 * tm.bound_m
+    np.testing.assert_allclose(tm.vertices[:, 2], geometry.terrain_height(w, tm.vertices[:, :2]),
+                               atol=1e-9)
+    # conforming: every interior edge is shared by exactly two faces, the faces tile the box
+    F = tm.faces
+    e = np.sort(np.vstack([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
+    _, count = np.unique(e, axis=0, return_counts=True)
+    assert count.max() == 2
+    p = tm.vertices[F][:, :, :2]
+    area = 0.5 * ((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
+                  - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
+    assert area.min() > 0 and area.sum() == pytest.approx(500.0 * 500.0)
+    # measured error: random points, plus points inside the faces where peaks meet (creases)
+    rng = np.random.default_rng(4)
+    special = tm.face_bound_m > np.quantile(tm.face_bound_m, 0.99)
+    w8 = rng.dirichlet(np.ones(3), size=int(special.sum()))
+    near = np.einsum("fk,fkd->fd", w8, p[special])
+    pts = np.vstack([rng.uniform(0, 500, (30_000, 2)), near])
+    err = tm.height(pts) - geometry.terrain_height(w, pts)
+    assert np.isfinite(err).all()
+    assert np.abs(err).max() <= tm.bound_m
+    assert -err.min() <= tm.bound_below_m
+    # per face: the error at each face's sample is within that face's own bound
+    f_near = np.nonzero(special)[0]
+    assert (np.abs(err[-len(f_near):]) <= tm.face_bound_m[f_near]).all()
+
+
+def test_tight_mesh_refines_only_where_the_bound_is_loose():
+    from worlds.terrain_mesh import adaptive_terrain
+
+    w = worlds.case("case1")
+    tm = adaptive_terrain(w, 2.0, target_m=0.5)
+    assert tm.bound_m <= 0.5 and (tm.levels == 0).mean() > 0.9
+    # a loose target leaves the grid as it is but for the creases (a few more faces)
+    assert len(tm.faces) < 1.1 * 2 * tm.levels.size
+    fine = adaptive_terrain(w, 2.0, target_m=0.1)
+    assert fine.bound_m <= 0.1 and len(fine.faces) > 1.5 * len(tm.faces)
+    with pytest.raises(InputError, match="target_m"):
+        adaptive_terrain(w, 2.0, target_m=float("nan"))
