@@ -37,6 +37,7 @@ import numpy as np
 from kernel.files import InputError, atomic_write, atomic_write_text
 from worlds.geometry import _peaks, terrain_height
 from worlds.model import Cylinder, World2D, World3D
+from worlds.terrain_mesh import grid_axis
 
 __all__ = ["terrain_grid", "terrain_mesh", "tight_terrain_mesh", "terrain_solid", "height_error_bound",
            "height_error_bound_below", "mesh_height", "threat_meshes",
@@ -46,9 +47,7 @@ FORMATS = ("obj", "stl", "glb", "urdf", "geojson")
 _CYLINDER_SECTIONS = 64
 
 
-def _axis(lo: float, hi: float, spacing: float) -> np.ndarray:
-    n = max(2, int(np.ceil((hi - lo) / spacing - 1e-9)) + 1)
-    return np.linspace(lo, hi, n)
+_axis = grid_axis
 
 
 def terrain_grid(world: World3D, spacing_m: float):
@@ -97,7 +96,7 @@ def tight_terrain_mesh(world: World3D, spacing_m: float = 2.0, target_m: float |
     """The adaptive terrain surface (:func:`worlds.terrain_mesh.adaptive_terrain`: two-sided
     height error bound <= ``target_m``, default 0.1 m, everywhere) as a ``trimesh.Trimesh``;
     ``mesh.metadata`` holds ``error_bound_m`` and where it is largest (``bound_where_xy``)."""
-    from worlds.terrain_mesh import DEFAULT_TARGET_M, adaptive_terrain
+    from worlds.terrain_mesh import DEFAULT_TARGET_M, adaptive_terrain  # noqa: I001
 
     tm = adaptive_terrain(world, spacing_m, DEFAULT_TARGET_M if target_m is None else target_m)
     m = tm.to_trimesh()

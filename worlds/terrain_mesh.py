@@ -44,7 +44,7 @@ from kernel.files import InputError
 from worlds.geometry import _peaks
 from worlds.model import World3D
 
-__all__ = ["TerrainMesh", "adaptive_terrain", "DEFAULT_TARGET_M", "DEFAULT_MAX_LEVEL"]
+__all__ = ["TerrainMesh", "adaptive_terrain", "grid_axis", "DEFAULT_TARGET_M", "DEFAULT_MAX_LEVEL"]
 
 DEFAULT_TARGET_M = 0.1
 DEFAULT_MAX_LEVEL = 3
@@ -183,6 +183,12 @@ class _Terrain:
         t = np.maximum(np.hypot(su, sv) - r_scaled, 0.0) ** 2
         psi = np.where(t <= _T1, np.exp(-t), np.where(t <= 1.0, 2.0 / np.e, 2.0 * t * np.exp(-t)))
         return self.M0 * psi
+
+
+def grid_axis(lo: float, hi: float, spacing: float) -> np.ndarray:
+    """Grid lines from ``lo`` to ``hi`` at most ``spacing`` apart (the box divided evenly)."""
+    n = max(2, int(np.ceil((hi - lo) / spacing - 1e-9)) + 1)
+    return np.linspace(lo, hi, n)
 
 
 def _bisect(f, lo, hi, n_iter: int = 60):
@@ -583,14 +589,12 @@ def adaptive_terrain(world: World3D, spacing_m: float = 2.0, target_m: float = D
     max_level : int
         Finest refinement: cells split into ``2**max_level`` per side.
     """
-    from worlds.mesh import _axis
-
     if not (np.isfinite(spacing_m) and spacing_m > 0):
         raise InputError(f"spacing_m: must be a finite number > 0, got {spacing_m}")
     if not (np.isfinite(target_m) and target_m > 0):
         raise InputError(f"target_m: must be a finite number > 0, got {target_m}")
-    xs = _axis(world.bounds_min[0], world.bounds_max[0], spacing_m)
-    ys = _axis(world.bounds_min[1], world.bounds_max[1], spacing_m)
+    xs = grid_axis(world.bounds_min[0], world.bounds_max[0], spacing_m)
+    ys = grid_axis(world.bounds_min[1], world.bounds_max[1], spacing_m)
     b = _Builder(world, xs, ys, max_level)
     levels = _initial_levels(b.ter, xs, ys, target_m, max_level)
     while True:
