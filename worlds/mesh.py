@@ -96,7 +96,7 @@ def tight_terrain_mesh(world: World3D, spacing_m: float = 2.0, target_m: float |
     """The adaptive terrain surface (:func:`worlds.terrain_mesh.adaptive_terrain`: two-sided
     height error bound <= ``target_m``, default 0.1 m, everywhere) as a ``trimesh.Trimesh``;
     ``mesh.metadata`` holds ``error_bound_m`` and where it is largest (``bound_where_xy``)."""
-    from worlds.terrain_mesh import DEFAULT_TARGET_M, adaptive_terrain  # noqa: I001
+    from worlds.terrain_mesh import DEFAULT_TARGET_M, adaptive_terrain
 
     tm = adaptive_terrain(world, spacing_m, DEFAULT_TARGET_M if target_m is None else target_m)
     m = tm.to_trimesh()
