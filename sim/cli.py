@@ -70,7 +70,8 @@ def _summary_line(report) -> str:
             f"{report.planned_min_clearance_m:8.3f} m  need >= {report.required_clearance_m:.3f} m  "
             f"|sim-analytic| <= {report.max_discrepancy_m:.3f} m (bound "
             f"{report.discrepancy_bound_m:.3f})  contacts {report.contacts}  tracking RMS "
-            f"{report.tracking_rms_m * 100:.2f} cm  {report.real_time_factor:.0f}x real time")
+            f"{report.tracking_rms_m * 100:.2f} cm, max {report.tracking_max_m:.3f} m (tolerance "
+            f"{report.tracking_tolerance_m:g} m)  {report.real_time_factor:.0f}x real time")
 
 
 def _add_flight_options(p: argparse.ArgumentParser) -> None:
