@@ -50,6 +50,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="optimizer hyper-parameter, repeatable (e.g. pop_size=50, preset=paper)")
     p.add_argument("--polish", action="store_true",
                    help="refine the optimizer's best path with SLSQP (its evaluations are added)")
+    p.add_argument("--corridors", default="on", metavar="SPEC",
+                   help="corridor stages around the optimizer (planner.paths.corridors2d): on "
+                        "(default), off (the plain optimizer, the paper's protocol), or "
+                        "overrides such as graph_seeds=off,rounds=1")
     p.add_argument("--no-plots", action="store_true", help="write plan.json and manifest only")
 
 
@@ -98,12 +102,15 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--out: {out} exists and is not a folder")
     world = load_world2d(args.world)
     hyper = parse_hyper(args.hyper)
+    from planner.paths.corridors2d import CorridorSettings
+    settings = CorridorSettings.parse(args.corridors)
+    corridors = False if settings == CorridorSettings.off() else settings
     log.info("path2d: planning on %s with %s, %d evaluations", world.name, args.optimizer,
              args.evals)
     try:
         plan = plan_path2d(world, args.optimizer, args.evals, args.seed, args.n_lines, mu=args.mu,
                            penalty=args.penalty, depth_weight=args.depth_weight, init=args.init,
-                           polish_result=args.polish, **hyper)
+                           polish_result=args.polish, corridors=corridors, **hyper)
     except TypeError as exc:  # an unknown hyper-parameter of the optimizer class
         raise InputError(f"--hyper: {exc}") from None
     cmd_args = {k: v for k, v in vars(args).items() if not k.startswith("_")}

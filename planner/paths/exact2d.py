@@ -31,7 +31,8 @@ from scipy.sparse.csgraph import dijkstra
 
 from kernel.files import InputError
 
-__all__ = ["ExactPath2D", "Piece", "shortest_path", "shortest_path_world", "grown_circles"]
+__all__ = ["ExactPath2D", "Piece", "TangentGraph", "tangent_graph", "solve_graph", "shortest_path",
+           "shortest_path_world", "grown_circles"]
 
 TWO_PI = 2.0 * np.pi
 #: relative tolerance of the "enters no disk" tests (tangent segments touch their disks)
@@ -211,20 +212,62 @@ def _arc_free(a: float, sweep: float, cov) -> bool:
 
 
 # ---------------------------------------------------------------------------- solver
-def shortest_path(start, goal, centers, radii, spacing_m: float | None = None,
-                  bounds=None) -> ExactPath2D:
-    """Exact shortest path from ``start`` to ``goal`` avoiding the open disks.
+@dataclass(frozen=True)
+class TangentGraph:
+    """The tangent visibility graph of S, E and a set of disks.
 
-    Parameters
+    Attributes
     ----------
-    start, goal : array_like, shape (2,)
-    centers : array_like, shape (M, 2)
-    radii : array_like, shape (M,)
-        The (already grown) obstacle radii, > 0.
-    spacing_m : float, optional
-        Spacing of the dense polyline; default |SE| / 2000.
-    bounds : (min (2,), max (2,)), optional
-        World rectangle, only to report :attr:`ExactPath2D.inside_bounds`.
+    start, goal : ndarray, shape (2,)
+    centers : ndarray, shape (M, 2)
+    radii : ndarray, shape (M,)
+    points : ndarray, shape (n, 2)
+        Node positions: 0 = S, 1 = E, then the tangent points.
+    node_circle : ndarray of int, shape (n,)
+        The circle each tangent point lies on (-1 for S and E).
+    edges : dict
+        ``(u, v)`` with ``u < v`` -> ``(length, info)``; ``info`` is ``("segment",)`` or
+        ``("arc", circle, start angle, signed sweep)`` walked from ``u`` to ``v``.
+    matrix : scipy.sparse.csr_matrix, shape (n, n)
+        The edge lengths (upper triangle; use ``directed=False``).
+    """
+
+    start: np.ndarray
+    goal: np.ndarray
+    centers: np.ndarray
+    radii: np.ndarray
+    points: np.ndarray
+    node_circle: np.ndarray
+    edges: dict
+    matrix: csr_matrix
+
+    def pieces(self, seq) -> tuple[Piece, ...]:
+        """The pieces (segments and arcs) of a node sequence."""
+        out = []
+        P = self.points
+        for u, v in zip(seq[:-1], seq[1:]):
+            wgt, info = self.edges[(min(u, v), max(u, v))]
+            if u > v:
+                info = _reverse(info)
+            if info[0] == "segment":
+                out.append(Piece("segment", tuple(P[u]), tuple(P[v]), wgt))
+            else:
+                out.append(Piece("arc", tuple(P[u]), tuple(P[v]), wgt, info[1], info[2],
+                                 info[3]))
+        return tuple(out)
+
+    def polyline(self, pieces, spacing_m: float) -> np.ndarray:
+        """A dense sampling of pieces from S to E, shape (n, 2)."""
+        poly = [pieces[0].sample(spacing_m, self.centers, self.radii)]
+        for p in pieces[1:]:
+            poly.append(p.sample(spacing_m, self.centers, self.radii)[1:])
+        out = np.concatenate(poly)
+        out[0], out[-1] = self.start, self.goal
+        return out
+
+
+def tangent_graph(start, goal, centers, radii) -> TangentGraph:
+    """Build the tangent visibility graph (see the module docstring).
 
     Raises
     ------
@@ -244,8 +287,6 @@ def shortest_path(start, goal, centers, radii, spacing_m: float | None = None,
         if inside.any():
             raise InputError(f"exact2d: {label} {p.tolist()} lies inside grown obstacle "
                              f"{int(np.argmax(inside))}")
-    if spacing_m is None:
-        spacing_m = max(float(np.hypot(*(E - S))), 1e-9) / 2000.0
 
     # nodes: 0 = S, 1 = E, then tangent points with their circle
     pts = [S[None], E[None]]
@@ -303,34 +344,55 @@ def shortest_path(start, goal, centers, radii, spacing_m: float | None = None,
     # zero-length edges (coincident tangent points) must survive the sparse format
     w_store = np.where(w > 0, w, 1e-300)
     G = csr_matrix((w_store, (keys[:, 0], keys[:, 1])), shape=(n, n))
-    dist, pred = dijkstra(G, directed=False, indices=0, return_predecessors=True)
+    return TangentGraph(S, E, C, R, P, node_circle, weights, G)
+
+
+def shortest_path(start, goal, centers, radii, spacing_m: float | None = None,
+                  bounds=None) -> ExactPath2D:
+    """Exact shortest path from ``start`` to ``goal`` avoiding the open disks.
+
+    Parameters
+    ----------
+    start, goal : array_like, shape (2,)
+    centers : array_like, shape (M, 2)
+    radii : array_like, shape (M,)
+        The (already grown) obstacle radii, > 0.
+    spacing_m : float, optional
+        Spacing of the dense polyline; default |SE| / 2000.
+    bounds : (min (2,), max (2,)), optional
+        World rectangle, only to report :attr:`ExactPath2D.inside_bounds`.
+
+    Raises
+    ------
+    ValueError
+        If start or goal lies inside a disk, or the input shapes are wrong.
+    """
+    g = tangent_graph(start, goal, centers, radii)
+    return solve_graph(g, spacing_m, bounds)
+
+
+def solve_graph(g: TangentGraph, spacing_m: float | None = None, bounds=None) -> ExactPath2D:
+    """Dijkstra from S to E on a :class:`TangentGraph` (see :func:`shortest_path`)."""
+    S, E = g.start, g.goal
+    if spacing_m is None:
+        spacing_m = max(float(np.hypot(*(E - S))), 1e-9) / 2000.0
+    n = len(g.points)
+    dist, pred = dijkstra(g.matrix, directed=False, indices=0, return_predecessors=True)
     if not np.isfinite(dist[1]):
-        return ExactPath2D(np.inf, (), np.empty((0, 2)), n, len(w), False)
+        return ExactPath2D(np.inf, (), np.empty((0, 2)), n, len(g.edges), False)
     seq = [1]
     while seq[-1] != 0:
         seq.append(int(pred[seq[-1]]))
     seq.reverse()
-    pieces = []
-    for u, v in zip(seq[:-1], seq[1:]):
-        wgt, info = weights[(min(u, v), max(u, v))]
-        if u > v:
-            info = _reverse(info)
-        if info[0] == "segment":
-            pieces.append(Piece("segment", tuple(P[u]), tuple(P[v]), wgt))
-        else:
-            pieces.append(Piece("arc", tuple(P[u]), tuple(P[v]), wgt, info[1], info[2], info[3]))
-    poly = [pieces[0].sample(spacing_m, C, R)]
-    for p in pieces[1:]:
-        poly.append(p.sample(spacing_m, C, R)[1:])
-    polyline = np.concatenate(poly)
-    polyline[0], polyline[-1] = S, E
+    pieces = g.pieces(seq)
+    polyline = g.polyline(pieces, spacing_m)
     inside = True
     if bounds is not None:
         lo, hi = np.asarray(bounds[0], float), np.asarray(bounds[1], float)
         tol = 1e-9 * float(np.max(hi - lo))
         inside = bool(np.all(polyline >= lo - tol) and np.all(polyline <= hi + tol))
-    return ExactPath2D(float(sum(p.length_m for p in pieces)), tuple(pieces), polyline, n,
-                       len(w), inside)
+    return ExactPath2D(float(sum(p.length_m for p in pieces)), pieces, polyline, n,
+                       len(g.edges), inside)
 
 
 def _reverse(info):

@@ -599,7 +599,8 @@ class Path2DPlan:
 def plan_path2d(world, optimizer="ibso", evals: int | None = None, rng=None, n_lines: int = 30,
                 *, mu: float = MU_DEFAULT, penalty: str = PENALTY_DEFAULT,
                 depth_weight: float = DEPTH_WEIGHT_DEFAULT, init: str = INIT_DEFAULT,
-                reference: bool = True, polish_result: bool = False, **hyper) -> Path2DPlan:
+                reference: bool = True, polish_result: bool = False, corridors=True,
+                **hyper) -> Path2DPlan:
     """Plan a 2D path with the SE-line model.
 
     Parameters
@@ -620,6 +621,11 @@ def plan_path2d(world, optimizer="ibso", evals: int | None = None, rng=None, n_l
     polish_result : bool
         Refine the optimizer's best path with :func:`polish` (SLSQP); its evaluations are
         reported in ``polish_evals`` and added to ``n_evals`` of the plan file.
+    corridors : bool or CorridorSettings
+        The corridor stages around the optimizer (:mod:`planner.paths.corridors2d`: graph
+        seeds, Lamarckian shortening, niching, polish), on by default; ``False`` runs the plain
+        optimizer (the paper's protocol).  The stages and their evaluations are recorded in
+        ``hyper["corridors"]``.
     **hyper
         Optimizer hyper-parameters (``pop_size``, ``step0``, ``d0``, ``preset``, ...).
     """
@@ -633,15 +639,24 @@ def plan_path2d(world, optimizer="ibso", evals: int | None = None, rng=None, n_l
     problem = SELineProblem(world, n_lines, mu=mu, penalty=penalty, depth_weight=depth_weight,
                             init=init)
     t0 = time.perf_counter()
-    res = minimize(problem, optimizer, int(evals), rng=gen, **hyper)
+    settings = _corridor_settings(corridors, polish_result)
+    if settings is not None:
+        from planner.paths.corridors2d import corridor_search
+        cs = corridor_search(problem, optimizer, int(evals), rng=gen, settings=settings, **hyper)
+        res, x, polish_evals = cs.result, cs.x, cs.polish_evals
+        polish_result = settings.polish
+        hyper = {**hyper, "corridors": {**settings.to_dict(), "stages": cs.stages}}
+    else:
+        res = minimize(problem, optimizer, int(evals), rng=gen, **hyper)
     if seed is not None:  # minimize saw a Generator; record the integer seed the user gave
         res = _with_seed(res, seed)
     log.info("path2d: %s on %s, %d evaluations in %.2f s", res.optimizer, world.name, res.n_evals,
              time.perf_counter() - t0)
-    x = res.x
-    polish_evals = 0
-    if polish_result:
-        x, polish_evals = polish(problem, x)
+    if settings is None:
+        x = res.x
+        polish_evals = 0
+        if polish_result:
+            x, polish_evals = polish(problem, x)
     W = problem.decode(x)
     terms = problem.evaluate_terms(x[None])
     check = check_path(world, W)
@@ -656,6 +671,19 @@ def plan_path2d(world, optimizer="ibso", evals: int | None = None, rng=None, n_l
                       n_lines=problem.n_lines, mu=problem.mu, penalty=penalty,
                       depth_weight=problem.depth_weight, init=init, optimum=optimum, encoding=enc,
                       hyper=dict(hyper), polish_evals=polish_evals if polish_result else None)
+
+
+def _corridor_settings(corridors, polish_result: bool):
+    """``True`` / ``False`` / settings -> CorridorSettings or None (the plain optimizer)."""
+    if corridors is False or corridors is None:
+        return None
+    from dataclasses import replace
+    from planner.paths.corridors2d import CorridorSettings
+    s = CorridorSettings() if corridors is True else corridors
+    if not isinstance(s, CorridorSettings):
+        raise InputError(f"path2d: corridors must be True, False or CorridorSettings, "
+                         f"got {type(corridors).__name__}")
+    return replace(s, polish=True) if polish_result else s
 
 
 def _with_seed(res: Result, seed: int) -> Result:

@@ -46,7 +46,8 @@ def test_plan_json_has_the_agreed_fields_and_consistent_values(run_dir):
                 "encoding_optimum_m"):
         assert key in d, key
     assert d["kind"] == "path2d" and d["optimizer"] == "ibso" and d["seed"] == 3
-    assert d["n_evals"] == 2000 and d["history"]["n_evals"][-1] == 2000
+    # the corridor stages (default) keep to the budget; the history ends at the swarm rounds
+    assert d["n_evals"] <= 2000 and d["history"]["n_evals"][-1] <= d["n_evals"]
     W = np.asarray(d["waypoints"])
     assert W.shape == (32, 2)
     assert d["length_m"] == pytest.approx(np.hypot(*np.diff(W, axis=0).T).sum())

@@ -129,10 +129,12 @@ def test_encoding_optimum_is_feasible_and_above_the_exact_optimum(plan4):
 def test_plans_are_reproducible_and_never_shorter_than_the_optimum(plan4):
     a = plan4
     b = plan_path2d(a.world, "ibso", 3000, rng=5, reference=False)
-    c = plan_path2d(a.world, "ibso", 3000, rng=6, reference=False)
     assert np.array_equal(a.waypoints, b.waypoints)
-    assert not np.array_equal(a.waypoints, c.waypoints)
-    assert a.result.n_evals == 3000 and a.result.seed == 5
+    # the plain optimizer: seeds differ (with the corridor stages both may reach the optimum)
+    c = plan_path2d(a.world, "ibso", 3000, rng=5, reference=False, corridors=False)
+    e = plan_path2d(a.world, "ibso", 3000, rng=6, reference=False, corridors=False)
+    assert not np.array_equal(c.waypoints, e.waypoints) and c.result.n_evals == 3000
+    assert a.result.n_evals + a.polish_evals <= 3000 and a.result.seed == 5
     if a.feasible:
         assert a.length_m >= a.optimum_length_m * (1 - 1e-9)
     d = a.to_dict()
