@@ -67,7 +67,11 @@ ALGOS = {
     "abc": ("abc", {"pop_size": 40}),
     "gabc": ("gabc", {"pop_size": 40}),
     "ibso+polish": ("ibso", {"pop_size": 50}),
+    "ibso (new default)": ("ibso", {}),
 }
+#: labels run with the corridor stages at their defaults (planner.paths.corridors2d) and the
+#: default budget of plan_path2d in the paper protocol (they have no iteration count)
+CORRIDORS = {"ibso (new default)"}
 #: labels whose best path is refined by planner.paths.path2d.polish (SLSQP) after the run
 POLISHED = {"ibso+polish"}
 CASES = ("2d-a", "2d-b")
@@ -160,9 +164,17 @@ def run_one(seed: int, world: str, algo: str, evals: int | None = None,
     problem = SELineProblem(w, 30, **model)
     name, hyper = ALGOS[algo]
     term = Termination(max_evals=evals) if evals else Termination(max_iter=iterations)
-    res = minimize(problem, name, term, rng=seed, **hyper)
+    if algo in CORRIDORS:
+        from planner.paths.corridors2d import corridor_search
+        from planner.paths.path2d import DEFAULT_EVALS
+        cs = corridor_search(problem, name, evals or DEFAULT_EVALS, rng=seed, **hyper)
+        res = cs.result
+    else:
+        res = minimize(problem, name, term, rng=seed, **hyper)
     x, polish_evals = res.x, 0
     t_polish = 0.0
+    if algo in CORRIDORS:
+        x, polish_evals = cs.x, cs.polish_evals
     if algo in POLISHED:
         t0 = time.perf_counter()
         x, polish_evals = polish(problem, x)
@@ -330,7 +342,7 @@ def build_tables(records, ref, args) -> tuple[str, dict]:
     p("| algorithm | protocol | world(s) | runs | collision-free | mean gap % | best gap % "
       "| time/run (s) | met |")
     p("|---|---|---|---|---|---|---|---|---|")
-    for algo in ("ibso", "ibso+polish"):
+    for algo in ("ibso", "ibso+polish", *CORRIDORS):
         for protocol in ("equal", "paper"):
             for case in cases:
                 tg = summary[protocol].get(f"{case}/{algo}")
@@ -389,7 +401,7 @@ def plot_cases(records, ref, path: Path) -> None:
         return
     plt, fig, axes, cases = panels
     colors = dict(zip(ALGOS, ["tab:orange", "tab:red", "tab:blue", "tab:brown", "tab:olive",
-                              "tab:pink"]))
+                              "tab:pink", "tab:green"]))
     for ax, case in zip(axes, cases):
         w = world_of(case)
         ex = shortest_path_world(w)
@@ -437,6 +449,283 @@ def plot_convergence(records, ref, path: Path) -> None:
     _save(plt, fig, path)
 
 
+
+# ------------------------------------------------------------------ the map set
+MAPSET = REPO / "results" / "path2d" / "maps"
+#: label -> (registry name, hyper-parameters, corridor stages: a CorridorSettings.parse spec)
+MAPSET_ALGOS = {
+    "ibso": ("ibso", {}, "on"),
+    "ibso-plain": ("ibso", {}, "off"),
+    "ibso-paper": ("ibso", {"preset": "paper", "pop_size": 50, "step0": 1.0, "d0": 2.0}, "off"),
+    "pso": ("pso", {"pop_size": 200, "c1": 2.0, "c2": 2.0}, "off"),
+    "pso+corridors": ("pso", {"pop_size": 200, "c1": 2.0, "c2": 2.0}, "on"),
+    "abc": ("abc", {"pop_size": 40}, "off"),
+    "abc+corridors": ("abc", {"pop_size": 40}, "on"),
+    "gabc": ("gabc", {"pop_size": 40}, "off"),
+    "gabc+corridors": ("gabc", {"pop_size": 40}, "on"),
+}
+#: stage ablations of the default (held-out split): label -> spec
+MAPSET_ABLATIONS = {
+    "ibso, graph_seeds off": "graph_seeds=off",
+    "ibso, lamarck off": "lamarck=off",
+    "ibso, niching off": "niching=off",
+    "ibso, polish off": "polish=off",
+    "ibso, only polish (no graph seeds, lamarck, niching)": "graph_seeds=off,lamarck=off,niching=off",
+    "no swarm (graph seeds, lamarck, polish only)": "swarm=off",
+}
+#: candidate settings tried on the tune split (label -> (spec, evaluations))
+MAPSET_TUNING = {
+    "20000 evals (rounds=2, n_keep=3, n_corridors=6)": ("rounds=2,n_keep=3,n_corridors=6", 20_000),
+    "10000 evals": ("rounds=2,n_keep=3,n_corridors=6", 10_000),
+    "5000 evals": ("rounds=2,n_keep=3,n_corridors=6", 5_000),
+    "5000 evals, rounds=1": ("rounds=1,n_keep=3,n_corridors=6", 5_000),
+    "5000 evals, n_keep=1": ("rounds=2,n_keep=1,n_corridors=6", 5_000),
+}
+_MAPS_CACHE: dict = {}
+
+
+def _map(name: str):
+    if not _MAPS_CACHE:
+        from worlds.mapset2d import load_map_set
+        _MAPS_CACHE.update({m.name: m for m in load_map_set(MAPSET)})
+    return _MAPS_CACHE[name]
+
+
+def run_map(seed: int, map: str, optimizer: str, hyper: dict, spec: str, evals: int) -> dict:
+    """One plan on one map of the set (the map-set batch task; JSON-able record)."""
+    from planner.paths.corridors2d import CorridorSettings, corridor_search
+
+    m = _map(map)
+    problem = SELineProblem(m.world, 30, **BASE_MODEL)
+    settings = CorridorSettings.parse(spec)
+    c0, t0 = time.process_time(), time.perf_counter()
+    stages = {}
+    if settings == CorridorSettings.off():
+        res = minimize(problem, optimizer, int(evals), rng=seed, **hyper)
+        x, n_evals = res.x, res.n_evals
+    else:
+        cs = corridor_search(problem, optimizer, int(evals), rng=seed, settings=settings, **hyper)
+        x, n_evals, stages = cs.x, cs.result.n_evals + cs.polish_evals, cs.stages
+    cpu, wall = time.process_time() - c0, time.perf_counter() - t0
+    chk = check_path(m.world, problem.decode(x))
+    return {"length_m": chk["length_m"], "feasible": chk["feasible"],
+            "min_clearance_m": chk["min_clearance_m"],
+            "gap_percent": 100 * (chk["length_m"] / m.optimum_m - 1),
+            "gap_to_encoding_percent": 100 * (chk["length_m"] / m.encoding_optimum_m - 1),
+            "n_evals": int(n_evals), "cpu_s": cpu, "wall_s": wall,
+            "stages": {k: {kk: vv for kk, vv in v.items() if kk in ("evals", "time_s", "corridors")}
+                       for k, v in stages.items()}}
+
+
+def _gap_stats(rows) -> dict:
+    feas = np.array([r["feasible"] for r in rows])
+    g = np.array([r["gap_percent"] for r in rows])[feas]
+    cpu = np.array([r["cpu_s"] for r in rows])
+    out = {"runs": len(rows), "feasible": int(feas.sum()),
+           "evals_mean": float(np.mean([r["n_evals"] for r in rows])),
+           "cpu_mean_s": float(cpu.mean()), "cpu_p95_s": float(np.percentile(cpu, 95)),
+           "cpu_max_s": float(cpu.max()),
+           "wall_mean_s": float(np.mean([r["wall_s"] for r in rows]))}
+    if g.size:
+        out.update(gap_mean=float(g.mean()), gap_median=float(np.median(g)),
+                   gap_p95=float(np.percentile(g, 95)), gap_max=float(g.max()),
+                   within_0_5=float(np.mean(g <= 0.5)))
+    return out
+
+
+_GAP_HEAD = ("| {first} | runs | collision-free | mean gap % | median gap % | p95 gap % | worst gap % "
+             "| within 0.5 % | evals/run | CPU s/plan (mean) | CPU s (p95) | wall s (mean) |")
+_GAP_SEP = "|---|---|---|---|---|---|---|---|---|---|---|---|"
+
+
+def _gap_row(label, s) -> str:
+    f = lambda k, nd=3: _fmt(s.get(k), nd)
+    w = s.get("within_0_5")
+    return (f"| {label} | {s['runs']} | {s['feasible']}/{s['runs']} | {f('gap_mean')} "
+            f"| {f('gap_median')} | {f('gap_p95')} | {f('gap_max')} "
+            f"| {'-' if w is None else f'{100 * w:.0f} %'} | {s['evals_mean']:.0f} "
+            f"| {f('cpu_mean_s', 2)} | {f('cpu_p95_s', 2)} | {f('wall_mean_s', 2)} |")
+
+
+def mapset_tables(records, maps, args) -> tuple[str, dict]:
+    from planner.paths.corridors2d import CorridorSettings
+
+    out = io.StringIO()
+    p = lambda s="": print(s, file=out)
+    by = {}
+    for rec in records:
+        k = rec["kwargs"]
+        by.setdefault((k["group"], k["label"]), []).append(
+            {**rec["result"], "map": k["map"], "family": maps[k["map"]].family,
+             "split": maps[k["map"]].split})
+    summary = {"defaults": CorridorSettings().to_dict(), "evals": args.evals}
+    n_t = sum(m.split == "tune" for m in maps.values())
+    p("# SE-line model on the map set (results/path2d/maps)")
+    p()
+    p(f"Machine: {platform.processor() or platform.machine()}, {platform.system()}, Python "
+      f"{platform.python_version()}; 2 CPU cores shared with the other engineers' jobs (load "
+      f"average {args.load_average}): CPU time per plan (time.process_time) is the speed "
+      f"figure, wall time is noisier. Date: {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.")
+    p()
+    p(f"{len(maps)} maps ({n_t} tune, {len(maps) - n_t} held-out test), one run per map and "
+      "configuration, each map its own seed. Gaps are to the exact optimum; collision-free = "
+      "the independent worlds.geometry check; gap statistics over the collision-free runs. "
+      f"Default corridor settings: {CorridorSettings().to_dict()}.")
+    fams = sorted({m.family for m in maps.values()})
+    enc = np.array([m.encoding_optimum_m / m.optimum_m * 100 - 100 for m in maps.values()])
+    p()
+    p(f"The encoding's own optimum (D = 30, SLSQP from the exact path) is {enc.mean():.3f} % above "
+      f"the exact optimum on average (median {np.median(enc):.3f} %, worst {enc.max():.3f} %): "
+      "the floor of every optimizer's gap in this model.")
+    for group, title in (("main", f"All maps, {args.evals} evaluations (equal budget)"),):
+        p()
+        p(f"## {title}")
+        p()
+        p(_GAP_HEAD.format(first="algorithm"))
+        p(_GAP_SEP)
+        summary[group] = {}
+        for label in MAPSET_ALGOS:
+            rows = by.get((group, label))
+            if rows:
+                s = summary[group][label] = _gap_stats(rows)
+                p(_gap_row(label, s))
+        for split in ("tune", "test"):
+            p()
+            p(f"### {split} split only")
+            p()
+            p(_GAP_HEAD.format(first="algorithm"))
+            p(_GAP_SEP)
+            for label in MAPSET_ALGOS:
+                rows = [r for r in by.get((group, label), []) if r["split"] == split]
+                if rows:
+                    s = summary[group][f"{label}/{split}"] = _gap_stats(rows)
+                    p(_gap_row(label, s))
+        p()
+        p("### Per family")
+        p()
+        p(_GAP_HEAD.format(first="family / algorithm"))
+        p(_GAP_SEP)
+        for fam in fams:
+            for label in MAPSET_ALGOS:
+                rows = [r for r in by.get((group, label), []) if r["family"] == fam]
+                if rows:
+                    s = summary[group][f"{label}/{fam}"] = _gap_stats(rows)
+                    p(_gap_row(f"{fam} / {label}", s))
+    abl = {label: by[("ablation", label)] for label in MAPSET_ABLATIONS if ("ablation", label) in by}
+    if abl:
+        p()
+        p(f"## Stage ablations of the default IBSO, held-out test split, {args.evals} evaluations")
+        p()
+        p(_GAP_HEAD.format(first="configuration"))
+        p(_GAP_SEP)
+        summary["ablation"] = {}
+        base = [r for r in by.get(("main", "ibso"), []) if r["split"] == "test"]
+        if base:
+            p(_gap_row("ibso, all stages (default)", _gap_stats(base)))
+        for label, rows in abl.items():
+            s = summary["ablation"][label] = _gap_stats(rows)
+            p(_gap_row(label, s))
+    tun = {label: by[("tune", label)] for label in MAPSET_TUNING if ("tune", label) in by}
+    if tun:
+        p()
+        p("## Tuning: IBSO with the stages, tune split (the defaults were chosen here)")
+        p()
+        p(_GAP_HEAD.format(first="settings"))
+        p(_GAP_SEP)
+        summary["tuning"] = {}
+        for label, rows in tun.items():
+            s = summary["tuning"][label] = _gap_stats(rows)
+            p(_gap_row(label, s))
+    s = summary.get("main", {}).get("ibso")
+    if s:
+        summary["targets"] = t = {
+            "collision_free": s["feasible"] == s["runs"],
+            "gap_mean_le_0.3": s.get("gap_mean", np.inf) <= 0.3,
+            "gap_p95_le_1": s.get("gap_p95", np.inf) <= 1.0,
+            "gap_max_le_2": s.get("gap_max", np.inf) <= 2.0,
+            "cpu_le_0.5_s": s["cpu_mean_s"] <= 0.5}
+        p()
+        p("## Targets (default IBSO with the stages, all maps)")
+        p()
+        p("| target | measured | met |")
+        p("|---|---|---|")
+        p(f"| 100 % collision-free | {s['feasible']}/{s['runs']} | {'yes' if t['collision_free'] else 'no'} |")
+        p(f"| mean gap <= 0.3 % | {_fmt(s.get('gap_mean'), 3)} % | {'yes' if t['gap_mean_le_0.3'] else 'no'} |")
+        p(f"| p95 gap <= 1 % | {_fmt(s.get('gap_p95'), 3)} % | {'yes' if t['gap_p95_le_1'] else 'no'} |")
+        p(f"| worst gap <= 2 % | {_fmt(s.get('gap_max'), 3)} % | {'yes' if t['gap_max_le_2'] else 'no'} |")
+        p(f"| <= 0.5 s per plan | CPU mean {_fmt(s['cpu_mean_s'])} s, p95 {_fmt(s['cpu_p95_s'])} s, "
+          f"max {_fmt(s['cpu_max_s'])} s; wall mean {_fmt(s['wall_mean_s'])} s "
+          f"| {'yes (mean CPU)' if t['cpu_le_0.5_s'] else 'no'} |")
+    return out.getvalue(), summary
+
+
+def main_mapset(args) -> int:
+    """``--mapset``: the map-set protocols (main, ablation, tune) into ``OUT/mapset``."""
+    from worlds.mapset2d import load_map_set
+
+    out = args.out / "mapset"
+    maps = {m.name: m for m in load_map_set(MAPSET)}
+    names = list(maps)
+    if args.quick:
+        names = names[::44]
+        args.evals = 2000
+    groups = set(args.groups.split(","))
+    specs = []
+    for i, name in enumerate(names):
+        m = maps[name]
+        if "main" in groups:
+            for label, (opt, hyper, spec) in MAPSET_ALGOS.items():
+                specs.append((f"main_{name}_{label}", _map_task,
+                              {"group": "main", "label": label, "map": name, "optimizer": opt,
+                               "hyper": hyper, "spec": spec, "evals": args.evals}, i))
+        if "ablation" in groups and m.split == "test":
+            for label, spec in MAPSET_ABLATIONS.items():
+                specs.append((f"ablation_{name}_{label.replace(' ', '').replace(',', '_')}"
+                              .replace("(", "").replace(")", ""), _map_task,
+                              {"group": "ablation", "label": label, "map": name,
+                               "optimizer": "ibso", "hyper": {}, "spec": spec,
+                               "evals": args.evals}, i))
+        if "tune" in groups and m.split == "tune":
+            for label, (spec, ev) in MAPSET_TUNING.items():
+                key = "".join(ch for ch in label.split(" (")[0] if ch.isalnum() or ch in "=_")
+                specs.append((f"tune_{name}_{key}", _map_task,
+                              {"group": "tune", "label": label, "map": name, "optimizer": "ibso",
+                               "hyper": {}, "spec": spec, "evals": ev}, i))
+    # the same stream per map: every configuration sees the same seed on a map (paired)
+    tasks = make_tasks(specs, seed=args.seed)
+    t0 = time.perf_counter()
+    records = run_batch(tasks, out / "runs", jobs=args.jobs, scheduler=args.scheduler)
+    args.load_average = " / ".join(f"{v:.1f}" for v in os.getloadavg())
+    text, summary = mapset_tables(records, maps, args)
+    atomic_write_text(out / "tables.md", text)
+    atomic_write_json(out / "summary.json", summary)
+    buf = io.StringIO()
+    wr = csv.writer(buf)
+    wr.writerow(["group", "label", "map", "family", "split", "seed", "length_m", "feasible",
+                 "min_clearance_m", "gap_percent", "gap_to_encoding_percent", "n_evals", "cpu_s",
+                 "wall_s"])
+    for rec in records:
+        k, r = rec["kwargs"], rec["result"]
+        wr.writerow([k["group"], k["label"], k["map"], maps[k["map"]].family,
+                     maps[k["map"]].split, rec["seed"], f"{r['length_m']:.6f}", r["feasible"],
+                     f"{r['min_clearance_m']:.6f}", f"{r['gap_percent']:.6f}",
+                     f"{r['gap_to_encoding_percent']:.6f}", r["n_evals"], f"{r['cpu_s']:.4f}",
+                     f"{r['wall_s']:.4f}"])
+    atomic_write_text(out / "runs.csv", buf.getvalue())
+    write_manifest(out, "scripts/bench_path2d.py --mapset",
+                   {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()},
+                   seed=args.seed, extra={"total_seconds": time.perf_counter() - t0,
+                                          "algorithms": MAPSET_ALGOS,
+                                          "ablations": MAPSET_ABLATIONS, "tuning": MAPSET_TUNING})
+    print(text)
+    return 0
+
+
+def _map_task(seed: int, group: str, label: str, **kwargs) -> dict:
+    """Batch entry of the map set: ``group``/``label`` name the task, not the run."""
+    return run_map(seed, **kwargs)
+
+
 # ------------------------------------------------------------------------- main
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -453,6 +742,10 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--generated", type=int, default=N_GENERATED, help="generated worlds")
     ap.add_argument("--model-worlds", type=int, default=8, help="generated worlds, model variants")
     ap.add_argument("--quick", action="store_true", help="a smoke test: tiny budgets")
+    ap.add_argument("--mapset", action="store_true",
+                    help="the map-set protocols (results/path2d/maps) into OUT/mapset")
+    ap.add_argument("--groups", default="main,ablation,tune",
+                    help="map-set groups to run: main, ablation, tune (comma-separated)")
     ap.add_argument("--quiet", action="store_true")
     add_batch_arguments(ap)
     return ap
@@ -462,6 +755,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     setup_logging(args.quiet)
+    if args.mapset:
+        return main_mapset(args)
     if args.quick:
         args.evals, args.runs_paper, args.generated, args.model_worlds = 2000, 2, 2, 1
         args.runs_model = 1

@@ -21,6 +21,9 @@ separately:
     SLSQP on the length under the clearance constraints (:func:`planner.paths.path2d.polish`);
     the shortened encodings are what the swarm starts from (Lamarckian: the improvement goes
     back into the population, not only into the answer).
+``swarm``
+    The optimizer's rounds (on by default; off only to measure what the swarm adds over the
+    graph seeds and the shortening, which then are the whole search).
 ``niching``
     The search runs in ``rounds`` swarm rounds (restarts with fresh random starts); every
     evaluated point is filed by its side signature, and the best point of each of the
@@ -56,7 +59,7 @@ __all__ = ["CorridorSettings", "STAGES", "SideSignature", "corridor_candidates",
 log = logging.getLogger(__name__)
 
 #: the switchable stages, in the order they act
-STAGES = ("graph_seeds", "lamarck", "niching", "polish")
+STAGES = ("graph_seeds", "lamarck", "swarm", "niching", "polish")
 #: feasibility tolerance on the clearance (m), as in path2d
 _FEAS_TOL_M = 1e-9
 #: graph nodes examined for via-node alternatives (distinct via lengths)
@@ -70,7 +73,7 @@ class CorridorSettings:
 
     Attributes
     ----------
-    graph_seeds, lamarck, niching, polish : bool
+    graph_seeds, lamarck, swarm, niching, polish : bool
         The stages (module docstring).
     n_corridors : int
         Distinct corridors taken from the tangent graph.
@@ -88,6 +91,7 @@ class CorridorSettings:
 
     graph_seeds: bool = True
     lamarck: bool = True
+    swarm: bool = True
     niching: bool = True
     polish: bool = True
     n_corridors: int = 6
@@ -107,6 +111,8 @@ class CorridorSettings:
             raise InputError(f"corridors: seed_share must be in (0, 1], got {self.seed_share!r}")
         if not (np.isfinite(self.jitter) and self.jitter >= 0):
             raise InputError(f"corridors: jitter must be >= 0, got {self.jitter!r}")
+        if not self.swarm and not self.graph_seeds:
+            raise InputError("corridors: swarm=off needs graph_seeds=on (nothing would search)")
 
     @classmethod
     def off(cls) -> "CorridorSettings":
@@ -463,7 +469,7 @@ def corridor_search(problem, optimizer="ibso", evals: int = 20_000, rng=None,
         if len(pool):
             consider(pool)
         budget = (evals - used - polish_reserve) // (n_rounds - r)
-        if budget < 1:
+        if budget < 1 or not s.swarm:
             break
         rp = _Round(problem, pool, s.seed_share, s.jitter)
         res = minimize(rp, optimizer, int(budget), rng=gen, **hyper)
@@ -491,16 +497,26 @@ def corridor_search(problem, optimizer="ibso", evals: int = 20_000, rng=None,
             polish_evals += e
             consider(xn)
         stages["polish"].update(evals=polish_evals, time_s=time.perf_counter() - t0)
-    if best_x is None:  # nothing feasible anywhere: the optimizer's best cost
+    if best_x is None and results:  # nothing feasible anywhere: the optimizer's best cost
         best_x = min((res for _, res in results), key=lambda r: r.f).x
+    elif best_x is None:
+        best_x = pool[0]
     result = _merge(results, problem, best_x, stages["lamarck"]["evals"],
-                    time.perf_counter() - t_start)
-    stages["swarm"] = {"rounds": len(results), "evals": int(sum(r.n_evals for _, r in results))}
+                    time.perf_counter() - t_start, optimizer)
+    stages["swarm"].update(rounds=len(results), evals=int(sum(r.n_evals for _, r in results)))
     return CorridorSearch(np.asarray(best_x, dtype=float), result, polish_evals, stages)
 
 
-def _merge(results, problem, x, lamarck_evals, wall_s) -> Result:
+def _merge(results, problem, x, lamarck_evals, wall_s, optimizer) -> Result:
     """One Result from the rounds: histories joined with their evaluation offsets."""
+    f = float(problem.evaluate(np.atleast_2d(x))[0])
+    terms = {k: float(v[0]) for k, v in problem.evaluate_terms(np.atleast_2d(x)).items()}
+    if not results:  # swarm off: the graph seeds and their shortening
+        n = int(lamarck_evals)
+        return Result(x=np.asarray(x, dtype=float).copy(), f=f, n_evals=n, n_iter=0,
+                      wall_time_s=wall_s, seed=None, stop_reason="no swarm",
+                      history=History(np.array([n]), np.array([f]), np.array([f])),
+                      optimizer=str(optimizer), problem=problem.name, terms=terms)
     ev, best, mean = [], [], []
     run_best = np.inf
     for offset, res in results:
@@ -510,9 +526,7 @@ def _merge(results, problem, x, lamarck_evals, wall_s) -> Result:
         best.append(run_best_h)
         mean.append(h.mean)
         run_best = float(run_best_h[-1]) if len(run_best_h) else run_best
-    f = float(problem.evaluate(np.atleast_2d(x))[0])
     last = results[-1][1]
-    terms = {k: float(v[0]) for k, v in problem.evaluate_terms(np.atleast_2d(x)).items()}
     n_evals = int(sum(r.n_evals for _, r in results)) + int(lamarck_evals)
     return Result(x=np.asarray(x, dtype=float).copy(), f=f, n_evals=n_evals,
                   n_iter=int(sum(r.n_iter for _, r in results)), wall_time_s=wall_s,
