@@ -67,11 +67,11 @@ ALGOS = {
     "abc": ("abc", {"pop_size": 40}),
     "gabc": ("gabc", {"pop_size": 40}),
     "ibso+polish": ("ibso", {"pop_size": 50}),
-    "ibso (new default)": ("ibso", {}),
+    "ibso+corridors": ("ibso", {}),
 }
 #: labels run with the corridor stages at their defaults (planner.paths.corridors2d) and the
 #: default budget of plan_path2d in the paper protocol (they have no iteration count)
-CORRIDORS = {"ibso (new default)"}
+CORRIDORS = {"ibso+corridors"}
 #: labels whose best path is refined by planner.paths.path2d.polish (SLSQP) after the run
 POLISHED = {"ibso+polish"}
 CASES = ("2d-a", "2d-b")
@@ -464,14 +464,18 @@ MAPSET_ALGOS = {
     "gabc": ("gabc", {"pop_size": 40}, "off"),
     "gabc+corridors": ("gabc", {"pop_size": 40}, "on"),
 }
-#: stage ablations of the default (held-out split): label -> spec
+#: stage ablations of the default (held-out split): label -> (spec, evaluations or None for the
+#: default budget)
 MAPSET_ABLATIONS = {
-    "ibso, graph_seeds off": "graph_seeds=off",
-    "ibso, lamarck off": "lamarck=off",
-    "ibso, niching off": "niching=off",
-    "ibso, polish off": "polish=off",
-    "ibso, only polish (no graph seeds, lamarck, niching)": "graph_seeds=off,lamarck=off,niching=off",
-    "no swarm (graph seeds, lamarck, polish only)": "swarm=off",
+    "ibso, graph_seeds off": ("graph_seeds=off", None),
+    "ibso, lamarck off": ("lamarck=off", None),
+    "ibso, niching off": ("niching=off", None),
+    "ibso, polish off": ("polish=off", None),
+    "ibso, only polish (no graph seeds, lamarck, niching)":
+        ("graph_seeds=off,lamarck=off,niching=off", None),
+    "no swarm (graph seeds, lamarck, polish only)": ("swarm=off", None),
+    "ibso, graph_seeds off, rounds=4": ("graph_seeds=off,rounds=4", None),
+    "ibso, graph_seeds off, rounds=4, 20000 evals": ("graph_seeds=off,rounds=4", 20_000),
 }
 #: candidate settings tried on the tune split (label -> (spec, evaluations))
 MAPSET_TUNING = {
@@ -527,15 +531,18 @@ def _gap_stats(rows) -> dict:
            "cpu_max_s": float(cpu.max()),
            "wall_mean_s": float(np.mean([r["wall_s"] for r in rows]))}
     if g.size:
+        ge = np.array([r["gap_to_encoding_percent"] for r in rows])[feas]
         out.update(gap_mean=float(g.mean()), gap_median=float(np.median(g)),
+                   gap_to_encoding_mean=float(ge.mean()),
                    gap_p95=float(np.percentile(g, 95)), gap_max=float(g.max()),
                    within_0_5=float(np.mean(g <= 0.5)))
     return out
 
 
 _GAP_HEAD = ("| {first} | runs | collision-free | mean gap % | median gap % | p95 gap % | worst gap % "
-             "| within 0.5 % | evals/run | CPU s/plan (mean) | CPU s (p95) | wall s (mean) |")
-_GAP_SEP = "|---|---|---|---|---|---|---|---|---|---|---|---|"
+             "| within 0.5 % | mean gap to encoding optimum % | evals/run | CPU s/plan (mean) "
+             "| CPU s (p95) | wall s (mean) |")
+_GAP_SEP = "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 
 
 def _gap_row(label, s) -> str:
@@ -543,7 +550,8 @@ def _gap_row(label, s) -> str:
     w = s.get("within_0_5")
     return (f"| {label} | {s['runs']} | {s['feasible']}/{s['runs']} | {f('gap_mean')} "
             f"| {f('gap_median')} | {f('gap_p95')} | {f('gap_max')} "
-            f"| {'-' if w is None else f'{100 * w:.0f} %'} | {s['evals_mean']:.0f} "
+            f"| {'-' if w is None else f'{100 * w:.0f} %'} | {f('gap_to_encoding_mean')} "
+            f"| {s['evals_mean']:.0f} "
             f"| {f('cpu_mean_s', 2)} | {f('cpu_p95_s', 2)} | {f('wall_mean_s', 2)} |")
 
 
@@ -568,7 +576,8 @@ def mapset_tables(records, maps, args) -> tuple[str, dict]:
       f"figure, wall time is noisier. Date: {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.")
     p()
     p(f"{len(maps)} maps ({n_t} tune, {len(maps) - n_t} held-out test), one run per map and "
-      "configuration, each map its own seed. Gaps are to the exact optimum; collision-free = "
+      f"configuration ({args.default_seeds} for the default IBSO), each map its own seeds, the "
+      "same for every configuration (paired). Gaps are to the exact optimum; collision-free = "
       "the independent worlds.geometry check; gap statistics over the collision-free runs. "
       f"Default corridor settings: {CorridorSettings().to_dict()}.")
     fams = sorted({m.family for m in maps.values()})
@@ -664,6 +673,9 @@ def main_mapset(args) -> int:
     from worlds.mapset2d import load_map_set
 
     out = args.out / "mapset"
+    if args.evals is None:
+        from planner.paths.path2d import DEFAULT_EVALS
+        args.evals = DEFAULT_EVALS
     maps = {m.name: m for m in load_map_set(MAPSET)}
     names = list(maps)
     if args.quick:
@@ -675,17 +687,20 @@ def main_mapset(args) -> int:
         m = maps[name]
         if "main" in groups:
             for label, (opt, hyper, spec) in MAPSET_ALGOS.items():
-                specs.append((f"main_{name}_{label}", _map_task,
-                              {"group": "main", "label": label, "map": name, "optimizer": opt,
-                               "hyper": hyper, "spec": spec, "evals": args.evals}, i))
+                for r in range(args.default_seeds if label == "ibso" else 1):
+                    specs.append((f"main_{name}_{label}" + (f"_s{r}" if r else ""), _map_task,
+                                  {"group": "main", "label": label, "map": name,
+                                   "optimizer": opt, "hyper": hyper, "spec": spec,
+                                   "evals": args.evals}, i + 1000 * r))
         if "ablation" in groups and m.split == "test":
-            for label, spec in MAPSET_ABLATIONS.items():
+            for label, (spec, ev) in MAPSET_ABLATIONS.items():
                 specs.append((f"ablation_{name}_{label.replace(' ', '').replace(',', '_')}"
                               .replace("(", "").replace(")", ""), _map_task,
                               {"group": "ablation", "label": label, "map": name,
                                "optimizer": "ibso", "hyper": {}, "spec": spec,
-                               "evals": args.evals}, i))
-        if "tune" in groups and m.split == "tune":
+                               "evals": ev or args.evals}, i))
+        if ("tune" in groups and m.split == "tune"
+                and int(name.rsplit("-", 1)[1]) % args.tune_every == 0):
             for label, (spec, ev) in MAPSET_TUNING.items():
                 key = "".join(ch for ch in label.split(" (")[0] if ch.isalnum() or ch in "=_")
                 specs.append((f"tune_{name}_{key}", _map_task,
@@ -726,12 +741,15 @@ def _map_task(seed: int, group: str, label: str, **kwargs) -> dict:
     return run_map(seed, **kwargs)
 
 
+
 # ------------------------------------------------------------------------- main
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output folder")
     ap.add_argument("--seed", type=int, default=2026, help="root seed of the batch")
-    ap.add_argument("--evals", type=int, default=20_000, help="equal-budget evaluations per run")
+    ap.add_argument("--evals", type=int, default=None,
+                    help="equal-budget evaluations per run (default 20,000; the map-set "
+                         "protocols: planner.paths.path2d.DEFAULT_EVALS)")
     ap.add_argument("--runs-paper", type=int, default=10, help="runs per case, paper protocol")
     ap.add_argument("--runs-equal", type=int, default=1,
                     help="runs per world and algorithm, equal budget (cases get "
@@ -744,6 +762,10 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--quick", action="store_true", help="a smoke test: tiny budgets")
     ap.add_argument("--mapset", action="store_true",
                     help="the map-set protocols (results/path2d/maps) into OUT/mapset")
+    ap.add_argument("--default-seeds", type=int, default=3,
+                    help="runs (seeds) per map of the default IBSO in the map-set main group")
+    ap.add_argument("--tune-every", type=int, default=2,
+                    help="tuning runs on every n-th map of the tune split (default 2)")
     ap.add_argument("--groups", default="main,ablation,tune",
                     help="map-set groups to run: main, ablation, tune (comma-separated)")
     ap.add_argument("--quiet", action="store_true")
@@ -757,6 +779,8 @@ def main(argv=None) -> int:
     setup_logging(args.quiet)
     if args.mapset:
         return main_mapset(args)
+    if args.evals is None:
+        args.evals = 20_000
     if args.quick:
         args.evals, args.runs_paper, args.generated, args.model_worlds = 2000, 2, 2, 1
         args.runs_model = 1

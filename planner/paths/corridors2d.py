@@ -95,7 +95,7 @@ class CorridorSettings:
     niching: bool = True
     polish: bool = True
     n_corridors: int = 6
-    rounds: int = 2
+    rounds: int = 1
     n_keep: int = 3
     seed_share: float = 0.5
     jitter: float = 0.01
@@ -412,7 +412,7 @@ def _feasible_length(problem, X):
     return np.where(ok, t["length_m"], np.inf), t["cost"]
 
 
-def corridor_search(problem, optimizer="ibso", evals: int = 20_000, rng=None,
+def corridor_search(problem, optimizer="ibso", evals: int = 5_000, rng=None,
                     settings: CorridorSettings | None = None, **hyper) -> CorridorSearch:
     """Run the stages (module docstring) around ``optimizer`` under ``evals`` evaluations.
 

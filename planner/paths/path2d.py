@@ -63,8 +63,9 @@ MU_DEFAULT = 1.0
 PENALTY_DEFAULT = "depth"
 #: metres of cost per metre of penetration into a grown circle (``penalty="depth"``)
 DEPTH_WEIGHT_DEFAULT = 10.0
-#: default evaluation budget of :func:`plan_path2d`
-DEFAULT_EVALS = 20_000
+#: default evaluation budget of :func:`plan_path2d`: chosen with the corridor stages on the tune
+#: split of the map set (results/path2d/mapset: 5,000, 10,000 and 20,000 gave the same gaps)
+DEFAULT_EVALS = 5_000
 #: where optimizers start: "smooth" random paths (see SELineProblem.initial_population)
 INIT_DEFAULT = "smooth"
 #: harmonics of the smooth initial paths
