@@ -15,10 +15,14 @@ Parts (``--parts a,b,c``):
 (f) MTSP at scale (issue 16): m in ``--scale-m`` (default 3,5,10; 2 and 20 when asked), both
     objectives, every shared instance up to ``--scale-max-n`` cities, ``--scale-runs`` runs of
     ``--scale-time`` s, against LKH-3's best known (m = 2 has none: values only);
+(d) design choices at a fixed CPU budget (``--choice-cpu`` s of process time per run, so the
+    machine's load matters less) on generated uniform instances: min-sum MTSP on the transformed
+    graph against the route-set search, the TSP swarm size past 1,000 cities, and the min-max
+    antenna mix (``p_route``) and its phase 2 (shorten the total below the longest route);
 (g) TSP past 1,000 cities: IBSO ``--tsp-runs`` runs of ``--time-limit`` s against fast-tsp at the
     same time limit (bench extra).
 
-(a), (b), (c), (e) write ``OUT/summary.md``; (f) and (g) write ``OUT/scale.md`` (so either set can
+(a), (b), (c), (e) write ``OUT/summary.md``; (d), (f) and (g) write ``OUT/scale.md`` (so either set can
 be refreshed alone), each with its CSV files and a per-run trace of (time, best) for time-to-gap.
 
 Every run is one JSON under ``OUT/runs/`` (resumable, see ``batchrun``); the tables go to
@@ -82,6 +86,38 @@ def task_solve(seed, shared, name, optimizer, salesmen, objective, time_limit_s,
             "iter_to_best": r.iter_to_best, "time_to_best_s": r.time_to_best_s,
             "evals_to_best": r.evals_to_best, "history": _thin(r.history), "trace": trace,
             "routes": r.routes if name in ("pcb442", "eil51", "kroA100") else None}
+
+
+def _generated(n: int):
+    """A uniform random instance (integer coordinates in [0, 1000]^2), fixed by ``n``."""
+    from planner.tours.tsplib import Instance
+
+    xy = np.random.default_rng(7000 + n).uniform(0, 1000, (n, 2)).round()
+    return Instance.from_coords(xy, name=f"uniform{n}")
+
+
+def task_choice(seed, n, salesmen, objective, cpu_s, hyper):
+    """One IBSO run on a generated instance, stopped after ``cpu_s`` of process time."""
+    inst = _generated(n)
+    cpu0 = time.process_time()
+    r = solve(inst, "ibso", salesmen, objective, rng=seed, evals=10**9,
+              callback=lambda s: time.process_time() - cpu0 >= cpu_s, **hyper)
+    return {"value": r.value, "length": r.length, "longest": r.longest, "n_evals": r.n_evals,
+            "cpu_s": time.process_time() - cpu0, "wall_time_s": r.wall_time_s}
+
+
+#: (d): label -> (objective, cases (n, m), hyper-parameter variants)
+CHOICES = {
+    "minsum_space": ("minsum", [(100, 10), (150, 20)],
+                     {"transformed graph": {}, "route sets": {"routes": True}}),
+    "tsp_swarm": ("minsum", [(1500, 1), (3000, 1)],
+                  {"2 beetles + 1 onlooker": {}, "1 beetle": {"pop_size": 1}}),
+    "minmax_phase2": ("minmax", [(150, 5), (400, 10)],
+                      {"with phase 2": {}, "without": {"balance": False}}),
+    "minmax_antenna": ("minmax", [(150, 5), (400, 10)],
+                       {"p_route 0.5": {}, "p_route 0.2": {"p_route": 0.2},
+                        "p_route 0.8": {"p_route": 0.8}}),
+}
 
 
 def _closed_length(W, tour) -> int:
@@ -252,6 +288,33 @@ def _time_to(trace, ref, pct, col=0):
     return None
 
 
+def _choices(by_key, args, out, files) -> list[str]:
+    rows = []
+    for label, (obj, cases, variants) in CHOICES.items():
+        for n, m in cases:
+            vals = {}
+            for vname in variants:
+                keys = [f"d_{label}_{n}_m{m}_{vname.replace(' ', '-')}_c{args.choice_cpu:g}_r{r}"
+                        for r in range(args.choice_runs)]
+                vals[vname] = [by_key[k]["result"] for k in keys if k in by_key]
+            ref = min((x["value"] for v in vals.values() for x in v), default=None)
+            for vname, res in vals.items():
+                if not res:
+                    continue
+                g = [_gap(x["value"], ref) for x in res]
+                rows.append({"choice": label, "objective": obj, "n": n, "m": m, "variant": vname,
+                             "runs": len(res), "median_%_over_best_seen": _dist(g)["median"],
+                             "worst_%_over_best_seen": _dist(g)["worst"],
+                             "evals": float(np.mean([x["n_evals"] for x in res])),
+                             "cpu_s": float(np.mean([x["cpu_s"] for x in res]))})
+    atomic_write_text(out / "choices.csv", _csv(rows))
+    files["choices"] = "choices.csv"
+    note = (f"Generated uniform instances (`uniform<n>`, integer coordinates in [0, 1000]^2), "
+            f"{args.choice_runs} seeds x {args.choice_cpu:g} CPU s per variant; the gap is over "
+            "the best value any variant found on that case.\n\n")
+    return [f"## (d) Design choices at a fixed CPU budget\n\n{note}{_md(rows)}"]
+
+
 def _scale_mtsp(by_key, names, dims, ms, objs, args, out, files) -> list[str]:
     rows, summary = [], []
     for m in ms:
@@ -343,6 +406,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mtsp-time", type=float, default=10.0, help="(c) seconds per MTSP run")
     p.add_argument("--mtsp-runs", type=int, default=1, help="(c) runs per instance, objective")
     p.add_argument("--salesmen", type=int, default=5)
+    p.add_argument("--choice-cpu", type=float, default=2.0, help="(d) CPU s per run")
+    p.add_argument("--choice-runs", type=int, default=2, help="(d) seeds per variant")
     p.add_argument("--scale-m", default="3,5,10", help="(f) salesmen, comma list")
     p.add_argument("--scale-max-n", type=int, default=150, help="(f) largest instance")
     p.add_argument("--scale-time", type=float, default=10.0, help="(f) seconds per run")
@@ -431,6 +496,14 @@ def main(argv=None) -> int:
                         specs.append((f"f_{name}_m{m}_{obj}_t{args.scale_time:g}_r{r}", task_solve,
                                       dict(shared=sh, name=name, optimizer="ibso", salesmen=m,
                                            objective=obj, time_limit_s=args.scale_time), r))
+    if "d" in parts:
+        for label, (obj, cases, variants) in CHOICES.items():
+            for n, m in cases:
+                for vname, hyper in variants.items():
+                    for r in range(args.choice_runs):
+                        specs.append((f"d_{label}_{n}_m{m}_{vname.replace(' ', '-')}_c{args.choice_cpu:g}_r{r}",
+                                      task_choice, dict(n=n, salesmen=m, objective=obj,
+                                                        cpu_s=args.choice_cpu, hyper=hyper), r))
     large = [n for n in names if dims[n] >= 1000]
     if "g" in parts:
         have_fast = _available("fast_tsp")
@@ -566,9 +639,11 @@ def main(argv=None) -> int:
         sections.append(wall)
         atomic_write_text(out / "summary.md", "\n".join(sections))
         written.append("summary.md")
-    if parts & {"f", "g"}:
+    if parts & {"d", "f", "g"}:
         scale = [f"# TSP / MTSP at scale ({time.strftime('%Y-%m-%d', time.gmtime())})\n",
                  sections[1]]
+        if "d" in parts:
+            scale += _choices(by_key, args, out, files)
         if "f" in parts:
             scale += _scale_mtsp(by_key, names, dims, scale_m, scale_objs, args, out, files)
         if "g" in parts:

@@ -54,7 +54,7 @@ IBSO_DEFAULTS = dict(pop_size=2, onlookers=1, step0=None, step_min=None, beta=1.
                      scout_kicks=6, levy=True, disturbance=True, bee_search=True, scout=True)
 #: options of the local search / the spaces
 SPACE_DEFAULTS = dict(k_2opt=8, k_or=6, max_segment=3, p_ruin=1.0, p_route=0.5,
-                      p_longest=1.0, routes=False)
+                      p_longest=1.0, routes=False, balance=True)
 TOUR_STEP = (50, 8)
 MINMAX_STEP = (8, 2)
 
@@ -119,14 +119,14 @@ class MinMaxSpace:
 
     def __init__(self, D: np.ndarray, m: int, depot: int = 0, p_ruin: float = 1.0,
                  p_route: float = 0.5, p_longest: float = 1.0, objective: str = "minmax",
-                 **ls_options):
+                 balance: bool = True, **ls_options):
         self.p_ruin, self.p_route, self.p_longest = p_ruin, p_route, p_longest
         self.minsum = objective == "minsum"
         self.Dnp = np.asarray(D)
         self.m, self.depot = m, depot
         self.tsp = LocalSearch(D, **ls_options)
         self.mm = MinMaxSearch(D, depot, np.asarray(self.tsp.neigh2))
-        self.rs = RouteSearch(D, depot, objective)
+        self.rs = RouteSearch(D, depot, objective, balance=balance)
 
     @staticmethod
     def key(s):
@@ -204,6 +204,7 @@ def make_space(problem, **space_options):
     opts.pop("p_ruin")
     opts.pop("p_route")
     opts.pop("p_longest")
+    opts.pop("balance")
     D = transform(problem.D, problem.salesmen, problem.depot) if problem.salesmen > 1 else problem.D
     return TourSpace(D, **opts)
 

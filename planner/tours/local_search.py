@@ -43,9 +43,16 @@ def neighbour_lists(D: np.ndarray, k: int) -> np.ndarray:
     """
     n = len(D)
     k = min(k, n - 1)
-    W = D.astype(float).copy()
+    # unique keys (distance, then index) so a partial selection gives exactly the first k of a
+    # stable sort, in O(n^2) instead of O(n^2 log n)
+    W = D.astype(float) * n + np.arange(n)[None, :]
     np.fill_diagonal(W, np.inf)
-    return np.argsort(W, axis=1, kind="stable")[:, :k]
+    if k < n - 1:
+        part = np.argpartition(W, k, axis=1)[:, :k]
+    else:
+        part = np.broadcast_to(np.arange(n), (n, n)).copy()
+    order = np.argsort(np.take_along_axis(W, part, axis=1), axis=1)
+    return np.take_along_axis(part, order, axis=1)[:, :k]
 
 
 def nearest_neighbour_tour(D: np.ndarray, start: int) -> np.ndarray:
@@ -98,6 +105,11 @@ class LocalSearch:
         length = (j - i) % n + 1
         if 2 * length > n:
             i, j, length = (j + 1) % n, (i - 1) % n, n - length
+        if length > 8 and i <= j:  # no wrap: reverse by slicing (C speed), then positions
+            t[i:j + 1] = t[j:i - 1 if i else None:-1]
+            for k in range(i, j + 1):
+                pos[t[k]] = k
+            return
         for _ in range(length // 2):
             ci, cj = t[i], t[j]
             t[i] = cj

@@ -64,16 +64,18 @@ class RouteSearch:
         Longest segment of relocations and cross-exchanges.
     k_2opt, k_or : int
         Neighbour-list lengths of the intra-route 2-opt and Or-opt.
+    balance : bool
+        Min-max: after lowering the longest route, shorten the total below it (phase 2).
     """
 
     def __init__(self, D: np.ndarray, depot: int = 0, objective: str = "minmax", k: int = 8,
-                 max_segment: int = 3, k_2opt: int = 8, k_or: int = 6):
+                 max_segment: int = 3, k_2opt: int = 8, k_or: int = 6, balance: bool = True):
         if objective not in ("minmax", "minsum"):
             raise ValueError(f"objective must be minmax or minsum, got {objective!r}")
         self.Dnp = np.asarray(D)
         self.D = self.Dnp.astype(np.int64).tolist()
         self.n = len(self.D)
-        self.depot, self.objective = depot, objective
+        self.depot, self.objective, self.balance = depot, objective, balance
         self.max_segment = max(1, int(max_segment))
         self.neigh = [[c for c in row if c != depot]
                       for row in neighbour_lists(self.Dnp, k + 1).tolist()]
@@ -430,7 +432,7 @@ class RouteSearch:
         self._quiet = [-1] * self.n  # c -> the longest route when c had no move (don't-look bit)
         while True:
             touched += self._lower_longest()
-            if not self._minsum(touched, cap=max(self.lens)):
+            if not self.balance or not self._minsum(touched, cap=max(self.lens)):
                 return
             touched = self._last_touched
             self._wake(touched)
