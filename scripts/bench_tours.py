@@ -288,6 +288,12 @@ def _time_to(trace, ref, pct, col=0):
     return None
 
 
+def _median_time(recs, ref, pct):
+    """Median wall time to ``pct`` % over ``ref`` over the runs (None if a run never got there)."""
+    t = [_time_to(r["result"].get("trace"), ref, pct) for r in recs]
+    return None if any(x is None for x in t) else float(np.median(t))
+
+
 def _choices(by_key, args, out, files) -> list[str]:
     rows = []
     for label, (obj, cases, variants) in CHOICES.items():
@@ -374,6 +380,8 @@ def _scale_tsp(by_key, large, dims, args, out, files) -> list[str]:
         rows.append({"instance": name, "n": dims[name], "optimum": ref, "runs": len(vals),
                      "ibso_median_gap_%": g["median"], "ibso_worst_gap_%": g["worst"],
                      "ibso_best_gap_%": _gap(min(vals), ref),
+                     "ibso_time_to_1%_s": _median_time(recs, ref, 1.0),
+                     "ibso_time_to_0.5%_s": _median_time(recs, ref, 0.5),
                      "ibso_cpu_s": float(np.mean([r["result"]["cpu_s"] for r in recs])),
                      "ibso_evals": float(np.mean([r["result"]["n_evals"] for r in recs])),
                      "fasttsp_gap_%": _gap(fv, ref),
