@@ -42,13 +42,13 @@ import time
 from pathlib import Path
 
 import numpy as np
-
 from batchrun import make_tasks, run_batch
+
+from kernel.cli import guarded, setup_logging, write_manifest
+from kernel.files import InputError, atomic_write, atomic_write_text
 from planner.tours.solve import solve
 from planner.tours.tsplib import read_tsp
 from planner.tours.validate import known_value, validate_routes
-from kernel.cli import guarded, setup_logging, write_manifest
-from kernel.files import InputError, atomic_write, atomic_write_text
 
 log = logging.getLogger("bench_tours")
 REPO = Path(__file__).resolve().parents[1]
@@ -259,9 +259,9 @@ def _plot_convergence(records, path: Path) -> None:
 
 
 def _plot_tour(shared, rec, path: Path) -> None:
-    from planner.plotting.tours import plot_routes
-
     import matplotlib.pyplot as plt
+
+    from planner.plotting.tours import plot_routes
 
     kw, res = rec["kwargs"], rec["result"]
     inst = _instance(shared, kw["name"])

@@ -85,7 +85,7 @@ class Instance:
 
     @classmethod
     def from_coords(cls, coords, edge_weight_type: str = "EUC_2D", name: str = "instance",
-                    comment: str = "") -> "Instance":
+                    comment: str = "") -> Instance:
         """Build an instance from ``(n, 2)`` coordinates and a TSPLIB distance function."""
         coords = np.asarray(coords, dtype=float)
         if coords.ndim != 2 or coords.shape[1] != 2 or len(coords) < 2:
@@ -95,7 +95,7 @@ class Instance:
 
     @classmethod
     def from_matrix(cls, weights, name: str = "instance", fmt: str = "FULL_MATRIX",
-                    comment: str = "", coords=None) -> "Instance":
+                    comment: str = "", coords=None) -> Instance:
         """Build an ``EXPLICIT`` instance from a symmetric ``(n, n)`` integer matrix."""
         W = np.asarray(weights)
         if W.ndim != 2 or W.shape[0] != W.shape[1] or len(W) < 2:
