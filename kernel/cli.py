@@ -15,22 +15,25 @@ exit code:
 from __future__ import annotations
 
 import argparse
+import contextlib
 import errno
 import functools
 import logging
+import math
 import os
 import platform
+import shutil
 import signal
 import sys
 import time
 import traceback
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 from kernel.files import InputError, atomic_write_json
 
 __all__ = ["guarded", "write_manifest", "fail", "setup_logging", "ArgumentParser", "UsageError",
-           "Interrupted", "EXIT_BAD_INPUT", "EXIT_BUG", "EXIT_INTERRUPTED"]
+           "Interrupted", "run_folder", "count", "finite", "EXIT_BAD_INPUT", "EXIT_BUG", "EXIT_INTERRUPTED"]
 
 EXIT_BAD_INPUT = 2
 EXIT_BUG = 70  # sysexits.h EX_SOFTWARE: an internal software error
@@ -61,6 +64,49 @@ class ArgumentParser(argparse.ArgumentParser):
 
     def error(self, message: str):  # type: ignore[override]
         raise UsageError(f"{self.prog}: {message} (see {self.prog} --help)")
+
+
+def count(low: int = 1, high: int | None = None, what: str = "") -> Callable[[str], int]:
+    """An argparse type for counts: an integer (``20000``, or written ``2e4``) ``>= low`` and,
+    when ``high`` is given, at most that (the resource limit, named in the error)."""
+    def parse(text: str) -> int:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if not math.isfinite(value) or value != int(value):
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}")
+        n = int(value)
+        if n < low:
+            raise argparse.ArgumentTypeError(f"must be >= {low}, got {text!r}")
+        if high is not None and n > high:
+            raise argparse.ArgumentTypeError(
+                f"{n:,} {what} is above the limit of {high:,} (kernel.limits)".replace("  ", " "))
+        return n
+    parse.__name__ = "count"
+    return parse
+
+
+def finite(low: float | None = 0.0, high: float | None = None,
+           strict: bool = True) -> Callable[[str], float]:
+    """An argparse type for a finite number ``> low`` (``>= low`` unless ``strict``), at most
+    ``high``: ``nan`` and ``inf`` are refused."""
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+        if low is not None and (value <= low if strict else value < low):
+            raise argparse.ArgumentTypeError(f"must be {'>' if strict else '>='} {low:g}, "
+                                             f"got {text!r}")
+        if high is not None and value > high:
+            raise argparse.ArgumentTypeError(f"{text} is above the limit of {high:g} "
+                                             "(kernel.limits)")
+        return value
+    parse.__name__ = "number"
+    return parse
 
 
 def fail(message: str, code: int = EXIT_BAD_INPUT) -> int:
@@ -148,8 +194,41 @@ def setup_logging(quiet: bool = False) -> None:
                         format="%(message)s", stream=sys.stderr)
 
 
+@contextlib.contextmanager
+def run_folder(out, command: str, args: dict, scratch: bool = False):
+    """The output folder of a long command, marked while it runs.
+
+    ``manifest.json`` says ``"complete": false, "status": "running"`` from the start (so a
+    killed run is recognisable); the command's final :func:`write_manifest` says
+    ``"complete": true``.  On an interruption (Ctrl-C, SIGTERM) the folder is marked
+    ``"status": "interrupted"``; on an error a folder this call created is removed (nothing
+    half-written is left), an existing one is marked ``"failed"``.  A ``scratch`` folder (one the
+    command made for itself) is removed on an interruption or an error.
+    """
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out: {out} exists and is not a folder")
+    created = scratch or not out.exists()
+    out.mkdir(parents=True, exist_ok=True)
+    write_manifest(out, command, args, extra={"complete": False, "status": "running"})
+    try:
+        yield out
+    except BaseException as exc:
+        interrupted = isinstance(exc, KeyboardInterrupt)
+        if scratch or (created and not interrupted):
+            shutil.rmtree(out, ignore_errors=True)
+        else:
+            try:
+                write_manifest(out, command, args, extra={
+                    "complete": False, "status": "interrupted" if interrupted else "failed"})
+            except OSError:  # pragma: no cover - the folder went away
+                pass
+        raise
+
+
 def write_manifest(out_dir, command: str, args: dict, seed=None, extra: dict | None = None) -> Path:
-    """``out_dir/manifest.json``: the command, its arguments, seed, versions, time."""
+    """``out_dir/manifest.json``: the command, its arguments, seed, versions, time, and
+    ``"complete": true`` unless ``extra`` says otherwise (see :func:`run_folder`)."""
     from importlib.metadata import PackageNotFoundError, version
 
     try:
@@ -161,6 +240,7 @@ def write_manifest(out_dir, command: str, args: dict, seed=None, extra: dict | N
                 "seed": seed, "version": ver, "python": platform.python_version(),
                 "platform": platform.platform(),
                 "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+    manifest["complete"] = True
     if extra:
         manifest.update(extra)
     return atomic_write_json(Path(out_dir) / "manifest.json", manifest)

@@ -9,10 +9,11 @@ import json
 import math
 import os
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
-__all__ = ["atomic_write", "atomic_write_text", "atomic_write_json", "read_json", "InputError",
+__all__ = ["atomic_write", "atomic_write_text", "atomic_write_json", "read_json", "loads_json", "InputError",
            "UnknownNameError"]
 
 
@@ -32,7 +33,10 @@ def atomic_write(path, write: Callable[[Path], None]) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
+    try:  # mkstemp makes the file 0600: give it the user's umask, as open() would
+        os.fchmod(fd, 0o666 & ~_umask())
+    finally:
+        os.close(fd)
     tmp = Path(tmp)
     try:
         write(tmp)
@@ -41,6 +45,12 @@ def atomic_write(path, write: Callable[[Path], None]) -> Path:
         tmp.unlink(missing_ok=True)
         raise
     return path
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)  # read it (the only portable way), then put it back
+    os.umask(mask)
+    return mask
 
 
 def atomic_write_text(path, text: str) -> Path:
@@ -79,8 +89,17 @@ def read_json(path, what: str = "file"):
         raise InputError(f"{path}: not UTF-8 text ({exc.reason})") from None
     except OSError as exc:
         raise InputError(f"{path}: cannot read the {what} ({exc.strerror or exc})") from None
+    return loads_json(text, path)
+
+
+def loads_json(text: str, source="input"):
+    """``json.loads`` whose failures (malformed, nested too deeply for the parser) raise
+    :class:`InputError` naming ``source``."""
+    path = source
     try:
         return json.loads(text)  # NaN/Infinity parse as floats; validation names their field
+    except RecursionError:
+        raise InputError(f"{path}: JSON nested too deeply to read") from None
     except json.JSONDecodeError as exc:
         raise InputError(f"{path}: line {exc.lineno} column {exc.colno}: invalid JSON: "
                          f"{exc.msg}") from None

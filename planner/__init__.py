@@ -8,10 +8,10 @@ The one-call entry point is :func:`minimize`::
 """
 from __future__ import annotations
 
-from planner.optimizers.base import Optimizer
 from planner.core.problem import FunctionProblem, Problem
 from planner.core.result import History, Result
 from planner.core.termination import Termination, as_termination
+from planner.optimizers.base import Optimizer
 
 __all__ = ["minimize", "Problem", "FunctionProblem", "Result", "History", "Termination",
            "as_termination", "Optimizer"]

@@ -20,8 +20,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from kernel.cli import ArgumentParser, guarded, setup_logging, write_manifest
+from kernel.cli import ArgumentParser, count, guarded, run_folder, setup_logging, write_manifest
 from kernel.files import InputError, atomic_write, atomic_write_json
+from kernel.limits import MAX_EVALS
 
 __all__ = ["verify_main", "run_main", "mission_verify_main", "write_report", "load_plan_file"]
 
@@ -161,8 +162,8 @@ def build_run_parser() -> argparse.ArgumentParser:
                    help=f"built-in case name or world file (default {RUN_DEFAULT_WORLD})")
     p.add_argument("--out", type=Path, default=None,
                    help="output folder (default: a fresh temporary directory, printed)")
-    p.add_argument("--seed", type=int, default=1, help="planner seed (default 1)")
-    p.add_argument("--evals", type=int, default=RUN_DEFAULT_EVALS,
+    p.add_argument("--seed", type=count(0), default=1, help="planner seed (default 1)")
+    p.add_argument("--evals", type=count(1, MAX_EVALS, "evaluations"), default=RUN_DEFAULT_EVALS,
                    help=f"planner evaluation budget (default {RUN_DEFAULT_EVALS})")
     p.add_argument("--followers", default="pointmass,quadrotor",
                    help="comma-separated followers (default pointmass,quadrotor)")
@@ -205,25 +206,26 @@ def run_main(argv=None) -> int:
     if not isinstance(world, World3D):
         raise InputError(f"--world: {args.world!r} is a 2D world; ibso run plans 3D paths "
                          "(use ibso plan path2d, then ibso verify)")
-    out = args.out if args.out is not None else Path(tempfile.mkdtemp(prefix="ibso-run-"))
-    out.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
-    log.info("run: planning %s with IBSO, %d evaluations, seed %d", world.name, args.evals,
-             args.seed)
-    plan = plan_path(world, "ibso", evals=args.evals, rng=args.seed)
-    plan_file = write_plan(plan, out / "plan")
-    flown = plan.to_plan()
-    save_plan_figures(flown, out / "plan")
-    reports = []
-    for f in followers:
-        log.info("run: flying the plan with the %s", f)
-        rep = verify(world, flown, f, **flight)
-        write_report(rep, out / f"verify-{f}")
-        reports.append(rep)
-    ok = bool(plan.feasible) and all(r.passed for r in reports)
-    write_manifest(out, "ibso run", vars(args), seed=args.seed,
-                   extra={"passed": ok, "plan": str(plan_file.relative_to(out)),
-                          "reports": [f"verify-{r.follower}/report.json" for r in reports]})
+    scratch = args.out is None
+    out = args.out if not scratch else Path(tempfile.mkdtemp(prefix="ibso-run-"))
+    with run_folder(out, "ibso run", vars(args), scratch=scratch):
+        t0 = time.perf_counter()
+        log.info("run: planning %s with IBSO, %d evaluations, seed %d", world.name, args.evals,
+                 args.seed)
+        plan = plan_path(world, "ibso", evals=args.evals, rng=args.seed)
+        plan_file = write_plan(plan, out / "plan")
+        flown = plan.to_plan()
+        save_plan_figures(flown, out / "plan")
+        reports = []
+        for f in followers:
+            log.info("run: flying the plan with the %s", f)
+            rep = verify(world, flown, f, **flight)
+            write_report(rep, out / f"verify-{f}")
+            reports.append(rep)
+        ok = bool(plan.feasible) and all(r.passed for r in reports)
+        write_manifest(out, "ibso run", vars(args), seed=args.seed,
+                       extra={"passed": ok, "plan": str(plan_file.relative_to(out)),
+                              "reports": [f"verify-{r.follower}/report.json" for r in reports]})
     print(f"ibso run: {world.name}, IBSO {plan.n_evals} evaluations (seed {args.seed}): length "
           f"{plan.length_m:.2f} m, min clearance {plan.min_clearance_m:.3f} m "
           f"(d_s {world.safe_distance_m:g} m), {'feasible' if plan.feasible else 'INFEASIBLE'}, "
@@ -260,7 +262,6 @@ def build_mission_verify_parser() -> argparse.ArgumentParser:
 @guarded
 def mission_verify_main(argv=None) -> int:
     from planner.missions.plan import load_mission_plan
-
     from sim.mission import verify_mission
 
     args = build_mission_verify_parser().parse_args(argv)

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from kernel.files import InputError
+from kernel.limits import MAX_FLIGHT_STEPS
 from sim._pybullet import pb
 from sim.flightlog import FlightLog
 from sim.followers import GroundRobot, make_follower
@@ -206,6 +207,10 @@ def fly(world, plan, follower: str = "pointmass", speed_mps: float = 10.0,
         raise InputError(f"measure_hz must be a positive number, got {measure_hz}")
     path = path_from_plan(plan, corner_deviation_m)
     traj = Trajectory(path, speed_mps, accel_mps2, lateral_accel_mps2)
+    steps = (traj.duration_s + settle_s) / Simulation().dt_s  # refuse before building a scene
+    if steps > MAX_FLIGHT_STEPS:
+        raise InputError(f"--speed {speed_mps:g}: a {traj.duration_s:.3g} s flight is {steps:.3g} "
+                         f"physics steps, above the limit of {MAX_FLIGHT_STEPS:,} (kernel.limits)")
     vehicle = make_follower(follower, radius, **(follower_params or {}))
     r = vehicle.radius_m
     is_2d = isinstance(world, World2D)

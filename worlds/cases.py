@@ -10,7 +10,7 @@ that obstacle shortens the reference shortest path).
 """
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 from kernel.files import InputError
 from worlds.model import Circle, Cylinder, Peak, Sphere, World2D, World3D

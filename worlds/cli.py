@@ -17,8 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from kernel.cli import ArgumentParser, guarded, setup_logging, write_manifest
+from kernel.cli import ArgumentParser, count, guarded, setup_logging, write_manifest
 from kernel.files import InputError, atomic_write
+from kernel.limits import MAX_OBSTACLES, MAX_PEAKS, MAX_THREATS
 
 __all__ = ["main", "build_parser", "summary"]
 
@@ -34,10 +35,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, required=True, help="world file to write (.json)")
     p = sub.add_parser("generate", help="generate a random valid world")
     p.add_argument("--kind", choices=("peaks3d", "circles2d"), default="peaks3d")
-    p.add_argument("--peaks", type=int, default=8)
-    p.add_argument("--threats", type=int, default=4)
-    p.add_argument("--obstacles", type=int, default=8)
-    p.add_argument("--seed", type=int, required=True)
+    p.add_argument("--peaks", type=count(0, MAX_PEAKS, "peaks"), default=8)
+    p.add_argument("--threats", type=count(0, MAX_THREATS, "threats"), default=4)
+    p.add_argument("--obstacles", type=count(0, MAX_OBSTACLES, "obstacles"), default=8)
+    p.add_argument("--seed", type=count(0), required=True)
     p.add_argument("--safe-distance", type=float, default=None, help="d_s (m)")
     p.add_argument("--out", type=Path, required=True)
     p = sub.add_parser("show", help="plot a world to PNG")

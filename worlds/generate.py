@@ -74,7 +74,11 @@ def generate_peaks3d(n_peaks: int, n_threats: int, rng=None, **params) -> World3
     **params
         Overrides of :data:`PEAKS3D_DEFAULTS` (ranges are ``(low, high)``).
     """
+    from kernel.limits import MAX_PEAKS, MAX_THREATS, check_limit
     from worlds.geometry import clearance
+
+    check_limit(int(n_peaks), MAX_PEAKS, "--peaks", "peaks")
+    check_limit(int(n_threats), MAX_THREATS, "--threats", "threats")
     from worlds.io import from_dict, to_dict
 
     if n_peaks < 1 or n_threats < 0:

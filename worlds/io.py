@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from kernel.files import InputError, atomic_write_json, read_json
+from kernel.limits import MAX_COORD_M, MAX_OBSTACLES, MAX_PEAKS, MAX_THREATS
 from worlds.model import Circle, Cylinder, Peak, Sphere, World2D, World3D
 
 __all__ = ["SCHEMA_VERSION", "KINDS", "to_dict", "from_dict", "load", "save"]
@@ -94,9 +95,16 @@ class _Reader:
     def num(self, value, path: str, gt: float | None = None, ge: float | None = None) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.fail(path, f"must be a number, got {_type(value)}")
-        x = float(value)
+        try:
+            x = float(value)
+        except OverflowError:  # an integer too large for a float
+            self.fail(path, f"must be a number of magnitude <= {MAX_COORD_M:g}, got a "
+                      f"{len(str(abs(value)))}-digit integer")
         if not math.isfinite(x):
             self.fail(path, f"must be finite, got {value}")
+        if abs(x) > MAX_COORD_M:
+            self.fail(path, f"magnitude {x:.3g} is above the limit of {MAX_COORD_M:g} "
+                      "(kernel.limits)")
         if gt is not None and not x > gt:
             self.fail(path, f"must be > {_fmt(gt)}, got {_fmt(x)}")
         if ge is not None and not x >= ge:
@@ -110,9 +118,12 @@ class _Reader:
             self.fail(path, f"must have {n} numbers, got {len(value)}")
         return tuple(self.num(v, f"{path}[{i}]") for i, v in enumerate(value))
 
-    def lst(self, value, path: str) -> list:
+    def lst(self, value, path: str, max_len: int | None = None) -> list:
         if not isinstance(value, list):
             self.fail(path, f"must be a list, got {_type(value)}")
+        if max_len is not None and len(value) > max_len:
+            self.fail(path, f"{len(value):,} entries is above the limit of {max_len:,} "
+                      "(kernel.limits)")
         return value
 
     def choice(self, value, path: str, choices) -> str:
@@ -226,7 +237,7 @@ def _read_terrain(r: _Reader, d: dict) -> dict:
     k1 = r.num(t["k1"], "terrain.k1", gt=0)
     k2 = r.num(t["k2"], "terrain.k2", gt=0)
     peaks = []
-    for i, p in enumerate(r.lst(t["peaks"], "terrain.peaks")):
+    for i, p in enumerate(r.lst(t["peaks"], "terrain.peaks", MAX_PEAKS)):
         path = f"terrain.peaks[{i}]"
         r.obj(p, path, set(_PEAK_KEYS))
         vals = {k: r.num(p[k], f"{path}.{k}", gt=0 if k in ("h", "sx", "sy") else None)
@@ -237,7 +248,7 @@ def _read_terrain(r: _Reader, d: dict) -> dict:
 
 def _read_threats(r: _Reader, d: dict) -> tuple:
     threats = []
-    for i, t in enumerate(r.lst(d["threats"], "threats")):
+    for i, t in enumerate(r.lst(d["threats"], "threats", MAX_THREATS)):
         path = f"threats[{i}]"
         if not isinstance(t, dict):
             r.fail(path, f"must be an object, got {_type(t)}")
@@ -259,7 +270,7 @@ def _read_threats(r: _Reader, d: dict) -> tuple:
 
 def _read_circles(r: _Reader, d: dict) -> tuple:
     circles = []
-    for i, c in enumerate(r.lst(d["obstacles"], "obstacles")):
+    for i, c in enumerate(r.lst(d["obstacles"], "obstacles", MAX_OBSTACLES)):
         path = f"obstacles[{i}]"
         r.obj(c, path, set(_CIRCLE_KEYS))
         circles.append(Circle(**{k: r.num(c[k], f"{path}.{k}", gt=0 if k == "r" else None)

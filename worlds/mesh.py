@@ -35,9 +35,10 @@ from pathlib import Path
 import numpy as np
 
 from kernel.files import InputError, atomic_write, atomic_write_text
+from kernel.limits import MAX_GRID_CELLS
 from worlds.geometry import _peaks, terrain_height
 from worlds.model import Cylinder, World2D, World3D
-from worlds.terrain_mesh import grid_axis
+from worlds.terrain_mesh import check_cells, grid_axis
 
 __all__ = ["terrain_grid", "terrain_mesh", "tight_terrain_mesh", "terrain_solid", "height_error_bound",
            "height_error_bound_below", "mesh_height", "threat_meshes",
@@ -52,8 +53,9 @@ _axis = grid_axis
 
 def terrain_grid(world: World3D, spacing_m: float):
     """Grid axes and heights: xs (nx,), ys (ny,), Z (ny, nx); spacing at most ``spacing_m``."""
-    if not spacing_m > 0:
-        raise InputError(f"spacing_m: must be > 0, got {spacing_m}")
+    if not (np.isfinite(spacing_m) and spacing_m > 0):
+        raise InputError(f"spacing_m: must be a finite number > 0, got {spacing_m}")
+    check_cells(world, spacing_m, MAX_GRID_CELLS, "cells of the terrain grid")
     xs = _axis(world.bounds_min[0], world.bounds_max[0], spacing_m)
     ys = _axis(world.bounds_min[1], world.bounds_max[1], spacing_m)
     X, Y = np.meshgrid(xs, ys)

@@ -191,6 +191,17 @@ def grid_axis(lo: float, hi: float, spacing: float) -> np.ndarray:
     return np.linspace(lo, hi, n)
 
 
+def check_cells(world: World3D, spacing_m: float, limit: int, what: str) -> None:
+    """Refuse a grid of more than ``limit`` cells over the world's box (before allocating)."""
+    from kernel.limits import check_limit
+
+    nx = np.ceil((world.bounds_max[0] - world.bounds_min[0]) / spacing_m)
+    ny = np.ceil((world.bounds_max[1] - world.bounds_min[1]) / spacing_m)
+    cells = float(nx) * float(ny)
+    if cells > limit:
+        check_limit(int(min(cells, 1e30)), limit, f"--spacing {spacing_m:g}", what)
+
+
 def _bisect(f, lo, hi, n_iter: int = 60):
     """Vectorized bisection for roots of ``f(t)`` with ``f(lo) >= 0 >= f(hi)`` element-wise."""
     for _ in range(n_iter):
@@ -593,6 +604,9 @@ def adaptive_terrain(world: World3D, spacing_m: float = 2.0, target_m: float = D
         raise InputError(f"spacing_m: must be a finite number > 0, got {spacing_m}")
     if not (np.isfinite(target_m) and target_m > 0):
         raise InputError(f"target_m: must be a finite number > 0, got {target_m}")
+    from kernel.limits import MAX_TIGHT_MESH_CELLS
+
+    check_cells(world, spacing_m, MAX_TIGHT_MESH_CELLS, "base cells of the tight terrain mesh")
     xs = grid_axis(world.bounds_min[0], world.bounds_max[0], spacing_m)
     ys = grid_axis(world.bounds_min[1], world.bounds_max[1], spacing_m)
     b = _Builder(world, xs, ys, max_level)

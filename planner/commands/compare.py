@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from kernel.files import InputError
-
+from kernel.limits import MAX_EVALS
 from planner.commands.function import make_optimizer, parse_int
 
 log = logging.getLogger(__name__)
@@ -121,7 +121,7 @@ def run(args) -> int:
     from planner.core.functions import FUNCTIONS, get_function
     from planner.optimizers.registry import names as registry_names
 
-    evals = parse_int(args.evals, "--evals")
+    evals = parse_int(args.evals, "--evals", high=MAX_EVALS)
     runs = parse_int(args.runs, "--runs")
     seed = parse_int(args.seed, "--seed", low=0)
     try:

@@ -34,7 +34,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from kernel.cli import write_manifest
-
     from planner.paths.exports import DEFAULT_ORIGIN, export_plan, parse_origin
     from planner.paths.plan import load_plan
 
@@ -42,22 +41,26 @@ def run(args: argparse.Namespace) -> int:
     if args.out.is_dir():
         raise InputError(f"--out: {args.out} is a folder; give a file name")
     plan = load_plan(args.plan, kind="path3d")
+    # the folder's manifest is checked before anything is written (an error leaves no file)
+    manifest = args.out.parent / "manifest.json"
+    old = None
+    if manifest.exists() or manifest.is_symlink():
+        if not manifest.is_file():
+            raise InputError(f"{manifest}: exists and is not a file; not overwriting it")
+        try:
+            old = json.loads(manifest.read_text(encoding="utf-8"))
+        except (json.JSONDecodeError, UnicodeDecodeError, RecursionError):
+            old = None
+        if not isinstance(old, dict):
+            raise InputError(f"{manifest}: exists but is not a JSON object; not overwriting it")
     path = export_plan(plan, args.format, args.out, spacing_m=args.spacing, origin=origin,
                        frame=args.frame)
     entry = {"command": "ibso plan export", "plan": str(args.plan), "format": args.format,
              "file": path.name, "origin": list(origin), "spacing_m": args.spacing,
              "frame": args.frame, "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
-    manifest = path.parent / "manifest.json"
-    if manifest.exists():
-        try:
-            old = json.loads(manifest.read_text(encoding="utf-8"))
-        except json.JSONDecodeError:
-            old = None
-        if isinstance(old, dict):
-            old.setdefault("exports", []).append(entry)
-            atomic_write_json(manifest, old)
-        else:
-            raise InputError(f"{manifest}: exists but is not a JSON object; not overwriting it")
+    if old is not None:
+        old.setdefault("exports", []).append(entry)
+        atomic_write_json(manifest, old)
     else:
         write_manifest(path.parent, "ibso plan export",
                        {k: v for k, v in vars(args).items() if not k.startswith("_")},

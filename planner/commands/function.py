@@ -15,6 +15,7 @@ import math
 import sys
 
 from kernel.files import InputError
+from kernel.limits import MAX_EVALS, check_limit
 
 DEFAULT_EVALS = 80_000
 
@@ -35,7 +36,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
-def parse_int(text, field: str, low: int = 1) -> int:
+def parse_int(text, field: str, low: int = 1, high: int | None = None) -> int:
     """A command-line integer ``>= low``; raises :class:`InputError` naming ``field``."""
     try:
         value = float(text)
@@ -45,6 +46,8 @@ def parse_int(text, field: str, low: int = 1) -> int:
         raise InputError(f"{field}: expected an integer, got {text!r}")
     if value < low:
         raise InputError(f"{field}: must be >= {low}, got {text!r}")
+    if high is not None:
+        check_limit(int(value), high, field, "evaluations")
     return int(value)
 
 
@@ -82,7 +85,7 @@ def budget_from_args(args, pop_size: int | None = None):
     """The :class:`~planner.core.termination.Termination` the arguments ask for (validated)."""
     from planner.core.termination import Termination
 
-    evals = None if args.evals is None else parse_int(args.evals, "--evals")
+    evals = None if args.evals is None else parse_int(args.evals, "--evals", high=MAX_EVALS)
     iters = None if args.iters is None else parse_int(args.iters, "--iters")
     time_s = None if args.time_limit is None else parse_positive(args.time_limit, "--time-limit")
     if evals is None and iters is None and time_s is None:

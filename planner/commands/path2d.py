@@ -14,7 +14,9 @@ import json
 import logging
 from pathlib import Path
 
+from kernel.cli import count
 from kernel.files import InputError
+from kernel.limits import MAX_EVALS, MAX_N_LINES
 from planner.paths.path2d import (
     DEFAULT_EVALS,
     DEPTH_WEIGHT_DEFAULT,
@@ -32,11 +34,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--world", required=True,
                    help="a built-in 2D case (2d-a, 2d-b) or a world JSON file (kind circles2d)")
     p.add_argument("--optimizer", default="ibso", help="registry name (default: ibso)")
-    p.add_argument("--evals", type=int, default=DEFAULT_EVALS,
+    p.add_argument("--evals", type=count(1, MAX_EVALS, "evaluations"), default=DEFAULT_EVALS,
                    help=f"exact evaluation budget (default: {DEFAULT_EVALS})")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    p.add_argument("--seed", type=count(0), default=0, help="random seed (default: 0)")
     p.add_argument("--out", required=True, type=Path, help="output folder")
-    p.add_argument("--n-lines", type=int, default=30, help="perpendicular lines D (default: 30)")
+    p.add_argument("--n-lines", type=count(2, MAX_N_LINES, "lines"), default=30, help="perpendicular lines D (default: 30)")
     p.add_argument("--mu", type=float, default=MU_DEFAULT,
                    help=f"intersection penalty of L (1 + mu sum alpha) (default: {MU_DEFAULT})")
     p.add_argument("--penalty", choices=("depth", "paper"), default=PENALTY_DEFAULT,
@@ -128,5 +130,5 @@ def run(args: argparse.Namespace) -> int:
           f"min clearance {plan.min_clearance_m:.3f} m, "
           f"{'feasible' if plan.feasible else 'COLLIDES'}, "
           f"{plan.result.n_evals + (plan.polish_evals or 0)} evaluations, "
-          f"{plan.result.wall_time_s:.2f} s")
+          f"{plan.wall_time_s:.2f} s")
     return 0

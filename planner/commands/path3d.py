@@ -11,7 +11,9 @@ import logging
 import sys
 from pathlib import Path
 
+from kernel.cli import count
 from kernel.files import InputError
+from kernel.limits import MAX_EVALS, MAX_N_CTRL
 
 log = logging.getLogger(__name__)
 
@@ -49,10 +51,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     parser.add_argument("--world", required=True, help="case1, case2, or a world JSON file")
     parser.add_argument("--optimizer", default="ibso", help="registry name (default ibso)")
-    parser.add_argument("--evals", type=positive_int, default=DEFAULT_EVALS,
+    parser.add_argument("--evals", type=count(1, MAX_EVALS, "evaluations"), default=DEFAULT_EVALS,
                         help=f"evaluation budget (default {DEFAULT_EVALS})")
-    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    parser.add_argument("--n-ctrl", type=positive_int, default=DEFAULT_N_CTRL,
+    parser.add_argument("--seed", type=count(0), default=0, help="random seed (default 0)")
+    parser.add_argument("--n-ctrl", type=count(1, MAX_N_CTRL, "control points"), default=DEFAULT_N_CTRL,
                         help=f"interior control points (default {DEFAULT_N_CTRL})")
     parser.add_argument("--pop-size", type=positive_int, default=None,
                         help="population size (optimizer's default when omitted)")
@@ -62,7 +64,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from kernel.cli import write_manifest
-
     from planner.optimizers.registry import names
     from planner.paths.path3d import plan_path, write_plan
 

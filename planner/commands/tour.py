@@ -12,15 +12,23 @@ it and ``manifest.json`` in its folder.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import logging
 import sys
 from pathlib import Path
 
-from kernel.cli import ArgumentParser, fail, guarded, setup_logging, write_manifest
+from kernel.cli import ArgumentParser, count, fail, finite, guarded, setup_logging, write_manifest
 from kernel.files import InputError, atomic_write, atomic_write_json
+from kernel.limits import MAX_EVALS, MAX_TIME_S
 from planner.tours.tsplib import TsplibError, format_tour, read_tsp
-from planner.tours.validate import gap_percent, known_value, read_solution, validate_routes
+from planner.tours.validate import (
+    gap_percent,
+    known_value,
+    read_solution,
+    solution_problems,
+    validate_routes,
+)
 
 __all__ = ["main", "validate_main", "solve_main", "build_parser"]
 
@@ -54,17 +62,17 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--objective", choices=("minsum", "minmax"), default="minsum")
     v.add_argument("--min-size", type=_positive_int, default=None, help="fewest cities per route")
     v.add_argument("--max-size", type=_positive_int, default=None, help="most cities per route")
-    v.add_argument("--optimum", type=float, default=None, help="reference value for the gap")
+    v.add_argument("--optimum", type=finite(0.0), default=None, help="reference value for the gap")
     v.add_argument("--json", action="store_true", help="print a JSON report")
     s = sub.add_parser("solve", help="solve a TSP or MTSP and write the tour and a PNG")
     s.add_argument("instance", type=Path, help="TSPLIB .tsp file")
     s.add_argument("--salesmen", type=_positive_int, default=1)
     s.add_argument("--objective", choices=("minsum", "minmax"), default="minsum")
     s.add_argument("--optimizer", choices=("ibso", "pso", "aco", "local-search"), default="ibso")
-    s.add_argument("--seed", type=int, default=None)
+    s.add_argument("--seed", type=count(0), default=None)
     g = s.add_mutually_exclusive_group()
-    g.add_argument("--time-limit", type=_positive_float, default=None, help="seconds")
-    g.add_argument("--evals", type=_positive_int, default=None, help="exact evaluation budget")
+    g.add_argument("--time-limit", type=finite(0.0, MAX_TIME_S), default=None, help="seconds")
+    g.add_argument("--evals", type=count(1, MAX_EVALS, "evaluations"), default=None, help="exact evaluation budget")
     s.add_argument("--out", type=Path, required=True, help="tour file to write (.tour or .json)")
     s.add_argument("--no-plot", action="store_true", help="do not write the PNG")
     s.add_argument("--json", action="store_true", help="print a JSON summary")
@@ -80,6 +88,9 @@ def validate_main(args) -> int:
             raise InputError(f"--depot {args.depot} outside 1..{inst.dimension}")
         v = validate_routes(inst, routes, args.salesmen, args.depot, args.objective,
                             args.min_size, args.max_size, args.optimum)
+        extra = solution_problems(args.tour, inst)
+        if extra:  # readable, but not a tour of this instance: invalid (exit 1), not unreadable
+            v = dataclasses.replace(v, valid=False, errors=extra + list(v.errors))
     except (InputError, TsplibError, OSError, UnicodeDecodeError) as exc:
         if args.json:
             print(json.dumps({"valid": False, "errors": [" ".join(str(exc).split())],
@@ -111,6 +122,11 @@ def solve_main(args) -> int:
     from planner.tours.solve import solve
 
     setup_logging(args.quiet)
+    out = args.out
+    if out.is_dir():  # checked before the work, not after it
+        raise InputError(f"--out: {out} is a folder; give a tour file (.tour or .json)")
+    if out.parent.exists() and not out.parent.is_dir():
+        raise InputError(f"--out: {out.parent} is not a folder")
     inst = read_tsp(args.instance)
     budget = {}
     if args.time_limit is not None:

@@ -14,8 +14,8 @@ at the origin.
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -131,7 +131,7 @@ class BenchmarkFunction:
         X = np.atleast_2d(np.asarray(X, dtype=float))
         return self.func(X, rng) if self.noisy else self.func(X)
 
-    def problem(self, dim: int, noise_seed: int | np.random.SeedSequence | None = 0) -> "BenchmarkProblem":
+    def problem(self, dim: int, noise_seed: int | np.random.SeedSequence | None = 0) -> BenchmarkProblem:
         """The function as a :class:`~planner.core.problem.Problem` in ``dim`` variables.
 
         Parameters

@@ -8,7 +8,7 @@ and evaluates a whole population at a time: ``evaluate(X)`` takes ``X`` of shape
 """
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

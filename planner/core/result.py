@@ -36,7 +36,7 @@ class History:
                 "mean": [_finite_or_none(v) for v in self.mean]}
 
     @classmethod
-    def from_dict(cls, d: dict) -> "History":
+    def from_dict(cls, d: dict) -> History:
         nan = lambda seq: np.array([np.inf if v is None else v for v in seq], dtype=float)
         return cls(np.asarray(d["n_evals"], dtype=int), nan(d["best"]), nan(d["mean"]))
 

@@ -57,7 +57,7 @@ class Termination:
             raise ValueError("termination: set at least one of max_evals, max_iter, max_time_s, "
                              "stall_iter, target")
 
-    def __or__(self, other: "Termination") -> "Termination":
+    def __or__(self, other: Termination) -> Termination:
         """Combine two criteria: stop when either would stop (the tighter limit of each kind)."""
         def tight(a, b):
             if a is None:

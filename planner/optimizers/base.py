@@ -23,14 +23,14 @@ handed back as ``+inf`` (and the run stops).
 from __future__ import annotations
 
 import time
-from typing import Callable, Iterator
+from collections.abc import Callable, Iterator
 
 import numpy as np
 
 from kernel.files import InputError
 from planner.core.problem import Problem
 from planner.core.result import History, Result
-from planner.core.termination import Termination, as_termination
+from planner.core.termination import as_termination
 
 __all__ = ["Optimizer", "normalize_rng", "clip_to_bounds", "uniform_population", "initial_population"]
 
@@ -78,7 +78,7 @@ class Optimizer:
     name: str = "optimizer"
 
     # ------------------------------------------------------------------ public API
-    def setup(self, problem: Problem, termination=None, rng=None) -> "Optimizer":
+    def setup(self, problem: Problem, termination=None, rng=None) -> Optimizer:
         """Start a run; returns ``self`` for chaining."""
         self.problem = problem
         self.termination = as_termination(termination) if termination is not None else None
@@ -176,7 +176,7 @@ class Optimizer:
                       evals_to_best=self.evals_to_best, iter_to_best=self.iter_to_best)
 
     def run(self, problem: Problem, termination, rng=None,
-            callback: Callable[["Optimizer"], object] | None = None) -> Result:
+            callback: Callable[[Optimizer], object] | None = None) -> Result:
         """Run to termination; ``callback(self)`` after every tell (return True to stop)."""
         self.setup(problem, termination, rng)
         while not self.done:

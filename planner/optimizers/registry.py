@@ -9,7 +9,6 @@ from __future__ import annotations
 import importlib
 
 from kernel.files import UnknownNameError
-from planner.optimizers.base import Optimizer
 
 __all__ = ["Registry", "OPTIMIZERS", "register", "get", "create", "names"]
 

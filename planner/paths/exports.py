@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from kernel.files import InputError, atomic_write_text
+from kernel.limits import MAX_EXPORT_POINTS
 from planner.paths.plan import BSplinePlan
 
 __all__ = ["DEFAULT_ORIGIN", "FORMATS", "sample_waypoints", "enu_to_wgs84", "wgs84_to_enu",
@@ -136,7 +137,11 @@ def sample_waypoints(plan: BSplinePlan, spacing_m: float = 25.0
         raise InputError(f"--spacing must be a positive number of metres, got {spacing_m!r}")
     dense = plan.curve(np.linspace(0.0, 1.0, 20001))
     cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
-    n = max(1, int(math.ceil(cum[-1] / spacing_m)))
+    pieces = cum[-1] / spacing_m
+    if not pieces <= MAX_EXPORT_POINTS:
+        raise InputError(f"--spacing {spacing_m:g}: {pieces:.3g} waypoints is above the limit of "
+                         f"{MAX_EXPORT_POINTS:,} (kernel.limits)")
+    n = max(1, int(math.ceil(pieces)))
     s = np.linspace(0.0, cum[-1], n + 1)
     pts = np.column_stack([np.interp(s, cum, dense[:, k]) for k in range(3)])
     pts[0], pts[-1] = dense[0], dense[-1]

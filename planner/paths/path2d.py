@@ -94,7 +94,7 @@ class SEFrame:
     length_m: float
 
     @classmethod
-    def from_points(cls, start, goal) -> "SEFrame":
+    def from_points(cls, start, goal) -> SEFrame:
         S = np.asarray(start, dtype=float).reshape(2)
         E = np.asarray(goal, dtype=float).reshape(2)
         v = E - S
@@ -556,6 +556,12 @@ class Path2DPlan:
     encoding: EncodingOptimum | None = None
     hyper: dict = field(default_factory=dict)
     polish_evals: int | None = None
+    polish_time_s: float = 0.0
+
+    @property
+    def wall_time_s(self) -> float:
+        """The whole planning time: the optimizer and, when polished, the polish."""
+        return float(self.result.wall_time_s + self.polish_time_s)
 
     @property
     def optimum_length_m(self) -> float | None:
@@ -574,6 +580,7 @@ class Path2DPlan:
         opt = self.optimum
         info = {"n_iter": r.n_iter, "optimizer_evals": r.n_evals,
                 "polish_evals": self.polish_evals, "stop_reason": r.stop_reason,
+                "optimizer_wall_time_s": r.wall_time_s, "polish_wall_time_s": self.polish_time_s,
                 "optimum_length_m": self.optimum_length_m, "gap_percent": self.gap_percent,
                 "encoding_optimum_m": None if enc is None else enc.length_m,
                 "encoding_gap_percent": (None if enc is None or opt is None
@@ -590,7 +597,7 @@ class Path2DPlan:
                             min_clearance_m=self.min_clearance_m, feasible=bool(self.feasible),
                             optimizer=r.optimizer, seed=r.seed,
                             n_evals=r.n_evals + (self.polish_evals or 0),
-                            wall_time_s=r.wall_time_s, history=r.history, info=info)
+                            wall_time_s=self.wall_time_s, history=r.history, info=info)
 
     def to_dict(self) -> dict[str, Any]:
         """The agreed ``plan.json`` content (``kind = "path2d"``)."""
@@ -653,11 +660,14 @@ def plan_path2d(world, optimizer="ibso", evals: int | None = None, rng=None, n_l
         res = _with_seed(res, seed)
     log.info("path2d: %s on %s, %d evaluations in %.2f s", res.optimizer, world.name, res.n_evals,
              time.perf_counter() - t0)
+    polish_s = 0.0
     if settings is None:
         x = res.x
         polish_evals = 0
         if polish_result:
+            t1 = time.perf_counter()
             x, polish_evals = polish(problem, x)
+            polish_s = time.perf_counter() - t1
     W = problem.decode(x)
     terms = problem.evaluate_terms(x[None])
     check = check_path(world, W)
@@ -671,7 +681,8 @@ def plan_path2d(world, optimizer="ibso", evals: int | None = None, rng=None, n_l
                       n_intersections=int(check["n_intersections"]), result=res,
                       n_lines=problem.n_lines, mu=problem.mu, penalty=penalty,
                       depth_weight=problem.depth_weight, init=init, optimum=optimum, encoding=enc,
-                      hyper=dict(hyper), polish_evals=polish_evals if polish_result else None)
+                      hyper=dict(hyper), polish_evals=polish_evals if polish_result else None,
+                      polish_time_s=polish_s)
 
 
 def _corridor_settings(corridors, polish_result: bool):

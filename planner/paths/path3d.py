@@ -42,12 +42,11 @@ from typing import Any
 import numpy as np
 
 from kernel.files import InputError
-from worlds.model import World3D
-
-from planner.paths.bspline import ClampedBSpline, basis_matrix, polyline_length
-from planner.paths.plan import BSplinePlan
 from planner.core.problem import Problem
 from planner.core.result import History
+from planner.paths.bspline import ClampedBSpline, basis_matrix, polyline_length
+from planner.paths.plan import BSplinePlan
+from worlds.model import World3D
 
 __all__ = ["Path3DProblem", "Certificate", "certify", "PathPlan", "plan_path", "write_plan",
            "DEFAULT_N_CTRL", "DEFAULT_EVALS", "plan_curve"]
@@ -452,9 +451,8 @@ def plan_path(world: World3D, optimizer="ibso", evals: int | None = None, rng=No
     PathPlan
     """
     from planner import minimize
-    from planner.optimizers.base import normalize_rng
-
     from planner.core.termination import Termination
+    from planner.optimizers.base import normalize_rng
 
     evals = DEFAULT_EVALS if evals is None else evals
     if isinstance(evals, Termination):

@@ -79,6 +79,9 @@ def solve(inst: Instance, optimizer: str = "ibso", salesmen: int = 1, objective:
     -------
     TourResult
     """
+    from kernel.limits import MAX_SOLVE_CITIES, check_limit
+
+    check_limit(int(inst.dimension), MAX_SOLVE_CITIES, f"{inst.name}: DIMENSION", "cities")
     known = names()
     if optimizer not in known:
         raise InputError(f"optimizer must be one of {', '.join(known)}, got {optimizer!r}")

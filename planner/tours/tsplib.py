@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from kernel.files import InputError, atomic_write_text
+from kernel.limits import MAX_TSP_VALUE, MAX_VALIDATE_CITIES
 
 __all__ = ["Instance", "TsplibError", "read_tsp", "read_tour", "write_tsp", "write_tour",
            "parse_tsp", "parse_tour", "distance_matrix", "EDGE_WEIGHT_TYPES", "EDGE_WEIGHT_FORMATS"]
@@ -254,6 +255,9 @@ def _number_tokens(lines: _Lines, count: int | None, what: str, kind=float,
                     raise lines.error(lineno, f"{what}: {tok!r} is not an integer") from None
             if kind is float and not math.isfinite(v):
                 raise lines.error(lineno, f"{what}: {tok!r} is not a finite number")
+            if abs(v) > MAX_TSP_VALUE:  # sums of such values stay exact in int64 and float
+                raise lines.error(lineno, f"{what}: {tok[:30]!r} is above the limit of "
+                                          f"{MAX_TSP_VALUE:g} in magnitude (kernel.limits)")
             vals.append(v)
             where.append(lineno)
         lines.next()
@@ -298,6 +302,9 @@ def _dimension(lines: _Lines, header: dict, required: bool = True) -> int | None
         raise lines.error(lineno, f"DIMENSION {value!r} is not an integer") from None
     if n < 2:
         raise lines.error(lineno, f"DIMENSION must be >= 2, got {n}")
+    if n > MAX_VALIDATE_CITIES:
+        raise lines.error(lineno, f"DIMENSION {n:,} is above the limit of "
+                                  f"{MAX_VALIDATE_CITIES:,} cities (kernel.limits)")
     return n
 
 
@@ -439,8 +446,11 @@ def read_tsp(path) -> Instance:
     return parse_tsp(path.read_text(encoding="utf-8", errors="replace"), str(path))
 
 
-def parse_tour(text: str, source: str = "<text>", dimension: int | None = None) -> list[np.ndarray]:
-    """Parse a TSPLIB ``TYPE : TOUR`` file (see :func:`read_tour`)."""
+def parse_tour(text: str, source: str = "<text>", dimension: int | None = None,
+               strict: bool = True) -> list[np.ndarray]:
+    """Parse a TSPLIB ``TYPE : TOUR`` file (see :func:`read_tour`).  ``strict=False`` leaves
+    the node count and range to the caller (a tour validator reports them as an invalid tour,
+    not as an unreadable file)."""
     lines = _Lines(text, source)
     header = _read_header(lines)
     if "TYPE" in header and header["TYPE"][0].upper() != "TOUR":
@@ -459,9 +469,9 @@ def parse_tour(text: str, source: str = "<text>", dimension: int | None = None) 
         if vals[-1] != -1:
             raise lines.error(where[-1], "TOUR_SECTION is not terminated by -1")
         tour = np.asarray(vals[:-1], dtype=np.int64)
-        if n is not None and len(tour) != n:
+        if strict and n is not None and len(tour) != n:
             raise lines.error(where[-1], f"tour has {len(tour)} nodes but DIMENSION is {n}")
-        if n is not None and tour.size and (tour.min() < 1 or tour.max() > n):
+        if strict and n is not None and tour.size and (tour.min() < 1 or tour.max() > n):
             bad = int(tour[(tour < 1) | (tour > n)][0])
             raise lines.error(where[int(np.flatnonzero(tour == bad)[0])],
                               f"node {bad} outside 1..{n}")

@@ -16,6 +16,8 @@ instances of ``../shared``; they are heuristic best-known values for MTSP, not p
 from __future__ import annotations
 
 import json
+import math
+import re
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -256,6 +258,21 @@ def validate_tour(inst: Instance, tour, optimum: float | None = None) -> Validat
     return validate_routes(inst, [[int(v) for v in tour]], salesmen=1, depot=1, optimum=optimum)
 
 
+def solution_problems(path, inst: Instance) -> list[str]:
+    """What makes a readable tour file wrong for ``inst`` beyond its routes: a TSPLIB tour whose
+    ``NAME`` names another instance (``ulysses16.opt.tour`` given for ``burma14``)."""
+    path = Path(path)
+    if path.suffix.lower() == ".json":
+        return []
+    m = re.search(r"^\s*NAME\s*:?\s*(\S+)", path.read_text(encoding="utf-8", errors="replace"),
+                  re.M)
+    if m:
+        a, b = m.group(1).split(".")[0].lower(), inst.name.split(".")[0].lower()
+        if not (a.startswith(b) or b.startswith(a)):  # m4.tour fits m4_upper_row
+            return [f"the tour's NAME {m.group(1)!r} is for another instance than {inst.name!r}"]
+    return []
+
+
 def read_solution(path, inst: Instance, salesmen: int | None = None,
                   depot: int = 1) -> list[list[int]]:
     """Read a tour or route set for ``inst`` as 1-based routes (depot stripped or kept).
@@ -288,6 +305,8 @@ def read_solution(path, inst: Instance, salesmen: int | None = None,
             data = json.loads(text)
         except json.JSONDecodeError as exc:
             raise InputError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
+        except RecursionError:
+            raise InputError(f"{path}: JSON nested too deeply to read") from None
         if isinstance(data, dict) and "routes" in data:
             routes = data["routes"]
         elif isinstance(data, dict) and "tour" in data:
@@ -298,10 +317,11 @@ def read_solution(path, inst: Instance, salesmen: int | None = None,
             raise InputError(f"{path}: 'routes' must be a list of lists of city ids")
         for k, r in enumerate(routes, 1):
             for v in r:
-                if isinstance(v, bool) or not isinstance(v, (int, float)) or float(v) != int(v):
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or (
+                        isinstance(v, float) and not (math.isfinite(v) and v == int(v))):
                     raise InputError(f"{path}: routes[{k - 1}] holds a non-integer id {v!r}")
         return [[int(v) for v in r] for r in routes]
-    tours = parse_tour(text, str(path))
+    tours = parse_tour(text, str(path), strict=False)
     seq = [int(v) for v in tours[0]]
     dim = len(seq)
     if salesmen is None:
