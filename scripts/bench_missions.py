@@ -48,6 +48,13 @@ GRID = [(5, 1), (10, 2), (20, 3)]
 LARGE = [(50, 5)]
 LARGE_WORLDS = ("case2", "gen-rough")
 WORLDS = ("case1", "case2", "gen-rough", "gen-low")
+#: what fitted in the time on the shared machine (2026-12-15): the full grid's keys and seeds,
+#: a subset run (``--only fitted``)
+FITTED = ["grid_case1_5_1_minsum", "grid_case1_5_1_minmax", "grid_case1_10_2_minsum",
+          "grid_case1_10_2_minmax", "grid_case1_20_3_minsum", "grid_case1_20_3_minmax",
+          "grid_case2_10_2_minmax", "grid_gen-rough_10_2_minsum", "grid_gen-rough_10_2_minmax",
+          "grid_gen-low_10_2_minsum", "grid_gen-low_10_2_minmax", "grid_gen-rough_20_3_minsum",
+          "grid_gen-low_20_3_minsum", "grid_gen-low_5_1_minsum", "grid_case2_50_5_minsum"]
 
 
 def make_world(name: str):
@@ -70,14 +77,15 @@ def _cpu() -> float:
 
 
 def run_mission(seed: int, world: str, targets: int, vehicles: int, objective: str,
-                jobs: int = 1, followers: tuple = ("pointmass",)) -> dict:
+                jobs: int = 1, followers: tuple = ("pointmass",), altitude=None) -> dict:
     from planner.missions import generate_mission, plan_mission
     from planner.missions.plan import check_mission_plan
     from sim.mission import verify_mission
 
     w = make_world(world)
+    extra = {} if altitude is None else {"altitude_m": tuple(altitude)}
     mission = generate_mission(w, targets, vehicles, rng=seed, objective=objective,
-                               name=f"{world}-{targets}-{vehicles}-{objective}")
+                               name=f"{world}-{targets}-{vehicles}-{objective}", **extra)
     cpu0, t0 = _cpu(), time.perf_counter()
     plan = plan_mission(mission, seed=seed, jobs=jobs)
     plan_wall, plan_cpu = time.perf_counter() - t0, _cpu() - cpu0
@@ -113,13 +121,18 @@ def run_mission(seed: int, world: str, targets: int, vehicles: int, objective: s
 
 def specs(only: str | None):
     out = []
-    if only in (None, "grid"):  # the small missions of every world first, the 50-target last
+    if only in (None, "grid", "fitted"):  # the small missions of every world first, the 50-target last
         cells = [(w, k, m) for w in WORLDS for (k, m) in GRID]
         cells += [(w, k, m) for w in LARGE_WORLDS for (k, m) in LARGE]
         for world, k, m in cells:
             for obj in ("minsum", "minmax"):
                 out.append((f"grid_{world}_{k}_{m}_{obj}", run_mission,
                             dict(world=world, targets=k, vehicles=m, objective=obj)))
+    if only in (None, "open"):  # targets 150-250 m above low hills: straight legs clear
+        for i, (k, m) in enumerate([(10, 2), (20, 3)]):
+            out.append((f"open_gen-low_{k}_{m}_minsum", run_mission,
+                        dict(world="gen-low", targets=k, vehicles=m, objective="minsum",
+                             altitude=[150.0, 250.0]), 200 + i))
     if only in (None, "target"):
         for r in range(3):
             out.append((f"target_case2_20_3_minsum_{r}", run_mission,
@@ -157,7 +170,7 @@ def summarize(records: list[dict], out: Path) -> None:
               f"{load}). Gap = length / straight-line MTSP bound - 1 (min-sum: total, min-max: "
               "longest route). 'open' = every leg of the final routes was a straight segment "
               "in the cost phase (the terrain did not bind).", ""]
-    grid = sorted((r for r in rows if r["key"].startswith("grid_")),
+    grid = sorted((r for r in rows if r["key"].startswith(("grid_", "open_"))),
                   key=lambda r: (r["world"], r["targets"], r["objective"]))
     lines += ["## Missions", "",
               "| world | targets | vehicles | objective | plan wall s | plan CPU s | total m | "
@@ -167,7 +180,8 @@ def summarize(records: list[dict], out: Path) -> None:
         value, bound = ((r["total_length_m"], r["lower_bound_total_m"]) if r["objective"] == "minsum"
                         else (r["longest_m"], r["lower_bound_longest_m"]))
         r["gap_pct"] = 100 * (value / bound - 1)
-        lines.append(f"| {r['world']} | {r['targets']} | {r['vehicles']} | {r['objective']} | "
+        name = r["world"] + (" (high targets)" if r["key"].startswith("open_") else "")
+        lines.append(f"| {name} | {r['targets']} | {r['vehicles']} | {r['objective']} | "
                      f"{r['plan_wall_s']:.1f} | {r['plan_cpu_s']:.1f} | "
                      f"{r['total_length_m']:.0f} | {r['longest_m']:.0f} | {bound:.0f} | "
                      f"{r['gap_pct']:.1f} | {r['route_legs_straight']}/{r['route_legs']} | "
@@ -208,7 +222,7 @@ def summarize(records: list[dict], out: Path) -> None:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--out", type=Path, default=REPO / "results" / "missions")
-    p.add_argument("--only", choices=("grid", "target"), default=None)
+    p.add_argument("--only", choices=("grid", "target", "fitted", "open"), default=None)
     p.add_argument("--seed", type=int, default=2026)
     p.add_argument("--summary-only", action="store_true", help="tables from the stored runs")
     args = p.parse_args(argv)
@@ -217,7 +231,8 @@ def main(argv=None) -> int:
     logging.getLogger("sim").setLevel(logging.WARNING)
     all_tasks = make_tasks(specs(None), seed=args.seed)
     if not args.summary_only:
-        chosen = {s[0] for s in specs(args.only)}
+        chosen = ({s[0] for s in specs(args.only)} if args.only != "fitted"
+                  else set(FITTED) | {s[0] for s in specs("target")})
         run_batch([t for t in all_tasks if t.key in chosen], args.out / "runs", progress_every=1)
     from batchrun import load_records
 

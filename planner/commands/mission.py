@@ -113,6 +113,9 @@ def build_generate_parser() -> argparse.ArgumentParser:
     p.add_argument("--objective", choices=("minsum", "minmax"), default="minsum")
     p.add_argument("--separation", type=float, default=5.0, help="separation (m), default 5")
     p.add_argument("--speed", type=float, default=10.0, help="cruise speed (m/s), default 10")
+    p.add_argument("--altitude", default="15,80",
+                   help="LO,HI: targets and depot this many metres above the terrain "
+                        "(default 15,80)")
     p.add_argument("--embed-world", action="store_true", help="write the world object inline")
     p.add_argument("--out", required=True, type=Path, help="mission file to write")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
@@ -133,6 +136,12 @@ def generate_main(argv=None) -> int:
         if not (value >= 0 if name == "separation" else value > 0):
             raise InputError(f"--{name}: must be {'>= 0' if name == 'separation' else '> 0'}, "
                              f"got {value}")
+    try:
+        lo, hi = (float(v) for v in args.altitude.split(","))
+    except ValueError:
+        raise InputError(f"--altitude: expected LO,HI in metres, got {args.altitude!r}") from None
+    if not 0 <= lo <= hi:
+        raise InputError(f"--altitude: need 0 <= LO <= HI, got {args.altitude!r}")
     world = resolve_world(args.world, "--world")
     ref = args.world
     if not args.embed_world and Path(args.world).exists():  # relative to the mission file
@@ -141,7 +150,8 @@ def generate_main(argv=None) -> int:
         ref = os.path.relpath(Path(args.world).resolve(), args.out.resolve().parent)
     mission = generate_mission(world, args.targets, args.vehicles, rng=args.seed,
                                objective=args.objective, separation_m=args.separation,
-                               speed_mps=args.speed, world_ref=None if args.embed_world else ref,
+                               speed_mps=args.speed, altitude_m=(lo, hi),
+                               world_ref=None if args.embed_world else ref,
                                name=args.out.stem)
     save_mission(mission, args.out, embed_world=args.embed_world)
     print(f"mission {mission.name}: {mission.n_targets} targets, {mission.vehicles} vehicles on "
