@@ -37,7 +37,8 @@ from sim.scene import Simulation
 from sim.trajectory import RoundedPolyline, Trajectory, path_from_plan
 from worlds.model import World2D
 
-__all__ = ["fly", "DEFAULT_RADIUS_M", "resolve_follower"]
+__all__ = ["fly", "DEFAULT_RADIUS_M", "resolve_follower", "Recorder", "flight_log",
+           "default_probe_range"]
 
 DEFAULT_RADIUS_M = {"pointmass": 0.5, "quadrotor": 0.5, "ground": 0.25}
 CONTACT_SLACK_M = 0.05  # contact checks resume this far before a measured surface distance
@@ -114,34 +115,55 @@ def _contacts(rec: _Record, k: int, body: int, obstacles: set, cid: int) -> None
             return
 
 
-def _step_loop(sim, vehicle, body, obstacles, ref, every: int, cap: float) -> _Record:
-    rp, rv, ra = (a.tolist() for a in ref)
-    rec = _Record(len(rp))
-    r = vehicle.radius_m
-    obstacle_set = set(obstacles)
-    free = 0.0  # distance the body can surely move before it could touch anything
-    prev = None
-    for k in range(rec.n_steps):
+class Recorder:
+    """One vehicle's measurements, one physics step at a time: :func:`fly` records one vehicle,
+    :func:`sim.mission.fly_fleet` several in one scene (the caller steps the physics).
+
+    ``step(k)`` reads the state of local step ``k``, checks contacts and measures clearance as
+    described in the module text, and applies the controls; ``finish()`` checks the contacts of
+    the last step and returns the record.
+    """
+
+    def __init__(self, sim, vehicle, obstacles, ref, every: int, cap: float):
+        self.sim, self.vehicle, self.body = sim, vehicle, vehicle.body
+        self.obstacles, self.obstacle_set = list(obstacles), set(obstacles)
+        self.rp, self.rv, self.ra = (a.tolist() for a in ref)
+        self.rec = _Record(len(self.rp))
+        self.every, self.cap = every, cap
+        self.free = 0.0  # distance the body can surely move before it could touch anything
+        self.prev = None
+
+    def step(self, k: int) -> None:
+        rec, vehicle = self.rec, self.vehicle
         st = vehicle.state()
         rec.positions[k] = st.position
-        if prev is not None:
+        if self.prev is not None:
             # contacts of the last step; skipped while the last measured surface distance
             # minus the distance travelled since proves that nothing can be touched
-            free -= math.dist(st.position, prev)
-            if free <= 0.0:
-                _contacts(rec, k, body, obstacle_set, sim.cid)
-        prev = st.position
-        if k % every == 0:
-            d = sim.closest_distance(body, obstacles, cap)
+            self.free -= math.dist(st.position, self.prev)
+            if self.free <= 0.0:
+                _contacts(rec, k, self.body, self.obstacle_set, self.sim.cid)
+        self.prev = st.position
+        if k % self.every == 0:
+            d = self.sim.closest_distance(self.body, self.obstacles, self.cap)
             rec.sample_step.append(k)
-            rec.sample_sim.append(d + r)
+            rec.sample_sim.append(d + vehicle.radius_m)
             if np.isnan(d):  # distrusted: check contacts until the next measurement
                 d = 0.0
-            free = min(d, cap) - CONTACT_SLACK_M
-        vehicle.apply_control(st, rp[k], rv[k], ra[k])
+            self.free = min(d, self.cap) - CONTACT_SLACK_M
+        vehicle.apply_control(st, self.rp[k], self.rv[k], self.ra[k])
+
+    def finish(self) -> _Record:
+        _contacts(self.rec, self.rec.n_steps, self.body, self.obstacle_set, self.sim.cid)
+        return self.rec
+
+
+def _step_loop(sim, vehicle, body, obstacles, ref, every: int, cap: float) -> _Record:
+    flight = Recorder(sim, vehicle, obstacles, ref, every, cap)
+    for k in range(flight.rec.n_steps):
+        flight.step(k)
         vehicle.advance()
-    _contacts(rec, rec.n_steps, body, obstacle_set, sim.cid)
-    return rec
+    return flight.finish()
 
 
 def _fill_distrusted(sim, world, obstacles, pos: np.ndarray, sim_c: np.ndarray, r: float,
@@ -213,11 +235,8 @@ def fly(world, plan, follower: str = "pointmass", speed_mps: float = 10.0,
                          f"physics steps, above the limit of {MAX_FLIGHT_STEPS:,} (kernel.limits)")
     vehicle = make_follower(follower, radius, **(follower_params or {}))
     r = vehicle.radius_m
-    is_2d = isinstance(world, World2D)
-    d_s = float(world.safe_distance_m)
     if probe_range_m is None:  # a few metres above the distances of interest, never huge
-        planned = _planned_min_clearance(world, path)
-        probe_range_m = 1000.0 if is_2d else min(max(d_s, planned), 2 * d_s) + 2.5
+        probe_range_m = default_probe_range(world, path)
     with Simulation() as sim:
         scene = sim.add_world(world, spacing_m=spacing_m, accuracy_m=accuracy_m,
                               heightfield=heightfield)
@@ -231,20 +250,37 @@ def fly(world, plan, follower: str = "pointmass", speed_mps: float = 10.0,
         rec = _step_loop(sim, vehicle, body, scene.obstacle_bodies, ref, every,
                          max(probe_range_m - r, 1e-3))
         wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
-        sample_step = np.array(rec.sample_step, dtype=int)
-        sample_pos = rec.positions[sample_step]
-        sim_c = np.array(rec.sample_sim, dtype=float)
-        n_rays = _fill_distrusted(sim, world, scene.obstacle_bodies, sample_pos, sim_c, r,
-                                  probe_range_m)
+        return flight_log(sim, scene, world, plan.kind, follower, speed_mps, r, ref[0], rec,
+                          probe_range_m, path.length_m, wall, cpu)
+
+
+def default_probe_range(world, path) -> float:
+    """The probe range of a flight along ``path`` (see :func:`fly`)."""
+    if isinstance(world, World2D):
+        return 1000.0
+    d_s = float(world.safe_distance_m)
+    return min(max(d_s, _planned_min_clearance(world, path)), 2 * d_s) + 2.5
+
+
+def flight_log(sim, scene, world, plan_kind: str, follower: str, speed_mps: float, r: float,
+               reference: np.ndarray, rec: _Record, probe_range_m: float, path_length_m: float,
+               wall: float, cpu: float) -> FlightLog:
+    """The :class:`FlightLog` of a recorded flight (ray casts where closest points were
+    distrusted: the scene must still be open)."""
+    sample_step = np.array(rec.sample_step, dtype=int)
+    sample_pos = rec.positions[sample_step]
+    sim_c = np.array(rec.sample_sim, dtype=float)
+    n_rays = _fill_distrusted(sim, world, scene.obstacle_bodies, sample_pos, sim_c, r,
+                              probe_range_m)
     return FlightLog(
-        follower=follower, plan_kind=plan.kind, world=world.name, speed_mps=float(speed_mps),
-        vehicle_radius_m=float(r), dt_s=float(dt), probe_range_m=float(probe_range_m),
+        follower=follower, plan_kind=plan_kind, world=world.name, speed_mps=float(speed_mps),
+        vehicle_radius_m=float(r), dt_s=float(sim.dt_s), probe_range_m=float(probe_range_m),
         spacing_m=float("nan") if scene.spacing_m is None else float(scene.spacing_m),
         terrain_method=scene.terrain_method or "",
         mesh_error_bound_global_m=float(scene.mesh_error_bound_m),
         build_time_s=float(scene.build_time_s), wall_time_s=float(wall), cpu_time_s=float(cpu),
-        n_ray_fallbacks=int(n_rays), path_length_m=float(path.length_m),
-        t=np.arange(n_steps) * dt, position=rec.positions, reference=ref[0],
+        n_ray_fallbacks=int(n_rays), path_length_m=float(path_length_m),
+        t=np.arange(rec.n_steps) * sim.dt_s, position=rec.positions, reference=reference,
         contact_checked=rec.checked, contact_step=np.array(rec.contact_step, dtype=int),
         contact_position=np.array(rec.contact_position, dtype=float).reshape(-1, 3),
         sample_step=sample_step, clearance_sim=sim_c,

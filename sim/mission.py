@@ -8,18 +8,17 @@
   the depot at its take-off time, flies its route curve with the planner's trajectory
   (:func:`planner.missions.schedule.timed_route`, the timing the deconfliction used) and leaves
   the scene ``HOLD_S`` after its arrival; one physics step of 240 Hz moves all airborne vehicles.
-  The positions of every vehicle at every step are recorded;
+  Each vehicle is recorded by a :class:`sim.fly.Recorder`, exactly as ``ibso verify`` records a
+  single flight (contacts with the obstacles, clearance probes at 60 Hz, positions);
+* **each vehicle** is judged from its own record of that flight by :func:`sim.judge.judge`, the
+  judgement of ``ibso verify`` (the plan re-certified, contacts, measured and analytic clearance
+  against ``d_s - r`` and the mesh bound, tracking), with the depot as both endpoints;
 * **separation**: the smallest centre distance between two airborne vehicles at any step must
-  be at least the mission's ``separation_m``;
+  be at least the mission's ``separation_m`` (vehicle-vehicle contact is not an obstacle
+  contact; the separation rule excludes it);
 * **targets**: every target must be passed within ``target_tolerance_m`` (default 1 m, centre to
   target) by the vehicle whose route holds it, and the routes must hold every target once (the
-  speed at each pass is reported: the vehicles do not stop at targets);
-* **each vehicle** gets the judgement of ``ibso verify`` (:func:`sim.verify.verify`: contacts,
-  measured and analytic clearance against ``d_s - r`` and the mesh bound) on its route, flown by
-  the same follower with the same trajectory.  That flight is separate from the fleet flight:
-  the vehicles do not interact unless they touch, which the separation rule excludes, so it is
-  the same motion; the fleet flight itself is judged for what needs the fleet (separation and
-  target passes).
+  speed at each pass is reported: the vehicles do not stop at targets).
 
 Passed when every vehicle passes, every target is reached and the separation holds.
 """
@@ -45,20 +44,26 @@ TARGET_TOLERANCE_M = 1.0
 
 @dataclass(frozen=True)
 class FleetLog:
-    """Positions of every vehicle at every physics step of a fleet flight.
+    """A fleet flight: every vehicle's position at every physics step, and each vehicle's own
+    :class:`sim.flightlog.FlightLog` (its airborne steps, as :func:`sim.fly.fly` records them).
 
     Attributes
     ----------
     t : ndarray, shape (K,)
     position : ndarray, shape (K, M, 3)
         NaN while a vehicle is not airborne (before take-off, after leaving).
-    reference : ndarray, shape (K, M, 3)
+    vehicles : list of FlightLog
+        Per vehicle, judged by :func:`sim.judge.judge`.
+    first_step : list of int
+        The global step of each vehicle's take-off.
     wall_time_s, cpu_time_s : float
+        Of the whole fleet loop (the vehicles' logs carry the same figures).
     """
 
     t: np.ndarray
     position: np.ndarray
-    reference: np.ndarray
+    vehicles: list
+    first_step: list
     wall_time_s: float
     cpu_time_s: float
 
@@ -74,59 +79,62 @@ class FleetLog:
         return best
 
 
-def _trajectories(plan: dict):
-    from planner.missions.schedule import timed_route
-
-    speed = float(plan["speed_mps"])
-    return [timed_route(v["path"], speed, float(plan["accel_mps2"]),
-                        float(plan["lateral_accel_mps2"])) for v in plan["vehicles"]]
-
-
 def fly_fleet(world, plan: dict, follower: str = "pointmass", radius_m: float | None = None,
-              spacing_m: float | None = None, hold_s: float | None = None) -> FleetLog:
-    """Fly every vehicle of a mission plan in one scene (see the module text)."""
-    from planner.missions.schedule import HOLD_S
+              spacing_m: float | None = None, hold_s: float | None = None,
+              measure_hz: float = 60.0) -> FleetLog:
+    """Fly every vehicle of a (checked) mission plan in one scene (see the module text).
 
+    Each airborne vehicle is recorded by a :class:`sim.fly.Recorder` (contacts, clearance
+    probes at ``measure_hz``, positions) exactly as :func:`sim.fly.fly` records one vehicle;
+    one physics step moves them all.
+    """
+    from planner.missions.schedule import HOLD_S, timed_route
+    from sim.fly import Recorder, default_probe_range, flight_log, resolve_follower
+
+    follower, r = resolve_follower(world, follower, radius_m)
     hold = HOLD_S if hold_s is None else float(hold_s)
-    trajs = _trajectories(plan)
-    takeoff = [float(v["takeoff_s"]) for v in plan["vehicles"]]
+    speed = float(plan["speed_mps"])
+    trajs = [timed_route(v["path"], speed, float(plan["accel_mps2"]),
+                         float(plan["lateral_accel_mps2"])) for v in plan["vehicles"]]
+    probe = [default_probe_range(world, tr.path) for tr in trajs]
     M = len(trajs)
     with Simulation() as sim:
-        sim.add_world(world, spacing_m=spacing_m)
+        scene = sim.add_world(world, spacing_m=spacing_m)
         dt = sim.dt_s
-        first = [int(round(t0 / dt)) for t0 in takeoff]
-        last = [f + int(math.ceil((tr.duration_s + hold) / dt)) for f, tr in zip(first, trajs)]
-        n_steps = max(last) + 1
-        ref = np.full((n_steps, M, 3), np.nan)
-        vel, acc = np.zeros((n_steps, M, 3)), np.zeros((n_steps, M, 3))
-        for v, tr in enumerate(trajs):
-            s = tr.sample((np.arange(first[v], last[v] + 1) - first[v]) * dt)
-            ref[first[v]:last[v] + 1, v] = s.position
-            vel[first[v]:last[v] + 1, v] = s.velocity
-            acc[first[v]:last[v] + 1, v] = s.acceleration
-        r = min(0.5, 0.5 * float(world.safe_distance_m)) if radius_m is None else radius_m
+        every = max(1, int(round(1.0 / (dt * measure_hz))))
+        first = [int(round(float(v["takeoff_s"]) / dt)) for v in plan["vehicles"]]
+        n_own = [int(math.ceil((tr.duration_s + hold) / dt)) + 1 for tr in trajs]
+        refs = [tr.sample(np.arange(n) * dt) for tr, n in zip(trajs, n_own)]
+        n_steps = max(f + n for f, n in zip(first, n_own)) + 1
         vehicles = [make_follower(follower, r) for _ in range(M)]
+        rec: list = [None] * M
+        done: list = [None] * M
         pos = np.full((n_steps, M, 3), np.nan)
-        rp, rv, ra = ref.tolist(), vel.tolist(), acc.tolist()
         active: list[int] = []
         wall0, cpu0 = time.perf_counter(), time.process_time()
         for k in range(n_steps):
             for v in range(M):
                 if k == first[v]:
-                    vehicles[v].spawn(sim, ref[k, v])
+                    vehicles[v].spawn(sim, refs[v].position[0])
+                    ref = (refs[v].position, refs[v].velocity, refs[v].acceleration)
+                    rec[v] = Recorder(sim, vehicles[v], scene.obstacle_bodies, ref, every,
+                                      max(probe[v] - r, 1e-3))
                     active.append(v)
-                elif k == last[v]:
+                elif v in active and k == first[v] + n_own[v]:   # landed: leaves the scene
+                    done[v] = rec[v].finish()
                     pb.removeBody(vehicles[v].body, physicsClientId=sim.cid)
                     active.remove(v)
             for v in active:
-                st = vehicles[v].state()
-                pos[k, v] = st.position
-                vehicles[v].apply_control(st, rp[k][v], rv[k][v], ra[k][v])
+                rec[v].step(k - first[v])
+                pos[k, v] = rec[v].rec.positions[k - first[v]]
             sim.step()
             for v in active:
                 vehicles[v]._t += dt  # the follower's clock (Follower.advance steps the scene)
         wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
-    return FleetLog(np.arange(n_steps) * dt, pos, ref, wall, cpu)
+        logs = [flight_log(sim, scene, world, "path3d", follower, speed, r, refs[v].position,
+                           done[v], probe[v], trajs[v].path.length_m, wall, cpu)
+                for v in range(M)]
+    return FleetLog(np.arange(n_steps) * dt, pos, logs, first, wall, cpu)
 
 
 def _targets_reached(plan: dict, flog: FleetLog, tolerance_m: float) -> list[dict]:
@@ -158,7 +166,7 @@ def verify_mission(plan: dict, follower: str = "pointmass", spacing_m: float | N
     """
     from planner.missions.mission import from_dict as mission_from_dict
     from planner.missions.plan import check_mission_plan
-    from sim.verify import verify
+    from sim.judge import judge
 
     plan = check_mission_plan(plan, source)
     mission = mission_from_dict(plan["mission"], source=f"{source}: mission")
@@ -171,12 +179,8 @@ def verify_mission(plan: dict, follower: str = "pointmass", spacing_m: float | N
     targets = _targets_reached(plan, flog, target_tolerance_m)
     K = len(plan["mission"]["targets"])
     visited = sorted(e["target"] for e in targets)
-    reports = [verify(world, veh["path"], follower, speed_mps=mission.speed_mps,
-                      accel_mps2=float(plan["accel_mps2"]),
-                      lateral_accel_mps2=float(plan["lateral_accel_mps2"]),
-                      vehicle_radius_m=radius_m, spacing_m=spacing_m,
-                      endpoints=(mission.depot, mission.depot))
-               for veh in plan["vehicles"]] if judge_vehicles else []
+    reports = [judge(world, veh["path"], lg, endpoints=(mission.depot, mission.depot))
+               for veh, lg in zip(plan["vehicles"], flog.vehicles)] if judge_vehicles else []
     reasons = [f"vehicle {v}: {rep.reason}" for v, rep in enumerate(reports) if not rep.passed]
     if not judge_vehicles:
         reasons.append("the vehicles were not judged one by one (judge_vehicles=False)")

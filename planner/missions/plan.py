@@ -215,7 +215,7 @@ def _smooth_routes(mission, routes, leg, seed, jobs: tuple, leg_evals, optimizer
         for i, p in zip(bad, run_tasks(retry, *jobs)):
             if p.feasible:
                 plans[i] = p
-    vehicle_legs = [[] for _ in routes]
+    vehicle_legs: list[list[BSplinePlan]] = [[] for _ in routes]
     for (v, _), p in zip(where, plans):
         vehicle_legs[v].append(p)
     return vehicle_legs
