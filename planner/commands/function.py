@@ -29,7 +29,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--iters", default=None, help="iteration budget")
     p.add_argument("--time-limit", default=None, help="wall-clock budget in seconds")
     p.add_argument("--seed", default="0", help="integer seed (default 0); f7's noise uses it too")
-    p.add_argument("--preset", default=None, help="optimizer preset (ibso: tuned, paper)")
+    p.add_argument("--preset", default=None, help="optimizer preset (ibso: hybrid, the default, or paper)")
     p.add_argument("--pop-size", default=None, help="population size")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="hyper-parameter, repeatable (values parsed as JSON: 0.5, true, \"clip\")")

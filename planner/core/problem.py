@@ -73,8 +73,10 @@ class Problem:
         if X.ndim != 2 or X.shape[1] != self.n_var:
             raise ValueError(f"{self.name}: expected X of shape (S, {self.n_var}), got {X.shape}")
         F = np.asarray(self._evaluate(X), dtype=float).reshape(X.shape[0])
-        # NaN costs would poison every comparison an optimizer makes: treat as worst.
-        return np.where(np.isnan(F), np.inf, F)
+        # NaN costs would poison every comparison an optimizer makes: treat as worst
+        # (one sum finds them: it is NaN if any cost is, or if +inf meets -inf).
+        total = F.sum()
+        return np.where(np.isnan(F), np.inf, F) if total != total else F
 
     def evaluate_terms(self, X) -> dict[str, np.ndarray]:
         """Named cost terms of a population, each of shape ``(S,)``."""

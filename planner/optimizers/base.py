@@ -129,7 +129,9 @@ class Optimizer:
         F = np.asarray(F, dtype=float).reshape(-1)
         if F.size != self._n_asked:
             raise ValueError(f"{self.name}: expected {self._n_asked} costs, got {F.size}")
-        F = np.where(np.isnan(F), np.inf, F)
+        total = F.sum()
+        if total != total:  # a NaN somewhere (or inf - inf): NaN costs count as worst
+            F = np.where(np.isnan(F), np.inf, F)
         X = self._pending
         if F.size:
             i = int(np.argmin(F))

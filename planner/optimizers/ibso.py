@@ -1,39 +1,37 @@
-"""IBSO: improved beetle swarm optimization.
+"""IBSO: improved beetle swarm optimization, as the paper describes it and as a DE/bee-colony hybrid.
 
 Reference: Lyu, L., Mo, Y., Yue, C., Hong, X. An improved beetle swarm optimization
 algorithm for path planning. Journal of Intelligent & Fuzzy Systems (DOI
 10.3233/JIFS-224163); built on beetle antennae search (Jiang, X. & Li, S. (2017),
 BAS: Beetle antennae search algorithm for optimization problems, arXiv:1710.10724),
-Mantegna Levy flights, and the employed-bee neighbourhood search of the artificial bee
-colony (Karaboga, D. (2005), An idea based on honey bee swarm for numerical
-optimization, TR06, Erciyes University; gbest guidance after Zhu, G. & Kwong, S. (2010),
+Mantegna Levy flights, and the employed/onlooker bees of the artificial bee colony
+(Karaboga, D. (2005), An idea based on honey bee swarm for numerical optimization,
+TR06, Erciyes University; gbest guidance after Zhu, G. & Kwong, S. (2010),
 Gbest-guided artificial bee colony algorithm, Applied Mathematics and Computation 217).
 
-One iteration (the reconstruction of ``IBSO-SPEC.md`` section 1), for a swarm ``X`` of
-``N`` beetles, each phase one batch of evaluations:
+Two presets, two algorithms on one loop (``docs/ibso.md`` lists what each one adds):
 
-1. unit directions ``b = u / ||u||``, ``u ~ U(-1, 1)^D``; antennae ``x +- (d_t / 2) b``
-   (``2N`` evaluations);
-2. move ``x - step_t sign(f(x_l) - f(x_r)) (b (x) L(beta)) + r_t step_t b`` with the
-   Mantegna Levy vector ``L`` and the sinusoidal disturbance
-   ``r_t = N(0, 1) sin((pi / 2)(1 - t / T))^omega``, then bound repair (``N``);
-3. employed-bee neighbourhood search: one coordinate ``j`` of each beetle moves to
-   ``x_j + phi (x_j - x_kj)`` (``+ psi (best_j - x_j)`` with elite guidance), kept only
-   if better (``N``);
-4. optional onlooker bees (``N``) and a scout (abandon a beetle that has not improved
-   for ``limit`` trials); step and antenna decay.
+``paper`` -- the reconstruction of the paper (``IBSO-SPEC.md`` section 1).  Per iteration,
+for a swarm ``X`` of ``N`` beetles, each phase one batch of evaluations:
 
-The tuned default adds named extras, each ablated: directions and step lengths from
-differences of two other beetles (``diff_direction``), greedy acceptance of the move
-(``greedy``), moving to the better antenna when it beats the move (``antenna_select``),
-gbest guidance in the bee search (``elite``), onlookers (``onlooker``) and
-midpoint bound repair.
+1. unit directions ``b = u / ||u||``, ``u ~ U(-1, 1)^D``; antennae ``x +- (d_t / 2) b`` (``2N``);
+2. move ``x - step_t sign(f(x_l) - f(x_r)) (b (x) L(beta)) + r_t step_t b``, unconditional,
+   with the Mantegna Levy vector ``L`` and the disturbance
+   ``r_t = N(0, 1) sin((pi / 2)(1 - t / T))^omega``; clipped into the box (``N``);
+3. employed bees: one coordinate ``j`` of each beetle moves to ``x_j + phi (x_j - x_kj)``,
+   kept only if better (``N``);
+4. onlooker bees, the same around sources drawn by rank (``N``);
+   ``step_t = step0 eta^t``, ``d_t = d0 eta^t`` (absolute units).
 
-Every mechanism is a named switch so the ablation (``scripts/ablation_ibso.py``) can
-turn each off.  Schedules use the base loop's ``progress()`` (fraction of the budget
-used) as ``t / T``, so the same code runs under an evaluation, iteration or time
-budget.  The default preset is the one chosen by the ablation; ``preset="paper"`` keeps
-the paper's absolute values (see :data:`PRESETS`).
+``hybrid`` (the default) -- a DE/bee-colony hybrid on the same four phases: the antenna
+direction and the step come from the difference of two other random beetles
+(``step = diff_scale ||x_r1 - x_r2||``, DE's scale-free mutation), the beetle keeps the best
+of {old position, move, better antenna} (greedy acceptance), the bees are pulled towards the
+best beetle (gbest guidance), bound repair goes half-way back to the crossed bound, and the
+whole swarm restarts when its best has not improved for ``restart`` iterations.
+
+Schedules use the base loop's ``progress()`` (fraction of the budget used) as ``t / T``,
+so the same code runs under an evaluation, iteration or time budget.
 """
 from __future__ import annotations
 
@@ -46,41 +44,47 @@ from planner.optimizers.base import Optimizer, initial_population
 from planner.optimizers.levy import check_beta, levy
 from planner.optimizers.registry import register
 
-__all__ = ["IBSO", "PRESETS", "random_directions", "antennae", "bas_move", "disturbance_amplitude",
-           "neighbour_search", "greedy_select", "repair", "step_schedule"]
+__all__ = ["IBSO", "PRESETS", "random_directions", "difference_vectors", "difference_directions",
+           "antennae", "bas_move", "disturbance_amplitude", "neighbour_search", "greedy_select",
+           "repair", "best_of", "step_schedule", "onlooker_sources", "best_per_source"]
 
 
 # ---------------------------------------------------------------- pure update rules
 def random_directions(rng: np.random.Generator, n: int, dim: int) -> np.ndarray:
     """Unit directions ``b = u / ||u||`` with ``u ~ U(-1, 1)^dim``, shape ``(n, dim)``."""
     U = rng.uniform(-1.0, 1.0, size=(n, dim))
-    norm = np.linalg.norm(U, axis=1, keepdims=True)
+    norm = np.sqrt(np.einsum("ij,ij->i", U, U))[:, None]
     return U / np.maximum(norm, 1e-300)
 
 
-def difference_directions(X: np.ndarray, rng: np.random.Generator,
-                          best: np.ndarray | None = None):
-    """Unit directions along differences of two other random beetles, and their lengths.
+def difference_vectors(X: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """``x_r1 - x_r2`` for two random beetles ``r1 != r2`` per row, shape ``(N, D)``.
 
-    With ``best`` the vector is ``(best - x_i) + (x_r1 - x_r2)`` (DE's current-to-best).
+    The hybrid's antenna direction is this vector's direction and its step a fraction of
+    its length, so ``step * b`` is simply a multiple of the vector (no normalisation).
+    """
+    n = X.shape[0]
+    R = rng.random((2, n))
+    r1 = (R[0] * n).astype(np.intp)
+    r2 = (r1 + 1 + (R[1] * (n - 1)).astype(np.intp)) % n  # r2 != r1
+    return X[r1] - X[r2]
+
+
+def difference_directions(X: np.ndarray, rng: np.random.Generator):
+    """Unit directions along :func:`difference_vectors` and their lengths.
 
     Returns
     -------
     B : ndarray, shape (N, D)
+        Unit rows (a random direction where two beetles coincide).
     length : ndarray, shape (N, 1)
-        ``||x_r1 - x_r2||``, the swarm's spread along ``B``.
     """
-    n = X.shape[0]
-    r1 = rng.integers(0, n, size=n)
-    r2 = (r1 + rng.integers(1, n, size=n)) % n  # r2 != r1
-    U = X[r1] - X[r2]
-    if best is not None:
-        U = U + (best - X)
-    length = np.linalg.norm(U, axis=1, keepdims=True)
+    U = difference_vectors(X, rng)
+    length = np.sqrt(np.einsum("ij,ij->i", U, U))[:, None]
     bad = length[:, 0] <= 0
     if bad.any():  # coincident beetles: a random direction of zero length
         U[bad] = random_directions(rng, int(bad.sum()), X.shape[1])
-    return U / np.maximum(np.linalg.norm(U, axis=1, keepdims=True), 1e-300), length
+    return U / np.sqrt(np.einsum("ij,ij->i", U, U))[:, None], length
 
 
 def antennae(X: np.ndarray, B: np.ndarray, d) -> tuple[np.ndarray, np.ndarray]:
@@ -89,12 +93,20 @@ def antennae(X: np.ndarray, B: np.ndarray, d) -> tuple[np.ndarray, np.ndarray]:
     Parameters
     ----------
     X, B : ndarray, shape (N, D)
-        Positions and unit directions.
+        Positions and directions.
     d : float or ndarray broadcastable to (N, D)
-        Antenna length (per coordinate when the box is scaled).
+        Antenna length.
     """
     half = 0.5 * np.asarray(d) * B
     return X + half, X - half
+
+
+def toward_better(FL: np.ndarray, FR: np.ndarray) -> np.ndarray:
+    """``-sign(FL - FR)`` as ``(N, 1)`` floats: +1 towards the left antenna when it costs less.
+
+    Comparisons, not a subtraction, so two infinite costs give 0 (no information, no move).
+    """
+    return ((FL < FR).astype(float) - (FL > FR))[:, None]
 
 
 def bas_move(X: np.ndarray, B: np.ndarray, FL: np.ndarray, FR: np.ndarray, step,
@@ -121,17 +133,17 @@ def bas_move(X: np.ndarray, B: np.ndarray, FL: np.ndarray, FR: np.ndarray, step,
     ndarray, shape (N, D)
         Unrepaired new positions.
     """
-    with np.errstate(invalid="ignore"):  # inf - inf: no information, no move
-        s = np.sign(np.nan_to_num(FL - FR, nan=0.0, posinf=1.0, neginf=-1.0))[:, None]
     D = B if L is None else B * L
-    Xn = X - step * s * D
+    Xn = X + (step * toward_better(FL, FR)) * D
     if r is not None:
-        Xn = Xn + step * np.asarray(r)[:, None] * B
+        Xn += (step * np.asarray(r)[:, None]) * B
     return Xn
 
 
 def disturbance_amplitude(progress, omega: float = 2.0):
     """The sinusoidal envelope ``sin((pi / 2)(1 - t/T))^omega``: 1 at the start, 0 at the end."""
+    if isinstance(progress, float):  # the loop's scalar, without array overhead
+        return math.sin(0.5 * math.pi * (1.0 - min(1.0, max(0.0, progress)))) ** omega
     p = np.clip(np.asarray(progress, dtype=float), 0.0, 1.0)
     return np.sin(0.5 * np.pi * (1.0 - p)) ** omega
 
@@ -141,8 +153,8 @@ def step_schedule(step0: float, progress: float, n_iter: int, step_min: float | 
     """Step length at the current point of the run.
 
     With ``step_min`` the step decays exponentially in the budget fraction,
-    ``step0 (step_min / step0)^progress`` (reaching ``step_min`` at the end of any
-    budget); without it, per iteration as in Jiang & Li, ``step0 eta^n_iter``.
+    ``step0 (step_min / step0)^progress``; without it, per iteration as in Jiang & Li,
+    ``step0 eta^n_iter`` (the ``paper`` preset).
     """
     if step_min is not None:
         return step0 * (step_min / step0) ** float(np.clip(progress, 0.0, 1.0))
@@ -151,7 +163,7 @@ def step_schedule(step0: float, progress: float, n_iter: int, step_min: float | 
 
 def neighbour_search(X: np.ndarray, rng: np.random.Generator, idx: np.ndarray | None = None,
                      best: np.ndarray | None = None, psi_max: float = 1.5) -> np.ndarray:
-    """Employed-bee candidates: one random coordinate of each source moves relative to a partner.
+    """Bee candidates: one random coordinate of each source moves relative to a partner.
 
     ``v_ij = x_ij + phi (x_ij - x_kj)``, ``phi ~ U(-1, 1)``, ``k != i`` random, ``j``
     random; with ``best`` (gbest guidance) ``+ psi (best_j - x_ij)``, ``psi ~ U(0, psi_max)``.
@@ -171,15 +183,17 @@ def neighbour_search(X: np.ndarray, rng: np.random.Generator, idx: np.ndarray | 
     n, dim = X.shape
     idx = np.arange(n) if idx is None else np.asarray(idx)
     m = idx.size
-    k = rng.integers(0, n - 1, size=m)
-    k = k + (k >= idx)  # a partner different from the source itself
-    j = rng.integers(0, dim, size=m)
+    R = rng.random((4, m))  # partner, coordinate, phi, psi: one draw
+    k = (R[0] * (n - 1)).astype(np.intp)
+    k += k >= idx  # a partner different from the source itself
+    j = (R[1] * dim).astype(np.intp)
     rows = np.arange(m)
-    V = X[idx].copy()
+    V = X[idx]
     xij = V[rows, j]
-    V[rows, j] = xij + rng.uniform(-1.0, 1.0, size=m) * (xij - X[k, j])
+    vij = xij + (2.0 * R[2] - 1.0) * (xij - X[k, j])
     if best is not None:
-        V[rows, j] += rng.uniform(0.0, psi_max, size=m) * (best[j] - xij)
+        vij += (psi_max * R[3]) * (best[j] - xij)
+    V[rows, j] = vij
     return V
 
 
@@ -195,38 +209,97 @@ def greedy_select(X: np.ndarray, F: np.ndarray, V: np.ndarray, FV: np.ndarray):
     return np.where(better[:, None], V, X), np.where(better, FV, F), better
 
 
+def best_of(*pairs):
+    """Per row, the cheapest of several candidate populations; ties go to the earlier one.
+
+    Parameters
+    ----------
+    *pairs : X0, F0, X1, F1, ...
+        Populations ``(N, D)`` and their costs ``(N,)``.
+
+    Returns
+    -------
+    X, F : ndarrays, shapes (N, D) and (N,)
+    """
+    Fs = np.stack(pairs[1::2])
+    k = np.argmin(Fs, axis=0)
+    rows = np.arange(k.size)
+    return np.stack(pairs[0::2])[k, rows], Fs[k, rows]
+
+
 def repair(Xn: np.ndarray, Xold: np.ndarray, lb: np.ndarray, ub: np.ndarray,
            mode: str = "clip") -> np.ndarray:
     """Bound repair: ``clip`` projects onto the box; ``midpoint`` puts a coordinate that left
     the box half-way between its old value and the bound it crossed."""
     if mode == "clip":
-        return np.clip(Xn, lb, ub)
+        return np.minimum(np.maximum(Xn, lb), ub)
     low, high = Xn < lb, Xn > ub
+    if not (low.any() or high.any()):
+        return Xn
     out = np.where(low, 0.5 * (Xold + lb), Xn)
     out = np.where(high, 0.5 * (Xold + ub), out)
-    return np.clip(out, lb, ub)
+    return np.minimum(np.maximum(out, lb), ub)
+
+
+def _into_box(X: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
+    """Clip a freshly made array into the box in place (two ufuncs: cheaper than ``np.clip``)."""
+    np.maximum(X, lb, out=X)
+    return np.minimum(X, ub, out=X)
+
+
+def onlooker_sources(order: np.ndarray, cum_weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Sources for ``N`` onlookers drawn by rank: source of rank ``k`` (0 = best) with weight
+    ``(N - k) / (N (N + 1) / 2)``.
+
+    Parameters
+    ----------
+    order : ndarray of int, shape (N,)
+        Beetle indices sorted from best to worst.
+    cum_weights : ndarray, shape (N,)
+        Cumulative rank weights (the last one 1).
+    """
+    u = rng.random(order.size)
+    return order[np.minimum(np.searchsorted(cum_weights, u, side="right"), order.size - 1)]
+
+
+def best_per_source(idx: np.ndarray, FV: np.ndarray, F: np.ndarray):
+    """Which onlooker candidates replace their source: the best candidate of each source, if it
+    beats the source.
+
+    Returns
+    -------
+    sel : ndarray of int
+        Indices into the candidates.
+    src : ndarray of int
+        Their sources (distinct).
+    """
+    better = np.flatnonzero(FV < F[idx])
+    if better.size == 0:
+        return better, better
+    order = better[np.lexsort((FV[better], idx[better]))]
+    first = np.ones(order.size, dtype=bool)
+    first[1:] = idx[order][1:] != idx[order][:-1]
+    sel = order[first]
+    return sel, idx[sel]
 
 
 # ------------------------------------------------------------------------ presets
 AUTO_POP_NO_BUDGET = 20
-#: Named hyper-parameter sets.  ``tuned`` (the default) is chosen by
-#: ``scripts/ablation_ibso.py`` (results/ablation/); ``paper`` keeps the paper's values
-#: (N = 100, step 1, d0 = 3, eta = 0.95 per iteration, omega = 2, absolute units, plain
-#: moves, employed bees only) with its beta = 2 read as the Gaussian limit.
+#: Improvement of the swarm's best, relative to it, that resets the restart counter.
+RESTART_TOL = 1e-9
+
+#: Every preset's knobs (and only those: a knob not listed for a preset is refused, since it
+#: would change nothing).  ``hybrid`` is the default, chosen by ``scripts/ablation_ibso.py``
+#: (results/ablation/); ``paper`` is the reconstruction (docs/ibso.md, "Presets").
 PRESETS: dict[str, dict] = {
-    "tuned": dict(pop_size="auto", step0=0.2, d0=0.4, step_min=1e-8, eta=0.95, relative=True,
-                  beta=1.5, omega=2.0, levy=True, disturbance=True, bee_search=True,
-                  onlooker=True, scout=False, limit=None, greedy=True, elite=True,
-                  antenna_select=True, repair="midpoint", adapt_step=False, adapt_up=1.5,
-                  diff_direction=True, diff_scale=0.3, levy_raw=False,
-                  elite_direction=False),
-    "paper": dict(pop_size=100, step0=1.0, d0=3.0, step_min=None, eta=0.95, relative=False,
-                  beta=2.0, omega=2.0, levy=True, disturbance=True, bee_search=True,
-                  onlooker=False, scout=False, limit=None, greedy=False, elite=False,
-                  antenna_select=False, repair="clip", adapt_step=False, adapt_up=1.5,
-                  diff_direction=False, diff_scale=0.5, levy_raw=False,
-                  elite_direction=False),
+    "hybrid": dict(pop_size="auto", diff_scale=0.3, antenna=2.0, beta=1.5, omega=2.0,
+                   levy=True, disturbance=True, bee_search=True, onlooker=True, greedy=True,
+                   antenna_select=True, elite=True, repair="midpoint", restart=40),
+    "paper": dict(pop_size=100, step0=1.0, d0=3.0, eta=0.95, beta=2.0, omega=2.0,
+                  levy=True, disturbance=True, bee_search=True, onlooker=True),
 }
+#: older name of the default preset, still accepted
+ALIASES = {"tuned": "hybrid"}
 
 
 @register("ibso")
@@ -236,98 +309,82 @@ class IBSO(Optimizer):
     Parameters
     ----------
     preset : str
-        ``tuned`` (default) or ``paper``; the other arguments override it.
+        ``hybrid`` (default; ``tuned`` is its older name) or ``paper``; the keyword arguments
+        override the preset's knobs, and a knob the preset does not use is refused.
     pop_size : int or "auto"
-        Beetles ``N >= 2``; one iteration costs ``4N`` evaluations (``5N`` with onlookers).
-        ``auto`` (the tuned default) sizes the swarm to the evaluation budget,
-        ``N = clip(max_evals // 4000, 10, 40)`` (20 at 80,000 evaluations, 10 up to 40,000:
-        small swarms converge faster on small budgets), and 20 without an evaluation budget.
-    step0 : float
-        Initial step (a fraction of each coordinate's box width when ``relative``).
-    d0 : float
-        Initial antenna length (same units as ``step0``); it decays with the step.
-    step_min : float or None
-        Final step at the end of the budget (exponential decay in ``progress()``);
-        ``None``: the per-iteration decay ``step0 eta^t``.
-    eta : float
-        Per-iteration decay factor in ``(0, 1]`` (used when ``step_min`` is None).
-    relative : bool
-        Step and antenna in units of the box width (per coordinate) instead of absolute.
+        Beetles ``N >= 2``; one iteration costs ``5N`` evaluations (``4N`` without onlookers,
+        ``3N`` without bees).  ``auto`` (hybrid) sizes the swarm to the evaluation budget,
+        ``N = clip(max_evals // 4000, 10, 40)``, and 20 without an evaluation budget.
+    diff_scale : float
+        hybrid: step as a fraction of the difference vector's length.
+    antenna : float
+        hybrid: antenna length as a multiple of the step.
+    step0, d0, eta : float
+        paper: initial step and antenna length (absolute units) and their per-iteration
+        decay factor in ``(0, 1]``.
     beta : float
-        Levy stability index in ``(0, 2]``; 2 is the Gaussian limit.
+        Levy stability index in ``(0, 2]``; 2 is the Gaussian limit (standard normal factors).
     omega : float
         Exponent of the sinusoidal disturbance envelope (> 0).
     levy, disturbance, bee_search : bool
         The paper's three mechanisms on top of the beetle swarm.
     onlooker : bool
-        ABC onlooker phase (``N`` more evaluations per iteration, sources by rank).
-    scout : bool
-        ABC scout: the beetle with the most failed trials beyond ``limit`` restarts.
-    limit : int or None
-        Scout limit (default ``N * D / 2``, the ABC convention).
+        Onlooker bees (``N`` more evaluations per iteration, sources by rank).
     greedy : bool
-        Accept the beetle move only if it improves (otherwise moves are unconditional).
-    elite : bool
-        gbest guidance in the neighbourhood search.
+        hybrid: accept the beetle move only if it improves (the paper's move is unconditional).
     antenna_select : bool
-        The beetle may also move to its better antenna when that beats the move
-        (the antennae are evaluated anyway).
+        hybrid: the beetle may also move to its better antenna when that beats the move.
+    elite : bool
+        hybrid: gbest guidance in the bee search, ``psi ~ U(0, 1.5)``.
     repair : str
-        ``clip`` or ``midpoint`` (see :func:`repair`).
-    adapt_step : bool
-        Per-beetle step multipliers by the 1/5th success rule (factor ``adapt_up`` up on
-        an improving move, ``adapt_up^-1/4`` down otherwise).
-    adapt_up : float
-        ``> 1``.
-    diff_direction : bool
-        Antenna directions along the difference of two other random beetles, with step
-        ``diff_scale`` times that difference's length and antenna ``d0 / step0`` times the
-        step (the swarm's spread sets the scale, as in differential evolution); off: the
-        spec's random unit directions with the scheduled relative step.
-    diff_scale : float
-        Step as a fraction of the difference length.
-    levy_raw : bool
-        Draw the Levy factors through Mantegna's raw formula even at ``beta = 2`` (factors
-        of about 1e-8, the paper's degeneracy; for the ablation only).
+        hybrid: ``midpoint`` or ``clip`` (see :func:`repair`); paper: clip.
+    restart : int or None
+        hybrid: re-draw the whole swarm when its best has not improved (by more than
+        ``RESTART_TOL`` relative) for this many iterations; ``None``: never.  The run's
+        best is kept by the loop.  ``n_restarts`` counts them.
     """
 
-    def __init__(self, preset: str = "tuned", **hyper):
+    def __init__(self, preset: str = "hybrid", **hyper):
+        preset = ALIASES.get(preset, preset)
         if preset not in PRESETS:
             raise InputError(f"ibso: unknown preset {preset!r}; known: {', '.join(PRESETS)}")
-        unknown = set(hyper) - set(PRESETS[preset])
+        known = PRESETS[preset]
+        unknown = set(hyper) - set(known)
         if unknown:
-            raise InputError(f"ibso: unknown hyper-parameter(s) {', '.join(sorted(unknown))}; "
-                             f"known: {', '.join(PRESETS[preset])}")
-        p = {**PRESETS[preset], **hyper}
+            other = [k for k in unknown if any(k in p for p in PRESETS.values())]
+            why = (f" ({', '.join(sorted(other))} act only under another preset)" if other else "")
+            raise InputError(f"ibso: unknown hyper-parameter(s) {', '.join(sorted(unknown))} for "
+                             f"preset {preset!r}{why}; its knobs: {', '.join(known)}")
+        p = {**known, **hyper}
         self.preset = preset
+        self._knobs = tuple(known)
         self.pop_size = "auto" if p["pop_size"] == "auto" else _int_at_least("pop_size", p["pop_size"], 2)
-        self.step0 = _positive("step0", p["step0"])
-        self.d0 = _positive("d0", p["d0"])
-        self.step_min = None if p["step_min"] is None else _positive("step_min", p["step_min"])
-        self.eta = float(p["eta"])
-        if not (0.0 < self.eta <= 1.0):
-            raise InputError(f"ibso: eta must be in (0, 1], got {p['eta']!r}")
-        self.relative = bool(p["relative"])
         try:
             self.beta = check_beta(p["beta"])
         except ValueError as exc:
             raise InputError(f"ibso: {exc}") from None
         self.omega = _positive("omega", p["omega"])
-        for flag in ("levy", "disturbance", "bee_search", "onlooker", "scout", "greedy", "elite",
-                     "antenna_select", "adapt_step", "diff_direction", "levy_raw",
-                     "elite_direction"):
-            setattr(self, flag, bool(p[flag]))
-        self.limit = None if p["limit"] is None else _int_at_least("limit", p["limit"], 1)
-        if p["repair"] not in ("clip", "midpoint"):
-            raise InputError(f"ibso: repair must be 'clip' or 'midpoint', got {p['repair']!r}")
-        self.repair = p["repair"]
-        self.diff_scale = _positive("diff_scale", p["diff_scale"])
-        self.adapt_up = float(p["adapt_up"])
-        if not (math.isfinite(self.adapt_up) and self.adapt_up > 1.0):
-            raise InputError(f"ibso: adapt_up must be > 1, got {p['adapt_up']!r}")
+        for flag in ("levy", "disturbance", "bee_search", "onlooker", "greedy", "antenna_select",
+                     "elite"):
+            setattr(self, flag, bool(p.get(flag, False)))
+        if preset == "paper":
+            self.step0 = _positive("step0", p["step0"])
+            self.d0 = _positive("d0", p["d0"])
+            self.eta = float(p["eta"])
+            if not (0.0 < self.eta <= 1.0):
+                raise InputError(f"ibso: eta must be in (0, 1], got {p['eta']!r}")
+            self.repair, self.restart = "clip", None
+        else:
+            self.diff_scale = _positive("diff_scale", p["diff_scale"])
+            self.antenna = _positive("antenna", p["antenna"])
+            if p["repair"] not in ("clip", "midpoint"):
+                raise InputError(f"ibso: repair must be 'clip' or 'midpoint', got {p['repair']!r}")
+            self.repair = p["repair"]
+            self.restart = None if p["restart"] is None else _int_at_least("restart", p["restart"], 1)
+        self.n_restarts = 0
 
     def evals_per_iteration(self) -> int:
-        """Evaluations one full iteration costs (scouts excluded)."""
+        """Evaluations one full iteration costs (restarts excluded)."""
         return self.swarm_size() * (3 + self.bee_search + self.onlooker)
 
     def swarm_size(self) -> int:
@@ -340,103 +397,92 @@ class IBSO(Optimizer):
         return int(np.clip(term.max_evals // 4000, 10, 40))
 
     def hyper(self) -> dict:
-        """The effective hyper-parameters (for reports)."""
-        return {k: getattr(self, k) for k in PRESETS["tuned"]} | {"preset": self.preset}
+        """The hyper-parameters in effect (for reports): the preset's knobs, without those that a
+        switched-off mechanism makes irrelevant."""
+        idle = set()
+        if not self.levy:
+            idle.add("beta")
+        if not self.disturbance:
+            idle.add("omega")
+        if not (self.bee_search or self.onlooker):
+            idle.add("elite")
+        return {k: getattr(self, k) for k in self._knobs if k not in idle} | {"preset": self.preset}
 
     # ---------------------------------------------------------------- the search
     def _search(self, problem, rng):
+        self.n_restarts = 0
         n, dim = self.swarm_size(), problem.n_var
         lb, ub = problem.lb, problem.ub
-        scale = problem.width if self.relative else 1.0
-        limit = self.limit if self.limit is not None else max(1, n * dim // 2)
+        # onlooker rank weights (N - k) / (N (N + 1) / 2), cumulated once
+        cum_w = np.cumsum(np.arange(n, 0, -1, dtype=float)) / (n * (n + 1) / 2)
+        cum_w[-1] = 1.0
+        rows = np.arange(n)
+        hybrid = self.preset == "hybrid"
 
         X = initial_population(problem, n, rng)
         F = yield X
-        trials = np.zeros(n, dtype=int)
-        mult = np.ones((n, 1))  # per-beetle step multipliers (adapt_step)
-        max_mult = 1.0 / self.step0 if self.relative else np.max(problem.width) / self.step0
+        ref, stale = np.inf, 0
         while True:
             p = self.progress()
-            step = step_schedule(self.step0, p, self.n_iter, self.step_min, self.eta)
-            if self.adapt_step:
-                step = step * mult
-            d = self.d0 * step / self.step0
             # 1. antennae
-            if self.diff_direction:  # directions and lengths from the swarm's own spread
-                B, length = difference_directions(
-                    X, rng, X[int(np.argmin(F))] if self.elite_direction else None)
-                step_v = self.diff_scale * length * (mult if self.adapt_step else 1.0)
-                d_v = step_v * (self.d0 / self.step0)
+            if hybrid:  # direction and step from the difference of two other beetles
+                U = difference_vectors(X, rng)
+                S = self.diff_scale * U               # step * b
+                half = (0.5 * self.antenna) * S       # (d / 2) * b
             else:
                 B = random_directions(rng, n, dim)
-                step_v, d_v = step * scale, d * scale
-            XL, XR = antennae(X, B, d_v)
-            XL, XR = np.clip(XL, lb, ub), np.clip(XR, lb, ub)  # antennae are evaluated in the box
-            FLR = yield np.concatenate([XL, XR])
+                S = step_schedule(self.step0, p, self.n_iter, None, self.eta) * B
+                half = (0.5 * self.d0 * self.eta ** self.n_iter) * B
+            XLR = _into_box(np.concatenate((X + half, X - half)), lb, ub)
+            XL, XR = XLR[:n], XLR[n:]
+            FLR = yield XLR
             FL, FR = FLR[:n], FLR[n:]
-            # 2. the beetle move (Levy, disturbance)
-            L = levy(rng, (n, dim), self.beta, raw=self.levy_raw) if self.levy else None
-            r = (rng.standard_normal(n) * disturbance_amplitude(p, self.omega)
-                 if self.disturbance else None)
-            Xm = repair(bas_move(X, B, FL, FR, step_v, L, r), X, lb, ub, self.repair)
+            # 2. the beetle move: x + step sign (b (x) L) + r step b
+            g = toward_better(FL, FR)
+            Xm = X + (g * S) * levy(rng, (n, dim), self.beta) if self.levy else X + g * S
+            if self.disturbance:
+                amp = disturbance_amplitude(p, self.omega)
+                Xm += (amp * rng.standard_normal(n))[:, None] * S
+            Xm = repair(Xm, X, lb, ub, self.repair)
             FM = yield Xm
-            if self.antenna_select:
-                left = FL <= FR
-                XA = np.where(left[:, None], XL, XR)
-                FA = np.where(left, FL, FR)
-                Xm, FM, _ = greedy_select(Xm, FM, XA, FA)
-            if self.greedy:
-                X, F, better = greedy_select(X, F, Xm, FM)
-            else:
-                better = FM < F
+            if hybrid and self.greedy and self.antenna_select:
+                X, F = best_of(X, F, Xm, FM, XL, FL, XR, FR)
+            elif hybrid and self.greedy:
+                X, F, _ = greedy_select(X, F, Xm, FM)
+            elif hybrid and self.antenna_select:  # the better antenna replaces a worse move
+                X, F = best_of(Xm, FM, XL, FL, XR, FR)
+            else:  # unconditional move (the paper's, as in BAS)
                 X, F = Xm, FM
-            trials = np.where(better, 0, trials + 1)
-            if self.adapt_step:  # 1/5th success rule per beetle
-                up = self.adapt_up
-                mult = np.clip(mult * np.where(better, up, up ** -0.25)[:, None], 1e-12, max_mult)
-            # 3. employed bees around every beetle
+            # 3. employed bees around every beetle, greedy per source
             if self.bee_search:
-                X, F, trials = yield from self._bees(X, F, trials, np.arange(n), rng)
-            # 4. onlookers around good beetles (by rank)
+                best = X[int(np.argmin(F))] if self.elite else None
+                V = _into_box(neighbour_search(X, rng, rows, best), lb, ub)
+                FV = yield V
+                X, F, _ = greedy_select(X, F, V, FV)
+            # 4. onlookers around good beetles (by rank); several at one source: the best wins
             if self.onlooker:
-                ranks = np.empty(n)
-                ranks[np.argsort(F, kind="stable")] = np.arange(n)
-                w = (n - ranks) / (n * (n + 1) / 2)
-                idx = rng.choice(n, size=n, p=w)
-                X, F, trials = yield from self._bees(X, F, trials, idx, rng)
-            # 5. scout
-            stale = np.where(np.arange(n) == np.argmin(F), -1, trials)  # never the best beetle
-            if self.scout and stale.max() > limit:
-                i = int(np.argmax(stale))
-                xs = initial_population(problem, 1, rng)
-                fs = yield xs
-                X[i], F[i], trials[i] = xs[0], fs[0], 0
+                order = np.argsort(F, kind="stable")
+                idx = onlooker_sources(order, cum_w, rng)
+                best = X[order[0]] if self.elite else None
+                V = _into_box(neighbour_search(X, rng, idx, best), lb, ub)
+                FV = yield V
+                sel, src = best_per_source(idx, FV, F)
+                if sel.size:
+                    X, F = X.copy(), F.copy()
+                    X[src], F[src] = V[sel], FV[sel]
             self._end_iteration(F)
-
-    def _bees(self, X, F, trials, idx, rng):
-        """Neighbourhood search around sources ``idx`` (with repeats), greedy per source."""
-        best = X[int(np.argmin(F))] if self.elite else None
-        V = np.clip(neighbour_search(X, rng, idx, best), self.problem.lb, self.problem.ub)
-        FV = yield V
-        n = X.shape[0]
-        if idx.size == n and np.array_equal(idx, np.arange(n)):  # employed bees: one per source
-            X, F, better = greedy_select(X, F, V, FV)
-            return X, F, np.where(better, 0, trials + 1)
-        # several onlookers may pick one source: keep the best candidate of each source
-        order = np.lexsort((FV, idx))
-        first = np.ones(order.size, dtype=bool)
-        first[1:] = idx[order][1:] != idx[order][:-1]
-        sel = order[first]
-        src = idx[sel]
-        better = FV[sel] < F[src]
-        win = src[better]
-        X, F, trials = X.copy(), F.copy(), trials.copy()
-        tried = np.zeros(n, dtype=bool)
-        tried[idx] = True
-        tried[win] = False
-        trials[tried] += 1
-        X[win], F[win], trials[win] = V[sel][better], FV[sel][better], 0
-        return X, F, trials
+            # 5. restart a stalled swarm (hybrid)
+            if self.restart is not None:
+                fmin = float(F.min())
+                if fmin < ref - RESTART_TOL * abs(ref) or not math.isfinite(ref):
+                    ref, stale = fmin, 0
+                else:
+                    stale += 1
+                if stale >= self.restart:
+                    X = initial_population(problem, n, rng)
+                    F = yield X
+                    ref, stale = np.inf, 0
+                    self.n_restarts += 1
 
 
 def _positive(name: str, value) -> float:

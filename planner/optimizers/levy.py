@@ -19,6 +19,7 @@ steps at ``beta = 2`` and never evaluates the vanishing formula;
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -40,6 +41,7 @@ def check_beta(beta) -> float:
     return b
 
 
+@functools.lru_cache(maxsize=32)
 def mantegna_sigma(beta: float, raw: bool = False) -> float:
     """Mantegna's ``sigma_u`` for stability index ``beta``.
 
@@ -86,9 +88,15 @@ def levy(rng: np.random.Generator, size, beta: float = 1.5, raw: bool = False) -
     b = check_beta(beta)
     if b == 2.0 and not raw:
         return rng.standard_normal(size)
-    u = rng.standard_normal(size) * mantegna_sigma(b, raw=raw)
-    v = np.abs(rng.standard_normal(size))
-    # v == 0 has probability 0 but would give inf; a tiny floor keeps every step finite
-    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
-        L = u / np.maximum(v, 1e-300) ** (1.0 / b)
-    return np.clip(np.nan_to_num(L, nan=0.0), -1e300, 1e300)
+    shape = (size,) if np.ndim(size) == 0 else tuple(size)
+    u, v = rng.standard_normal((2,) + shape)  # one draw for both
+    # |v|^(-1/beta) with |v| floored at 1e-300 (v == 0 has probability 0): at most 1e300^(1/beta)
+    # times a normal draw, finite for beta >= 1; the clip keeps smaller betas finite too
+    np.abs(v, out=v)
+    np.maximum(v, 1e-300, out=v)
+    np.power(v, -1.0 / b, out=v)
+    u *= mantegna_sigma(b, raw)
+    u *= v
+    if b < 1.0:
+        np.clip(u, -1e300, 1e300, out=u)
+    return u

@@ -32,7 +32,7 @@ def test_json_fields_and_exact_budget(capsys):
 
 def test_iterations_presets_pop_size_and_set(capsys):
     out = run_json(capsys, "--name", "sphere", "--dim", "5", "--iters", "4", "--preset", "paper")
-    assert out["n_iter"] == 4 and out["n_evals"] == 100 + 4 * 400 and out["preset"] == "paper"
+    assert out["n_iter"] == 4 and out["n_evals"] == 100 + 4 * 500 and out["preset"] == "paper"
     out = run_json(capsys, "--name", "sphere", "--dim", "5", "--evals", "900", "--pop-size", "12",
                    "--set", "levy=false", "--set", "omega=3")
     assert out["n_evals"] == 900

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planner import Termination, minimize
+from planner import FunctionProblem, Termination, minimize
 from planner.core.functions import get_function
 from planner.optimizers import create
 from planner.optimizers.ibso import (IBSO, PRESETS, antennae, bas_move, difference_directions,
@@ -20,21 +20,72 @@ def test_sphere_30d_below_1e6_within_80k_evaluations(seed):
     assert res.f < 1e-6
 
 
-BOOL_SWITCHES = [k for k, v in PRESETS["tuned"].items() if isinstance(v, bool) and k != "relative"]
+#: a value different from the default for every public knob of the default preset
+CHANGED = {"pop_size": 12, "diff_scale": 0.5, "antenna": 1.0, "beta": 1.9, "omega": 1.0,
+           "levy": False, "disturbance": False, "bee_search": False, "onlooker": False,
+           "greedy": False, "antenna_select": False, "elite": False, "repair": "clip", "restart": 5}
 
 
-@pytest.mark.parametrize("switch", BOOL_SWITCHES + ["relative"])
-def test_every_switch_changes_behaviour(switch):
-    problem = get_function("rastrigin").problem(10)
-    base = {"limit": 3}  # let the scout fire within a short run
-    if switch == "levy_raw":
-        base["beta"] = 2.0  # the raw formula only differs from the default at beta = 2
-    if switch == "relative":
-        base["diff_direction"] = False  # relative units scale the scheduled step
-    flipped = {**base, switch: not PRESETS["tuned"][switch]}
-    a = minimize(problem, "ibso", 3_000, rng=4, **base)
-    b = minimize(problem, "ibso", 3_000, rng=4, **flipped)
-    assert not np.array_equal(a.history.best, b.history.best) or not np.array_equal(a.x, b.x)
+def test_every_knob_of_the_default_preset_is_listed_here():
+    assert set(CHANGED) == set(PRESETS["hybrid"])
+    assert all(CHANGED[k] != PRESETS["hybrid"][k] for k in CHANGED)
+
+
+def _runs_differ(problem, budget, knob):
+    a = create("ibso")
+    ra = a.run(problem, budget, rng=4)
+    b = create("ibso", **{knob: CHANGED[knob]})
+    rb = b.run(problem, budget, rng=4)
+    return (not np.array_equal(ra.history.best, rb.history.best) or not np.array_equal(ra.x, rb.x)
+            or a.n_restarts != b.n_restarts)
+
+
+@pytest.mark.parametrize("knob", sorted(CHANGED))
+def test_every_knob_changes_a_run_under_the_default_preset(knob):
+    # D = 2 rastrigin with 10 beetles stalls within 3,000 evaluations, so the restart acts;
+    # a sphere centred on a corner of the box sends moves out of it, so the repair acts
+    stalls = get_function("rastrigin").problem(2)
+    corner = FunctionProblem(lambda X: ((X - 0.999) ** 2).sum(axis=1), -np.ones(4), np.ones(4))
+    assert _runs_differ(stalls, 3_000, knob) or _runs_differ(corner, 2_000, knob)
+
+
+def test_hyper_reports_only_what_is_in_effect():
+    h = create("ibso").hyper()
+    assert set(h) == set(PRESETS["hybrid"]) | {"preset"} and h["preset"] == "hybrid"
+    h = create("ibso", levy=False, disturbance=False).hyper()
+    assert "beta" not in h and "omega" not in h
+    assert "elite" not in create("ibso", bee_search=False, onlooker=False).hyper()
+    hp = create("ibso", preset="paper").hyper()
+    assert set(hp) == set(PRESETS["paper"]) | {"preset"} and "diff_scale" not in hp
+    assert create("ibso", preset="tuned").preset == "hybrid"  # the older name still works
+
+
+@pytest.mark.parametrize("knob", ["step0", "d0", "eta", "step_min", "levy_raw", "scout", "limit",
+                                  "adapt_step", "diff_direction"])
+def test_knobs_that_would_change_nothing_are_refused(knob):
+    with pytest.raises(ValueError, match="ibso"):
+        IBSO(**{knob: 1})
+
+
+def test_the_restart_fires_on_a_stalled_swarm():
+    flat = FunctionProblem(lambda X: np.ones(X.shape[0]), -np.ones(3), np.ones(3), name="flat")
+    opt = create("ibso", pop_size=4, restart=5)
+    res = opt.run(flat, Termination(max_iter=23), rng=0)
+    # no improvement ever: iteration 1 sets the reference, 2-6 stall and iteration 6 restarts;
+    # then again after iterations 12 and 18 (23 iterations: 3 restarts)
+    assert opt.n_restarts == 3
+    assert res.n_evals == 4 + 23 * 20 + 3 * 4  # starts, iterations, one new swarm per restart
+    # a stalled local search: D = 2 rastrigin, 10 beetles, 20,000 evaluations
+    opt = create("ibso")
+    res = opt.run(get_function("rastrigin").problem(2), 20_000, rng=1)
+    assert opt.n_restarts >= 1
+
+
+def test_restart_none_never_restarts():
+    flat = FunctionProblem(lambda X: np.ones(X.shape[0]), -np.ones(3), np.ones(3), name="flat")
+    opt = create("ibso", pop_size=4, restart=None)
+    opt.run(flat, Termination(max_iter=30), rng=0)
+    assert opt.n_restarts == 0
 
 
 def test_same_seed_same_result_and_seeds_differ():
@@ -72,25 +123,27 @@ def test_step_schedule_reaches_step_min_at_the_end_of_any_budget():
     assert step_schedule(1.0, 0.3, 10, None, 0.95) == pytest.approx(0.95 ** 10)  # the paper's decay
 
 
-def test_paper_preset_runs_with_its_values():
+def test_paper_preset_runs_with_its_values_and_the_onlooker_bees():
     opt = create("ibso", preset="paper")
     assert (opt.pop_size, opt.step0, opt.d0, opt.eta, opt.omega, opt.beta) == (100, 1.0, 3.0, 0.95, 2.0, 2.0)
-    assert not opt.relative and opt.evals_per_iteration() == 400
+    assert opt.onlooker and opt.evals_per_iteration() == 500
     res = opt.run(get_function("sphere").problem(30), Termination(max_iter=200), rng=0)
-    assert res.n_iter == 200 and res.n_evals == 100 + 200 * 400
+    assert res.n_iter == 200 and res.n_evals == 100 + 200 * 500
     assert np.isfinite(res.f)
 
 
 def test_iteration_and_time_budgets_drive_the_schedules():
     p = get_function("sphere").problem(5)
-    res = minimize(p, "ibso", Termination(max_iter=30), rng=0)
+    res = minimize(p, "ibso", Termination(max_iter=30), rng=0, restart=None)
     assert res.n_iter == 30 and res.n_evals == 20 + 30 * 100
     res = minimize(p, "ibso", Termination(max_time_s=0.2), rng=0)
     assert res.stop_reason == "max_time"
 
 
 @pytest.mark.parametrize("bad", [{"preset": "nope"}, {"foo": 1}, {"beta": 3.0}, {"pop_size": 1},
-                                 {"eta": 1.5}, {"step0": -1}, {"repair": "wrap"}, {"omega": 0}])
+                                 {"preset": "paper", "eta": 1.5}, {"preset": "paper", "step0": -1},
+                                 {"repair": "wrap"}, {"omega": 0}, {"restart": 0},
+                                 {"diff_scale": 0}, {"preset": "paper", "restart": 5}])
 def test_bad_hyper_parameters_rejected(bad):
     with pytest.raises(ValueError, match="ibso"):
         IBSO(**bad)
