@@ -10,13 +10,13 @@ configurations are paired).  One JSON file per run under ``OUT/runs/`` makes an
 interrupted batch resume where it stopped.  Writes ``OUT/runs.csv`` (every run),
 ``OUT/ablation.md`` (the table) and ``OUT/summary.json``.
 
-Choice rule for the tuned default: rank the configurations on each function by their
-mean best (the paper's Table 3 statistic); the default is the configuration with the
-best mean rank over the 10 functions, and a paired Wilcoxon signed-rank test per function
-(p < 0.05) counts where a variant is significantly better or worse than the reference
-``base`` (the default before this table; every row but ``tuned`` and the paper presets
-changes one thing from it, and ``tuned`` is the row the rule picked, adopted as the
-default: ``diff_scale`` 0.5 -> 0.3).
+Choice rule for the default: rank the configurations on each function by their median
+best (below 1e-8 a mean says little); the default is the configuration with the best mean
+rank over the 10 functions, and a paired Wilcoxon signed-rank test per function (p < 0.05)
+counts where a variant is significantly better or worse than its reference: ``hybrid`` for
+the hybrid rows, ``paper`` for the paper rows (each row changes one thing from it).
+``--rotated`` runs the functions shifted off the origin and the box centre and rotated
+(:meth:`planner.core.functions.BenchmarkFunction.shifted_rotated`, one instance per seed).
 """
 from __future__ import annotations
 
@@ -40,34 +40,31 @@ from planner.optimizers.levy import mantegna_sigma
 from kernel.cli import guarded, write_manifest
 from kernel.files import InputError, atomic_write_json, atomic_write_text
 
-#: name -> (preset, overrides, what it tests)
+#: name -> (preset, overrides, what it tests); every `hybrid` row changes one thing from the
+#: default `hybrid`, every `paper` row one thing from `paper`
 CONFIGS: dict[str, tuple[str, dict, str]] = {
-    "tuned": ("tuned", {}, "the default: base with step = 0.3 x the difference length, "
-              "chosen by this table"),
-    "base": ("tuned", {"diff_scale": 0.5}, "the pre-ablation default (step = 0.5 x the "
-             "difference length); every other row changes one thing from it"),
-    "paper": ("paper", {}, "the paper's values (beta = 2 as the Gaussian limit)"),
-    "paper-raw-levy": ("paper", {"levy_raw": True},
-                       "the paper's beta = 2 through Mantegna's raw formula (sigma_u ~ 1e-8)"),
-    "-levy": ("tuned", {"levy": False, "diff_scale": 0.5}, "no Levy factor (plain BAS move)"),
-    "-disturbance": ("tuned", {"disturbance": False, "diff_scale": 0.5},
-                     "no sinusoidal disturbance"),
-    "-bee_search": ("tuned", {"bee_search": False, "onlooker": False, "diff_scale": 0.5},
+    "hybrid": ("hybrid", {}, "the default (DE/bee-colony hybrid)"),
+    "paper": ("paper", {}, "the reconstruction of the paper (beta = 2 as the Gaussian limit, "
+              "onlooker bees on)"),
+    "paper-no-onlooker": ("paper", {"onlooker": False}, "the paper without the onlooker bees "
+                          "(employed bees only)"),
+    "paper-beta1.5": ("paper", {"beta": 1.5}, "the paper with Mantegna's beta = 1.5"),
+    "no-restart": ("hybrid", {"restart": None}, "never restart a stalled swarm"),
+    "restart10": ("hybrid", {"restart": 10}, "restart after 10 stalled iterations (default 40)"),
+    "no-levy": ("hybrid", {"levy": False}, "no Levy factor (plain BAS move)"),
+    "no-disturbance": ("hybrid", {"disturbance": False}, "no sinusoidal disturbance"),
+    "no-bee_search": ("hybrid", {"bee_search": False, "onlooker": False},
                     "no bee-colony search at all (employed and onlooker)"),
-    "-onlooker": ("tuned", {"onlooker": False, "diff_scale": 0.5},
-                  "employed bees only (the paper's phase)"),
-    "-diff_direction": ("tuned", {"diff_direction": False, "diff_scale": 0.5},
-                        "random unit directions, scheduled relative step (spec 1.1, 1.8)"),
-    "beta2": ("tuned", {"beta": 2.0, "diff_scale": 0.5}, "beta = 2 as the Gaussian limit"),
-    "pop50": ("tuned", {"pop_size": 50, "diff_scale": 0.5}, "N = 50"),
-    "omega1": ("tuned", {"omega": 1.0, "diff_scale": 0.5}, "disturbance exponent 1"),
-    "antenna1": ("tuned", {"d0": 0.2, "diff_scale": 0.5}, "antenna length = step (default 2 x step)"),
-    "-elite": ("tuned", {"elite": False, "diff_scale": 0.5}, "no gbest guidance in the bee search"),
-    "-greedy": ("tuned", {"greedy": False, "diff_scale": 0.5}, "beetle moves accepted unconditionally"),
-    "-antenna_select": ("tuned", {"antenna_select": False, "diff_scale": 0.5},
-                        "never move to the better antenna"),
-    "+scout": ("tuned", {"scout": True, "limit": 100, "diff_scale": 0.5},
-               "ABC scout: restart a beetle after 100 failed trials"),
+    "no-onlooker": ("hybrid", {"onlooker": False}, "employed bees only"),
+    "diff0.5": ("hybrid", {"diff_scale": 0.5}, "step 0.5 x the difference length (default 0.3)"),
+    "beta2": ("hybrid", {"beta": 2.0}, "beta = 2 as the Gaussian limit"),
+    "pop50": ("hybrid", {"pop_size": 50}, "N = 50"),
+    "omega1": ("hybrid", {"omega": 1.0}, "disturbance exponent 1"),
+    "antenna1": ("hybrid", {"antenna": 1.0}, "antenna length = step (default 2 x step)"),
+    "no-elite": ("hybrid", {"elite": False}, "no gbest guidance in the bee search"),
+    "no-greedy": ("hybrid", {"greedy": False}, "beetle moves accepted unconditionally"),
+    "no-antenna_select": ("hybrid", {"antenna_select": False}, "never move to the better antenna"),
+    "clip": ("hybrid", {"repair": "clip"}, "bound repair by clipping (default midpoint)"),
 }
 
 
@@ -80,9 +77,13 @@ def run_one(task: dict) -> dict:
     """One run; ``task`` has config, function, seed_index, seed, dim, evals."""
     preset, over, _ = CONFIGS[task["config"]]
     fn = get_function(task["function"])
+    if task.get("rotated"):
+        problem = fn.shifted_rotated(task["dim"], np.random.SeedSequence(task["seed"], spawn_key=(3,)),
+                                     noise_seed=task["seed"])
+    else:
+        problem = fn.problem(task["dim"], noise_seed=task["seed"])
     t0 = time.perf_counter()
-    res = minimize(fn.problem(task["dim"], noise_seed=task["seed"]), "ibso", task["evals"],
-                   rng=task["seed"], preset=preset, **over)
+    res = minimize(problem, "ibso", task["evals"], rng=task["seed"], preset=preset, **over)
     return {**task, "best": res.f, "n_evals": res.n_evals, "n_iter": res.n_iter,
             "evals_to_best": res.evals_to_best, "wall_time_s": time.perf_counter() - t0}
 
@@ -114,25 +115,31 @@ def run_batch(tasks: list[dict], out: Path, jobs: int, quiet: bool) -> list[dict
     return [json.loads(run_file(out, t).read_text()) for t in tasks]
 
 
-def ranks_by_mean(table: dict[str, dict[str, np.ndarray]], configs, functions):
-    """Rank (1 = best mean, ties averaged) of every config on every function."""
+def ranks_by_median(table: dict[str, dict[str, np.ndarray]], configs, functions):
+    """Rank (1 = best median, ties averaged) of every config on every function."""
     from scipy.stats import rankdata
 
     R = {}
     for f in functions:
-        means = np.array([np.mean(table[c][f]) for c in configs])
+        means = np.array([np.median(table[c][f]) for c in configs])
         R[f] = dict(zip(configs, rankdata(means, method="average")))
     return R
 
 
-def paired_tests(table, base: str, configs, functions, alpha: float = 0.05):
-    """Per config: functions where it is significantly better / worse than ``base``."""
+def reference_of(config: str) -> str:
+    """The row a configuration is compared with: its preset's default row."""
+    return "paper" if CONFIGS[config][0] == "paper" else "hybrid"
+
+
+def paired_tests(table, configs, functions, alpha: float = 0.05):
+    """Per config: functions where it is significantly better / worse than its reference."""
     from scipy.stats import wilcoxon
 
     out = {}
     for c in configs:
         better, worse = [], []
-        if c != base:
+        base = reference_of(c)
+        if c != base and base in table:
             for f in functions:
                 a, b = table[c][f], table[base][f]
                 diff = a - b
@@ -156,11 +163,10 @@ def write_tables(records: list[dict], out: Path, args) -> dict:
     functions = [f.name for f in FUNCTIONS if any(r["function"] == f.name for r in records)]
     table = {c: {f: np.array([r["best"] for r in records if r["config"] == c and r["function"] == f])
                  for f in functions} for c in configs}
-    R = ranks_by_mean(table, configs, functions)
+    R = ranks_by_median(table, configs, functions)
     mean_rank = {c: float(np.mean([R[f][c] for f in functions])) for c in configs}
-    ref = "base" if "base" in table else "tuned"
-    tests = (paired_tests(table, ref, configs, functions) if ref in table
-             else {c: {"better": [], "worse": []} for c in configs})
+    ref = "hybrid / paper"
+    tests = paired_tests(table, configs, functions)
     secs = {c: float(np.mean([r["wall_time_s"] for r in records if r["config"] == c])) for c in configs}
 
     buf = io.StringIO()
@@ -174,41 +180,43 @@ def write_tables(records: list[dict], out: Path, args) -> dict:
     atomic_write_text(out / "runs.csv", buf.getvalue())
 
     n_seeds = len({r["seed_index"] for r in records})
-    lines = [f"# IBSO ablation (D = {args.dim}, {args.evals:,} evaluations, {n_seeds} seeds)", "",
+    kind = "shifted and rotated" if args.rotated else "as defined (optima at the origin)"
+    lines = [f"# IBSO ablation (D = {args.dim}, {args.evals:,} evaluations, {n_seeds} seeds, "
+             f"functions {kind})", "",
              f"Machine: {platform.machine()}, {os.cpu_count()} logical CPUs, "
              f"{platform.platform()}, Python {platform.python_version()}; "
              f"date {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; root seed {args.seed}.",
-             "", "Mean best over the seeds (lower is better); rank per function by mean, "
+             "", "Median best over the seeds (lower is better); rank per function by median, "
              "`mean rank` over the functions.  `sig. better / worse`: functions where a paired "
-             f"Wilcoxon signed-rank test (p < 0.05) says the variant differs from `{ref}`.", "",
+             "Wilcoxon signed-rank test (p < 0.05) says the variant differs from its reference "
+             "(`hybrid` for the hybrid rows, `paper` for the paper rows).", "",
              "| config | " + " | ".join(functions) + " | mean rank | sig. better | sig. worse | s/run |",
              "|---" * (len(functions) + 5) + "|"]
     for c in sorted(configs, key=lambda c: mean_rank[c]):
-        cells = [fmt(float(np.mean(table[c][f]))) for f in functions]
+        cells = [fmt(float(np.median(table[c][f]))) for f in functions]
         lines.append(f"| {c} | " + " | ".join(cells) + f" | {mean_rank[c]:.2f} | "
                      f"{len(tests[c]['better'])} | {len(tests[c]['worse'])} | {secs[c]:.2f} |")
-    lines += ["", "Median best:", "",
+    lines += ["", "Mean best:", "",
               "| config | " + " | ".join(functions) + " |", "|---" * (len(functions) + 1) + "|"]
     for c in configs:
-        lines.append(f"| {c} | " + " | ".join(fmt(float(np.median(table[c][f]))) for f in functions)
+        lines.append(f"| {c} | " + " | ".join(fmt(float(np.mean(table[c][f]))) for f in functions)
                      + " |")
     lines += ["", "Configurations:", ""]
     for c in configs:
         preset, over, what = CONFIGS[c]
         detail = ", ".join(f"{k}={v}" for k, v in over.items()) or "-"
         lines.append(f"- `{c}`: preset `{preset}`, {detail}: {what}.")
-    lines += ["", f"Significant differences from `{ref}`:", ""]
+    lines += ["", "Significant differences from the reference row:", ""]
     for c in configs:
         if tests[c]["better"] or tests[c]["worse"]:
-            lines.append(f"- `{c}`: better on {', '.join(tests[c]['better']) or 'none'}; "
+            lines.append(f"- `{c}` (vs `{reference_of(c)}`): better on {', '.join(tests[c]['better']) or 'none'}; "
                          f"worse on {', '.join(tests[c]['worse']) or 'none'}.")
     lines += ["", "Levy degeneracy: Mantegna's sigma_u at beta = 2 through the raw formula is "
               f"{mantegna_sigma(2.0, raw=True):.3e} (at beta = 1.5 it is {mantegna_sigma(1.5):.4f}), "
-              "so the paper's beta = 2 multiplies every beetle move by about 1e-8: "
-              "`paper-raw-levy` is the paper preset run that way, `paper` reads beta = 2 as "
-              "the Gaussian limit (standard normal factors).", ""]
+              "so the paper's beta = 2 taken literally multiplies every beetle move by about 1e-8; "
+              "`paper` reads beta = 2 as the Gaussian limit (standard normal factors).", ""]
     atomic_write_text(out / "ablation.md", "\n".join(lines))
-    summary = {"mean_rank": mean_rank, "reference": ref, "tests_vs_reference": tests,
+    summary = {"mean_rank": mean_rank, "reference": ref, "rank_by": "median", "tests_vs_reference": tests,
                "seconds_per_run": secs,
                "mean": {c: {f: float(np.mean(table[c][f])) for f in functions} for c in configs},
                "median": {c: {f: float(np.median(table[c][f])) for f in functions} for c in configs},
@@ -255,6 +263,8 @@ def main(argv=None) -> int:
     ap.add_argument("--configs", nargs="*", default=None, help=f"subset of: {' '.join(CONFIGS)}")
     ap.add_argument("--functions", nargs="*", default=None, help="subset of the 10 functions")
     ap.add_argument("--jobs", type=int, default=1, help="worker processes")
+    ap.add_argument("--rotated", action="store_true",
+                    help="the functions shifted off the origin and the box centre, and rotated")
     ap.add_argument("--report-only", action="store_true",
                     help="only rebuild the tables from the run files already present")
     ap.add_argument("--shift-check", nargs="*", default=None, metavar="OPTIMIZER",
@@ -271,7 +281,8 @@ def main(argv=None) -> int:
     functions = [get_function(f).name for f in (args.functions or [f.name for f in FUNCTIONS])]
     seeds = child_seeds(args.seed, args.seeds)
     tasks = [{"config": c, "function": f, "seed_index": i, "seed": s, "dim": args.dim,
-              "evals": args.evals} for c in configs for f in functions for i, s in enumerate(seeds)]
+              "evals": args.evals, "rotated": args.rotated}
+             for c in configs for f in functions for i, s in enumerate(seeds)]
     if args.report_only:
         records = [json.loads(run_file(args.out, t).read_text()) for t in tasks
                    if run_file(args.out, t).exists()]

@@ -56,8 +56,8 @@ OURS = {"ibso": ("ibso", {}), "ibso-paper": ("ibso", {"preset": "paper"}),
 #: single-agent algorithms: no population to set in the paper protocol
 NO_POPULATION = {"bas"}
 PEERS = ("de", "cma-es", "mealpy-pso", "niapy-abc")
-#: the paper preset costs exactly the fair budget in the paper protocol (4 x 100 x 200 = 80,000
-#: evaluations with a per-iteration schedule), so running it again under ``fair`` adds nothing
+#: the paper preset runs on a per-iteration schedule (5 x 100 x 200 = 100,000 evaluations in the
+#: paper protocol), so it is left out of ``fair``; it runs in ``shifted`` and ``rotated``
 PAPER_ONLY = {"ibso-paper"}
 #: the issue's target: IBSO first among these (fair protocol, mean over runs)
 TARGET_RIVALS = ("pso", "bas", "bas-swarm", "abc", "alo", "stoa")
@@ -200,6 +200,10 @@ def run_one(seed: int, protocol: str, optimizer: str, function: str, dim: int, e
     if protocol == "shifted":  # optimum moved by up to a quarter of the box width per coordinate
         shift_rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(2,)))
         problem = Shifted(problem, shift_rng.uniform(-0.25, 0.25, dim) * problem.width)
+    elif protocol == "rotated":  # optimum off the origin and the centre, coordinates rotated
+        problem = get_function(function).shifted_rotated(
+            dim, np.random.SeedSequence(seed, spawn_key=(3,)),
+            noise_seed=np.random.SeedSequence(seed, spawn_key=(1,)))
     t0 = time.perf_counter()
     if optimizer in OURS:
         name, hyper = OURS[optimizer]
@@ -243,7 +247,7 @@ def build_specs(args) -> list[tuple]:
             for opt in args.optimizers:
                 if (opt in PEERS and protocol == "paper") or (opt in PEERS and r >= args.peer_runs):
                     continue
-                if opt in PAPER_ONLY and protocol != "paper":
+                if opt in PAPER_ONLY and protocol == "fair":
                     continue
                 for fn in args.functions:
                     key = f"{protocol}__{opt}__{fn}__r{r:02d}"
@@ -265,8 +269,15 @@ def rows_of(records) -> list[dict]:
     return rows
 
 
+#: the statistic each protocol ranks by (below 1e-8 a mean says little: the rotated protocol
+#: ranks by the median)
+RANK_STAT = {"paper": "mean", "fair": "mean", "shifted": "mean", "rotated": "median"}
+
+
 def summarize(rows, protocol: str, functions, optimizers) -> dict:
-    """Per function and optimizer: best, worst, mean, std, mean evals and seconds, rank by mean."""
+    """Per function and optimizer: best, worst, mean, std, median, p95, mean evals and seconds,
+    rank by :data:`RANK_STAT` of the protocol."""
+    stat = RANK_STAT[protocol]
     table = {}
     for fn in functions:
         stats = {}
@@ -278,10 +289,10 @@ def summarize(rows, protocol: str, functions, optimizers) -> dict:
             b = np.array([r["best"] for r in sel], dtype=float)
             stats[opt] = {"n_runs": len(sel), "best": float(b.min()), "worst": float(b.max()),
                           "mean": float(b.mean()), "std": float(b.std(ddof=1)) if b.size > 1 else 0.0,
-                          "median": float(np.median(b)),
+                          "median": float(np.median(b)), "p95": float(np.percentile(b, 95)),
                           "evals": float(np.mean([r["evals"] for r in sel])),
                           "seconds": float(np.mean([r["seconds"] for r in sel]))}
-        means = {o: s["mean"] for o, s in stats.items()}
+        means = {o: s[stat] for o, s in stats.items()}
         for o in stats:  # competition rank: ties share the better rank
             stats[o]["rank"] = 1 + sum(m < means[o] for m in means.values())
         table[fn] = stats
@@ -297,26 +308,27 @@ def mean_ranks(table, optimizers) -> dict[str, float]:
     return out
 
 
-def targets(table, functions) -> dict:
-    """IBSO first among the named rivals (ties count as first), and IBSO vs DE (strictly lower mean)."""
+def targets(table, functions, stat: str = "mean") -> dict:
+    """IBSO first among the named rivals (ties count as first), and IBSO vs DE (strictly lower
+    ``stat``: mean or median)."""
     first, beats_de, ties_de, have_de = [], [], [], False
     for fn in functions:
         t = table.get(fn, {})
         if "ibso" not in t:
             continue
-        rivals = [t[o]["mean"] for o in TARGET_RIVALS if o in t]
-        if rivals and t["ibso"]["mean"] <= min(rivals):
+        rivals = [t[o][stat] for o in TARGET_RIVALS if o in t]
+        if rivals and t["ibso"][stat] <= min(rivals):
             first.append(fn)
         if "de" in t:
             have_de = True
-            if t["ibso"]["mean"] < t["de"]["mean"]:
+            if t["ibso"][stat] < t["de"][stat]:
                 beats_de.append(fn)
-            elif t["ibso"]["mean"] == t["de"]["mean"]:
+            elif t["ibso"][stat] == t["de"][stat]:
                 ties_de.append(fn)
     return {"ibso_first_among_rivals": first, "n_first": len(first),
             "rivals": [o for o in TARGET_RIVALS if any(o in table.get(fn, {}) for fn in functions)],
             "ibso_beats_de": beats_de if have_de else None, "n_beats_de": len(beats_de) if have_de else None,
-            "ties_de": ties_de, "n_functions": len(functions)}
+            "ties_de": ties_de, "n_functions": len(functions), "stat": stat}
 
 
 def measure_speed(dim: int, evals: int, reps: int, seed: int) -> list[dict]:
@@ -377,22 +389,27 @@ def markdown(summary: dict, args) -> str:
                       "iterations (evaluations differ per algorithm)", ""]
         elif protocol == "fair":
             lines += [f"## Protocol `fair`: {args.evals} evaluations for every algorithm", ""]
-        else:
+        elif protocol == "shifted":
             lines += [f"## Protocol `shifted`: {args.evals} evaluations, every optimum moved by "
                       "s ~ U(-0.25, 0.25) x box width per coordinate (seeded per run)", ""]
+        else:
+            lines += [f"## Protocol `rotated`: {args.evals} evaluations, f(R (x - o) + x*): the "
+                      "optimum o moved 10-40 % of the half-width off the centre in every "
+                      "coordinate, a random rotation R (both seeded per run); ranks by median", ""]
         ranks = summary[protocol]["mean_ranks"]
-        lines += ["Mean rank by mean over the functions (1 = best):", "",
+        st = RANK_STAT[protocol]
+        lines += [f"Mean rank (by {st}) over the functions (1 = best):", "",
                   "| optimizer | " + " | ".join(opts) + " |",
                   "|---|" + "---|" * len(opts),
                   "| mean rank | " + " | ".join(f"{ranks.get(o, float('nan')):.2f}" for o in opts) + " |",
                   ""]
         tg = summary[protocol]["targets"]
         if "ibso" in opts:
-            lines.append(f"Target: IBSO first (mean; ties count) among {', '.join(tg['rivals'])} on "
+            lines.append(f"Target: IBSO first ({st}; ties count) among {', '.join(tg['rivals'])} on "
                          f"**{tg['n_first']}/{tg['n_functions']}** functions (target >= 8/10): "
                          f"{', '.join(tg['ibso_first_among_rivals']) or 'none'}.")
             if tg["n_beats_de"] is not None:
-                lines.append(f"Target: IBSO's mean below scipy DE's on **{tg['n_beats_de']}/"
+                lines.append(f"Target: IBSO's {st} below scipy DE's on **{tg['n_beats_de']}/"
                              f"{tg['n_functions']}** functions (target >= 6/10): "
                              f"{', '.join(tg['ibso_beats_de']) or 'none'}"
                              + (f"; ties: {', '.join(tg['ties_de'])}" if tg["ties_de"] else "") + ".")
@@ -403,12 +420,13 @@ def markdown(summary: dict, args) -> str:
                 continue
             f = get_function(fn)
             lines += [f"### {f.alias} {fn} [{f.lower:g}, {f.upper:g}]^{args.dim}", "",
-                      "| optimizer | best | worst | mean | std | rank | evals | s/run |",
-                      "|---|---|---|---|---|---|---|---|"]
+                      "| optimizer | best | worst | mean | std | rank | evals | s/run | median | p95 |",
+                      "|---|---|---|---|---|---|---|---|---|---|"]
             for o in sorted(stats, key=lambda o: (stats[o]["rank"], opts.index(o))):
                 s = stats[o]
                 lines.append(f"| {o} | {_fmt(s['best'])} | {_fmt(s['worst'])} | {_fmt(s['mean'])} | "
-                             f"{_fmt(s['std'])} | {s['rank']} | {s['evals']:.0f} | {s['seconds']:.2f} |")
+                             f"{_fmt(s['std'])} | {s['rank']} | {s['evals']:.0f} | {s['seconds']:.2f} | "
+                             f"{_fmt(s['median'])} | {_fmt(s['p95'])} |")
             lines.append("")
     sp = summary.get("speed") or []
     if sp:
@@ -435,12 +453,13 @@ def overview(summary: dict, args) -> str:
         table = summary[protocol]["table"]
         opts = [o for o in args.optimizers if any(o in t for t in table.values())]
         part = md.split(f"## Protocol `{protocol}`", 1)[1].split("\n### ", 1)[0]
+        st = RANK_STAT[protocol]
         lines += [f"## Protocol `{protocol}`" + part.split("\n", 1)[0], "",
-                  "Mean of the final best over the runs (rank by mean):", "",
+                  f"{st.capitalize()} of the final best over the runs (rank by {st}):", "",
                   "| function | " + " | ".join(opts) + " |", "|---|" + "---|" * len(opts)]
         for fn in args.functions:
             t = table.get(fn, {})
-            cells = [f"{t[o]['mean']:.2e} ({t[o]['rank']})" if o in t else "-" for o in opts]
+            cells = [f"{t[o][st]:.2e} ({t[o]['rank']})" if o in t else "-" for o in opts]
             lines.append(f"| {get_function(fn).alias} {fn} | " + " | ".join(cells) + " |")
         ev = [np.mean([t[o]["evals"] for t in table.values() if o in t]) for o in opts]
         lines.append("| evaluations/run | " + " | ".join(f"{e:.0f}" for e in ev) + " |")
@@ -507,9 +526,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--optimizers", default="all",
                    help="comma-separated labels (ours: " + ", ".join(OURS) + "; peers: "
                    + ", ".join(PEERS) + "), or all")
-    p.add_argument("--protocol", choices=("paper", "fair", "both", "shifted"), default="both",
+    p.add_argument("--protocol", choices=("paper", "fair", "both", "shifted", "rotated"),
+                   default="both",
                    help="both = paper and fair; shifted = the fair budget with every optimum moved "
-                        "off the centre (write it to its own --out)")
+                        "off the centre; rotated = shifted off the origin and the centre and "
+                        "rotated, ranked by median (write each to its own --out)")
     p.add_argument("--seed", type=int, default=2026, help="root seed of the batch")
     p.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
     p.add_argument("--quick", action="store_true",
@@ -580,7 +601,7 @@ def main(argv=None) -> int:
     for protocol in args.protocols:
         table = summarize(rows, protocol, args.functions, args.optimizers)
         summary[protocol] = {"table": table, "mean_ranks": mean_ranks(table, args.optimizers),
-                             "targets": targets(table, args.functions)}
+                             "targets": targets(table, args.functions, RANK_STAT[protocol])}
     summary["speed"] = measure_speed(args.dim, args.evals, args.speed_runs, args.seed) \
         if args.speed_runs else []
     write_csv(rows, out / "runs.csv")

@@ -11,6 +11,14 @@ noise to every evaluation; the noise comes from a Generator owned by the
 :class:`BenchmarkProblem`, created from ``noise_seed`` (same seed, same noise
 sequence), so runs on f7 are reproducible.  Its optimum 0 is the noise-free value
 at the origin.
+
+All ten optima sit at the origin, which is also the centre of every box, so an update that
+is drawn to the origin or to the centre (STOA's ``S_A x`` term pulls to the origin) looks
+better than it is.  :meth:`BenchmarkFunction.shifted_rotated` gives the same function with
+its optimum moved to a random point ``o`` (every coordinate 10-40 % of the half-width away
+from the centre) and the coordinates rotated, ``f(R (x - o) + x*)``, as COCO's bbob
+functions are built (Hansen et al. 2009, Real-parameter black-box optimization
+benchmarking 2009: noiseless functions definitions, INRIA RR-6829).
 """
 from __future__ import annotations
 
@@ -22,7 +30,7 @@ import numpy as np
 from kernel.files import InputError, UnknownNameError
 from planner.core.problem import Problem
 
-__all__ = ["BenchmarkFunction", "BenchmarkProblem", "FUNCTIONS", "get_function", "function_names",
+__all__ = ["BenchmarkFunction", "BenchmarkProblem", "TransformedProblem", "random_rotation", "FUNCTIONS", "get_function", "function_names",
            "sphere", "schwefel222", "schwefel12", "schwefel221", "rosenbrock", "step", "quartic",
            "rastrigin", "ackley", "griewank"]
 
@@ -142,6 +150,31 @@ class BenchmarkFunction:
         """
         return BenchmarkProblem(self, dim, noise_seed)
 
+    def shifted_rotated(self, dim: int, rng, noise_seed=0, rotate: bool = True) -> "TransformedProblem":
+        """The function with its optimum moved off the origin and the box centre, and rotated.
+
+        Parameters
+        ----------
+        dim : int
+        rng : int, Generator or SeedSequence
+            Draws the optimum location and the rotation (one instance per seed).
+        noise_seed : int, SeedSequence or None
+            As in :meth:`problem`.
+        rotate : bool
+            False: shifted only.
+        """
+        return TransformedProblem(self, dim, rng, noise_seed, rotate)
+
+
+def random_rotation(dim: int, rng: np.random.Generator) -> np.ndarray:
+    """A uniformly random orthogonal matrix ``(dim, dim)`` with determinant +1 (Haar measure:
+    QR of a Gaussian matrix with the signs of R's diagonal moved into Q)."""
+    Q, R = np.linalg.qr(rng.standard_normal((dim, dim)))
+    Q = Q * np.sign(np.diag(R))
+    if np.linalg.det(Q) < 0:
+        Q[:, 0] = -Q[:, 0]
+    return Q
+
 
 class BenchmarkProblem(Problem):
     """A :class:`BenchmarkFunction` in ``dim`` variables; owns the noise Generator of f7."""
@@ -159,6 +192,35 @@ class BenchmarkProblem(Problem):
 
     def _evaluate(self, X: np.ndarray) -> np.ndarray:
         return self.function(X, self.noise_rng)
+
+
+class TransformedProblem(BenchmarkProblem):
+    """``f(R (x - o) + x*)`` in the function's own box: the optimum ``f*`` sits at ``x = o``.
+
+    ``o_i = c_i +- U(0.1, 0.4) h_i`` (centre ``c``, half-width ``h``, random sign), so the
+    optimum is neither at the origin nor at the centre of the box and stays well inside it;
+    ``R`` is :func:`random_rotation` (the identity when ``rotate`` is False).
+
+    Attributes
+    ----------
+    x_opt : ndarray, shape (dim,)
+        Where the optimum is.
+    rotation : ndarray, shape (dim, dim)
+    """
+
+    def __init__(self, function: BenchmarkFunction, dim: int, rng, noise_seed=0, rotate: bool = True):
+        super().__init__(function, dim, noise_seed)
+        rng = np.random.default_rng(rng)
+        centre, half = 0.5 * (self.lb + self.ub), 0.5 * self.width
+        sign = np.where(rng.random(self.n_var) < 0.5, -1.0, 1.0)
+        self.x_opt = centre + sign * rng.uniform(0.1, 0.4, self.n_var) * half
+        self.rotation = random_rotation(self.n_var, rng) if rotate else np.eye(self.n_var)
+        self._base_opt = function.location(self.n_var)
+        self.name = f"{function.name}-{'shifted-rotated' if rotate else 'shifted'}"
+
+    def _evaluate(self, X: np.ndarray) -> np.ndarray:
+        Z = (X - self.x_opt) @ self.rotation.T + self._base_opt
+        return self.function(Z, self.noise_rng)
 
 
 FUNCTIONS: tuple[BenchmarkFunction, ...] = (
