@@ -86,3 +86,35 @@ def test_dimension_is_validated():
         get_function("rosenbrock").problem(1)
     with pytest.raises(ValueError, match="dim"):
         get_function("sphere").problem(2.5)
+
+
+@pytest.mark.parametrize("f", FUNCTIONS, ids=lambda f: f.name)
+def test_shifted_rotated_optimum_is_where_it_says(f):
+    p = f.shifted_rotated(7, rng=11)
+    p.noise_rng = None  # f7: compare noise-free values
+    centre, half = 0.5 * (p.lb + p.ub), 0.5 * p.width
+    off = np.abs(p.x_opt - centre) / half
+    # every coordinate 10-40 % of the half-width off the centre: neither at the origin (the
+    # centre of these boxes) nor near a bound
+    assert np.all(off >= 0.1) and np.all(off <= 0.4) and np.all(p.x_opt != 0)
+    R = p.rotation
+    assert np.allclose(R @ R.T, np.eye(7)) and np.linalg.det(R) == pytest.approx(1.0)
+    assert not np.allclose(R, np.eye(7))
+    f_opt = p.evaluate(p.x_opt[None, :])[0]
+    assert f_opt == pytest.approx(f.optimum, abs=1e-12)
+    rng = np.random.default_rng(0)
+    X = np.clip(p.x_opt + rng.normal(scale=0.05, size=(300, 7)) * half, p.lb, p.ub)
+    F = p.evaluate(X)
+    assert np.all(F >= f_opt - 1e-12)
+    assert np.mean(F > f_opt + 1e-12) > 0.5  # (step is flat near its optimum, not everywhere)
+    # the unrotated, unshifted problem is not minimal there
+    assert f.problem(7).evaluate(p.x_opt[None, :])[0] > f_opt + 1e-9
+
+
+def test_shifted_rotated_instances_are_seeded():
+    f = FUNCTIONS[0]
+    a, b, c = f.shifted_rotated(5, rng=3), f.shifted_rotated(5, rng=3), f.shifted_rotated(5, rng=4)
+    assert np.array_equal(a.x_opt, b.x_opt) and np.array_equal(a.rotation, b.rotation)
+    assert not np.array_equal(a.x_opt, c.x_opt)
+    s = f.shifted_rotated(5, rng=3, rotate=False)
+    assert np.array_equal(s.rotation, np.eye(5)) and s.name == "sphere-shifted"

@@ -1,0 +1,465 @@
+#!/usr/bin/env python
+"""Registry optimizers and outside references on COCO's ``bbob`` suite, in COCO's data format.
+
+Reference: Hansen, N., Auger, A., Ros, R., Mersmann, O., Tusar, T., Brockhoff, D. (2021).
+COCO: a platform for comparing continuous optimizers in a black-box setting.
+Optimization Methods and Software 36(1), 114-144 (``coco-experiment``, ``cocopp``: the bench
+extra).
+
+    nice .venv/bin/python scripts/bench_bbob.py --dims 2,5,10 --instances 1-5 --jobs 2
+    .venv/bin/python scripts/bench_bbob.py --quick --out /tmp/bbob       # a smoke test
+
+One task is one (optimizer, dimension, function) with all its instances: a COCO observer
+writes the standard ``.info``/``.dat``/``.tdat`` files into a scratch folder, which is renamed
+to ``OUT/data/<optimizer>/<task>`` when the task is complete, and ``batchrun`` stores the
+task's summary as ``OUT/runs/<task>.json`` (an interrupted batch resumes; ``--jobs`` or
+``--scheduler`` run tasks in parallel).  Every run gets ``--budget`` x D evaluations.
+Afterwards ``OUT/summary.md`` (ECDF of (function, instance, target) pairs solved against
+the budget, per function group, targets of the issue) and, unless ``--no-cocopp``,
+``cocopp``'s figures and tables under ``OUT/ppdata``.
+
+The ECDF here is the fraction of the 51 targets ``f - f_opt <= 10^k``, k = 2, 1.8, ..., -8
+(COCO's default), reached within a budget, over every function and instance run; cocopp's
+own ECDFs add simulated restarts and bootstrapping, so the two agree in order, not digit for
+digit.
+"""
+from __future__ import annotations
+
+import argparse
+import io
+import json
+import logging
+import os
+import platform
+import shutil
+import sys
+import time
+from pathlib import Path
+
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
+
+from batchrun import add_batch_arguments, load_records, make_tasks, run_batch
+from planner import Problem, minimize
+from kernel.cli import guarded, setup_logging, write_manifest
+from kernel.files import InputError, atomic_write_json, atomic_write_text
+
+log = logging.getLogger("bench_bbob")
+
+REPO = Path(__file__).resolve().parents[1]
+DEFAULT_OUT = REPO / "results" / "bbob"
+
+#: registry optimizers: label -> (registry name, hyper-parameters)
+OURS = {"ibso": ("ibso", {}), "ibso-paper": ("ibso", {"preset": "paper"}),
+        "ibso-no-restart": ("ibso", {"restart": None}), "pso": ("pso", {}),
+        "abc": ("abc", {}), "stoa": ("stoa", {}), "alo": ("alo", {}),
+        "bas-swarm": ("bas-swarm", {})}
+PEERS = ("de", "ipop-cma-es", "mealpy-pso")
+ALL = tuple(OURS) + PEERS
+#: what --optimizers all runs (ibso-no-restart is an ablation row, asked for by name)
+DEFAULT = tuple(o for o in ALL if o != "ibso-no-restart")
+#: COCO's five bbob function groups
+GROUPS = {"separable": range(1, 6), "moderate": range(6, 10), "ill-conditioned": range(10, 15),
+          "multimodal": range(15, 20), "weakly-structured": range(20, 25)}
+#: COCO's default targets f - f_opt = 10^k
+TARGET_EXPONENTS = np.linspace(2.0, -8.0, 51)
+#: the issue's ECDF rivals (IBSO ahead of each past 10^3 D)
+ECDF_RIVALS = ("pso", "abc", "stoa", "alo", "de")
+
+
+def parse_range(text: str, low: int, high: int, what: str) -> list[int]:
+    """``"1-5,7"`` -> ``[1, 2, 3, 4, 5, 7]`` inside ``[low, high]``."""
+    out = []
+    for part in str(text).split(","):
+        part = part.strip()
+        if not part:
+            continue
+        a, _, b = part.partition("-")
+        try:
+            lo, hi = int(a), int(b or a)
+        except ValueError:
+            raise InputError(f"bench_bbob: --{what}: not a number or range: {part!r}") from None
+        if not (low <= lo <= hi <= high):
+            raise InputError(f"bench_bbob: --{what}: {part!r} outside {low}-{high}")
+        out.extend(range(lo, hi + 1))
+    if not out:
+        raise InputError(f"bench_bbob: --{what}: empty")
+    return sorted(set(out))
+
+
+# ----------------------------------------------------------------- one task
+class CocoProblem(Problem):
+    """A COCO problem as a planner :class:`~planner.core.problem.Problem` (its box, row by row).
+
+    Refuses evaluations beyond ``budget`` (cost inf, not passed to COCO) and keeps the
+    best-so-far trace as (evaluation index, f) pairs at every improvement.
+    """
+
+    def __init__(self, coco_problem, budget: int):
+        super().__init__(coco_problem.lower_bounds, coco_problem.upper_bounds, name=coco_problem.id)
+        self.cp, self.budget = coco_problem, int(budget)
+        self.n, self.best = 0, np.inf
+        self.trace: list[tuple[int, float]] = []
+
+    def _evaluate(self, X):
+        F = np.full(X.shape[0], np.inf)
+        k = min(X.shape[0], self.budget - self.n)
+        if k <= 0:
+            return F
+        cp = self.cp
+        F[:k] = [cp(x) for x in X[:k]]
+        run = np.minimum.accumulate(np.concatenate(([self.best], F[:k])))  # best so far
+        for i in np.flatnonzero(run[1:] < run[:-1]):
+            self.trace.append((self.n + int(i) + 1, float(run[i + 1])))
+        self.best = float(run[-1])
+        self.n += k
+        return F
+
+    def one(self, x) -> float:
+        return float(self.evaluate(np.asarray(x, dtype=float)[None, :])[0])
+
+    def batch(self, X) -> np.ndarray:
+        return self.evaluate(np.atleast_2d(X))
+
+
+def run_ipop_cma(problem: CocoProblem, budget: int, seed: int) -> dict:
+    """IPOP-CMA-ES as pycma's users run it on bbob (Auger & Hansen 2005): start uniform in
+    [-4, 4]^D (COCO's proposal), sigma0 = 2, restart with a doubled population whenever pycma
+    stops, until the budget is spent; unbounded (bbob is defined everywhere)."""
+    import cma
+
+    rng = np.random.default_rng(seed)
+    lam0 = 4 + int(3 * np.log(problem.n_var))
+    k = 0
+    while problem.n < budget:
+        x0 = rng.uniform(-4.0, 4.0, problem.n_var)
+        es = cma.CMAEvolutionStrategy(x0, 2.0, {"popsize": lam0 * 2 ** k, "verbose": -9,
+                                                "seed": int(rng.integers(1, 2**31 - 1)),
+                                                "maxfevals": budget - problem.n})
+        while not es.stop() and problem.n < budget:
+            X = es.ask()
+            F = problem.batch(np.asarray(X))
+            if problem.n >= budget:  # the last batch may be cut: nothing left to learn for
+                break
+            es.tell(X, F.tolist())
+        k += 1
+    return {"restarts": k - 1}
+
+
+def run_peer(label: str, problem: CocoProblem, budget: int, seed: int) -> dict:
+    if label == "ipop-cma-es":
+        return run_ipop_cma(problem, budget, seed)
+    from bench_functions import _run_de, _run_mealpy_pso
+
+    # the functions benchmark's runners take (problem, budget, seed) and count through their
+    # own wrapper, which calls problem.evaluate: our budget guard sees the same evaluations
+    runner = {"de": _run_de, "mealpy-pso": _run_mealpy_pso}[label]
+    _, info = runner(problem, budget, seed)
+    return info
+
+
+def run_task(seed: int, optimizer: str, dim: int, function: int, instances: list[int],
+             budget_per_dim: int, data_dir: str) -> dict:
+    """Every instance of one function and dimension; COCO data into ``data_dir/<key>``."""
+    import cocoex
+
+    key = f"{optimizer}_f{function:02d}_d{dim:02d}"
+    data_dir = REPO / data_dir  # relative to the checkout (absolute paths stay absolute)
+    final = data_dir / optimizer / key
+    scratch = data_dir / optimizer / f".tmp-{key}-{os.getpid()}"
+    for old in scratch.parent.glob(f".tmp-{key}-*"):  # an interrupted attempt
+        shutil.rmtree(old, ignore_errors=True)
+    scratch.mkdir(parents=True)
+    budget = int(budget_per_dim) * dim
+    seeds = np.random.SeedSequence(seed).spawn(len(instances))
+    out = {"budget": budget, "instances": {}}
+    cwd = os.getcwd()
+    os.chdir(scratch)  # COCO writes under ./exdata/<result_folder>
+    try:
+        cocoex.log_level("warning")
+        suite = cocoex.Suite("bbob", "", f"dimensions:{dim} function_indices:{function} "
+                                         f"instance_indices:{','.join(map(str, instances))}")
+        observer = cocoex.Observer("bbob", f"result_folder: {key} algorithm_name: {optimizer} "
+                                           f"algorithm_info: \"ibso-planner bench_bbob\"")
+        for cp, ss in zip(suite, seeds):
+            cp.observe_with(observer)
+            problem = CocoProblem(cp, budget)
+            iseed = int(ss.generate_state(1)[0])
+            t0 = time.process_time()
+            if optimizer in OURS:
+                name, hyper = OURS[optimizer]
+                minimize(problem, name, budget, rng=iseed, **hyper)
+                info = {}
+            else:
+                info = run_peer(optimizer, problem, budget, iseed)
+            fopt = cocoex.BareProblem("bbob", function, dim, cp.id_instance).best_value()
+            out["instances"][str(cp.id_instance)] = {
+                "evals": problem.n, "cpu_s": time.process_time() - t0, "fopt": fopt,
+                "best_minus_fopt": problem.best - fopt, "info": info,
+                "trace": [(n, f - fopt) for n, f in problem.trace]}
+            cp.free()
+        observer_folder = Path(observer.result_folder)
+        del observer, suite
+    finally:
+        os.chdir(cwd)
+    produced = scratch / observer_folder
+    shutil.rmtree(final, ignore_errors=True)
+    os.replace(produced, final)
+    shutil.rmtree(scratch, ignore_errors=True)
+    return out
+
+
+# ------------------------------------------------------------------ summary
+def solved_fraction(trace, budgets) -> np.ndarray:
+    """Fraction of the 51 targets reached within each budget, shape ``(len(budgets),)``."""
+    if not trace:
+        return np.zeros(len(budgets))
+    n = np.array([t[0] for t in trace])
+    d = np.array([t[1] for t in trace])
+    out = []
+    for b in budgets:
+        m = n <= b
+        best = d[m].min() if m.any() else np.inf
+        out.append(np.mean(best <= 10.0 ** TARGET_EXPONENTS))
+    return np.array(out)
+
+
+def ecdf_table(records, dims, optimizers, multipliers, functions=None):
+    """{dim: {optimizer: fraction at each budget multiplier}} over functions and instances."""
+    table = {}
+    for dim in dims:
+        table[dim] = {}
+        for opt in optimizers:
+            fr = [solved_fraction(inst["trace"], [m * dim for m in multipliers])
+                  for rec in records
+                  if rec["kwargs"]["optimizer"] == opt and rec["kwargs"]["dim"] == dim
+                  and (functions is None or rec["kwargs"]["function"] in functions)
+                  for inst in rec["result"]["instances"].values()]
+            if fr:
+                table[dim][opt] = np.mean(fr, axis=0)
+    return table
+
+
+def summary_markdown(records, args) -> tuple[str, dict]:
+    """Tables from every stored task: ECDF per dimension, per function group, targets, CPU time."""
+    order = {o: i for i, o in enumerate(ALL)}
+    opts = sorted({r["kwargs"]["optimizer"] for r in records}, key=lambda o: order.get(o, 99))
+    dims = sorted({r["kwargs"]["dim"] for r in records})
+    budget = {(r["kwargs"]["optimizer"], r["kwargs"]["dim"]): r["kwargs"]["budget_per_dim"]
+              for r in records}
+    lines = ["# bbob through COCO: what was run", "",
+             f"Machine: {platform.machine()}, {os.cpu_count()} logical CPUs shared with other "
+             f"jobs; Python {platform.python_version()}, numpy {np.__version__}; summary written "
+             f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.", "",
+             "| D | optimizer | functions | instances | budget / D |", "|---|---|---|---|---|"]
+    for dim in dims:
+        for o in opts:
+            sel = [r for r in records if r["kwargs"]["optimizer"] == o and r["kwargs"]["dim"] == dim]
+            if sel:
+                fns = sorted(r["kwargs"]["function"] for r in sel)
+                inst = sorted({i for r in sel for i in r["kwargs"]["instances"]})
+                lines.append(f"| {dim} | {o} | {_span(fns)} | {_span(inst)} | {budget[o, dim]} |")
+    lines += ["", "Fraction of (function, instance, target) triples solved, targets "
+              "f - f_opt <= 10^k for k = 2, 1.8, ..., -8 (51, COCO's), against the evaluations "
+              "spent / D (`-`: past that optimizer's budget).", ""]
+    result = {"ecdf": {}, "groups": {}, "targets": {}, "runs": {}}
+    for dim in dims:
+        top = max(b for (o, d), b in budget.items() if d == dim)
+        mults = [m for m in (1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000, 10000) if m <= top]
+        here = [o for o in opts if (o, dim) in budget]
+        t = ecdf_table(records, [dim], here, mults)[dim]
+        result["ecdf"][dim] = {"multipliers": mults, **{o: v.tolist() for o, v in t.items()}}
+        lines += [f"## D = {dim}: all functions", "",
+                  "| optimizer | " + " | ".join(f"{m}D" for m in mults) + " |",
+                  "|---|" + "---|" * len(mults)]
+        final = {o: t[o][max(i for i, m in enumerate(mults) if m <= budget[o, dim])] for o in t}
+        for o in sorted(t, key=lambda o: -final[o]):
+            lines.append(f"| {o} | " + " | ".join(
+                f"{v:.3f}" if m <= budget[o, dim] else "-" for v, m in zip(t[o], mults)) + " |")
+        lines.append("")
+        gb = budget.get(("ibso", dim), max(budget[o, dim] for o in here))
+        full = [o for o in here if budget[o, dim] >= gb]
+        groups = {g: ecdf_table(records, [dim], full, [gb], list(fs))[dim] for g, fs in GROUPS.items()}
+        result["groups"][dim] = {"budget": gb, **{g: {o: float(v[0]) for o, v in groups[g].items()}
+                                                 for g in GROUPS}}
+        lines += [f"Per function group at {gb} x D (`-`: run with a smaller budget):", "",
+                  "| optimizer | " + " | ".join(GROUPS) + " |", "|---|" + "---|" * len(GROUPS)]
+        for o in sorted(t, key=lambda o: -final[o]):
+            lines.append(f"| {o} | " + " | ".join(
+                f"{groups[g][o][0]:.3f}" if o in groups[g] else "-" for g in GROUPS) + " |")
+        lines.append("")
+        if "ibso" in t:
+            past = [i for i, m in enumerate(mults) if m > 1000 and m <= budget["ibso", dim]]
+            past = past or [max(i for i, m in enumerate(mults) if m <= budget["ibso", dim])]
+            ahead = {r: bool(all(t["ibso"][i] > t[r][i] for i in past))
+                     for r in ECDF_RIVALS if r in t and all(mults[i] <= budget[r, dim] for i in past)}
+            cma = [g for g in GROUPS if "ipop-cma-es" in groups[g] and "ibso" in groups[g]
+                   and groups[g]["ibso"][0] > groups[g]["ipop-cma-es"][0]]
+            result["targets"][dim] = {"ibso_ahead_of": ahead, "budgets": [mults[i] for i in past],
+                                      "groups_ibso_ahead_of_cma": cma}
+            lines += [f"Target (D = {dim}): IBSO's ECDF strictly above each rival at "
+                      + ", ".join(f"{mults[i]}D" for i in past) + ": "
+                      + ", ".join(f"{r} {'yes' if v else '**no**'}" for r, v in ahead.items())
+                      + "; groups where IBSO is above IPOP-CMA-ES: " + (", ".join(cma) or "**none**")
+                      + ".", ""]
+    lines += ["CPU time per evaluation, COCO's own call included (process time; the machine was "
+              "shared, so compare within this table only):", "",
+              "| optimizer | evaluations | CPU s | us / evaluation |", "|---|---|---|---|"]
+    for o in opts:
+        inst = [i for r in records if r["kwargs"]["optimizer"] == o
+                for i in r["result"]["instances"].values()]
+        ev, cs = sum(i["evals"] for i in inst), sum(i["cpu_s"] for i in inst)
+        result["runs"][o] = {"evals": ev, "cpu_s": cs, "n_runs": len(inst)}
+        lines.append(f"| {o} | {ev} | {cs:.1f} | {1e6 * cs / max(ev, 1):.2f} |")
+    lines.append("")
+    return "\n".join(lines), result
+
+
+def _span(values) -> str:
+    """``[1, 2, 3, 5]`` -> ``"1-3, 5"``."""
+    out, start = [], None
+    values = sorted(values)
+    for i, v in enumerate(values):
+        if start is None:
+            start = v
+        if i + 1 == len(values) or values[i + 1] != v + 1:
+            out.append(f"{start}-{v}" if v != start else f"{v}")
+            start = None
+    return ", ".join(out)
+
+
+def run_cocopp(data_dir: Path, out_dir: Path, optimizers) -> list[str]:
+    """cocopp's figures and tables for the optimizers that have data; returns the folders read."""
+    import cocopp
+
+    folders = [str(data_dir / o) for o in optimizers if (data_dir / o).is_dir()
+               and any((data_dir / o).glob("*/*.info"))]
+    if not folders:
+        return []
+    cocopp.genericsettings.isConv = True
+    cocopp.main(["-o", str(out_dir)] + folders)
+    return folders
+
+
+# -------------------------------------------------------------------- CLI
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--optimizers", default="all", help="comma-separated labels (" + ", ".join(ALL) + ")")
+    p.add_argument("--dims", default="2,5,10", help="dimensions among 2,3,5,10,20,40 (default 2,5,10)")
+    p.add_argument("--functions", default="1-24", help="bbob function numbers (default 1-24)")
+    p.add_argument("--instances", default="1-5", help="instance numbers (default 1-5)")
+    p.add_argument("--budget", type=int, default=1000,
+                   help="evaluations per run / D (default 1000; COCO's examples go to 10^4 D)")
+    p.add_argument("--budget-of", action="append", default=[], metavar="OPTIMIZER=MULT",
+                   help="another budget / D for one optimizer (repeatable), e.g. mealpy-pso=1000")
+    p.add_argument("--report-only", action="store_true",
+                   help="no runs: summarise every task stored under OUT/runs (all invocations)")
+    p.add_argument("--seed", type=int, default=2026, help="root seed")
+    p.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
+    p.add_argument("--quick", action="store_true",
+                   help="smoke test: f1, f15 at D = 2, instance 1, ibso and pso, 50 x D")
+    p.add_argument("--no-cocopp", action="store_true", help="skip cocopp's post-processing")
+    p.add_argument("--quiet", action="store_true")
+    add_batch_arguments(p)
+    return p
+
+
+def resolve(args) -> None:
+    if args.quick:
+        args.dims, args.functions, args.instances = "2", "1,15", "1"
+        args.budget = min(args.budget, 50)
+        if args.optimizers == "all":
+            args.optimizers = "ibso,pso"
+    if args.budget < 1:
+        raise InputError("bench_bbob: --budget must be >= 1")
+    args.dims = [d for d in parse_range(args.dims, 2, 40, "dims")]
+    bad = [d for d in args.dims if d not in (2, 3, 5, 10, 20, 40)]
+    if bad:
+        raise InputError(f"bench_bbob: --dims: bbob has D in 2, 3, 5, 10, 20, 40, not {bad}")
+    args.functions = parse_range(args.functions, 1, 24, "functions")
+    args.instance_text = args.instances
+    args.instances = parse_range(args.instances, 1, 15, "instances")
+    opts = list(DEFAULT) if args.optimizers == "all" else [s.strip() for s in args.optimizers.split(",")
+                                                       if s.strip()]
+    for o in opts:
+        if o not in ALL:
+            raise InputError(f"bench_bbob: --optimizers: unknown {o!r}; known: {', '.join(ALL)}")
+    mods = {"ipop-cma-es": "cma", "mealpy-pso": "mealpy", "de": "scipy"}
+    args.skipped = []
+    for o in list(opts):
+        try:
+            __import__(mods.get(o, "numpy"))
+        except ImportError:
+            args.skipped.append(o)
+    args.optimizers = [o for o in opts if o not in args.skipped]
+    args.budget_of = dict(_budget_override(t) for t in args.budget_of)
+
+
+def _budget_override(text: str) -> tuple[str, int]:
+    name, _, mult = text.partition("=")
+    if name not in ALL or not mult.strip().isdigit() or int(mult) < 1:
+        raise InputError(f"bench_bbob: --budget-of: expected OPTIMIZER=MULT with a known optimizer "
+                         f"and MULT >= 1, got {text!r}")
+    return name, int(mult)
+
+
+def build_specs(args, data_dir: Path) -> list[tuple]:
+    try:  # stored relative to the checkout, so that a copy of the results resumes elsewhere
+        data_dir = data_dir.relative_to(REPO)
+    except ValueError:
+        pass
+    specs = []
+    for dim in args.dims:
+        for fn in args.functions:
+            for opt in args.optimizers:
+                # stream by (dim, function): every optimizer meets the same seeds on a cell
+                kwargs = {"optimizer": opt, "dim": dim, "function": fn, "instances": args.instances,
+                          "budget_per_dim": args.budget_of.get(opt, args.budget),
+                          "data_dir": str(data_dir)}
+                specs.append((f"{opt}_f{fn:02d}_d{dim:02d}", run_task, kwargs,
+                              100 * dim + fn))
+    return specs
+
+
+@guarded
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    setup_logging(args.quiet)
+    try:
+        import cocoex  # noqa: F401
+    except ImportError:
+        raise InputError("bench_bbob: needs coco-experiment (pip install 'ibso-planner[bench]')") from None
+    resolve(args)
+    out = Path(args.out).resolve()
+    data_dir = out / "data"
+    tasks = make_tasks(build_specs(args, data_dir), seed=args.seed)
+    t0 = time.perf_counter()
+    if not args.report_only:
+        run_batch(tasks, out / "runs", jobs=args.jobs, scheduler=args.scheduler)
+    # the summary covers every task stored, from this and earlier invocations
+    records = load_records(out / "runs") if (out / "runs").is_dir() else []
+    if not records:
+        raise InputError(f"bench_bbob: no stored tasks under {out / 'runs'}")
+    md, result = summary_markdown(records, args)
+    if args.skipped:
+        md += f"\nSkipped (not installed): {', '.join(args.skipped)}.\n"
+    folders = []
+    if not args.no_cocopp:
+        folders = run_cocopp(data_dir, out / "ppdata", args.optimizers)
+        md += ("\ncocopp figures and tables: `ppdata/` (read from "
+               + ", ".join(f"`data/{Path(f).name}`" for f in folders) + ").\n")
+    atomic_write_text(out / "summary.md", md)
+    atomic_write_json(out / "summary.json", result)
+    write_manifest(out, "scripts/bench_bbob.py",
+                   {k: v for k, v in vars(args).items() if k != "out"} | {"out": str(out)},
+                   seed=args.seed, extra={"n_tasks": len(tasks), "wall_s": time.perf_counter() - t0,
+                                          "cocopp_folders": folders})
+    if not args.quiet:
+        print(md)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
