@@ -330,17 +330,68 @@ def _span(values) -> str:
     return ", ".join(out)
 
 
-def run_cocopp(data_dir: Path, out_dir: Path, optimizers) -> list[str]:
-    """cocopp's figures and tables for the optimizers that have data; returns the folders read."""
+def run_cocopp(data_dir: Path, out_dir: Path, optimizers) -> tuple[list[str], str | None]:
+    """cocopp's figures and tables (SVG) for the optimizers that have data.
+
+    Returns the folders read and the name of the comparison folder cocopp made under
+    ``out_dir`` (it names it after the algorithms and the time).
+    """
     import cocopp
 
     folders = [str(data_dir / o) for o in optimizers if (data_dir / o).is_dir()
                and any((data_dir / o).glob("*/*.info"))]
     if not folders:
-        return []
-    cocopp.genericsettings.isConv = True
+        return [], None
+    before = {p.name for p in out_dir.iterdir()} if out_dir.is_dir() else set()
+    cocopp.genericsettings.figure_file_formats = ["svg"]
     cocopp.main(["-o", str(out_dir)] + folders)
-    return folders
+    made = sorted((p for p in out_dir.iterdir() if p.is_dir() and p.name not in before),
+                  key=lambda p: p.stat().st_mtime)
+    return folders, (made[-1].name if made else None)
+
+
+def archive_data(data_dir: Path, optimizers) -> list[str]:
+    """``data/<optimizer>.tgz`` from each optimizer's COCO folders (what the repository keeps;
+    cocopp reads the archives as they are).  Written atomically."""
+    import tarfile
+
+    from kernel.files import atomic_write
+
+    made = []
+    for o in optimizers:
+        folder = data_dir / o
+        subs = sorted(p for p in folder.glob("*") if p.is_dir() and not p.name.startswith(".")) \
+            if folder.is_dir() else []
+        if not subs:
+            continue
+
+        def write(path, subs=subs, o=o):
+            with tarfile.open(path, "w:gz") as tar:
+                for sub in subs:
+                    tar.add(sub, arcname=f"{o}/{sub.name}")
+
+        atomic_write(data_dir / f"{o}.tgz", write)
+        made.append(f"{o}.tgz")
+    return made
+
+
+def cocopp_links(out: Path, sub: str | None, dims) -> str:
+    """Markdown links to cocopp's aggregated ECDF figures (all functions, per group)."""
+    if sub is None:
+        return ""
+    base = out / "ppdata" / sub
+    groups = {"noiselessall": "all functions", "separ": "separable", "lcond": "moderate",
+              "hcond": "ill-conditioned", "multi": "multimodal", "mult2": "weakly structured"}
+    lines = ["## cocopp figures", "", f"cocopp's report: `ppdata/index.html`; its ECDFs "
+             "(runtime distributions over all targets, with simulated restarts):", "",
+             "| D | " + " | ".join(groups.values()) + " |", "|---|" + "---|" * len(groups)]
+    for d in dims:
+        cells = []
+        for key in groups:
+            f = base / f"pprldmany_{d:02d}D_{key}.svg"
+            cells.append(f"[svg](ppdata/{sub}/{f.name})" if f.is_file() else "-")
+        lines.append(f"| {d} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
 
 
 # -------------------------------------------------------------------- CLI
@@ -445,11 +496,19 @@ def main(argv=None) -> int:
     md, result = summary_markdown(records, args)
     if args.skipped:
         md += f"\nSkipped (not installed): {', '.join(args.skipped)}.\n"
-    folders = []
+    folders, sub = [], None
     if not args.no_cocopp:
-        folders = run_cocopp(data_dir, out / "ppdata", args.optimizers)
-        md += ("\ncocopp figures and tables: `ppdata/` (read from "
-               + ", ".join(f"`data/{Path(f).name}`" for f in folders) + ").\n")
+        have = sorted({r["kwargs"]["optimizer"] for r in records},
+                      key=lambda o: ALL.index(o) if o in ALL else 99)
+        folders, sub = run_cocopp(data_dir, out / "ppdata", have)
+        md += ("\n" + cocopp_links(out, sub, sorted({r["kwargs"]["dim"] for r in records}))
+               + "\nRead by cocopp from " + ", ".join(f"`data/{Path(f).name}`" for f in folders)
+               + ".\n")
+    have = sorted({r["kwargs"]["optimizer"] for r in records},
+                  key=lambda o: ALL.index(o) if o in ALL else 99)
+    archives = archive_data(data_dir, have)
+    md += ("\nCOCO data: `data/<optimizer>.tgz` (" + ", ".join(archives) + "); cocopp reads them "
+           "as they are, e.g. `python -m cocopp data/ibso.tgz data/ipop-cma-es.tgz`.\n")
     atomic_write_text(out / "summary.md", md)
     atomic_write_json(out / "summary.json", result)
     write_manifest(out, "scripts/bench_bbob.py",

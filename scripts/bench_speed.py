@@ -7,8 +7,11 @@ The optimizers take turns in one process (rep 1 of each, then rep 2, ...), so th
 the same machine load, on the sphere in D = 30 with the same evaluation budget (mealpy's
 ``OriginalPSO``, population 50, through the functions benchmark's counting wrapper: its users
 call it with a Python objective).  Per run: CPU seconds (``time.process_time``) and wall
-seconds per evaluation, and the final best, so speed and quality are read together.  Writes
-``OUT/speed.md``, ``OUT/speed.json`` and ``OUT/manifest.json``.
+seconds per evaluation, and the final best, so speed and quality are read together.
+``--before REV`` also runs IBSO as it was at git revision ``REV`` (its module loaded from
+``git show``, registered as ``ibso-before``), so a speed-up is measured against the code it
+replaces in the same process.  Writes ``OUT/speed.md``, ``OUT/speed.json`` and
+``OUT/manifest.json``.
 """
 from __future__ import annotations
 
@@ -36,6 +39,23 @@ OPTIMIZERS = {"ibso": ("ibso", {}), "ibso-paper": ("ibso", {"preset": "paper"}),
               "pso": ("pso", {}), "mealpy-pso": None}
 
 
+def load_before(rev: str) -> None:
+    """Register IBSO's module as of git revision ``rev`` under the name ``ibso-before``."""
+    import subprocess
+    import types
+
+    try:
+        src = subprocess.run(["git", "-C", str(REPO), "show", f"{rev}:planner/optimizers/ibso.py"],
+                             capture_output=True, text=True, check=True, timeout=30).stdout
+    except (OSError, subprocess.SubprocessError) as exc:
+        raise InputError(f"bench_speed: --before {rev}: cannot read planner/optimizers/ibso.py "
+                         f"at that revision ({exc})") from None
+    src = src.replace('@register("ibso")', '@register("ibso-before")')
+    mod = types.ModuleType("ibso_before")
+    exec(compile(src, f"ibso.py@{rev}", "exec"), mod.__dict__)
+    OPTIMIZERS["ibso-before"] = ("ibso-before", {})
+
+
 def one_run(label: str, dim: int, evals: int, seed: int) -> dict:
     problem = get_function("sphere").problem(dim)
     c0, w0 = time.process_time(), time.perf_counter()
@@ -59,8 +79,13 @@ def main(argv=None) -> int:
     ap.add_argument("--evals", type=int, default=80_000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--optimizers", default=",".join(OPTIMIZERS))
+    ap.add_argument("--before", default=None, metavar="REV",
+                    help="also time IBSO as of this git revision (label ibso-before)")
     args = ap.parse_args(argv)
     labels = [s.strip() for s in args.optimizers.split(",") if s.strip()]
+    if args.before:
+        load_before(args.before)
+        labels.insert(1, "ibso-before")
     bad = [s for s in labels if s not in OPTIMIZERS]
     if bad or args.reps < 1 or args.evals < 100 or args.dim < 1:
         raise InputError(f"bench_speed: unknown optimizer(s) {bad} or --reps < 1, --evals < 100")
