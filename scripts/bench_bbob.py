@@ -497,6 +497,12 @@ def main(argv=None) -> int:
     if args.skipped:
         md += f"\nSkipped (not installed): {', '.join(args.skipped)}.\n"
     folders, sub = [], None
+    if args.no_cocopp and (out / "ppdata").is_dir():  # link the last report cocopp made
+        made = sorted((p for p in (out / "ppdata").iterdir() if p.is_dir()),
+                      key=lambda p: p.stat().st_mtime)
+        if made:
+            sub = made[-1].name
+            md += "\n" + cocopp_links(out, sub, sorted({r["kwargs"]["dim"] for r in records}))
     if not args.no_cocopp:
         have = sorted({r["kwargs"]["optimizer"] for r in records},
                       key=lambda o: ALL.index(o) if o in ALL else 99)
