@@ -34,11 +34,11 @@ from pathlib import Path
 
 import numpy as np
 
+from kernel.cli import guarded, write_manifest
+from kernel.files import InputError, atomic_write_json, atomic_write_text
 from planner import minimize
 from planner.core.functions import FUNCTIONS, get_function
 from planner.optimizers.levy import mantegna_sigma
-from kernel.cli import guarded, write_manifest
-from kernel.files import InputError, atomic_write_json, atomic_write_text
 
 #: name -> (preset, overrides, what it tests); every `hybrid` row changes one thing from the
 #: default `hybrid`, every `paper` row one thing from `paper`

@@ -26,8 +26,6 @@ digit.
 from __future__ import annotations
 
 import argparse
-import io
-import json
 import logging
 import os
 import platform
@@ -40,11 +38,11 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import numpy as np  # noqa: E402
+from batchrun import add_batch_arguments, load_records, make_tasks, run_batch  # noqa: E402
 
-from batchrun import add_batch_arguments, load_records, make_tasks, run_batch
-from planner import Problem, minimize
-from kernel.cli import guarded, setup_logging, write_manifest
-from kernel.files import InputError, atomic_write_json, atomic_write_text
+from kernel.cli import guarded, setup_logging, write_manifest  # noqa: E402
+from kernel.files import InputError, atomic_write_json, atomic_write_text  # noqa: E402
+from planner import Problem, minimize  # noqa: E402
 
 log = logging.getLogger("bench_bbob")
 
@@ -382,7 +380,7 @@ def cocopp_links(out: Path, sub: str | None, dims) -> str:
     base = out / "ppdata" / sub
     groups = {"noiselessall": "all functions", "separ": "separable", "lcond": "moderate",
               "hcond": "ill-conditioned", "multi": "multimodal", "mult2": "weakly structured"}
-    lines = ["## cocopp figures", "", f"cocopp's report: `ppdata/index.html`; its ECDFs "
+    lines = ["## cocopp figures", "", "cocopp's report: `ppdata/index.html`; its ECDFs "
              "(runtime distributions over all targets, with simulated restarts):", "",
              "| D | " + " | ".join(groups.values()) + " |", "|---|" + "---|" * len(groups)]
     for d in dims:

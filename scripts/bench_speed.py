@@ -26,12 +26,12 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import numpy as np  # noqa: E402
+from bench_functions import _run_mealpy_pso  # noqa: E402
 
-from bench_functions import _run_mealpy_pso
-from planner import minimize
-from planner.core.functions import get_function
-from kernel.cli import guarded, write_manifest
-from kernel.files import InputError, atomic_write_json, atomic_write_text
+from kernel.cli import guarded, write_manifest  # noqa: E402
+from kernel.files import InputError, atomic_write_json, atomic_write_text  # noqa: E402
+from planner import minimize  # noqa: E402
+from planner.core.functions import get_function  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 #: label -> (registry name, hyper-parameters); None: mealpy

@@ -7,9 +7,22 @@ import pytest
 from planner import FunctionProblem, Termination, minimize
 from planner.core.functions import get_function
 from planner.optimizers import create
-from planner.optimizers.ibso import (IBSO, PRESETS, antennae, bas_move, difference_directions,
-                                     disturbance_amplitude, greedy_select, neighbour_search,
-                                     random_directions, repair, step_schedule)
+from planner.optimizers.ibso import (
+    IBSO,
+    PRESETS,
+    antennae,
+    bas_move,
+    best_of,
+    best_per_source,
+    difference_directions,
+    disturbance_amplitude,
+    greedy_select,
+    neighbour_search,
+    onlooker_sources,
+    random_directions,
+    repair,
+    step_schedule,
+)
 from planner.optimizers.levy import levy
 
 
@@ -237,3 +250,29 @@ def test_auto_swarm_size_follows_the_evaluation_budget():
         assert opt.swarm_size() == n and opt.evals_per_iteration() == 5 * n
         assert opt.ask().shape == (n, 4)
     assert create("ibso", pop_size=7).setup(p, 100, rng=0).swarm_size() == 7
+
+
+def test_best_of_takes_the_cheapest_candidate_and_the_earlier_on_ties():
+    X0, X1, X2 = np.zeros((3, 2)), np.ones((3, 2)), np.full((3, 2), 2.0)
+    X, F = best_of(X0, np.array([1.0, 1.0, 1.0]), X1, np.array([0.5, 1.0, 3.0]),
+                   X2, np.array([0.7, 0.2, 1.0]))
+    assert F.tolist() == [0.5, 0.2, 1.0]
+    assert X[:, 0].tolist() == [1.0, 2.0, 0.0]  # row 2: a tie keeps the first (old) point
+
+
+def test_onlookers_prefer_good_sources_by_rank():
+    n = 5
+    order = np.array([3, 0, 4, 1, 2])  # beetle 3 best, beetle 2 worst
+    cum = np.cumsum(np.arange(n, 0, -1, dtype=float)) / (n * (n + 1) / 2)
+    idx = onlooker_sources(order, cum, np.random.default_rng(0))
+    assert idx.shape == (n,) and set(idx) <= set(range(n))
+    many = np.concatenate([onlooker_sources(order, cum, np.random.default_rng(s)) for s in range(400)])
+    counts = np.bincount(many, minlength=n) / many.size
+    assert counts[3] == pytest.approx(5 / 15, abs=0.03) and counts[2] == pytest.approx(1 / 15, abs=0.02)
+
+
+def test_best_per_source_keeps_one_winner_per_source():
+    idx = np.array([0, 0, 1, 2, 2])
+    FV = np.array([0.4, 0.3, 9.0, 0.8, 0.1])
+    sel, src = best_per_source(idx, FV, np.array([1.0, 1.0, 0.5]))
+    assert dict(zip(src.tolist(), sel.tolist())) == {0: 1, 2: 4}  # source 1's candidate is worse
