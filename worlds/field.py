@@ -224,10 +224,13 @@ class ClearanceField:
                 cj = np.clip(np.rint((foot[:, 1] - lo_xy[1]) / h) + W, 0, Zp.shape[1] - 1)
                 near = top[ci.astype(np.int64), cj.astype(np.int64)]
                 if self.world.combine == "max":     # the highest peaks, one at a time
-                    dn = np.full(foot.shape[0], np.inf)
-                    for c in range(near.shape[1]):
-                        dn = np.minimum(dn, _newton_distance(self.world, p[live], foot,
-                                                             near[:, c:c + 1], h))
+                    pl = p[live]
+                    dn = _newton_distance(self.world, pl, foot, near[:, :1], h)
+                    for c in range(1, near.shape[1]):
+                        s2 = np.flatnonzero(near[:, c] >= 0)      # near a crease only
+                        if s2.size:
+                            dn[s2] = np.minimum(dn[s2], _newton_distance(
+                                self.world, pl[s2], foot[s2], near[s2, c:c + 1], h))
                 else:
                     dn = _newton_distance(self.world, p[live], foot, near, h)
                 d[live] = np.minimum(d[live], dn)
@@ -367,6 +370,59 @@ class ClearanceField:
         """How far the field can read *above* the truth at distance ``d`` (m)."""
         return float(self.error_bound(np.array([d]))[1][0])
 
+    def point_checker(self, threshold_m: float):
+        """A scalar test ``ok(x, y, z) -> bool``: clearance ``>= threshold_m`` by the field
+        (for sampling planners' per-state callbacks; pure Python floats, no numpy call)."""
+        import math
+
+        mv = memoryview(self._flat)
+        ox, oy, oz = (float(v) for v in self.origin)
+        inv = 1.0 / self.h
+        nx, ny, nz = self.shape
+        sy, sx = nz, ny * nz
+        mx, my, mz = nx - 1.000001, ny - 1.000001, nz - 1.000001
+        cap, ztop, thr = self.cap_m, self.z_top, float(threshold_m)
+        cyl = [tuple(map(float, c)) for c in self._threats.cyl]
+        sph = [tuple(map(float, c)) for c in self._threats.sph]
+        sqrt = math.sqrt
+
+        def ok(x: float, y: float, z: float) -> bool:
+            for cx, cy, r, z0, z1 in cyl:
+                dx, dy = x - cx, y - cy
+                dr = sqrt(dx * dx + dy * dy) - r
+                dz = z0 - z if z0 - z > z - z1 else z - z1
+                if dr > 0 or dz > 0:
+                    pr, pz = (dr if dr > 0 else 0.0), (dz if dz > 0 else 0.0)
+                    if pr * pr + pz * pz < thr * thr:
+                        return False
+                elif thr > (dr if dr > dz else dz):
+                    return False
+            for cx, cy, cz, r in sph:
+                dx, dy, dz = x - cx, y - cy, z - cz
+                if sqrt(dx * dx + dy * dy + dz * dz) - r < thr:
+                    return False
+            if z > ztop:
+                return cap >= thr
+            fx, fy, fz = (x - ox) * inv, (y - oy) * inv, (z - oz) * inv
+            fx = 0.0 if fx < 0.0 else (mx if fx > mx else fx)
+            fy = 0.0 if fy < 0.0 else (my if fy > my else fy)
+            fz = 0.0 if fz < 0.0 else (mz if fz > mz else fz)
+            i, j, k = int(fx), int(fy), int(fz)
+            tx, ty, tz = fx - i, fy - j, fz - k
+            b = i * sx + j * sy + k
+            c000, c001, c010, c011 = mv[b], mv[b + 1], mv[b + sy], mv[b + sy + 1]
+            b += sx
+            c100, c101, c110, c111 = mv[b], mv[b + 1], mv[b + sy], mv[b + sy + 1]
+            e00 = c000 + (c001 - c000) * tz
+            e01 = c010 + (c011 - c010) * tz
+            e10 = c100 + (c101 - c100) * tz
+            e11 = c110 + (c111 - c110) * tz
+            e0 = e00 + (e01 - e00) * ty
+            e1 = e10 + (e11 - e10) * ty
+            return e0 + (e1 - e0) * tx >= thr
+
+        return ok
+
     @property
     def nbytes(self) -> int:
         return int(self.values.nbytes)
@@ -417,23 +473,28 @@ def _newton_distance(world: World3D, p: np.ndarray, foot: np.ndarray, peaks: np.
 
     pk = _peaks(world)
     u = foot.copy()
-    px, py, ph, ax, by = (a[peaks] for a in (pk.x, pk.y, pk.h, pk.alpha, pk.beta))
+    one = peaks.shape[1] == 1                     # a single peak: 1-D arrays, no reductions
+    sel = peaks[:, 0] if one else peaks
+    px, py, ph, ax, by = (a[sel] for a in (pk.x, pk.y, pk.h, pk.alpha, pk.beta))
+    red = (lambda a: a) if one else (lambda a: a.sum(1))
+    ux, uy = u[:, 0], u[:, 1]
 
-    def heights(u):
-        du = u[:, 0, None] - px
-        dv = u[:, 1, None] - py
+    def heights(ux, uy):
+        du = (ux - px) if one else (ux[:, None] - px)
+        dv = (uy - py) if one else (uy[:, None] - py)
         return du, dv, ph * np.exp(-ax * du * du - by * dv * dv)
 
     for _ in range(n_iter):
-        du, dv, w = heights(u)
-        zx = (-2 * ax * du * w).sum(1)
-        zy = (-2 * by * dv * w).sum(1)
-        zxx = (w * (4 * ax * ax * du * du - 2 * ax)).sum(1)
-        zyy = (w * (4 * by * by * dv * dv - 2 * by)).sum(1)
-        zxy = (w * 4 * ax * by * du * dv).sum(1)
-        e = w.sum(1) - p[:, 2]
-        gx = (u[:, 0] - p[:, 0]) + e * zx
-        gy = (u[:, 1] - p[:, 1]) + e * zy
+        du, dv, w = heights(ux, uy)
+        a_du, b_dv = ax * du, by * dv
+        zx = red(-2 * a_du * w)
+        zy = red(-2 * b_dv * w)
+        zxx = red(w * (4 * a_du * a_du - 2 * ax))
+        zyy = red(w * (4 * b_dv * b_dv - 2 * by))
+        zxy = red(w * 4 * a_du * b_dv)
+        e = red(w) - p[:, 2]
+        gx = (ux - p[:, 0]) + e * zx
+        gy = (uy - p[:, 1]) + e * zy
         hxx, hyy, hxy = 1 + zx * zx + e * zxx, 1 + zy * zy + e * zyy, zx * zy + e * zxy
         det = hxx * hyy - hxy * hxy
         ok = (det > 1e-9) & (hxx > 0)
@@ -444,20 +505,23 @@ def _newton_distance(world: World3D, p: np.ndarray, foot: np.ndarray, peaks: np.
         det = hxx * hyy - hxy * hxy
         sx = (hyy * gx - hxy * gy) / det
         sy = (hxx * gy - hxy * gx) / det
-        scale = np.minimum(1.0, h / np.maximum(np.hypot(sx, sy), 1e-300))
-        u -= scale[:, None] * np.column_stack([sx, sy])
+        scale = np.minimum(1.0, h / np.maximum(np.sqrt(sx * sx + sy * sy), 1e-300))
+        ux = ux - scale * sx
+        uy = uy - scale * sy
+    u = np.column_stack([ux, uy])
     if world.combine == "sum":      # the surface point itself (all peaks)
         from worlds.geometry import terrain_height
 
         Z = terrain_height(world, u)
     else:
-        Z = heights(u)[2].sum(1)
+        Z = red(heights(ux, uy)[2])
     return np.sqrt((u[:, 0] - p[:, 0]) ** 2 + (u[:, 1] - p[:, 1]) ** 2 + (Z - p[:, 2]) ** 2)
 
 
 def _top_peaks(world: World3D, shape, origin, h: float, m_max: int = 2, m_sum: int = 6):
-    """Per grid column, the indices of the peaks that shape the terrain there: the highest one
-    and the second (``combine="max"``) or the ``m_sum`` highest (``"sum"``)."""
+    """Per grid column, the indices of the peaks that shape the terrain there, highest first:
+    the highest and the second (``combine="max"``; -1 where the second is too low to own a
+    foot point nearby) or the ``m_sum`` highest (``"sum"``)."""
     from worlds.geometry import _peak_heights, _peaks
 
     pk = _peaks(world)
@@ -472,6 +536,14 @@ def _top_peaks(world: World3D, shape, origin, h: float, m_max: int = 2, m_sum: i
         idx = np.broadcast_to(np.arange(m), (Zi.shape[0], m))
     else:
         idx = np.argpartition(-Zi, m - 1, axis=1)[:, :m]
+    rows = np.arange(Zi.shape[0])[:, None]
+    idx = np.take_along_axis(idx, np.argsort(-Zi[rows, idx], axis=1), axis=1)   # highest first
+    if world.combine == "max" and m > 1:
+        # the second peak can own the foot only near a crease: where it is within reach of
+        # the first over a few cells (slope bounds of both)
+        gap = Zi[rows[:, 0], idx[:, 0]] - Zi[rows[:, 0], idx[:, 1]]
+        reach = 4.0 * h * (pk.slope[idx[:, 0]] + pk.slope[idx[:, 1]])
+        idx[:, 1] = np.where(gap <= reach, idx[:, 1], -1)
     return np.ascontiguousarray(idx).reshape(shape[0], shape[1], m)
 
 

@@ -110,8 +110,9 @@ def save_plan_figures(plan, out_dir) -> list[Path]:
         draws.append(("convergence.png", plot_plan_convergence))
     for name, draw in draws:
         fig = draw(plan)
-        written.append(atomic_write(out_dir / name,
-                                    lambda p, fig=fig: fig.savefig(p, format="png", dpi=110)))
+        # zlib level 1: a third of the encoding time of the default 6 for ~15 % larger files
+        written.append(atomic_write(out_dir / name, lambda p, fig=fig: fig.savefig(
+            p, format="png", dpi=110, pil_kwargs={"compress_level": 1})))
     return written
 
 

@@ -5,7 +5,8 @@ import dataclasses
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from worlds import geometry
 from worlds.field import ClearanceField, grid_shape
@@ -110,3 +111,16 @@ def test_the_field_uses_the_grid_it_announces(fields):
     f = fields["sum"]
     h, shape = grid_shape(f.world, spacing_m=f.h)
     assert f.shape[:2] == shape[:2] and f.shape[2] <= shape[2]
+
+
+def test_the_scalar_checker_agrees_with_the_vectorized_query(fields):
+    for f in fields.values():
+        w = f.world
+        rng = np.random.default_rng(2)
+        p = np.asarray(w.bounds_min) + rng.random((3000, 3)) * (np.asarray(w.bounds_max) - w.bounds_min)
+        thr = w.safe_distance_m + 0.5
+        ok = f.point_checker(thr)
+        c = f.clearance(p)
+        decided = np.abs(c - thr) > 1e-6          # float32 ties aside
+        got = np.array([ok(*q) for q in p])
+        np.testing.assert_array_equal(got[decided], (c >= thr)[decided])
