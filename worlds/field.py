@@ -518,7 +518,7 @@ def _newton_distance(world: World3D, p: np.ndarray, foot: np.ndarray, peaks: np.
     return np.sqrt((u[:, 0] - p[:, 0]) ** 2 + (u[:, 1] - p[:, 1]) ** 2 + (Z - p[:, 2]) ** 2)
 
 
-def _top_peaks(world: World3D, shape, origin, h: float, m_max: int = 2, m_sum: int = 6):
+def _top_peaks(world: World3D, shape, origin, h: float, m_max: int = 2, m_sum: int = 12):
     """Per grid column, the indices of the peaks that shape the terrain there, highest first:
     the highest and the second (``combine="max"``; -1 where the second is too low to own a
     foot point nearby) or the ``m_sum`` highest (``"sum"``)."""
