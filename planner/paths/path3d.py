@@ -423,7 +423,7 @@ def plan_curve(plan, u) -> np.ndarray:
 
 def plan_path(world: World3D, optimizer="ibso", evals: int | None = None, rng=None,
               n_ctrl: int | None = None, problem_options: dict | None = None,
-              problem: Path3DProblem | None = None, **hyper) -> PathPlan:
+              problem: Path3DProblem | None = None, stages=None, **hyper) -> PathPlan:
     """Plan a 3D path over ``world`` with a registry optimizer.
 
     Parameters
@@ -442,7 +442,12 @@ def plan_path(world: World3D, optimizer="ibso", evals: int | None = None, rng=No
         Keyword arguments of :class:`Path3DProblem` (spacing, margin, weights, seeding).
     problem : Path3DProblem or None
         A ready problem over ``world`` (e.g. a subclass with more pinned control points, as
-        mission legs use); ``n_ctrl`` and ``problem_options`` are then ignored.
+        mission legs use); ``n_ctrl`` and ``problem_options`` are then ignored, and so are the
+        stages (they would not keep the problem's own pins).
+    stages : iterable of str or None
+        Named stages around the global search (:mod:`planner.paths.refine3d`, default
+        :data:`~planner.paths.refine3d.DEFAULT_STAGES` without ``problem``, none with one;
+        ``()`` is the search alone).  Each is certified and reported in ``extra["stages"]``.
     **hyper
         Optimizer hyper-parameters (``pop_size``, ``preset``, ...).
 
@@ -462,23 +467,44 @@ def plan_path(world: World3D, optimizer="ibso", evals: int | None = None, rng=No
     else:
         budget = int(evals)
     t0 = time.perf_counter()
+    from planner.paths import refine3d, seeds3d
+
     if problem is None:
-        problem = Path3DProblem(world, n_ctrl=n_ctrl, **(problem_options or {}))
+        stages = refine3d.check_stages(refine3d.DEFAULT_STAGES if stages is None else stages)
+        problem = seeds3d.CorridorProblem(world, n_ctrl=n_ctrl, seeds="seeds" in stages,
+                                          **(problem_options or {}))
+    elif stages:
+        raise InputError("path3d: stages cannot be combined with a given problem (they would "
+                         "not keep its own pinned control points)")
+    else:
+        stages = ()
     gen, seed = normalize_rng(rng)
+    c0 = time.process_time()
     res = minimize(problem, optimizer, budget, rng=gen, **hyper)
-    ctrl = problem.decode(res.x)
+    search = {"name": "search", "wall_time_s": time.perf_counter() - t0,
+              "cpu_time_s": time.process_time() - c0, "n_ctrl": problem.n_ctrl,
+              "length_m": float(problem.spline.arc_length(problem.decode(res.x), 16)),
+              "seed_evals": getattr(problem, "n_seed_evals", 0),
+              "seeds": getattr(problem, "seed_labels", [])}
+    others = (problem.corridor_starts(refine3d.N_CORRIDORS, refine3d.DEFAULT_LEVELS[0])
+              if "multistart" in stages else ())
+    ctrl, reports = refine3d.run_stages(world, problem.decode(res.x), stages, others)
+    spline = problem.spline if ctrl.shape[0] == problem.n_ctrl + 2 else \
+        type(problem.spline)(ctrl.shape[0], DEGREE)
     cert = certify(world, ctrl)
     wall = time.perf_counter() - t0
     if not cert.feasible:
         log.info("path3d: the best path is NOT feasible: clearance %.3f m < d_s = %.3f m "
                     "(or not provable)", cert.min_clearance_m, problem.d_s)
-    return PathPlan(world=world, control_points=ctrl, knots=problem.spline.knots.copy(),
-                    degree=DEGREE, length_m=float(problem.spline.arc_length(ctrl, 16)),
+    return PathPlan(world=world, control_points=ctrl, knots=spline.knots.copy(),
+                    degree=DEGREE, length_m=float(spline.arc_length(ctrl, 16)),
                     min_clearance_m=cert.min_clearance_m,
                     clearance_lower_bound_m=cert.lower_bound_m, feasible=cert.feasible,
                     optimizer=res.optimizer or str(optimizer), seed=seed, n_evals=res.n_evals,
                     wall_time_s=wall, history=res.history, terms=dict(res.terms),
-                    extra={"n_ctrl": problem.n_ctrl, "hyper": dict(hyper),
+                    extra={"n_ctrl": ctrl.shape[0] - 2, "search_n_ctrl": problem.n_ctrl,
+                           "stages": [search] + [r.to_dict() for r in reports],
+                           "hyper": dict(hyper),
                            "problem_options": dict(problem_options or {}),
                            "evals_to_best": int(res.evals_to_best),
                            "evals_to_feasible": problem.evals_to_feasible,

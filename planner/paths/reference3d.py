@@ -43,7 +43,8 @@ import numpy as np
 from kernel.files import InputError
 from worlds.model import World3D
 
-__all__ = ["Reference", "reference_length", "elastic_band", "polyline_feasible"]
+__all__ = ["Reference", "reference_length", "elastic_band", "polyline_feasible",
+           "proven_lower_bound"]
 
 log = logging.getLogger(__name__)
 TOL_M = 1e-3
@@ -254,3 +255,40 @@ def reference_length(world: World3D, grid_spacings=(10.0,), n_vertices: int = 40
     if best is None:
         raise InputError(f"world {world.name!r}: no feasible grid route between start and goal")
     return best
+
+
+def proven_lower_bound(world: World3D) -> tuple[float, str]:
+    """A proven lower bound of the shortest feasible path length, and how it was obtained.
+
+    Always ``|goal - start|``.  When the world has *full-height* cylinders (from the box floor
+    or below to the box top or above), no path in the box can pass over or under them, so its
+    ground projection avoids their discs grown by ``d_s``; dropping every other obstacle (and
+    the box walls) only shortens the optimum, so the exact 2D shortest path ``L_2`` among those
+    discs (:mod:`planner.paths.exact2d`) bounds the projection, and by Minkowski's inequality
+    ``L >= int sqrt(|xy'|^2 + z'^2) >= sqrt(L_2^2 + (z_goal - z_start)^2)``.
+
+    Returns
+    -------
+    length_m : float
+    kind : str
+        ``"straight line"`` or ``"2D, n full-height cylinders"``.
+    """
+    from planner.paths.exact2d import shortest_path
+    from worlds.model import Cylinder
+
+    s, g = np.asarray(world.start, float), np.asarray(world.goal, float)
+    straight = float(np.linalg.norm(g - s))
+    zlo, zhi = float(world.bounds_min[2]), float(world.bounds_max[2])
+    full = [t for t in world.threats if isinstance(t, Cylinder)
+            and t.z_min <= zlo and t.z_max >= zhi]
+    if not full:
+        return straight, "straight line"
+    C = np.array([[t.x, t.y] for t in full], float)
+    R = np.array([t.r for t in full], float) + float(world.safe_distance_m)
+    path2 = shortest_path(s[:2], g[:2], C, R)
+    if not np.isfinite(path2.length_m):
+        return straight, "straight line"
+    bound = float(np.hypot(path2.length_m, g[2] - s[2]))
+    if bound <= straight:
+        return straight, "straight line"
+    return bound, f"2D, {len(full)} full-height cylinders"

@@ -1,0 +1,123 @@
+"""The 3D benchmark world set -> results/path3d/worldset/ (world files, references, manifest).
+
+The worlds come from :func:`worlds.benchset.benchmark_specs` (one root seed; the built-in cases
+are two of them).  For each world: its file ``worlds/<label>.json``; its certified reference
+length (:func:`planner.paths.reference3d.reference_length`: 10 m grid route + projected elastic
+band of 400 vertices, certified by Lipschitz bisection; 20 m and 300 vertices on ``sum`` worlds,
+whose exact clearance is ~50x slower) with the band's relaxed lower estimate; a proven lower
+bound (:func:`planner.paths.reference3d.proven_lower_bound`).  The case references are the ones
+of ``results/path3d/reference.json`` (same method, plus the benchmark's best routes as starts).
+``--extra-routes FILE.json`` (``{label: [route (k, 3), ...]}``) adds band starts, e.g. the
+shortest routes a benchmark found; a reference only ever gets shorter and stays certified.
+
+Per-world references are cached under ``refs/`` (an interrupted run resumes).
+
+    nice .venv/bin/python scripts/worldset_path3d.py --out results/path3d/worldset
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from kernel.cli import setup_logging, write_manifest
+from kernel.files import atomic_write_json, atomic_write_text
+
+log = logging.getLogger("worldset_path3d")
+
+
+def world_reference(world, extra_routes=()) -> dict:
+    from planner.paths.reference3d import proven_lower_bound, reference_length
+
+    t0, c0 = time.perf_counter(), time.process_time()
+    # the sum rule's exact clearance is ~50x slower: a coarser grid route and band there
+    coarse = world.combine == "sum"
+    ref = reference_length(world, grid_spacings=(20.0,) if coarse else (10.0,),
+                           n_vertices=300 if coarse else 400, extra_routes=extra_routes)
+    lb, kind = proven_lower_bound(world)
+    d = ref.to_dict()
+    d["points"] = np.round(ref.points, 4).tolist()
+    return {**d, "proven_lower_m": lb, "proven_lower_kind": kind,
+            "time_s": time.perf_counter() - t0, "cpu_s": time.process_time() - c0}
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--out", type=Path, default=Path("results/path3d/worldset"))
+    p.add_argument("--n", type=int, default=38, help="generated worlds (plus case1, case2)")
+    p.add_argument("--seed", type=int, default=2026)
+    p.add_argument("--extra-routes", type=Path, default=None)
+    p.add_argument("--only", default=None, help="comma-separated labels to (re)compute")
+    p.add_argument("--quiet", action="store_true")
+    args = p.parse_args(argv)
+    setup_logging(args.quiet)
+    import worlds
+    from planner.paths.reference3d import proven_lower_bound
+    from worlds.benchset import benchmark_specs, benchmark_world, spec_label
+
+    out = args.out
+    (out / "worlds").mkdir(parents=True, exist_ok=True)
+    (out / "refs").mkdir(parents=True, exist_ok=True)
+    extra = json.loads(args.extra_routes.read_text()) if args.extra_routes else {}
+    only = set(args.only.split(",")) if args.only else None
+    case_refs_path = Path("results/path3d/reference.json")
+    case_refs = json.loads(case_refs_path.read_text()) if case_refs_path.exists() else {}
+    rows = []
+    for spec in benchmark_specs(args.n, args.seed):
+        label = spec_label(spec)
+        w = benchmark_world(spec)
+        worlds.save(w, out / "worlds" / f"{label}.json")
+        ref_path = out / "refs" / f"{label}.json"
+        old = json.loads(ref_path.read_text()) if ref_path.exists() else None
+        if "case" in spec and label in case_refs and old is None:
+            lb, kind = proven_lower_bound(w)
+            old = {**case_refs[label], "proven_lower_m": lb, "proven_lower_kind": kind,
+                   "cpu_s": None, "source": str(case_refs_path)}
+            atomic_write_json(ref_path, old)
+        routes = [np.asarray(r, float) for r in extra.get(label, [])]
+        if old is None or (only and label in only) or routes:
+            if routes and old is not None:
+                routes.append(np.asarray(old["points"], float))
+            new = world_reference(w, routes)
+            if old is not None and old["length_m"] <= new["length_m"]:
+                log.info("%s: kept %.2f m (new %.2f m)", label, old["length_m"], new["length_m"])
+            else:
+                old = new
+                atomic_write_json(ref_path, new)
+                log.info("%s: reference %.2f m (relaxed %.2f, proven lower %.2f %s) in %.0f s",
+                         label, new["length_m"], new["lower_m"], new["proven_lower_m"],
+                         new["proven_lower_kind"], new["time_s"])
+        n_sph = sum(t.type == "sphere" for t in w.threats)
+        n_full = sum(t.type == "cylinder" and t.z_max >= w.bounds_max[2] for t in w.threats)
+        rows.append({"label": label, "file": f"worlds/{label}.json", "spec": spec,
+                     "combine": w.combine, "peaks": len(w.peaks), "threats": len(w.threats),
+                     "spheres": n_sph, "full_height_cylinders": n_full,
+                     "start_z_m": w.start[2], "goal_z_m": w.goal[2],
+                     "straight_m": float(np.linalg.norm(np.subtract(w.goal, w.start))),
+                     "reference_m": old["length_m"], "relaxed_lower_m": old["lower_m"],
+                     "proven_lower_m": old["proven_lower_m"],
+                     "proven_lower_kind": old["proven_lower_kind"], "ref_start": old.get("start"),
+                     "ref_cpu_s": old.get("cpu_s")})
+    md = ["| world | combine | peaks | threats (spheres, full-height) | start z | goal z | "
+          "straight m | reference m | relaxed lower m | proven lower m | proven by |",
+          "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        md.append(f"| {r['label']} | {r['combine']} | {r['peaks']} | {r['threats']} "
+                  f"({r['spheres']}, {r['full_height_cylinders']}) | {r['start_z_m']:.0f} | "
+                  f"{r['goal_z_m']:.0f} | {r['straight_m']:.1f} | {r['reference_m']:.2f} | "
+                  f"{r['relaxed_lower_m']:.2f} | {r['proven_lower_m']:.2f} | "
+                  f"{r['proven_lower_kind']} |")
+    atomic_write_text(out / "worldset.md", "\n".join(md) + "\n")
+    write_manifest(out, "scripts/worldset_path3d.py", vars(args), seed=args.seed,
+                   extra={"n_generated": args.n, "worlds": rows})
+    print("\n".join(md))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
