@@ -3,8 +3,8 @@
 The worlds come from :func:`worlds.benchset.benchmark_specs` (one root seed; the built-in cases
 are two of them).  For each world: its file ``worlds/<label>.json``; its certified reference
 length (:func:`planner.paths.reference3d.reference_length`: 10 m grid route + projected elastic
-band of 400 vertices, certified by Lipschitz bisection; 20 m and 300 vertices on ``sum`` worlds,
-whose exact clearance is ~50x slower) with the band's relaxed lower estimate; a proven lower
+band of 400 vertices, certified by Lipschitz bisection; 20 m, 300 vertices and no relaxed band
+on ``sum`` worlds, whose exact clearance is ~50x slower) with the band's relaxed lower estimate; a proven lower
 bound (:func:`planner.paths.reference3d.proven_lower_bound`).  The case references are the ones
 of ``results/path3d/reference.json`` (same method, plus the benchmark's best routes as starts).
 ``--extra-routes FILE.json`` (``{label: [route (k, 3), ...]}``) adds band starts, e.g. the
@@ -38,12 +38,18 @@ def world_reference(world, extra_routes=()) -> dict:
     # the sum rule's exact clearance is ~50x slower: a coarser grid route and band there
     coarse = world.combine == "sum"
     ref = reference_length(world, grid_spacings=(20.0,) if coarse else (10.0,),
-                           n_vertices=300 if coarse else 400, extra_routes=extra_routes)
+                           n_vertices=300 if coarse else 400, extra_routes=extra_routes,
+                           relaxed=not coarse)
     lb, kind = proven_lower_bound(world)
-    d = ref.to_dict()
+    d = {k: (None if isinstance(v, float) and not np.isfinite(v) else v)
+         for k, v in ref.to_dict().items()}
     d["points"] = np.round(ref.points, 4).tolist()
     return {**d, "proven_lower_m": lb, "proven_lower_kind": kind,
             "time_s": time.perf_counter() - t0, "cpu_s": time.process_time() - c0}
+
+
+def _f(v) -> str:
+    return "-" if v is None or not np.isfinite(v) else f"{v:.2f}"
 
 
 def main(argv=None) -> int:
@@ -89,8 +95,8 @@ def main(argv=None) -> int:
             else:
                 old = new
                 atomic_write_json(ref_path, new)
-                log.info("%s: reference %.2f m (relaxed %.2f, proven lower %.2f %s) in %.0f s",
-                         label, new["length_m"], new["lower_m"], new["proven_lower_m"],
+                log.info("%s: reference %.2f m (relaxed %s, proven lower %.2f %s) in %.0f s",
+                         label, new["length_m"], _f(new["lower_m"]), new["proven_lower_m"],
                          new["proven_lower_kind"], new["time_s"])
         n_sph = sum(t.type == "sphere" for t in w.threats)
         n_full = sum(t.type == "cylinder" and t.z_max >= w.bounds_max[2] for t in w.threats)
@@ -110,7 +116,7 @@ def main(argv=None) -> int:
         md.append(f"| {r['label']} | {r['combine']} | {r['peaks']} | {r['threats']} "
                   f"({r['spheres']}, {r['full_height_cylinders']}) | {r['start_z_m']:.0f} | "
                   f"{r['goal_z_m']:.0f} | {r['straight_m']:.1f} | {r['reference_m']:.2f} | "
-                  f"{r['relaxed_lower_m']:.2f} | {r['proven_lower_m']:.2f} | "
+                  f"{_f(r['relaxed_lower_m'])} | {r['proven_lower_m']:.2f} | "
                   f"{r['proven_lower_kind']} |")
     atomic_write_text(out / "worldset.md", "\n".join(md) + "\n")
     write_manifest(out, "scripts/worldset_path3d.py", vars(args), seed=args.seed,

@@ -58,6 +58,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"interior control points (default {DEFAULT_N_CTRL})")
     parser.add_argument("--pop-size", type=positive_int, default=None,
                         help="population size (optimizer's default when omitted)")
+    parser.add_argument("--stages", default=None,
+                        help="stages around the search, comma-separated (seeds, polish, "
+                             "multistart, refine; default all; 'none' for the search alone)")
     parser.add_argument("--no-plots", action="store_true", help="write plan.json only")
     parser.add_argument("--out", required=True, type=Path, help="output folder")
 
@@ -80,8 +83,9 @@ def run(args: argparse.Namespace) -> int:
     hyper = {} if args.pop_size is None else {"pop_size": args.pop_size}
     log.info("path3d: %s on %s, %d evaluations, seed %d", args.optimizer, world.name, args.evals,
              args.seed)
+    stages = None if args.stages is None else ("" if args.stages == "none" else args.stages)
     plan = plan_path(world, args.optimizer, evals=args.evals, rng=args.seed, n_ctrl=args.n_ctrl,
-                     **hyper)
+                     stages=stages, **hyper)
     path = write_plan(plan, args.out)
     if not args.no_plots:
         from planner.plotting.path3d import save_plan_figures

@@ -208,12 +208,13 @@ def _band_level(world: World3D, p: np.ndarray, margin_m: float | None, n_iter: i
 
 
 def reference_length(world: World3D, grid_spacings=(10.0,), n_vertices: int = 400,
-                     n_iter: int = 400, extra_routes=()) -> Reference:
+                     n_iter: int = 400, extra_routes=(), relaxed: bool = True) -> Reference:
     """The reference optimum of ``world`` (see the module text).
 
     The band starts from the grid route at each spacing and from every polyline in
     ``extra_routes`` (routes found by other methods, which only choose homotopy classes: the
     band's result does not depend on how a route was found); the shortest certified band wins.
+    ``relaxed=False`` skips the relaxed band (``lower_m`` is then NaN).
 
     Raises
     ------
@@ -244,8 +245,12 @@ def reference_length(world: World3D, grid_spacings=(10.0,), n_vertices: int = 40
         if not ok:
             log.info("reference3d: %s: band not certified, skipped", label)
             continue
-        lo_pts = elastic_band(world, up, n_vertices, margin_m=0.0, n_iter=n_iter)
-        ref = Reference(length_m=_length(up), lower_m=min(_length(lo_pts), _length(up)),
+        if relaxed:
+            lo_pts = elastic_band(world, up, n_vertices, margin_m=0.0, n_iter=n_iter)
+            lower = min(_length(lo_pts), _length(up))
+        else:
+            lower = float("nan")
+        ref = Reference(length_m=_length(up), lower_m=lower,
                         grid_length_m=route_len, points=up, grid_spacing_m=h,
                         n_vertices=len(up), start=label)
         log.info("reference3d: %s: route %.2f m -> band [%.2f, %.2f] m", label, route_len,

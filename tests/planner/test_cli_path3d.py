@@ -40,10 +40,12 @@ def test_plan_then_export(tmp_path, capsys):
 
 
 def test_infeasible_best_exits_zero_and_says_so(tmp_path, capsys):
-    # five random control polygons do not clear case1 (seeded): reported, not hidden
+    # five random control polygons do not clear case1 (seeded), and no stage repairs them:
+    # reported, not hidden
     out = tmp_path / "bad"
     code = ibso(["plan", "path3d", "--world", "case1", "--optimizer", "random", "--evals", "5",
-                 "--n-ctrl", "3", "--seed", "1", "--out", str(out), "--no-plots", "--quiet"])
+                 "--n-ctrl", "3", "--seed", "1", "--stages", "none", "--out", str(out),
+                 "--no-plots", "--quiet"])
     assert code == 0
     plan = json.loads((out / "plan.json").read_text())
     err = capsys.readouterr().err
