@@ -3,8 +3,8 @@
 The worlds come from :func:`worlds.benchset.benchmark_specs` (one root seed; the built-in cases
 are two of them).  For each world: its file ``worlds/<label>.json``; its certified reference
 length (:func:`planner.paths.reference3d.reference_length`: 10 m grid route + projected elastic
-band of 400 vertices, certified by Lipschitz bisection; 20 m, 300 vertices and no relaxed band
-on ``sum`` worlds, whose exact clearance is ~50x slower) with the band's relaxed lower estimate; a proven lower
+band of 400 vertices, certified by Lipschitz bisection; on ``sum`` worlds, whose exact clearance
+is ~50x slower: 20 m, 200 vertices, 150 band iterations per level and no relaxed band) with the band's relaxed lower estimate; a proven lower
 bound (:func:`planner.paths.reference3d.proven_lower_bound`).  The case references are the ones
 of ``results/path3d/reference.json`` (same method, plus the benchmark's best routes as starts).
 ``--extra-routes FILE.json`` (``{label: [route (k, 3), ...]}``) adds band starts, e.g. the
@@ -38,8 +38,8 @@ def world_reference(world, extra_routes=()) -> dict:
     # the sum rule's exact clearance is ~50x slower: a coarser grid route and band there
     coarse = world.combine == "sum"
     ref = reference_length(world, grid_spacings=(20.0,) if coarse else (10.0,),
-                           n_vertices=300 if coarse else 400, extra_routes=extra_routes,
-                           relaxed=not coarse)
+                           n_vertices=200 if coarse else 400, n_iter=150 if coarse else 400,
+                           extra_routes=extra_routes, relaxed=not coarse)
     lb, kind = proven_lower_bound(world)
     d = {k: (None if isinstance(v, float) and not np.isfinite(v) else v)
          for k, v in ref.to_dict().items()}

@@ -488,7 +488,8 @@ def plan_path(world: World3D, optimizer="ibso", evals: int | None = None, rng=No
               "seeds": getattr(problem, "seed_labels", [])}
     others = (problem.corridor_starts(refine3d.N_CORRIDORS, refine3d.DEFAULT_LEVELS[0])
               if "multistart" in stages else ())
-    ctrl, reports = refine3d.run_stages(world, problem.decode(res.x), stages, others)
+    ctrl, reports = refine3d.run_stages(world, problem.decode(res.x), stages, others,
+                                        field=getattr(problem, "field", None))
     spline = problem.spline if ctrl.shape[0] == problem.n_ctrl + 2 else \
         type(problem.spline)(ctrl.shape[0], DEGREE)
     cert = certify(world, ctrl)

@@ -106,7 +106,8 @@ def _clearance_and_normal(world, pts: np.ndarray, cap: float):
 
 
 def polish(world, ctrl, spacing_m: float = 4.0, margin_m: float = 0.2, max_iter: int = 200,
-           max_outer: int = 8, mu0: float = 20.0, tol_m: float = 0.02, ftol: float = 1e-9) -> tuple[np.ndarray, dict]:
+           max_outer: int = 8, mu0: float = 20.0, tol_m: float = 0.02, ftol: float = 1e-9,
+           field=None) -> tuple[np.ndarray, dict]:
     """Shorten a control polygon under sampled clearance constraints (module text).
 
     Parameters
@@ -124,6 +125,11 @@ def polish(world, ctrl, spacing_m: float = 4.0, margin_m: float = 0.2, max_iter:
         Rounds and the first penalty weight (x4 per round).
     tol_m : float
         Stop when no sample is more than this below ``d_s + margin_m``.
+    field : object or None
+        A fast clearance with ``clearance_and_gradient(points)`` and
+        ``optimistic_bound_at(d)`` (e.g. ``worlds.field.ClearanceField``); the target is then
+        raised by the field's optimistic error at the target, so that the exact clearance
+        meets ``d_s + margin_m`` where the field meets its target.  ``None``: exact clearance.
 
     Returns
     -------
@@ -142,6 +148,8 @@ def polish(world, ctrl, spacing_m: float = 4.0, margin_m: float = 0.2, max_iter:
     lo = np.tile(np.asarray(world.bounds_min, float), k - 2)
     hi = np.tile(np.asarray(world.bounds_max, float), k - 2)
     need = float(world.safe_distance_m) + float(margin_m)
+    if field is not None:
+        need += float(field.optimistic_bound_at(need))
     cap = need + 2.0 * spacing_m + 1.0
     cache: dict = {"x": None}
     count = {"points": 0}
@@ -156,6 +164,11 @@ def polish(world, ctrl, spacing_m: float = 4.0, margin_m: float = 0.2, max_iter:
         # every obstacle keeps the lower bound d_old - move >= cap (zero gradient), unevaluated
         if cache["x"] is None or not np.array_equal(cache["x"], x):
             p = points(x)
+            if field is not None:
+                d, n = field.clearance_and_gradient(p)
+                count["points"] += p.shape[0]
+                cache.update(x=x.copy(), d=np.asarray(d, float), n=np.asarray(n, float))
+                return cache["d"], cache["n"]
             if known["p"] is None:
                 todo = np.ones(p.shape[0], bool)
                 d, n = np.empty(p.shape[0]), np.zeros_like(p)
@@ -314,7 +327,8 @@ def check_stages(stages) -> tuple:
 
 
 def run_stages(world, ctrl, stages=DEFAULT_STAGES, candidates=(), levels=DEFAULT_LEVELS,
-               spacing_m: float = 4.0, margin_m: float = 0.2) -> tuple[np.ndarray, list]:
+               spacing_m: float = 4.0, margin_m: float = 0.2,
+               field=None) -> tuple[np.ndarray, list]:
     """Run the named stages after the global search (see the module text).
 
     Parameters
@@ -331,8 +345,8 @@ def run_stages(world, ctrl, stages=DEFAULT_STAGES, candidates=(), levels=DEFAULT
     candidates : sequence of arrays (n + 2, 3)
         Other corridors' best polygons (for ``multistart``).
     levels : tuple of int
-    spacing_m, margin_m : float
-        Of :func:`polish`.
+    spacing_m, margin_m, field
+        Of :func:`polish` (every verdict is the exact certification either way).
 
     Returns
     -------
@@ -345,7 +359,8 @@ def run_stages(world, ctrl, stages=DEFAULT_STAGES, candidates=(), levels=DEFAULT
     reports: list[StageReport] = []
     if "polish" in stages:
         ctrl = _try(world, "polish", ctrl,
-                    lambda c: polish(world, c, spacing_m=spacing_m, margin_m=margin_m), reports)
+                    lambda c: polish(world, c, spacing_m=spacing_m, margin_m=margin_m,
+                                     field=field), reports)
     if "multistart" in stages and len(candidates):
         level = max(levels[0] if levels else ctrl.shape[0] - 2, ctrl.shape[0] - 2)
 
@@ -357,11 +372,12 @@ def run_stages(world, ctrl, stages=DEFAULT_STAGES, candidates=(), levels=DEFAULT
             for q in starts:
                 q = refit(q, level) if q.shape[0] - 2 != level else q
                 out, info = polish(world, q, spacing_m=2 * spacing_m, margin_m=2 * margin_m,
-                                   max_iter=60, max_outer=2)
+                                   max_iter=60, max_outer=2, field=field)
                 quick.append(out)
                 lens.append(_arc_length(out) if info["max_violation_m"] < 0.1 else np.inf)
             k = int(np.argmin(lens))
-            out, info = polish(world, quick[k], spacing_m=spacing_m, margin_m=margin_m)
+            out, info = polish(world, quick[k], spacing_m=spacing_m, margin_m=margin_m,
+                               field=field)
             return out, {**info, "level": level, "n_starts": len(starts), "chosen": k,
                          "screen_lengths_m": [round(v, 2) if np.isfinite(v) else None
                                               for v in lens]}
@@ -373,7 +389,8 @@ def run_stages(world, ctrl, stages=DEFAULT_STAGES, candidates=(), levels=DEFAULT
                 continue
 
             def do_level(c, n=n):
-                out, info = polish(world, refit(c, n), spacing_m=spacing_m, margin_m=margin_m)
+                out, info = polish(world, refit(c, n), spacing_m=spacing_m, margin_m=margin_m,
+                                   field=field)
                 return out, {**info, "level": n}
 
             ctrl = _try(world, f"refine-{n}", ctrl, do_level, reports)
