@@ -14,8 +14,9 @@ Sections (``--sections``, default ``set,growth``):
              (grid spacing scaled with the box) and cached in ``growth_refs.json``.
 
 Each run is a task of ``scripts/batchrun.py`` (resumable, one JSON per run under ``runs/``).
-Times: wall and CPU (``time.process_time``) per plan, everything but PNGs; the machine is
-shared, so CPU time is the steadier figure.
+Times: wall and CPU (``time.process_time``) per plan, everything but PNGs and the world's
+clearance field, which is built once per world and cached (its build time is the ``field`` row);
+the machine is shared, so CPU time is the steadier figure.
 
     nice .venv/bin/python scripts/bench_path3d_set.py --out results/path3d/set
 """
@@ -52,8 +53,13 @@ def run_one(seed: int, world_file: str, config: str, evals: int | None = None,
     import worlds
     from planner.paths.path3d import plan_path
 
+    from worlds.field import field_for
+
     opt, stages = CONFIGS[config]
     w = worlds.load(world_file)
+    c0 = time.process_time()
+    field_for(w)                 # built once per world (cached): its time is reported apart
+    field_cpu = time.process_time() - c0
     c0 = time.process_time()
     plan = plan_path(w, opt, evals=evals, rng=seed, stages=stages)
     cpu = time.process_time() - c0
@@ -62,6 +68,7 @@ def run_one(seed: int, world_file: str, config: str, evals: int | None = None,
             "min_clearance_m": plan.min_clearance_m,
             "clearance_lower_bound_m": plan.clearance_lower_bound_m,
             "wall_time_s": plan.wall_time_s, "cpu_time_s": cpu, "n_evals": plan.n_evals,
+            "field_cpu_s": field_cpu,
             "n_ctrl": plan.extra["n_ctrl"], "stages": plan.extra["stages"],
             "control_points": np.round(plan.control_points, 4).tolist()}
 
@@ -142,7 +149,7 @@ def gap_rows(recs: list[dict], refs: dict, keys: tuple) -> list[dict]:
     for g, rs in groups.items():
         feas = [r for r in rs if r["feasible"]]
         gaps = np.array([100 * (r["length_m"] / refs[r["world"]]["reference_m"] - 1)
-                         for r in feas])
+                         for r in feas if refs[r["world"]].get("reference_m") is not None])
         lgap = np.array([100 * (r["length_m"] / refs[r["world"]]["proven_lower_m"] - 1)
                          for r in feas])
         cpu = np.array([r["cpu_time_s"] for r in rs])
@@ -156,6 +163,24 @@ def gap_rows(recs: list[dict], refs: dict, keys: tuple) -> list[dict]:
                      "cpu_median_s": float(np.median(cpu)), "cpu_p95_s": float(np.percentile(cpu, 95)),
                      "cpu_worst_s": float(cpu.max()), "wall_median_s": float(np.median(wall))})
     return rows
+
+
+def routes_below_reference(recs: list[dict], refs: dict, rel: float = 5e-4) -> dict:
+    """``{world: [route (300, 3)]}``: the shortest feasible run of each world that is more than
+    ``rel`` below its reference (a band started there may tighten the reference)."""
+    from planner.paths.bspline import ClampedBSpline
+
+    best: dict[str, dict] = {}
+    for r in recs:
+        if r["feasible"] and (r["world"] not in best or r["length_m"] < best[r["world"]]["length_m"]):
+            best[r["world"]] = r
+    out = {}
+    for w, r in best.items():
+        if r["length_m"] < (1 - rel) * refs[w]["reference_m"]:
+            c = np.asarray(r["control_points"], float)
+            pts = ClampedBSpline(c.shape[0], 3).evaluate(c, np.linspace(0.0, 1.0, 300))
+            out[w] = [np.round(pts, 4).tolist()]
+    return out
 
 
 def write_rows(rows: list[dict], out: Path, name: str, title: str, note: str = "") -> str:
@@ -207,7 +232,8 @@ def stage_rows(recs: list[dict]) -> list[dict]:
             for k, v in per.items()]
 
 
-DOC_TABLES = ("set_configs", "set_configs_combine", "set_stages", "growth", "growth_budget")
+DOC_TABLES = ("set_configs", "set_configs_combine", "set_stages", "set_field", "growth",
+              "growth_budget")
 BEGIN, END = "<!-- bench_path3d_set:begin -->", "<!-- bench_path3d_set:end -->"
 
 
@@ -232,9 +258,16 @@ def main(argv=None) -> int:
     p.add_argument("--sections", default="set,growth")
     p.add_argument("--configs", default=",".join(CONFIGS))
     p.add_argument("--runs", type=int, default=2, help="seeds per world and configuration")
+    p.add_argument("--runs-other", type=int, default=1,
+                   help="seeds per world for every configuration but the full ibso")
     p.add_argument("--combine", default="max,sum", help="which worlds of the set to run")
     p.add_argument("--growth-runs", type=int, default=2)
     p.add_argument("--budgets", default="1000,3000,10000")
+    p.add_argument("--growth-refs", action="store_true",
+                   help="compute a certified reference per growth world (slow); without it the "
+                        "growth tables give time and the excess over the proven lower bound")
+    p.add_argument("--budget-worlds", type=int, default=6,
+                   help="max worlds of the set used for the budget sweep")
     p.add_argument("--seed", type=int, default=2026)
     p.add_argument("--docs", type=Path, default=None,
                    help="rewrite the generated block of this page (docs/path3d.md) from the "
@@ -257,7 +290,7 @@ def main(argv=None) -> int:
         specs = []
         for w in wrows:
             for cfg in configs:
-                for r in range(args.runs):
+                for r in range(args.runs if cfg == "ibso" else args.runs_other):
                     specs.append((f"set-{w['label']}-{cfg}-r{r}", run_one,
                                   {"world_file": str(args.worldset / w["file"]), "config": cfg,
                                    "label": w["label"]}, r))
@@ -266,12 +299,27 @@ def main(argv=None) -> int:
         for r in recs:
             r["combine"] = refs[r["world"]]["combine"]
         md.append(write_rows(gap_rows(recs, refs, ("config",)), out, "set_configs",
-                             f"Set: {len({r['world'] for r in recs})} worlds x {args.runs} seeds, "
+                             f"Set: {len({r['world'] for r in recs})} worlds, {args.runs} "
+                             f"seeds per world for ibso, {args.runs_other} for the others, "
                              "default budget (3000 evaluations)",
                              "Gap to the certified reference (%), over feasible runs; CPU and "
                              "wall time per plan (everything but PNGs)."))
         md.append(write_rows(gap_rows(recs, refs, ("config", "combine")), out,
                              "set_configs_combine", "Set, by combine rule"))
+        below = routes_below_reference(recs, refs)
+        atomic_write_json(out / "routes_below_reference.json", below)
+        if below:
+            log.info("%d worlds have runs shorter than their reference: pass %s to "
+                     "scripts/worldset_path3d.py --extra-routes", len(below),
+                     out / "routes_below_reference.json")
+        builds = np.array([r["field_cpu_s"] for r in recs if r.get("field_cpu_s", 0) > 0.05])
+        if builds.size:
+            md.append(write_rows([{"worlds": int(builds.size),
+                                   "cpu_median_s": float(np.median(builds)),
+                                   "cpu_p95_s": float(np.percentile(builds, 95)),
+                                   "cpu_worst_s": float(builds.max())}], out, "set_field",
+                                 "Clearance field build per world (once per world, cached; not "
+                                 "in the plan times above)"))
         full = [r for r in recs if r["config"] == "ibso"]
         md.append(write_rows(stage_rows(full), out, "set_stages",
                              "Stages of the full IBSO configuration (CPU time, shortening)"))
@@ -289,7 +337,12 @@ def main(argv=None) -> int:
             label = spec_label(g["spec"])
             path = gdir / f"{label}.json"
             worlds.save(w, path)
-            ref = growth_reference(w, label, out / "growth_refs.json")
+            if args.growth_refs:
+                ref = growth_reference(w, label, out / "growth_refs.json")
+            else:
+                from planner.paths.reference3d import proven_lower_bound
+
+                ref = {"length_m": None, "proven_lower_m": proven_lower_bound(w)[0]}
             grefs[label] = {"reference_m": ref["length_m"],
                             "proven_lower_m": ref["proven_lower_m"], "kind": g["kind"],
                             "value": g["value"]}
@@ -297,7 +350,7 @@ def main(argv=None) -> int:
                 specs.append((f"growth-{label}-r{r}", run_one,
                               {"world_file": str(path), "config": "ibso", "label": label}, r))
         budgets = [int(b) for b in args.budgets.split(",") if b]
-        for w in [w for w in wrows if w["combine"] == "max"][:6]:
+        for w in [w for w in wrows if w["combine"] == "max"][:args.budget_worlds]:
             for b in budgets:
                 for r in range(args.growth_runs):
                     specs.append((f"budget-{w['label']}-{b}-r{r}", run_one,
@@ -318,7 +371,8 @@ def main(argv=None) -> int:
         for r in bud:
             r["budget"] = r["n_evals"]
         md.append(write_rows(gap_rows(bud, allrefs, ("budget",)), out, "growth_budget",
-                             "Cost of growth: budget (6 max worlds of the set)"))
+                             f"Cost of growth: budget ({args.budget_worlds} max worlds of the "
+                             "set)"))
     text = "\n".join(md)
     atomic_write_text(out / f"summary_{'_'.join(sections)}.md", text)
     if args.docs:

@@ -2,9 +2,9 @@
 
 The worlds come from :func:`worlds.benchset.benchmark_specs` (one root seed; the built-in cases
 are two of them).  For each world: its file ``worlds/<label>.json``; its certified reference
-length (:func:`planner.paths.reference3d.reference_length`: 10 m grid route + projected elastic
-band of 400 vertices, certified by Lipschitz bisection; on ``sum`` worlds, whose exact clearance
-is ~50x slower: 20 m, 200 vertices, 150 band iterations per level and no relaxed band) with the band's relaxed lower estimate; a proven lower
+length (:func:`planner.paths.reference3d.reference_length`: 10 m grid route (20 m on ``sum``
+worlds, whose exact clearance is ~50x slower) + projected elastic band of 400 vertices moved with
+the fast clearance field, certified with the exact clearance by Lipschitz bisection) with the band's relaxed lower estimate; a proven lower
 bound (:func:`planner.paths.reference3d.proven_lower_bound`).  The case references are the ones
 of ``results/path3d/reference.json`` (same method, plus the benchmark's best routes as starts).
 ``--extra-routes FILE.json`` (``{label: [route (k, 3), ...]}``) adds band starts, e.g. the
@@ -35,11 +35,14 @@ def world_reference(world, extra_routes=()) -> dict:
     from planner.paths.reference3d import proven_lower_bound, reference_length
 
     t0, c0 = time.perf_counter(), time.process_time()
-    # the sum rule's exact clearance is ~50x slower: a coarser grid route and band there
+    from worlds.field import field_for
+
+    # the sum rule's exact clearance is ~50x slower: a coarser grid route there; the bands move
+    # with the fast field (its optimistic error added to their targets), and the result is
+    # certified with the exact clearance
     coarse = world.combine == "sum"
     ref = reference_length(world, grid_spacings=(20.0,) if coarse else (10.0,),
-                           n_vertices=200 if coarse else 400, n_iter=150 if coarse else 400,
-                           extra_routes=extra_routes, relaxed=not coarse)
+                           extra_routes=extra_routes, field=field_for(world))
     lb, kind = proven_lower_bound(world)
     d = {k: (None if isinstance(v, float) and not np.isfinite(v) else v)
          for k, v in ref.to_dict().items()}
@@ -59,6 +62,8 @@ def main(argv=None) -> int:
     p.add_argument("--seed", type=int, default=2026)
     p.add_argument("--extra-routes", type=Path, default=None)
     p.add_argument("--only", default=None, help="comma-separated labels to (re)compute")
+    p.add_argument("--recompute", action="store_true",
+                   help="recompute every reference (the shorter certified one is kept)")
     p.add_argument("--quiet", action="store_true")
     args = p.parse_args(argv)
     setup_logging(args.quiet)
@@ -86,8 +91,8 @@ def main(argv=None) -> int:
                    "cpu_s": None, "source": str(case_refs_path)}
             atomic_write_json(ref_path, old)
         routes = [np.asarray(r, float) for r in extra.get(label, [])]
-        if old is None or (only and label in only) or routes:
-            if routes and old is not None:
+        if old is None or (only and label in only) or routes or args.recompute:
+            if (routes or args.recompute) and old is not None:
                 routes.append(np.asarray(old["points"], float))
             new = world_reference(w, routes)
             if old is not None and old["length_m"] <= new["length_m"]:

@@ -488,11 +488,10 @@ def plan_path(world: World3D, optimizer="ibso", evals: int | None = None, rng=No
               "seeds": getattr(problem, "seed_labels", [])}
     others = (problem.corridor_starts(refine3d.N_CORRIDORS, refine3d.DEFAULT_LEVELS[0])
               if "multistart" in stages else ())
-    ctrl, reports = refine3d.run_stages(world, problem.decode(res.x), stages, others,
-                                        field=getattr(problem, "field", None))
+    ctrl, reports, cert = refine3d.run_stages(world, problem.decode(res.x), stages, others,
+                                              field=getattr(problem, "field", None))
     spline = problem.spline if ctrl.shape[0] == problem.n_ctrl + 2 else \
         type(problem.spline)(ctrl.shape[0], DEGREE)
-    cert = certify(world, ctrl)
     wall = time.perf_counter() - t0
     if not cert.feasible:
         log.info("path3d: the best path is NOT feasible: clearance %.3f m < d_s = %.3f m "

@@ -135,7 +135,7 @@ def polyline_feasible(world: World3D, p: np.ndarray, max_levels: int = 30) -> tu
 
 def elastic_band(world: World3D, route: np.ndarray, n_vertices: int = 400,
                  margin_m: float | None = None, n_iter: int = 400,
-                 rel_tol: float = 1e-6) -> np.ndarray:
+                 rel_tol: float = 1e-6, field=None) -> np.ndarray:
     """Pull a route taut under the clearance constraint (see the module text).
 
     Coarse to fine: the band is solved with 25, 50, 100, ... vertices up to ``n_vertices``,
@@ -155,6 +155,11 @@ def elastic_band(world: World3D, route: np.ndarray, n_vertices: int = 400,
         Iterations per level at most.
     rel_tol : float
         A level stops when 25 iterations shorten the band by less than this fraction.
+    field : object or None
+        A fast clearance (``clearance_and_gradient``, ``optimistic_bound_at``, e.g.
+        ``worlds.field.ClearanceField``) for the band's moves, with the target raised by its
+        optimistic error; ``None``: the exact clearance.  Only the moves use it: the
+        certification of the result (:func:`polyline_feasible`) is exact either way.
 
     Returns
     -------
@@ -168,12 +173,12 @@ def elastic_band(world: World3D, route: np.ndarray, n_vertices: int = 400,
     levels.append(max(k, 3))
     p = np.asarray(route, float)
     for k in levels[::-1]:
-        p = _band_level(world, _respace(p, k), margin_m, n_iter, rel_tol)
+        p = _band_level(world, _respace(p, k), margin_m, n_iter, rel_tol, field)
     return p
 
 
 def _band_level(world: World3D, p: np.ndarray, margin_m: float | None, n_iter: int,
-                rel_tol: float) -> np.ndarray:
+                rel_tol: float, field=None) -> np.ndarray:
     from worlds.geometry import clearance, clearance_details
 
     lo, hi = np.asarray(world.bounds_min, float), np.asarray(world.bounds_max, float)
@@ -189,8 +194,22 @@ def _band_level(world: World3D, p: np.ndarray, margin_m: float | None, n_iter: i
         p[1:-1] += 0.5 * ((p[:-2] + p[2:]) / 2 - p[1:-1])
         ell = float(np.linalg.norm(np.diff(p, axis=0), axis=1).max())
         tau = d_s + (ell / 2 + 2 * TOL_M if margin_m is None else margin_m)
+        if field is not None:
+            tau += float(field.optimistic_bound_at(tau))
         for _ in range(8):
             inner = p[1:-1]
+            if field is not None:
+                d, grad = field.clearance_and_gradient(inner)
+                low = np.flatnonzero(d < tau)
+                if low.size == 0:
+                    break
+                g = grad[low]
+                gn = np.linalg.norm(g, axis=1)
+                g = np.where(gn[:, None] > 1e-12, g / np.maximum(gn, 1e-12)[:, None],
+                             np.array([0.0, 0.0, 1.0]))
+                step = (tau - d[low])[:, None] * 1.02 + TOL_M
+                inner[low] = np.clip(inner[low] + g * step, lo, hi)
+                continue
             d = clearance(world, inner, max_distance=tau + 1.0)
             low = np.flatnonzero(d < tau)
             if low.size == 0:
@@ -208,13 +227,15 @@ def _band_level(world: World3D, p: np.ndarray, margin_m: float | None, n_iter: i
 
 
 def reference_length(world: World3D, grid_spacings=(10.0,), n_vertices: int = 400,
-                     n_iter: int = 400, extra_routes=(), relaxed: bool = True) -> Reference:
+                     n_iter: int = 400, extra_routes=(), relaxed: bool = True,
+                     field=None) -> Reference:
     """The reference optimum of ``world`` (see the module text).
 
     The band starts from the grid route at each spacing and from every polyline in
     ``extra_routes`` (routes found by other methods, which only choose homotopy classes: the
     band's result does not depend on how a route was found); the shortest certified band wins.
-    ``relaxed=False`` skips the relaxed band (``lower_m`` is then NaN).
+    ``relaxed=False`` skips the relaxed band (``lower_m`` is then NaN); ``field`` moves the
+    bands with a fast clearance (see :func:`elastic_band`; certification stays exact).
 
     Raises
     ------
@@ -238,7 +259,7 @@ def reference_length(world: World3D, grid_spacings=(10.0,), n_vertices: int = 40
         up, ok = None, False
         for margin in (0.02, 0.1, 0.5, None):
             up = elastic_band(world, route if up is None else up, n_vertices, margin_m=margin,
-                              n_iter=n_iter)
+                              n_iter=n_iter, field=field)
             ok, _ = polyline_feasible(world, up)
             if ok:
                 break
@@ -246,7 +267,8 @@ def reference_length(world: World3D, grid_spacings=(10.0,), n_vertices: int = 40
             log.info("reference3d: %s: band not certified, skipped", label)
             continue
         if relaxed:
-            lo_pts = elastic_band(world, up, n_vertices, margin_m=0.0, n_iter=n_iter)
+            lo_pts = elastic_band(world, up, n_vertices, margin_m=0.0, n_iter=n_iter,
+                                  field=field)
             lower = min(_length(lo_pts), _length(up))
         else:
             lower = float("nan")

@@ -23,10 +23,11 @@ Refine (:func:`refit`)
     and the polish that follows restores the constraint.
 
 Stages (:func:`run_stages`)
-    Every stage starts from the previous stage's curve, is certified by the exact rule
-    (:func:`planner.paths.path3d.certify`) and is kept only when it is certified feasible and no
-    longer than the curve it started from (otherwise the previous curve is kept and the stage is
-    reported as rejected), so a stage can only improve a feasible plan.  Each stage's CPU and wall
+    Every stage starts from the previous stage's curve and is kept when it is no longer and its
+    own sampled check passed; then the kept curves are certified by the exact rule
+    (:func:`planner.paths.path3d.certify`) from the last to the first, and the last one proven
+    feasible is the result (stages after it are reported as rejected), so a stage can only
+    improve a feasible plan, and the exact rule runs about once per plan.  Each stage's CPU and wall
     time, length and verdict go into the plan (``stages``).
 """
 from __future__ import annotations
@@ -294,22 +295,64 @@ def _arc_length(ctrl: np.ndarray) -> float:
     return float(ClampedBSpline(ctrl.shape[0], DEGREE).arc_length(ctrl, 16))
 
 
-def _try(world, name, start_ctrl, make, reports, n_ctrl_key=None):
-    """Run one stage ``make(start_ctrl) -> (ctrl, detail)``; keep it if certified and no
-    longer."""
+#: a stage whose own sampled check left more than this below its target is not kept
+SAMPLED_TOL_M = 0.05
+
+
+def _try(world, name, start_ctrl, make, reports):
+    """Run one stage ``make(start_ctrl) -> (ctrl, detail)``.  Kept when it is no longer and
+    its own sampled check passed (``detail["max_violation_m"] <= SAMPLED_TOL_M``; without that
+    figure, the exact certification decides at once).  Kept curves are certified by
+    :func:`_certified_chain` at the end."""
     from planner.paths.path3d import certify
 
     t0, c0 = time.perf_counter(), time.process_time()
     ctrl, detail = make(start_ctrl)
-    cert = certify(world, ctrl)
     L_new, L_old = _arc_length(ctrl), _arc_length(start_ctrl)
-    ok = bool(cert.feasible and L_new <= L_old + 1e-9)
-    detail = {**detail, "certified": bool(cert.feasible), "length_before_m": L_old,
-              "length_after_m": L_new}
+    viol = detail.get("max_violation_m")
+    if viol is None:
+        sampled_ok = bool(certify(world, ctrl).feasible)
+        detail = {**detail, "certified": sampled_ok}
+    else:
+        sampled_ok = viol <= SAMPLED_TOL_M
+    ok = bool(sampled_ok and L_new <= L_old + 1e-9)
+    detail = {**detail, "length_before_m": L_old, "length_after_m": L_new}
     reports.append(StageReport(name, ok, L_new if ok else L_old,
                                ctrl.shape[0] - 2 if ok else start_ctrl.shape[0] - 2,
                                time.perf_counter() - t0, time.process_time() - c0, detail))
     return ctrl if ok else start_ctrl
+
+
+def _certified_chain(world, chain: list, reports: list):
+    """The last curve of ``chain`` (``(ctrl, report or None)``, in stage order) that the exact
+    certification proves feasible; every stage reported after it is marked rejected (its
+    curve is not in the plan).  Returns ``(ctrl, certificate)`` (the first curve and its
+    certificate when none is feasible)."""
+    from planner.paths.path3d import certify
+
+    cert, chosen = None, 0
+    for k in range(len(chain) - 1, -1, -1):
+        ctrl, rep = chain[k]
+        t0, c0 = time.perf_counter(), time.process_time()
+        cert = certify(world, ctrl)
+        if rep is not None:
+            rep.detail["certified"] = bool(cert.feasible)
+            rep.wall_time_s += time.perf_counter() - t0
+            rep.cpu_time_s += time.process_time() - c0
+        if cert.feasible:
+            chosen = k
+            break
+    else:
+        chosen = 0
+        cert = cert if len(chain) == 1 else certify(world, chain[0][0])
+    ctrl, rep = chain[chosen]
+    start = 0 if rep is None else reports.index(rep) + 1
+    final = _arc_length(ctrl)
+    for r in reports[start:]:
+        r.accepted = False
+        r.length_m = final
+        r.n_ctrl = ctrl.shape[0] - 2
+    return ctrl, cert
 
 
 def check_stages(stages) -> tuple:
@@ -353,14 +396,24 @@ def run_stages(world, ctrl, stages=DEFAULT_STAGES, candidates=(), levels=DEFAULT
     ctrl : ndarray
         The final control polygon (the input when every stage was rejected).
     reports : list of StageReport
+    certificate : Certificate
+        Exact certificate of ``ctrl`` (kept stages are certified last to first: the last one
+        proven feasible is the result, later ones are marked rejected).
     """
     stages = check_stages(stages)
     ctrl = np.asarray(ctrl, float)
     reports: list[StageReport] = []
+    chain = [(ctrl, None)]
+
+    def kept(new):
+        if new is not chain[-1][0]:
+            chain.append((new, reports[-1]))
+        return new
+
     if "polish" in stages:
-        ctrl = _try(world, "polish", ctrl,
+        ctrl = kept(_try(world, "polish", ctrl,
                     lambda c: polish(world, c, spacing_m=spacing_m, margin_m=margin_m,
-                                     field=field), reports)
+                                     field=field), reports))
     if "multistart" in stages and len(candidates):
         level = max(levels[0] if levels else ctrl.shape[0] - 2, ctrl.shape[0] - 2)
 
@@ -382,7 +435,7 @@ def run_stages(world, ctrl, stages=DEFAULT_STAGES, candidates=(), levels=DEFAULT
                          "screen_lengths_m": [round(v, 2) if np.isfinite(v) else None
                                               for v in lens]}
 
-        ctrl = _try(world, "multistart", ctrl, do_multi, reports)
+        ctrl = kept(_try(world, "multistart", ctrl, do_multi, reports))
     if "refine" in stages:
         for n in levels:
             if n <= ctrl.shape[0] - 2:
@@ -393,5 +446,6 @@ def run_stages(world, ctrl, stages=DEFAULT_STAGES, candidates=(), levels=DEFAULT
                                    field=field)
                 return out, {**info, "level": n}
 
-            ctrl = _try(world, f"refine-{n}", ctrl, do_level, reports)
-    return ctrl, reports
+            ctrl = kept(_try(world, f"refine-{n}", ctrl, do_level, reports))
+    ctrl, cert = _certified_chain(world, chain, reports)
+    return ctrl, reports, cert
