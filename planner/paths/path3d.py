@@ -46,6 +46,7 @@ from planner.core.problem import Problem
 from planner.core.result import History
 from planner.paths.bspline import ClampedBSpline, basis_matrix, polyline_length
 from planner.paths.plan import BSplinePlan
+from planner.paths.seeds3d import CorridorMixin
 from worlds.model import World3D
 
 __all__ = ["Path3DProblem", "Certificate", "certify", "PathPlan", "plan_path", "write_plan",
@@ -263,6 +264,11 @@ class Path3DProblem(Problem):
         return terms
 
 
+class CorridorProblem(CorridorMixin, Path3DProblem):
+    """:class:`Path3DProblem` with corridor seeds and an archive of what was evaluated (the
+    ``seeds`` and ``multistart`` stages, :mod:`planner.paths.seeds3d`)."""
+
+
 # --------------------------------------------------------------------------- certification
 @dataclass(frozen=True)
 class Certificate:
@@ -467,12 +473,12 @@ def plan_path(world: World3D, optimizer="ibso", evals: int | None = None, rng=No
     else:
         budget = int(evals)
     t0 = time.perf_counter()
-    from planner.paths import refine3d, seeds3d
+    from planner.paths import refine3d
 
     if problem is None:
         stages = refine3d.check_stages(refine3d.DEFAULT_STAGES if stages is None else stages)
-        problem = seeds3d.CorridorProblem(world, n_ctrl=n_ctrl, seeds="seeds" in stages,
-                                          **(problem_options or {}))
+        problem = CorridorProblem(world, n_ctrl=n_ctrl, seeds="seeds" in stages,
+                                  **(problem_options or {}))
     elif stages:
         raise InputError("path3d: stages cannot be combined with a given problem (they would "
                          "not keep its own pinned control points)")
@@ -488,8 +494,8 @@ def plan_path(world: World3D, optimizer="ibso", evals: int | None = None, rng=No
               "seeds": getattr(problem, "seed_labels", [])}
     others = (problem.corridor_starts(refine3d.N_CORRIDORS, refine3d.DEFAULT_LEVELS[0])
               if "multistart" in stages else ())
-    ctrl, reports, cert = refine3d.run_stages(world, problem.decode(res.x), stages, others,
-                                              field=getattr(problem, "field", None))
+    ctrl, reports, cert = refine3d.run_stages(world, problem.decode(res.x), certify, stages,
+                                              others, field=getattr(problem, "field", None))
     spline = problem.spline if ctrl.shape[0] == problem.n_ctrl + 2 else \
         type(problem.spline)(ctrl.shape[0], DEGREE)
     wall = time.perf_counter() - t0

@@ -263,6 +263,11 @@ def reference_length(world: World3D, grid_spacings=(10.0,), n_vertices: int = 40
             ok, _ = polyline_feasible(world, up)
             if ok:
                 break
+        if not ok or _length(up) > _length(route):
+            # a band that cannot be certified, or came out longer than its start: the start
+            # route itself, when it is certified (grid routes are feasible by construction)
+            if polyline_feasible(world, np.asarray(route, float))[0]:
+                up, ok = np.asarray(route, float), True
         if not ok:
             log.info("reference3d: %s: band not certified, skipped", label)
             continue

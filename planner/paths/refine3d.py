@@ -299,13 +299,11 @@ def _arc_length(ctrl: np.ndarray) -> float:
 SAMPLED_TOL_M = 0.05
 
 
-def _try(world, name, start_ctrl, make, reports):
+def _try(world, name, start_ctrl, make, reports, certify):
     """Run one stage ``make(start_ctrl) -> (ctrl, detail)``.  Kept when it is no longer and
     its own sampled check passed (``detail["max_violation_m"] <= SAMPLED_TOL_M``; without that
-    figure, the exact certification decides at once).  Kept curves are certified by
+    figure, ``certify(world, ctrl)`` decides at once).  Kept curves are certified by
     :func:`_certified_chain` at the end."""
-    from planner.paths.path3d import certify
-
     t0, c0 = time.perf_counter(), time.process_time()
     ctrl, detail = make(start_ctrl)
     L_new, L_old = _arc_length(ctrl), _arc_length(start_ctrl)
@@ -323,13 +321,11 @@ def _try(world, name, start_ctrl, make, reports):
     return ctrl if ok else start_ctrl
 
 
-def _certified_chain(world, chain: list, reports: list):
+def _certified_chain(world, chain: list, reports: list, certify):
     """The last curve of ``chain`` (``(ctrl, report or None)``, in stage order) that the exact
     certification proves feasible; every stage reported after it is marked rejected (its
     curve is not in the plan).  Returns ``(ctrl, certificate)`` (the first curve and its
     certificate when none is feasible)."""
-    from planner.paths.path3d import certify
-
     cert, chosen = None, 0
     for k in range(len(chain) - 1, -1, -1):
         ctrl, rep = chain[k]
@@ -369,9 +365,9 @@ def check_stages(stages) -> tuple:
     return stages
 
 
-def run_stages(world, ctrl, stages=DEFAULT_STAGES, candidates=(), levels=DEFAULT_LEVELS,
-               spacing_m: float = 4.0, margin_m: float = 0.2,
-               field=None) -> tuple[np.ndarray, list]:
+def run_stages(world, ctrl, certify, stages=DEFAULT_STAGES, candidates=(),
+               levels=DEFAULT_LEVELS, spacing_m: float = 4.0, margin_m: float = 0.2,
+               field=None) -> tuple[np.ndarray, list, object]:
     """Run the named stages after the global search (see the module text).
 
     Parameters
@@ -379,6 +375,10 @@ def run_stages(world, ctrl, stages=DEFAULT_STAGES, candidates=(), levels=DEFAULT
     world : World3D
     ctrl : array_like, shape (n + 2, 3)
         The global search's best control polygon (start and goal included).
+    certify : callable
+        ``certify(world, ctrl) -> Certificate`` (the exact rule,
+        :func:`planner.paths.path3d.certify`; passed in so that this module does not import the
+        one that runs it).
     stages : iterable of str
         Subset of :data:`STAGES` (``seeds`` acts before the search and is ignored here):
         ``polish`` (at the search's own control points), ``multistart`` (the search's best
@@ -413,7 +413,7 @@ def run_stages(world, ctrl, stages=DEFAULT_STAGES, candidates=(), levels=DEFAULT
     if "polish" in stages:
         ctrl = kept(_try(world, "polish", ctrl,
                     lambda c: polish(world, c, spacing_m=spacing_m, margin_m=margin_m,
-                                     field=field), reports))
+                                     field=field), reports, certify))
     if "multistart" in stages and len(candidates):
         level = max(levels[0] if levels else ctrl.shape[0] - 2, ctrl.shape[0] - 2)
 
@@ -435,7 +435,7 @@ def run_stages(world, ctrl, stages=DEFAULT_STAGES, candidates=(), levels=DEFAULT
                          "screen_lengths_m": [round(v, 2) if np.isfinite(v) else None
                                               for v in lens]}
 
-        ctrl = kept(_try(world, "multistart", ctrl, do_multi, reports))
+        ctrl = kept(_try(world, "multistart", ctrl, do_multi, reports, certify))
     if "refine" in stages:
         for n in levels:
             if n <= ctrl.shape[0] - 2:
@@ -446,6 +446,6 @@ def run_stages(world, ctrl, stages=DEFAULT_STAGES, candidates=(), levels=DEFAULT
                                    field=field)
                 return out, {**info, "level": n}
 
-            ctrl = kept(_try(world, f"refine-{n}", ctrl, do_level, reports))
-    ctrl, cert = _certified_chain(world, chain, reports)
+            ctrl = kept(_try(world, f"refine-{n}", ctrl, do_level, reports, certify))
+    ctrl, cert = _certified_chain(world, chain, reports, certify)
     return ctrl, reports, cert

@@ -17,17 +17,15 @@ Corridor signature
     obstacle's centre (-1 right, +1 left, 0 over: nearer than the obstacle's footprint).  Two
     curves with different signatures are in different corridors (a coarse, conservative
     reading of homotopy: curves with the same signature may still differ).
-    :meth:`CorridorProblem.distinct_candidates` returns the best evaluated curve of each of the
+    :meth:`CorridorMixin.distinct_candidates` returns the best evaluated curve of each of the
     ``k`` best signatures, for a multi-start local polish.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from planner.paths.path3d import Path3DProblem
-
 __all__ = ["interfering_obstacles", "corridor_seeds", "slice_routes", "fit_route",
-           "CorridorProblem"]
+           "CorridorMixin"]
 
 
 def _line(world):
@@ -116,14 +114,16 @@ def corridor_seeds(world, n_ctrl: int, clearance_m: float = 15.0) -> tuple[np.nd
     return np.array(polys), labels
 
 
-class CorridorProblem(Path3DProblem):
-    """:class:`~planner.paths.path3d.Path3DProblem` with corridor seeds in the start population
-    and an archive of every evaluated candidate (for :meth:`distinct_candidates`).
+class CorridorMixin:
+    """Mixed into :class:`~planner.paths.path3d.Path3DProblem` (``class P(CorridorMixin,
+    Path3DProblem)``; a mixin, so that this module does not import the one that uses it):
+    corridor seeds in the start population and an archive of every evaluated candidate (for
+    :meth:`distinct_candidates`).
 
     Parameters
     ----------
     world, n_ctrl, **options
-        As for :class:`Path3DProblem`.
+        As for ``Path3DProblem``.
     seeds : bool
         Put corridor seeds into the start population (the best of them by cost, up to half of
         the population, replacing uniform members).

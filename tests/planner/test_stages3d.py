@@ -9,7 +9,7 @@ from worlds.generate import generate_peaks3d
 from worlds.model import Cylinder, Peak, World3D
 
 from planner.paths import refine3d, seeds3d
-from planner.paths.path3d import certify, plan_path
+from planner.paths.path3d import CorridorProblem, certify, plan_path
 from planner.paths.reference3d import proven_lower_bound
 
 
@@ -50,7 +50,7 @@ def test_a_stage_that_breaks_feasibility_is_rejected(small_world):
     good = plan_path(small_world, "ibso", evals=300, rng=1, stages=()).control_points
     through = np.linspace(small_world.start, small_world.goal, good.shape[0])  # straight: blocked
     reports: list = []
-    kept = refine3d._try(small_world, "bad", good, lambda c: (through, {}), reports)
+    kept = refine3d._try(small_world, "bad", good, lambda c: (through, {}), reports, certify)
     np.testing.assert_array_equal(kept, good)
     assert reports[0].accepted is False and reports[0].detail["certified"] is False
 
@@ -94,7 +94,7 @@ def test_corridor_seeds_cover_both_sides_of_a_blocking_threat():
                     goal=(190, 100, 50), safe_distance_m=5.0)
     ctrl, labels = seeds3d.corridor_seeds(world, 3)
     assert set(labels) == {"threat 0 left", "threat 0 right"}  # full height: no "over"
-    prob = seeds3d.CorridorProblem(world, n_ctrl=3)
+    prob = CorridorProblem(world, n_ctrl=3)
     sig = prob.signature(prob.encode(ctrl))
     assert sorted(sig[:, 0].tolist()) == [-1, 1]               # two distinct corridors
     routes = seeds3d.slice_routes(world)
