@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from batchrun import add_batch_arguments, make_tasks, run_batch
+from batchrun import add_batch_arguments, load_records, make_tasks, run_batch
 
 from kernel.cli import setup_logging, write_manifest
 from kernel.files import atomic_write_json, atomic_write_text
@@ -241,6 +241,15 @@ def stage_rows(recs: list[dict]) -> list[dict]:
             for k, v in per.items()]
 
 
+def _run(tasks, out: Path, args) -> list[dict]:
+    """Run the tasks (resumable), or with ``--report-only`` load those already run."""
+    if args.report_only:
+        done = [t for t in tasks if (out / "runs" / f"{t.key}.json").exists()]
+        log.info("report only: %d of %d tasks have results", len(done), len(tasks))
+        return load_records(out / "runs", done)
+    return run_batch(tasks, out / "runs", jobs=args.jobs, scheduler=args.scheduler)
+
+
 # -------------------------------------------------------------------------------- main
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -265,6 +274,8 @@ def main(argv=None) -> int:
     p.add_argument("--budget-worlds", type=int, default=6,
                    help="max worlds of the set used for the budget sweep")
     p.add_argument("--seed", type=int, default=2026)
+    p.add_argument("--report-only", action="store_true",
+                   help="no new runs: tables from the runs already stored")
     p.add_argument("--quiet", action="store_true")
     add_batch_arguments(p)
     args = p.parse_args(argv)
@@ -293,8 +304,7 @@ def main(argv=None) -> int:
         specs = first + rest
         if args.max_tasks:
             specs = specs[:args.max_tasks]
-        recs = [t["result"] for t in run_batch(make_tasks(specs, seed=args.seed), out / "runs",
-                                              jobs=args.jobs, scheduler=args.scheduler)]
+        recs = [t["result"] for t in _run(make_tasks(specs, seed=args.seed), out, args)]
         for r in recs:
             r["combine"] = refs[r["world"]]["combine"]
         md.append(write_rows(gap_rows(recs, refs, ("config",)), out, "set_configs",
@@ -306,6 +316,12 @@ def main(argv=None) -> int:
                              "and wall time per plan (everything but PNGs and the field build)."))
         md.append(write_rows(gap_rows(recs, refs, ("config", "combine")), out,
                              "set_configs_combine", "Set: by combine rule"))
+        write_rows([{"world": r["world"], "combine": r["combine"], "config": r["config"],
+                     "seed": r["seed"], "feasible": r["feasible"], "length_m": r["length_m"],
+                     "reference_m": refs[r["world"]]["reference_m"],
+                     "gap_pct": 100 * (r["length_m"] / refs[r["world"]]["reference_m"] - 1),
+                     "cpu_s": r["cpu_time_s"], "wall_s": r["wall_time_s"],
+                     "n_ctrl": r["n_ctrl"]} for r in recs], out, "set_runs", "Set: every run")
         below = routes_below_reference(recs, refs)
         atomic_write_json(out / "routes_below_reference.json", below)
         if below:
@@ -360,9 +376,7 @@ def main(argv=None) -> int:
                     specs.append((f"budget-{w['label']}-{b}-r{r}", run_one,
                                   {"world_file": str(args.worldset / w["file"]),
                                    "config": "ibso", "label": w["label"], "evals": b}, r))
-        recs = [t["result"] for t in run_batch(make_tasks(specs, seed=args.seed + 1),
-                                              out / "runs", jobs=args.jobs,
-                                              scheduler=args.scheduler)]
+        recs = [t["result"] for t in _run(make_tasks(specs, seed=args.seed + 1), out, args)]
         allrefs = {**refs, **grefs}
         grow = [r for r in recs if r["world"] in grefs]
         for r in grow:

@@ -91,7 +91,10 @@ def main(argv=None) -> int:
                    "cpu_s": None, "source": str(case_refs_path)}
             atomic_write_json(ref_path, old)
         routes = [np.asarray(r, float) for r in extra.get(label, [])]
-        if old is None or (only and label in only) or routes or args.recompute:
+        if only and label not in only:
+            if old is None:
+                continue                  # not asked for, not computed yet: left out
+        elif old is None or only or routes or args.recompute:
             if (routes or args.recompute) and old is not None:
                 routes.append(np.asarray(old["points"], float))
             new = world_reference(w, routes)
