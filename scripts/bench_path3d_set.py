@@ -357,7 +357,9 @@ def main(argv=None) -> int:
             label = spec_label(g["spec"])
             path = gdir / f"{label}.json"
             worlds.save(w, path)
-            if args.growth_refs:
+            cached = json.loads((out / "growth_refs.json").read_text()) \
+                if (out / "growth_refs.json").exists() else {}
+            if args.growth_refs and (label in cached or not args.report_only):
                 ref = growth_reference(w, label, out / "growth_refs.json")
             else:
                 from planner.paths.reference3d import proven_lower_bound

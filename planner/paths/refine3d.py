@@ -448,4 +448,16 @@ def run_stages(world, ctrl, certify, stages=DEFAULT_STAGES, candidates=(),
 
             ctrl = kept(_try(world, f"refine-{n}", ctrl, do_level, reports, certify))
     ctrl, cert = _certified_chain(world, chain, reports, certify)
+    if not cert.feasible and stages:
+        # nothing certified (the search's curve and every kept stage rely on sampled checks,
+        # with the field: its error): repair the last kept curve with the exact clearance and a
+        # wider margin; kept only when certified
+        t0, c0 = time.perf_counter(), time.process_time()
+        fixed, info = polish(world, chain[-1][0], spacing_m=spacing_m / 2, margin_m=2.5 * margin_m)
+        fcert = certify(world, fixed)
+        reports.append(StageReport("repair", bool(fcert.feasible), _arc_length(
+            fixed if fcert.feasible else ctrl), fixed.shape[0] - 2, time.perf_counter() - t0,
+            time.process_time() - c0, {**info, "certified": bool(fcert.feasible)}))
+        if fcert.feasible:
+            ctrl, cert = fixed, fcert
     return ctrl, reports, cert
