@@ -201,7 +201,8 @@ def test_a_plan_the_fast_field_passes_but_the_exact_rule_fails_is_not_feasible(m
     world = mountain_world()
     monkeypatch.setattr(wfield.ClearanceField, "clearance",
                         lambda self, points: np.full(np.asarray(points).shape[0], 1e3))
-    plan = plan_path(world, "ibso", evals=400, rng=0)
+    # the search alone (the stages after it would repair the path with the exact clearance)
+    plan = plan_path(world, "ibso", evals=400, rng=0, stages=())
     assert plan.terms["min_clearance"] >= world.safe_distance_m     # the field said: clear
     ctrl = plan.control_points
     exact = geometry.clearance(world, plan.curve(np.linspace(0, 1, 400)))
