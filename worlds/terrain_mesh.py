@@ -309,14 +309,38 @@ class _Builder:
         return self.xs[0] + (key % self.NI) * self.dx, self.ys[0] + (key // self.NI) * self.dy
 
     def build(self, levels: np.ndarray):
-        K, NI = self.K, self.NI
-        ncx = self.ncx
+        """Vertices, heights, faces (with cells and sub-cells) and per-face bounds for ``levels``."""
         L = levels
+        special = self._special_mask(L)
+        cell_bound = self._regular_cell_bounds(L, special)
+        faces, fcell, fsub, n_regular = self._regular_faces(L, special)
+        extra_xy: list = []                                   # crease and centre vertices
+        sp = self._special(L, special, extra_xy)
+        if sp is not None:
+            faces.append(sp[0])
+            fcell.append(sp[1])
+            fsub.append(sp[2])
+        F = np.vstack(faces) if faces else np.zeros((0, 3), dtype=np.int64)
+        cells = np.concatenate(fcell) if fcell else np.zeros(0, dtype=np.int64)
+        subs = np.concatenate(fsub) if fsub else np.zeros(0, dtype=np.int64)
+        V2, Zi, z, faces_idx = self._vertices(F, extra_xy)
+        both, below = _face_bounds(self.ter, V2, Zi, z, faces_idx[n_regular:])
+        reg = cell_bound.ravel()[cells[:n_regular]]
+        return (V2, z, faces_idx, cells, subs, np.concatenate([reg, both]),
+                np.concatenate([reg, below]))
+
+    @staticmethod
+    def _special_mask(L: np.ndarray) -> np.ndarray:
+        """Cells with a finer neighbour (their sides carry extra vertices)."""
         pad = np.pad(L, 1, constant_values=-1)
         nb_max = np.maximum.reduce([pad[1:-1, :-2], pad[1:-1, 2:], pad[:-2, 1:-1], pad[2:, 1:-1]])
-        special = nb_max > L
+        return nb_max > L
+
+    def _regular_cell_bounds(self, L: np.ndarray, special: np.ndarray) -> np.ndarray:
+        """One bound per regular cell; marks cells with mixed vertex owners special (in place)."""
         # cells with a mixed owner at any of their own lattice vertices are special; the others
         # get one bound for all their faces (the per-face formula with the cell's worst terms)
+        K, NI = self.K, self.NI
         cell_bound = np.zeros(L.shape)
         ter = self.ter
         hx, hy = self.dx * K, self.dy * K
@@ -348,9 +372,13 @@ class _Builder:
             rise[rows, a] = 0.0
             cell_bound[cj, ci] = np.maximum(rise.max(axis=1), 0.0) + Ma * half
         cell_bound += 1e-9
+        return cell_bound
+
+    def _regular_faces(self, L: np.ndarray, special: np.ndarray):
+        """Two triangles per sub-cell of the regular cells, vectorized per level, as lattice keys."""
+        K, NI, ncx = self.K, self.NI, self.ncx
         faces, fcell, fsub = [], [], []                       # faces as lattice keys or negative ids
         n_regular = 0
-        # regular cells, vectorized per level
         for lev in np.unique(L):
             cj, ci = np.nonzero((L == lev) & ~special)
             if len(ci) == 0:
@@ -368,17 +396,12 @@ class _Builder:
             fcell += [cell, cell]
             fsub += [sub, sub]
             n_regular += 2 * len(cell)
-        extra_xy: list = []                                   # crease and centre vertices
-        sp = self._special(L, special, extra_xy)
-        if sp is not None:
-            faces.append(sp[0])
-            fcell.append(sp[1])
-            fsub.append(sp[2])
-        F = np.vstack(faces) if faces else np.zeros((0, 3), dtype=np.int64)
-        cells = np.concatenate(fcell) if fcell else np.zeros(0, dtype=np.int64)
-        subs = np.concatenate(fsub) if fsub else np.zeros(0, dtype=np.int64)
+        return faces, fcell, fsub, n_regular
+
+    def _vertices(self, F: np.ndarray, extra_xy: list):
+        """The used lattice points then the extra points: xy, peak heights, heights, face indices."""
         # vertices: lattice keys (>= 0) and extra points (-1 - index)
-        used = np.zeros(self.NI * (self.ncy * K + 1), dtype=bool)
+        used = np.zeros(self.NI * (self.ncy * self.K + 1), dtype=bool)
         used[F[F >= 0]] = True
         lat = np.flatnonzero(used)
         index = np.cumsum(used) - 1
@@ -388,11 +411,7 @@ class _Builder:
         faces_idx = np.where(F >= 0, index[np.maximum(F, 0)], len(lat) + (-1 - F))
         Zi = np.vstack([self.lattice_peaks(lat), self.ter.peaks_at(ex[:, 0], ex[:, 1])])
         z = self.ter.z(Zi)
-        faces_idx = faces_idx.astype(np.int64)
-        both, below = _face_bounds(self.ter, V2, Zi, z, faces_idx[n_regular:])
-        reg = cell_bound.ravel()[cells[:n_regular]]
-        return (V2, z, faces_idx, cells, subs, np.concatenate([reg, both]),
-                np.concatenate([reg, below]))
+        return V2, Zi, z, faces_idx.astype(np.int64)
 
     def _crease_chain(self, a: int, b: int, ux, uy, vx, vy, depth: int) -> list:
         """Crease points from (u, owned by a) to (v, owned by b), in order, when other peaks
@@ -409,10 +428,22 @@ class _Builder:
 
     def _special(self, L, special, extra_xy):
         """Fans over the boundary rings of the sub-cells of special cells."""
-        K, NI, ter = self.K, self.NI, self.ter
         cj_s, ci_s = np.nonzero(special)
         if len(ci_s) == 0:
             return None
+        rings, meta = self._sub_cell_rings(L, cj_s, ci_s)
+        own = self._ring_owners(rings)
+        seg_pts, pair_of = self._crease_points(rings, own, extra_xy)
+        full, owners = _rings_with_creases(rings, own, seg_pts)
+        cx, cy = self._centres(meta, full, owners, extra_xy)
+        base = len(extra_xy)
+        extra_xy.extend(np.column_stack([cx, cy]).tolist())
+        return self._fans(full, owners, meta, pair_of, extra_xy, base)
+
+    def _sub_cell_rings(self, L, cj_s, ci_s):
+        """Counter-clockwise lattice-key rings of the sub-cells of the special cells, with meta
+        ``(cell, sub-cell, I0, J0, step)``; a side next to a finer cell carries its vertices."""
+        K, NI = self.K, self.NI
         rings, meta = [], []
         for cj, ci in zip(cj_s.tolist(), ci_s.tolist()):
             lev = int(L[cj, ci])
@@ -435,12 +466,20 @@ class _Builder:
                         I0, J0 = I0 + di * step, J0 + dj * step
                     rings.append(ring)
                     meta.append((cj * self.ncx + ci, sj * k + si, ci * K + si * step, cj * K + sj * step, step))
-        # owners of every ring vertex
+        return rings, meta
+
+    def _ring_owners(self, rings) -> dict:
+        """Lattice key -> owning peak (0 for ``sum`` or no peaks) for every ring vertex."""
+        ter = self.ter
         allk = np.unique(np.fromiter((q for r in rings for q in r), dtype=np.int64))
         own_a = (self.lattice_peaks(allk).argmax(axis=1) if ter.P and not ter.sum
                  else np.zeros(len(allk), dtype=int))
-        own = dict(zip(allk.tolist(), own_a.tolist()))
-        # crease points on ring segments whose ends have different owners (shared across cells)
+        return dict(zip(allk.tolist(), own_a.tolist()))
+
+    def _crease_points(self, rings, own, extra_xy):
+        """Crease points on ring segments whose ends have different owners (shared across cells),
+        appended to ``extra_xy``: ``(u, v) -> crease ids`` and ``crease id -> owner pair``."""
+        ter = self.ter
         segs = set()
         for r in rings:
             for u, v in zip(r, r[1:] + r[:1]):
@@ -448,94 +487,99 @@ class _Builder:
                     segs.add((min(u, v), max(u, v)))
         seg_pts: dict = {}                                    # (u, v), u < v -> crease ids u..v
         pair_of: dict = {}                                    # crease id -> (owner, owner)
-        if segs:
-            S = np.array(sorted(segs), dtype=np.int64)
-            ux, uy = self.lattice_xy(S[:, 0])
-            vx, vy = self.lattice_xy(S[:, 1])
-            a = np.array([own[u] for u in S[:, 0].tolist()])
-            b = np.array([own[v] for v in S[:, 1].tolist()])
-            t = _bisect(lambda t: ter.diff(a, b, ux + t * (vx - ux), uy + t * (vy - uy)),
-                        np.zeros(len(S)), np.ones(len(S)))
-            rx, ry = ux + t * (vx - ux), uy + t * (vy - uy)
-            top = ter.owner(rx, ry)
-            for n, (u, v) in enumerate(S.tolist()):
-                if top[n] in (a[n], b[n]):
-                    pts = [(rx[n], ry[n], int(a[n]), int(b[n]))]
-                else:  # a third peak rises between: a|c ... c|b, found recursively
-                    pts = self._crease_chain(int(a[n]), int(b[n]), ux[n], uy[n], vx[n], vy[n], 0)
-                ids = []
-                for q in pts:
-                    ids.append(-1 - len(extra_xy))
-                    pair_of[ids[-1]] = (min(q[2], q[3]), max(q[2], q[3]))
-                    extra_xy.append([float(q[0]), float(q[1])])
-                seg_pts[(u, v)] = ids
-        # centres: on the crease when exactly two owners meet in the sub-cell
-        full, owners = [], []
-        for r in rings:
-            fr, os_ = [], set()
-            for u, v in zip(r, r[1:] + r[:1]):
-                fr.append(u)
-                os_.add(own[u])
-                if own[u] != own[v]:
-                    ids = seg_pts[(min(u, v), max(u, v))]
-                    fr.extend(ids if u < v else ids[::-1])
-            full.append(fr)
-            owners.append(os_)
-        n = len(rings)
+        if not segs:
+            return seg_pts, pair_of
+        S = np.array(sorted(segs), dtype=np.int64)
+        ux, uy = self.lattice_xy(S[:, 0])
+        vx, vy = self.lattice_xy(S[:, 1])
+        a = np.array([own[u] for u in S[:, 0].tolist()])
+        b = np.array([own[v] for v in S[:, 1].tolist()])
+        t = _bisect(lambda t: ter.diff(a, b, ux + t * (vx - ux), uy + t * (vy - uy)),
+                    np.zeros(len(S)), np.ones(len(S)))
+        rx, ry = ux + t * (vx - ux), uy + t * (vy - uy)
+        top = ter.owner(rx, ry)
+        for n, (u, v) in enumerate(S.tolist()):
+            if top[n] in (a[n], b[n]):
+                pts = [(rx[n], ry[n], int(a[n]), int(b[n]))]
+            else:  # a third peak rises between: a|c ... c|b, found recursively
+                pts = self._crease_chain(int(a[n]), int(b[n]), ux[n], uy[n], vx[n], vy[n], 0)
+            ids = []
+            for q in pts:
+                ids.append(-1 - len(extra_xy))
+                pair_of[ids[-1]] = (min(q[2], q[3]), max(q[2], q[3]))
+                extra_xy.append([float(q[0]), float(q[1])])
+            seg_pts[(u, v)] = ids
+        return seg_pts, pair_of
+
+    def _centres(self, meta, full, owners, extra_xy):
+        """Fan centre of each sub-cell: its middle, moved onto the crease (two owners) or the
+        triple point (three owners) when that lies inside."""
         meta_a = np.array(meta, dtype=np.int64)
         x0 = self.xs[0] + meta_a[:, 2] * self.dx
         y0 = self.ys[0] + meta_a[:, 3] * self.dy
         wx, wy = meta_a[:, 4] * self.dx, meta_a[:, 4] * self.dy
         cx, cy = x0 + 0.5 * wx, y0 + 0.5 * wy
-        two = [i for i in range(n) if len(owners[i]) == 2]
+        two = [i for i in range(len(full)) if len(owners[i]) == 2]
         if two:
-            ex = np.array(extra_xy)
-            idx = np.array(two)
-            pa, pb, mx, my = [], [], [], []
-            for i in two:
-                a_, b_ = sorted(owners[i])
-                pts = [ex[-1 - q] for q in full[i] if q < 0]
-                pa.append(a_)
-                pb.append(b_)
-                m_ = np.mean(pts, axis=0) if pts else (cx[i], cy[i])
-                mx.append(m_[0])
-                my.append(m_[1])
-            pa, pb, mx, my = np.array(pa), np.array(pb), np.array(mx), np.array(my)
-            g = ter.diff_grad(pa, pb, mx, my)
-            gn = np.linalg.norm(g, axis=1)
-            ok = gn > 0
-            d = np.where(ok[:, None], g / np.where(ok, gn, 1.0)[:, None], 0.0)
-            reach = 0.75 * np.hypot(wx[idx], wy[idx])
-            # along d, g_a - g_b increases: f(-reach) < 0 < f(reach) when bracketed
-            f = lambda t: -ter.diff(pa, pb, mx + t * d[:, 0], my + t * d[:, 1])
-            bracket = ok & (f(-reach) >= 0) & (f(reach) <= 0)
-            t = _bisect(f, -reach, reach)
-            px, py = mx + t * d[:, 0], my + t * d[:, 1]
-            mgx, mgy = 0.02 * wx[idx], 0.02 * wy[idx]
-            inside = (bracket & (px > x0[idx] + mgx) & (px < x0[idx] + wx[idx] - mgx)
-                      & (py > y0[idx] + mgy) & (py < y0[idx] + wy[idx] - mgy))
-            cx[idx[inside]], cy[idx[inside]] = px[inside], py[inside]
-        three = [i for i in range(n) if len(owners[i]) == 3]
+            self._crease_centres(two, full, owners, extra_xy, x0, y0, wx, wy, cx, cy)
+        three = [i for i in range(len(full)) if len(owners[i]) == 3]
         if three:
-            idx = np.array(three)
-            abc = np.array([sorted(owners[i]) for i in three])
-            px, py = cx[idx].copy(), cy[idx].copy()
-            for _ in range(30):       # Newton on (g_a - g_b, g_a - g_c) = 0
-                f1 = ter.diff(abc[:, 0], abc[:, 1], px, py)
-                f2 = ter.diff(abc[:, 0], abc[:, 2], px, py)
-                j1 = ter.diff_grad(abc[:, 0], abc[:, 1], px, py)
-                j2 = ter.diff_grad(abc[:, 0], abc[:, 2], px, py)
-                det = j1[:, 0] * j2[:, 1] - j1[:, 1] * j2[:, 0]
-                det = np.where(np.abs(det) > 1e-300, det, np.inf)
-                px = px - (j2[:, 1] * f1 - j1[:, 1] * f2) / det
-                py = py - (-j2[:, 0] * f1 + j1[:, 0] * f2) / det
-            mgx, mgy = 0.02 * wx[idx], 0.02 * wy[idx]
-            inside = (np.isfinite(px) & np.isfinite(py) & (px > x0[idx] + mgx)
-                      & (px < x0[idx] + wx[idx] - mgx) & (py > y0[idx] + mgy)
-                      & (py < y0[idx] + wy[idx] - mgy))
-            cx[idx[inside]], cy[idx[inside]] = px[inside], py[inside]
-        base = len(extra_xy)
-        extra_xy.extend(np.column_stack([cx, cy]).tolist())
+            self._triple_centres(three, owners, x0, y0, wx, wy, cx, cy)
+        return cx, cy
+
+    def _crease_centres(self, two, full, owners, extra_xy, x0, y0, wx, wy, cx, cy) -> None:
+        """Two-owner sub-cells: centre on the crease, across from the crease points' mean (in place)."""
+        ter = self.ter
+        ex = np.array(extra_xy)
+        idx = np.array(two)
+        pa, pb, mx, my = [], [], [], []
+        for i in two:
+            a_, b_ = sorted(owners[i])
+            pts = [ex[-1 - q] for q in full[i] if q < 0]
+            pa.append(a_)
+            pb.append(b_)
+            m_ = np.mean(pts, axis=0) if pts else (cx[i], cy[i])
+            mx.append(m_[0])
+            my.append(m_[1])
+        pa, pb, mx, my = np.array(pa), np.array(pb), np.array(mx), np.array(my)
+        g = ter.diff_grad(pa, pb, mx, my)
+        gn = np.linalg.norm(g, axis=1)
+        ok = gn > 0
+        d = np.where(ok[:, None], g / np.where(ok, gn, 1.0)[:, None], 0.0)
+        reach = 0.75 * np.hypot(wx[idx], wy[idx])
+        # along d, g_a - g_b increases: f(-reach) < 0 < f(reach) when bracketed
+        f = lambda t: -ter.diff(pa, pb, mx + t * d[:, 0], my + t * d[:, 1])
+        bracket = ok & (f(-reach) >= 0) & (f(reach) <= 0)
+        t = _bisect(f, -reach, reach)
+        px, py = mx + t * d[:, 0], my + t * d[:, 1]
+        mgx, mgy = 0.02 * wx[idx], 0.02 * wy[idx]
+        inside = (bracket & (px > x0[idx] + mgx) & (px < x0[idx] + wx[idx] - mgx)
+                  & (py > y0[idx] + mgy) & (py < y0[idx] + wy[idx] - mgy))
+        cx[idx[inside]], cy[idx[inside]] = px[inside], py[inside]
+
+    def _triple_centres(self, three, owners, x0, y0, wx, wy, cx, cy) -> None:
+        """Three-owner sub-cells: centre at the triple point, by Newton from the middle (in place)."""
+        ter = self.ter
+        idx = np.array(three)
+        abc = np.array([sorted(owners[i]) for i in three])
+        px, py = cx[idx].copy(), cy[idx].copy()
+        for _ in range(30):       # Newton on (g_a - g_b, g_a - g_c) = 0
+            f1 = ter.diff(abc[:, 0], abc[:, 1], px, py)
+            f2 = ter.diff(abc[:, 0], abc[:, 2], px, py)
+            j1 = ter.diff_grad(abc[:, 0], abc[:, 1], px, py)
+            j2 = ter.diff_grad(abc[:, 0], abc[:, 2], px, py)
+            det = j1[:, 0] * j2[:, 1] - j1[:, 1] * j2[:, 0]
+            det = np.where(np.abs(det) > 1e-300, det, np.inf)
+            px = px - (j2[:, 1] * f1 - j1[:, 1] * f2) / det
+            py = py - (-j2[:, 0] * f1 + j1[:, 0] * f2) / det
+        mgx, mgy = 0.02 * wx[idx], 0.02 * wy[idx]
+        inside = (np.isfinite(px) & np.isfinite(py) & (px > x0[idx] + mgx)
+                  & (px < x0[idx] + wx[idx] - mgx) & (py > y0[idx] + mgy)
+                  & (py < y0[idx] + wy[idx] - mgy))
+        cx[idx[inside]], cy[idx[inside]] = px[inside], py[inside]
+
+    def _fans(self, full, owners, meta, pair_of, extra_xy, base):
+        """Triangle fans (apex, u, v) over each ring, split along creases into one-owner pieces."""
         tri, cell, sub = [], [], []
         for i, fr in enumerate(full):
             pieces = _chord_pieces(fr, pair_of) if len(owners[i]) > 1 else None
@@ -554,6 +598,22 @@ class _Builder:
                 sub.extend([meta[i][1]] * len(pc))
         return (np.array(tri, dtype=np.int64), np.array(cell, dtype=np.int64),
                 np.array(sub, dtype=np.int64))
+
+
+def _rings_with_creases(rings, own, seg_pts):
+    """Each ring with its crease points inserted in order, and the set of owners on it."""
+    full, owners = [], []
+    for r in rings:
+        fr, os_ = [], set()
+        for u, v in zip(r, r[1:] + r[:1]):
+            fr.append(u)
+            os_.add(own[u])
+            if own[u] != own[v]:
+                ids = seg_pts[(min(u, v), max(u, v))]
+                fr.extend(ids if u < v else ids[::-1])
+        full.append(fr)
+        owners.append(os_)
+    return full, owners
 
 
 def _chord_pieces(ring: list, pair_of: dict):
