@@ -29,6 +29,7 @@ import time
 import traceback
 from collections.abc import Callable
 from pathlib import Path
+from typing import NoReturn
 
 from kernel.files import InputError, atomic_write_json
 
@@ -62,7 +63,7 @@ class ArgumentParser(argparse.ArgumentParser):
     """argparse whose errors raise :class:`UsageError` (one line through :func:`guarded`)
     instead of printing the usage block and exiting."""
 
-    def error(self, message: str):  # type: ignore[override]
+    def error(self, message: str) -> NoReturn:
         raise UsageError(f"{self.prog}: {message} (see {self.prog} --help)")
 
 

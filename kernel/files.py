@@ -28,16 +28,16 @@ class UnknownNameError(InputError, KeyError):
     __str__ = BaseException.__str__  # the message, not KeyError's repr of it
 
 
-def atomic_write(path, write: Callable[[Path], None]) -> Path:
+def atomic_write(path, write: Callable[[Path], object]) -> Path:
     """Call ``write(tmp_path)`` then rename the temporary file onto ``path``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:  # mkstemp makes the file 0600: give it the user's umask, as open() would
         os.fchmod(fd, 0o666 & ~_umask())
     finally:
         os.close(fd)
-    tmp = Path(tmp)
+    tmp = Path(tmp_name)
     try:
         write(tmp)
         os.replace(tmp, path)

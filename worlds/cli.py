@@ -20,6 +20,7 @@ import numpy as np
 from kernel.cli import ArgumentParser, count, guarded, setup_logging, write_manifest
 from kernel.files import InputError, atomic_write
 from kernel.limits import MAX_OBSTACLES, MAX_PEAKS, MAX_THREATS
+from worlds.model import World2D, World3D
 
 __all__ = ["main", "build_parser", "summary"]
 
@@ -107,6 +108,7 @@ def main(argv=None) -> int:
 
         _check_out_file(args.out, ".json")
         extra = {} if args.safe_distance is None else {"safe_distance_m": args.safe_distance}
+        world: World3D | World2D
         if args.kind == "peaks3d":
             world = generate_peaks3d(args.peaks, args.threats, args.seed, **extra)
         else:
@@ -118,7 +120,7 @@ def main(argv=None) -> int:
 
         world = io.load(args.file)
         _check_out_file(args.png, ".png")
-        fig = plot_world_3d(world) if args.view == "3d" and world.kind == "peaks3d" else plot_world(world)
+        fig = plot_world_3d(world) if args.view == "3d" and isinstance(world, World3D) else plot_world(world)
         atomic_write(args.png, lambda p: fig.savefig(p, format="png", dpi=110))
         _say(args, f"wrote {args.png}")
     elif args.command == "export":

@@ -220,6 +220,7 @@ def from_dict(d: Any, source: str = "<dict>") -> World3D | World2D:
     ds = r.num(d["safe_distance_m"], "safe_distance_m", ge=0)
     start, goal = _read_endpoints(r, d, lo, hi, dim)
     generator = _read_generator(r, d)
+    world: World3D | World2D
     if kind == "peaks3d":
         world = World3D(name=name, bounds_min=lo, bounds_max=hi, start=start, goal=goal,
                         safe_distance_m=ds, generator=generator, **_read_terrain(r, d),
@@ -247,7 +248,7 @@ def _read_terrain(r: _Reader, d: dict) -> dict:
 
 
 def _read_threats(r: _Reader, d: dict) -> tuple:
-    threats = []
+    threats: list[Cylinder | Sphere] = []
     for i, t in enumerate(r.lst(d["threats"], "threats", MAX_THREATS)):
         path = f"threats[{i}]"
         if not isinstance(t, dict):

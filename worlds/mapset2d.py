@@ -228,15 +228,18 @@ def generate_family2d(family: str, rng=None, name: str | None = None) -> World2D
         world = World2D(name=name or f"{family}-{seed if seed is not None else 'rng'}",
                         bounds_min=(0.0, 0.0), bounds_max=(SIZE_M, SIZE_M),
                         obstacles=tuple(Circle(*c) for c in P.circles),
-                        start=tuple(map(float, S)), goal=tuple(map(float, E)),
+                        start=(float(S[0]), float(S[1])), goal=(float(E[0]), float(E[1])),
                         safe_distance_m=ds,
                         generator={"seed": seed, "params": {"family": family}})
         if segment_clearance_2d(world, S[None], E[None])[0] >= ds:
             continue                                 # the straight line is free: too easy
         try:
-            return from_dict(to_dict(world), source="generated world")
+            checked = from_dict(to_dict(world), source="generated world")
         except InputError:
             continue
+        if not isinstance(checked, World2D):  # cannot happen: a 2D world reads back as one
+            raise TypeError(f"generate_family2d: {family} world read back as {checked.kind}")
+        return checked
     raise InputError(f"generate_family2d: no valid {family} world in {_MAX_TRIES} tries")
 
 

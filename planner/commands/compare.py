@@ -67,7 +67,7 @@ def compare(functions, optimizers, dim: int, evals: int, runs: int, seed: int = 
     from planner import minimize
 
     seeds = run_seeds(seed, runs)
-    best = {f.name: {o: [] for o in optimizers} for f in functions}
+    best: dict[str, dict[str, list[float]]] = {f.name: {o: [] for o in optimizers} for f in functions}
     seconds = {o: 0.0 for o in optimizers}
     for o in optimizers:
         t0 = time.perf_counter()

@@ -35,12 +35,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from kernel.cli import write_manifest
     from planner.paths.exports import DEFAULT_ORIGIN, export_plan, parse_origin
-    from planner.paths.plan import load_plan
+    from planner.paths.plan import BSplinePlan, load_plan
 
     origin = DEFAULT_ORIGIN if args.origin is None else parse_origin(args.origin)
     if args.out.is_dir():
         raise InputError(f"--out: {args.out} is a folder; give a file name")
     plan = load_plan(args.plan, kind="path3d")
+    if not isinstance(plan, BSplinePlan):  # cannot happen: a path3d plan is a BSplinePlan
+        raise InputError(f"{args.plan}: field 'kind': expected a B-spline plan, got {type(plan).__name__}")
     # the folder's manifest is checked before anything is written (an error leaves no file)
     manifest = args.out.parent / "manifest.json"
     old = None

@@ -115,6 +115,9 @@ def run(args: argparse.Namespace) -> int:
                            polish_result=args.polish, corridors=corridors, **hyper)
     except TypeError as exc:  # an unknown hyper-parameter of the optimizer class
         raise InputError(f"--hyper: {exc}") from None
+    enc = plan.encoding
+    if enc is None:  # cannot happen: plan_path2d computes it (reference=True)
+        raise RuntimeError("path2d: the plan has no encoding optimum")
     cmd_args = {k: v for k, v in vars(args).items() if not k.startswith("_")}
     figures = []
     if not args.no_plots:
@@ -126,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
     gap = plan.gap_percent
     print(f"{path}: length {plan.length_m:.3f} m, "
           f"optimum {plan.optimum_length_m:.3f} m (gap {gap:.3f} %), "
-          f"encoding optimum {plan.encoding.length_m:.3f} m, "
+          f"encoding optimum {enc.length_m:.3f} m, "
           f"min clearance {plan.min_clearance_m:.3f} m, "
           f"{'feasible' if plan.feasible else 'COLLIDES'}, "
           f"{plan.result.n_evals + (plan.polish_evals or 0)} evaluations, "

@@ -43,12 +43,12 @@ from __future__ import annotations
 import logging
 import time
 from dataclasses import asdict, dataclass, fields, replace
+from typing import Any
 
 import numpy as np
 from scipy.sparse.csgraph import dijkstra
 
 from kernel.files import InputError
-
 from planner.core.problem import Problem
 from planner.core.result import History, Result
 from planner.paths.exact2d import tangent_graph
@@ -115,12 +115,12 @@ class CorridorSettings:
             raise InputError("corridors: swarm=off needs graph_seeds=on (nothing would search)")
 
     @classmethod
-    def off(cls) -> "CorridorSettings":
+    def off(cls) -> CorridorSettings:
         """Every stage off, one round: the plain optimizer."""
         return cls(graph_seeds=False, lamarck=False, niching=False, polish=False, rounds=1)
 
     @classmethod
-    def parse(cls, spec: str, base: "CorridorSettings | None" = None) -> "CorridorSettings":
+    def parse(cls, spec: str, base: CorridorSettings | None = None) -> CorridorSettings:
         """``"lamarck=off,rounds=1"`` -> settings (over ``base``, default the defaults);
         ``"off"`` -> :meth:`off`.  Unknown keys or values raise :class:`InputError`."""
         s = base or cls()
@@ -130,7 +130,7 @@ class CorridorSettings:
         if spec == "off":
             return cls.off()
         types = {f.name: f.type for f in fields(cls)}
-        kw = {}
+        kw: dict[str, Any] = {}  # field name -> value of that field's type
         for item in spec.split(","):
             key, sep, value = (t.strip() for t in item.partition("="))
             if not sep or key not in types:
@@ -491,7 +491,12 @@ def corridor_search(problem, optimizer="ibso", evals: int = 5_000, rng=None,
     polish_evals = 0
     if s.polish:
         t0 = time.perf_counter()
-        cands = pool[: s.n_keep] if s.niching else np.atleast_2d(best_x)
+        if s.niching:
+            cands = pool[: s.n_keep]
+        elif best_x is not None:
+            cands = np.atleast_2d(best_x)
+        else:  # nothing was evaluated (no seeds, no swarm): nothing to polish
+            cands = pool[:0]
         for x in cands:
             xn, e = shorten(problem, x, s.polish_maxiter, max_evals=evals - used - polish_evals)
             polish_evals += e

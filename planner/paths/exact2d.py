@@ -132,16 +132,16 @@ def _bitangents(centers: np.ndarray, radii: np.ndarray):
         The tangent points on circle ci and on circle cj.
     """
     m = len(radii)
-    I, J = np.triu_indices(m, k=1)
-    u = centers[J] - centers[I]
+    ia, ja = np.triu_indices(m, k=1)
+    u = centers[ja] - centers[ia]
     d = np.hypot(u[:, 0], u[:, 1])
-    out = ([], [], [], [])
+    out: tuple[list[np.ndarray], ...] = ([], [], [], [])  # ci, cj, pi, pj pieces
     for s in (1.0, -1.0):  # +1: outer tangents (both disks on one side), -1: inner
-        cos_t = (s * radii[J] - radii[I]) / np.where(d > 0, d, 1.0)
+        cos_t = (s * radii[ja] - radii[ia]) / np.where(d > 0, d, 1.0)
         ok = (d > 0) & (np.abs(cos_t) < 1.0)
         if not ok.any():
             continue
-        i, j, uu, dd, ct = I[ok], J[ok], u[ok], d[ok], cos_t[ok]
+        i, j, uu, dd, ct = ia[ok], ja[ok], u[ok], d[ok], cos_t[ok]
         uu = uu / dd[:, None]
         perp = np.column_stack([-uu[:, 1], uu[:, 0]])
         st = np.sqrt(1.0 - ct * ct)
@@ -314,7 +314,7 @@ def tangent_graph(start, goal, centers, radii) -> TangentGraph:
     B = np.concatenate(seg_b).astype(int)
     free = segments_free(P[A], P[B], C, R)
     A, B = A[free], B[free]
-    weights = {}
+    weights: dict[tuple[int, int], tuple[float, tuple]] = {}  # (u, v), u < v -> (length, edge)
 
     def add(u, v, w, info):
         key = (min(u, v), max(u, v))

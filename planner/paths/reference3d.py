@@ -256,10 +256,9 @@ def reference_length(world: World3D, grid_spacings=(10.0,), n_vertices: int = 40
     best: Reference | None = None
     for label, route, route_len, h in starts:
         # the tightest vertex margin whose polyline can still be certified segment by segment
-        up, ok = None, False
+        up, ok = route, False  # each margin starts from the previous margin's band
         for margin in (0.02, 0.1, 0.5, None):
-            up = elastic_band(world, route if up is None else up, n_vertices, margin_m=margin,
-                              n_iter=n_iter, field=field)
+            up = elastic_band(world, up, n_vertices, margin_m=margin, n_iter=n_iter, field=field)
             ok, _ = polyline_feasible(world, up)
             if ok:
                 break

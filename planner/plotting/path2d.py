@@ -8,7 +8,10 @@
 """
 from __future__ import annotations
 
+from collections.abc import Callable
+from functools import partial
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -136,14 +139,13 @@ def save_plan_figures(plan, out_dir) -> list[Path]:
 
     out = Path(out_dir)
     paths = []
-    draws = [("path2d.png", plot_plan2d)]
+    draws: list[tuple[str, Callable[..., Any]]] = [("path2d.png", plot_plan2d)]
     if plan.history is not None:
         draws.append(("convergence.png", plot_convergence2d))
     for name, draw in draws:
         fig = draw(plan)
         try:
-            paths.append(atomic_write(out / name,
-                                      lambda p, fig=fig: fig.savefig(p, format="png", dpi=120)))
+            paths.append(atomic_write(out / name, partial(fig.savefig, format="png", dpi=120)))
         finally:
             plt.close(fig)
     return paths

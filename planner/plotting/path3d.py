@@ -7,6 +7,7 @@ matplotlib is imported inside the functions (Agg backend); each returns a Figure
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -111,8 +112,8 @@ def save_plan_figures(plan, out_dir) -> list[Path]:
     for name, draw in draws:
         fig = draw(plan)
         # zlib level 1: a third of the encoding time of the default 6 for ~15 % larger files
-        written.append(atomic_write(out_dir / name, lambda p, fig=fig: fig.savefig(
-            p, format="png", dpi=110, pil_kwargs={"compress_level": 1})))
+        written.append(atomic_write(out_dir / name, partial(fig.savefig, format="png", dpi=110,
+                                                            pil_kwargs={"compress_level": 1})))
     return written
 
 

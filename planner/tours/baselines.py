@@ -32,15 +32,15 @@ __all__ = ["SwapPSO", "MaxMinACO", "swap_sequence", "apply_swaps"]
 
 def swap_sequence(a: np.ndarray, b: np.ndarray) -> list[tuple[int, int]]:
     """The swaps (position pairs) that turn permutation ``a`` into ``b``, applied in order."""
-    a = list(a)
-    pos = {v: k for k, v in enumerate(a)}
+    cur = list(a)  # ``a`` with the swaps so far applied
+    pos = {v: k for k, v in enumerate(cur)}
     out = []
     for k, v in enumerate(b):
-        if a[k] != v:
+        if cur[k] != v:
             j = pos[v]
             out.append((k, j))
-            pos[a[k]], pos[v] = j, k
-            a[k], a[j] = a[j], a[k]
+            pos[cur[k]], pos[v] = j, k
+            cur[k], cur[j] = cur[j], cur[k]
     return out
 
 

@@ -268,7 +268,7 @@ class LocalSearch:
         return (a, b1, b2, c1, x, d), delta
 
     def kick(self, t: list, pos: list, rng: np.random.Generator, n_kicks: int,
-             max_len: int) -> list:
+             max_len: int) -> tuple[list, float]:
         """``n_kicks`` segment swaps; returns the cities to re-examine and the length change."""
         dirty, total = [], 0
         for _ in range(n_kicks):

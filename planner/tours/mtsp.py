@@ -135,12 +135,12 @@ def split_minmax(D: np.ndarray, order, m: int, depot: int = 0) -> list[list[int]
         M = np.maximum(prev[:, None], cost)
         choice[s] = np.argmin(M, axis=0)
         best = M[choice[s], np.arange(k)]
-    routes, j = [], k - 1
+    routes, end = [], k - 1
     for s in range(m - 1, 0, -1):
-        i0 = int(choice[s, j])
-        routes.append(order[i0:j + 1].tolist())
-        j = i0 - 1
-    routes.append(order[:j + 1].tolist())
+        i0 = int(choice[s, end])
+        routes.append(order[i0:end + 1].tolist())
+        end = i0 - 1
+    routes.append(order[:end + 1].tolist())
     return routes[::-1]
 
 
@@ -248,6 +248,8 @@ class MinMaxSearch:
                 key = (0, delta) if new <= top else (1, new)
                 if best is None or key < best[0]:
                     best = (key, S, where, new)
+            if best is None:
+                raise InputError("ruin_recreate: no route to re-insert a city into")
             _, S, where, new = best
             routes[S].insert(where, c)
             lens[S] = new

@@ -40,6 +40,8 @@ def repair_routes(D: np.ndarray, routes: list, depot: int = 0) -> list:
                 save = D[p, u] + D[u, nx] - D[p, nx] - 2 * D[depot, u]
                 if best is None or save > best[0]:
                     best = (save, R, q)
+        if best is None:
+            raise InputError(f"repair_routes: no route has two cities to give route {k} one")
         _, R, q = best
         routes[k] = [routes[R].pop(q)]
     return routes

@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Literal, overload
 
 import numpy as np
 
@@ -233,7 +234,8 @@ def _number_tokens(lines: _Lines, count: int | None, what: str, kind=float,
 
     Returns the values and the line number of each.
     """
-    vals, where = [], []
+    vals: list[float] = []
+    where: list[int] = []
     while True:
         item = lines.peek()
         if item is None or _is_keyword(item[1]):
@@ -289,6 +291,10 @@ def _read_header(lines: _Lines) -> dict:
         lines.next()
 
 
+@overload
+def _dimension(lines: _Lines, header: dict, required: Literal[True] = ...) -> int: ...
+@overload
+def _dimension(lines: _Lines, header: dict, required: bool) -> int | None: ...
 def _dimension(lines: _Lines, header: dict, required: bool = True) -> int | None:
     if "DIMENSION" not in header:
         if required:
@@ -369,8 +375,11 @@ def parse_tsp(text: str, source: str = "<text>") -> Instance:
                                      f"(supported: {', '.join(EDGE_WEIGHT_FORMATS)})")
         if ewt == "EXPLICIT" and fmt == "FUNCTION":
             raise lines.error(fline, "EDGE_WEIGHT_FORMAT FUNCTION needs a coordinate EDGE_WEIGHT_TYPE")
-    if ewt == "EXPLICIT" and fmt is None:
-        raise lines.error(eline, "EXPLICIT needs an EDGE_WEIGHT_FORMAT")
+    explicit_fmt = ""  # the matrix layout, set (and used) only for EXPLICIT
+    if ewt == "EXPLICIT":
+        if fmt is None:
+            raise lines.error(eline, "EXPLICIT needs an EDGE_WEIGHT_FORMAT")
+        explicit_fmt = fmt
     coords = display = values = None
     while True:
         item = lines.peek()
@@ -390,7 +399,7 @@ def parse_tsp(text: str, source: str = "<text>") -> Instance:
         elif key == "EDGE_WEIGHT_SECTION":
             if ewt != "EXPLICIT":
                 raise lines.error(lineno, f"EDGE_WEIGHT_SECTION with EDGE_WEIGHT_TYPE {ewt}")
-            want = _explicit_count(n, fmt)
+            want = _explicit_count(n, explicit_fmt)
             vals, where = _number_tokens(lines, want, key, kind=int)
             if len(vals) < want:
                 raise lines.error(where[-1] if where else lineno,
@@ -405,7 +414,7 @@ def parse_tsp(text: str, source: str = "<text>") -> Instance:
         if values is None:
             raise lines.error(lines.peek()[0] if lines.peek() else lines.last_line,
                               "missing EDGE_WEIGHT_SECTION")
-        W = matrix_from_values(values, n, fmt)
+        W = matrix_from_values(values, n, explicit_fmt)
         if fmt == "FULL_MATRIX" and not np.array_equal(W, W.T):
             i, j = np.argwhere(W != W.T)[0]
             raise lines.error(header["EDGE_WEIGHT_FORMAT"][1],
@@ -522,6 +531,8 @@ def format_tsp(inst: Instance) -> str:
             out.append("DISPLAY_DATA_SECTION")
             out += [f"{k + 1} {x!r} {y!r}" for k, (x, y) in enumerate(inst.coords.tolist())]
     else:
+        if inst.coords is None:
+            raise InputError(f"{inst.name}: a {inst.edge_weight_type} instance needs coords")
         out.append("NODE_COORD_SECTION")
         out += [f"{k + 1} {x!r} {y!r}" for k, (x, y) in enumerate(inst.coords.tolist())]
     out.append("EOF")
