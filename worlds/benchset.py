@@ -10,6 +10,8 @@ world from its spec; ``{"case": name}`` specs are the built-in cases.  The specs
 """
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 
 from worlds.model import World3D
@@ -51,7 +53,7 @@ def benchmark_world(spec: dict) -> World3D:
     if "case" in spec:
         from worlds.cases import case
 
-        return case(spec["case"])
+        return cast(World3D, case(spec["case"]))
     from worlds.generate import generate_peaks3d
 
     g = spec["gen"]

@@ -317,6 +317,7 @@ class ClearanceField:
                     sz = np.where(p[:, 2] > (z_min + z_max) / 2, 1.0, -1.0)
                     rr = np.maximum(rho, 1e-12)
                     gc = np.column_stack([wr * dx / rr, wr * dy / rr, wz * sz])
+                    assert g is not None            # allocated above when grad
                     g[closer] = gc[closer]
             best = np.minimum(best, d)
         for x, y, z, r in T.sph:
@@ -325,6 +326,7 @@ class ClearanceField:
             d = rho - r
             if grad:
                 closer = d < best
+                assert g is not None            # allocated above when grad
                 g[closer] = dv[closer] / np.maximum(rho[closer, None], 1e-12)
             best = np.minimum(best, d)
         return best, g
@@ -375,7 +377,7 @@ class ClearanceField:
         (for sampling planners' per-state callbacks; pure Python floats, no numpy call)."""
         import math
 
-        mv = memoryview(self._flat)
+        mv = memoryview(self._flat)  # type: ignore[arg-type]
         ox, oy, oz = (float(v) for v in self.origin)
         inv = 1.0 / self.h
         nx, ny, nz = self.shape

@@ -37,6 +37,8 @@ Guarantees and overlap rules (2D)
 """
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 
 from kernel.files import InputError
@@ -112,7 +114,7 @@ def generate_peaks3d(n_peaks: int, n_threats: int, rng=None, **params) -> World3
         on_line = start + t0 * (goal - start)
         peaks = []
         for i in range(n_peaks):
-            sx, sy = gen.uniform(*p["sigma_m"], size=2)
+            sx, sy = gen.uniform(*p["sigma_m"], size=2)  # type: ignore[call-overload]
             if i == 0:
                 lo_h = max(p["height_m"][0], on_line[2] + 2.0 * ds)
                 h = gen.uniform(lo_h, max(lo_h, p["height_m"][1]))
@@ -136,7 +138,7 @@ def generate_peaks3d(n_peaks: int, n_threats: int, rng=None, **params) -> World3
                 continue
         world = World3D(name=f"peaks3d-{seed if seed is not None else 'rng'}",
                         bounds_min=(0.0, 0.0, 0.0), bounds_max=(bx, by, bz), peaks=tuple(peaks),
-                        threats=threats, start=tuple(map(float, start)), goal=tuple(map(float, goal)),
+                        threats=threats, start=tuple(map(float, start)), goal=tuple(map(float, goal)),  # type: ignore[arg-type]
                         safe_distance_m=ds, k1=float(p["k1"]), k2=float(p["k2"]), combine=p["combine"],
                         generator={"seed": seed, "params": _jsonable(
                             {"n_peaks": n_peaks, "n_threats": n_threats, **p})})
@@ -144,7 +146,7 @@ def generate_peaks3d(n_peaks: int, n_threats: int, rng=None, **params) -> World3
         if clearance(world, line, max_distance=2 * ds).min() >= ds:
             continue
         try:
-            return from_dict(to_dict(world), source="generated world")
+            return cast(World3D, from_dict(to_dict(world), source="generated world"))
         except InputError:
             continue
     raise InputError(f"generate_peaks3d: no valid world in {p['max_tries']} tries; relax the parameters")
@@ -214,7 +216,7 @@ def generate_circles2d(n_obstacles: int, rng=None, **params) -> World2D:
                          [gen.uniform(0.03, 0.1) * bx, gen.uniform(0.03, 0.1) * by])
         goal = np.array(p["goal"] if p["goal"] is not None else
                         [gen.uniform(0.9, 0.97) * bx, gen.uniform(0.9, 0.97) * by])
-        circles = []
+        circles: list[Circle] = []
         for i in range(n_obstacles):
             for _attempt in range(200):
                 r = gen.uniform(*p["radius"])
@@ -234,12 +236,12 @@ def generate_circles2d(n_obstacles: int, rng=None, **params) -> World2D:
             continue
         world = World2D(name=f"circles2d-{seed if seed is not None else 'rng'}", bounds_min=(0.0, 0.0),
                         bounds_max=(bx, by), obstacles=tuple(circles),
-                        start=tuple(map(float, start)), goal=tuple(map(float, goal)), safe_distance_m=ds,
+                        start=tuple(map(float, start)), goal=tuple(map(float, goal)), safe_distance_m=ds,  # type: ignore[arg-type]
                         generator={"seed": seed, "params": _jsonable({"n_obstacles": n_obstacles, **p})})
         if segment_clearance_2d(world, start[None], goal[None])[0] >= ds:
             continue
         try:
-            return from_dict(to_dict(world), source="generated world")
+            return cast(World2D, from_dict(to_dict(world), source="generated world"))
         except InputError:
             continue
     raise InputError(f"generate_circles2d: no valid world in {p['max_tries']} tries; relax the parameters")

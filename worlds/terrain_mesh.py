@@ -532,16 +532,19 @@ class _Builder:
         ter = self.ter
         ex = np.array(extra_xy)
         idx = np.array(two)
-        pa, pb, mx, my = [], [], [], []
+        la: list = []
+        lb: list = []
+        lx: list = []
+        ly: list = []
         for i in two:
             a_, b_ = sorted(owners[i])
             pts = [ex[-1 - q] for q in full[i] if q < 0]
-            pa.append(a_)
-            pb.append(b_)
+            la.append(a_)
+            lb.append(b_)
             m_ = np.mean(pts, axis=0) if pts else (cx[i], cy[i])
-            mx.append(m_[0])
-            my.append(m_[1])
-        pa, pb, mx, my = np.array(pa), np.array(pb), np.array(mx), np.array(my)
+            lx.append(m_[0])
+            ly.append(m_[1])
+        pa, pb, mx, my = np.array(la), np.array(lb), np.array(lx), np.array(ly)
         g = ter.diff_grad(pa, pb, mx, my)
         gn = np.linalg.norm(g, axis=1)
         ok = gn > 0

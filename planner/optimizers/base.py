@@ -23,7 +23,8 @@ handed back as ``+inf`` (and the run stops).
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Generator
+from typing import Any
 
 import numpy as np
 
@@ -95,7 +96,7 @@ class Optimizer:
         self._hist_best: list[float] = []
         self._hist_mean: list[float] = []
         self._t0 = time.perf_counter()
-        self._gen: Iterator[np.ndarray] = self._search(problem, self.rng)
+        self._gen: Generator[np.ndarray, Any, Any] = self._search(problem, self.rng)
         self._pending: np.ndarray | None = None
         self._n_asked = 0
         self._stop_reason: str | None = None

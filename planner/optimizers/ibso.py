@@ -36,6 +36,7 @@ so the same code runs under an evaluation, iteration or time budget.
 from __future__ import annotations
 
 import math
+from typing import cast
 
 import numpy as np
 
@@ -344,6 +345,15 @@ class IBSO(Optimizer):
         best is kept by the loop.  ``n_restarts`` counts them.
     """
 
+    # switches set in __init__ from the preset (via setattr)
+    levy: bool
+    disturbance: bool
+    bee_search: bool
+    onlooker: bool
+    greedy: bool
+    antenna_select: bool
+    elite: bool
+
     def __init__(self, preset: str = "hybrid", **hyper):
         preset = ALIASES.get(preset, preset)
         if preset not in PRESETS:
@@ -358,7 +368,7 @@ class IBSO(Optimizer):
         p = {**known, **hyper}
         self.preset = preset
         self._knobs = tuple(known)
-        self.pop_size = "auto" if p["pop_size"] == "auto" else _int_at_least("pop_size", p["pop_size"], 2)
+        self.pop_size: int | str = "auto" if p["pop_size"] == "auto" else _int_at_least("pop_size", p["pop_size"], 2)
         try:
             self.beta = check_beta(p["beta"])
         except ValueError as exc:
@@ -390,7 +400,7 @@ class IBSO(Optimizer):
     def swarm_size(self) -> int:
         """``N`` for the current run (resolves ``pop_size="auto"`` against the budget)."""
         if self.pop_size != "auto":
-            return self.pop_size
+            return cast(int, self.pop_size)
         term = getattr(self, "termination", None)
         if term is None or term.max_evals is None:
             return AUTO_POP_NO_BUDGET

@@ -37,7 +37,7 @@ import logging
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -492,7 +492,7 @@ def plan_path(world: World3D, optimizer="ibso", evals: int | None = None, rng=No
               "length_m": float(problem.spline.arc_length(problem.decode(res.x), 16)),
               "seed_evals": getattr(problem, "n_seed_evals", 0),
               "seeds": getattr(problem, "seed_labels", [])}
-    others = (problem.corridor_starts(refine3d.N_CORRIDORS, refine3d.DEFAULT_LEVELS[0])
+    others = (cast(CorridorProblem, problem).corridor_starts(refine3d.N_CORRIDORS, refine3d.DEFAULT_LEVELS[0])
               if "multistart" in stages else ())
     ctrl, reports, cert = refine3d.run_stages(world, problem.decode(res.x), certify, stages,
                                               others, field=getattr(problem, "field", None))

@@ -35,6 +35,7 @@ from __future__ import annotations
 import logging
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -237,7 +238,8 @@ def _lbfgs(fg, x, lo, hi, max_iter: int, ftol: float, memory: int = 8):
     than ``ftol * max(|f|, 1)``.  Returns ``(x, iterations)``."""
     x = np.clip(np.asarray(x, float), lo, hi)
     f, g = fg(x)
-    S, Y = [], []
+    S: list[np.ndarray] = []
+    Y: list[np.ndarray] = []
     it = 0
     for it in range(1, max_iter + 1):
         q = g.copy()
@@ -367,7 +369,7 @@ def check_stages(stages) -> tuple:
 
 def run_stages(world, ctrl, certify, stages=DEFAULT_STAGES, candidates=(),
                levels=DEFAULT_LEVELS, spacing_m: float = 4.0, margin_m: float = 0.2,
-               field=None) -> tuple[np.ndarray, list, object]:
+               field=None) -> tuple[np.ndarray, list, Any]:
     """Run the named stages after the global search (see the module text).
 
     Parameters

@@ -22,6 +22,9 @@ Corridor signature
 """
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
 
 __all__ = ["interfering_obstacles", "corridor_seeds", "slice_routes", "fit_route",
@@ -129,15 +132,22 @@ class CorridorMixin:
         the population, replacing uniform members).
     """
 
+    # provided by the host class (Path3DProblem), declared for the type checker only
+    world: Any
+    n_ctrl: int
+    B: np.ndarray
+    encode: Callable[..., np.ndarray]
+    decode: Callable[..., np.ndarray]
+
     def __init__(self, world, n_ctrl=None, seeds: bool = True, **options):
-        super().__init__(world, n_ctrl=n_ctrl, **options)
+        super().__init__(world, n_ctrl=n_ctrl, **options)  # type: ignore[call-arg]
         self.use_seeds = bool(seeds)
         self.obstacles = interfering_obstacles(world)
         self._arch_X: list[np.ndarray] = []
         self._arch_F: list[np.ndarray] = []
         self.seed_labels: list[str] = []
         self.n_seed_evals = 0
-        self._routes = None
+        self._routes: list | None = None
 
     def routes(self) -> list:
         """:func:`slice_routes` of the world (computed once)."""
@@ -153,7 +163,7 @@ class CorridorMixin:
         return out + [fit_route(self.world, r, n_ctrl) for r in self.routes()]
 
     def initial_population(self, n: int, rng: np.random.Generator) -> np.ndarray:
-        X = super().initial_population(n, rng)
+        X = super().initial_population(n, rng)  # type: ignore[misc]
         if not self.use_seeds or n < 2:
             return X
         ctrl, labels = corridor_seeds(self.world, self.n_ctrl)
@@ -240,7 +250,8 @@ def slice_routes(world, lifts_m=(0.0, 40.0, 80.0, 140.0), spacing_m: float = 10.
     L2 = max(float(seg @ seg), 1e-12)
     routes, seen = [], set()
     for lift in lifts_m:
-        C, R = [], []
+        cs: list[np.ndarray] = []
+        rs: list[float] = []
         for th in world.threats:
             c = np.array([th.x, th.y])
             t = float(np.clip((c - s[:2]) @ seg / L2, 0.0, 1.0))
@@ -250,8 +261,8 @@ def slice_routes(world, lifts_m=(0.0, 40.0, 80.0, 140.0), spacing_m: float = 10.
             if low - ds <= z <= top + ds:
                 rr = th.r if th.type == "cylinder" else np.sqrt(max(th.r ** 2 - (z - th.z) ** 2,
                                                                     0.0))
-                C.append(c)
-                R.append(rr + ds)
+                cs.append(c)
+                rs.append(rr + ds)
         for pk in world.peaks:
             c = np.array([pk.x, pk.y])
             t = float(np.clip((c - s[:2]) @ seg / L2, 0.0, 1.0))
@@ -259,9 +270,9 @@ def slice_routes(world, lifts_m=(0.0, 40.0, 80.0, 140.0), spacing_m: float = 10.
             if pk.h <= max(level, 1.0):
                 continue
             sig = max(pk.sx / np.sqrt(world.k1), pk.sy / np.sqrt(world.k2))
-            C.append(c)
-            R.append(sig * np.sqrt(np.log(pk.h / max(level, 1.0))) + ds)
-        C, R = np.array(C, float).reshape(-1, 2), np.array(R, float)
+            cs.append(c)
+            rs.append(sig * np.sqrt(np.log(pk.h / max(level, 1.0))) + ds)
+        C, R = np.array(cs, float).reshape(-1, 2), np.array(rs, float)
         free = (np.linalg.norm(C - s[:2], axis=1) > R) & (np.linalg.norm(C - g[:2], axis=1) > R)
         try:
             p2 = shortest_path(s[:2], g[:2], C[free], R[free], spacing_m=spacing_m)
