@@ -23,7 +23,7 @@ The verdict has two parts, and both must pass.
 * at every measurement, the measured centre clearance at least ``d_s - r - e`` with ``e`` the
   terrain mesh error bound that applies there (``required_clearance_m`` is the threshold at the
   tightest sample, ``mesh_error_bound_m`` the largest local bound among the samples within the
-  probe range);
+  probe range, and ``mesh_error_bound_at`` the flown position [x, y, z] where it applies);
 * the analytic clearance of the flown positions at least ``d_s - r`` (to 2 mm) at every physics
   step *and between steps* (exact per segment in 2D; in 3D the Lipschitz bound
   ``(c_k + c_{k+1} - |p_{k+1} - p_k|) / 2``);
@@ -214,6 +214,7 @@ class FlightReport:
     discrepancy_within_bound: bool
     mesh_error_bound_m: float
     mesh_error_bound_global_m: float
+    mesh_error_bound_at: list
     spacing_m: float | None
     terrain_method: str | None
     contacts: int
@@ -357,7 +358,8 @@ def judge(world, plan, lg: FlightLog, tracking_tolerance_m: float | None = None,
     disc = np.where(finite, np.abs(sim_c - analytic),
                     np.maximum(lg.probe_range_m - np.where(finite, lg.probe_range_m, analytic), 0))
     near = finite | (analytic < lg.probe_range_m)
-    bound = float(local[near].max()) if near.any() else float(local[int(np.argmin(analytic))])
+    at = int(np.flatnonzero(near)[np.argmax(local[near])]) if near.any() else int(np.argmin(analytic))
+    bound = float(local[at])
     need = d_s - r - local  # per-sample pass threshold
     margin = np.where(finite, sim_c - need, np.inf)
     tight = int(np.argmin(margin))
@@ -379,13 +381,14 @@ def judge(world, plan, lg: FlightLog, tracking_tolerance_m: float | None = None,
                    required=float(need[tight]), min_sim=min_sim, analytic=analytic,
                    analytic_min=analytic_min, between_min=between_min, max_disc=float(disc.max(initial=0.0)),
                    disc_ok=bool(np.all(disc <= local + ANALYTIC_TOLERANCE_M + 1e-12)),
-                   bound=bound, first=_first_violation(lg, margin, analytic_step), err=err,
+                   bound=bound, bound_at=lg.sample_position[at].tolist(),
+                   first=_first_violation(lg, margin, analytic_step), err=err,
                    tol_track=tol_track, goal_dist=goal_dist, need=need)
 
 
 def _report(world, plan, lg: FlightLog, pc: PlanCheck, *, passed, reason, flight_ok, required,
-            min_sim, analytic, analytic_min, between_min, max_disc, disc_ok, bound, first, err, tol_track,
-            goal_dist, need) -> FlightReport:
+            min_sim, analytic, analytic_min, between_min, max_disc, disc_ok, bound, bound_at, first, err,
+            tol_track, goal_dist, need) -> FlightReport:
     duration, wall, cpu = lg.duration_s, lg.wall_time_s, lg.cpu_time_s
     report = FlightReport(
         passed=bool(passed), reason=reason, follower=lg.follower, plan_kind=plan.kind,
@@ -396,6 +399,7 @@ def _report(world, plan, lg: FlightLog, pc: PlanCheck, *, passed, reason, flight
         planned_min_clearance_m=pc.min_clearance_m, max_discrepancy_m=max_disc,
         discrepancy_bound_m=float(bound + ANALYTIC_TOLERANCE_M), discrepancy_within_bound=disc_ok,
         mesh_error_bound_m=bound, mesh_error_bound_global_m=lg.mesh_error_bound_global_m,
+        mesh_error_bound_at=bound_at,
         spacing_m=None if math.isnan(lg.spacing_m) else lg.spacing_m,
         terrain_method=lg.terrain_method or None, contacts=int(lg.contact_step.size),
         first_violation=first, tracking_rms_m=float(np.sqrt(np.mean(err**2))),

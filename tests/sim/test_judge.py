@@ -175,3 +175,16 @@ def test_2d_plans_are_checked_exactly_per_segment():
     assert pc.passed and pc.min_clearance_m == pytest.approx(
         geometry.segment_clearance_2d(world, np.array([world.start, (30, 27)]),
                                       np.array([(30, 27), world.goal])).min())
+
+
+def test_the_report_states_the_mesh_bound_it_used_and_where():
+    flown = _flown(SAFE)
+    base = _log(WORLD, flown)
+    bound = np.full(base.sample_step.size, 0.01)
+    k = base.sample_step.size // 3
+    bound[k] = 0.08  # a loose tile under one sample, within the probe range of the ball
+    base.clearance_sim[k] = min(base.clearance_sim[k], 12.0)
+    rep = judge(WORLD, SAFE, _log(WORLD, flown, mesh_bound=bound,
+                                  clearance_sim=base.clearance_sim))
+    assert rep.mesh_error_bound_m == pytest.approx(0.08)
+    assert rep.mesh_error_bound_at == pytest.approx(flown[base.sample_step[k]].tolist())
