@@ -90,7 +90,7 @@ class Follower(ABC):
     @abstractmethod
     def _create(self, sim, position: np.ndarray) -> int: ...
 
-    def reset_controller(self) -> None:
+    def reset_controller(self) -> None:  # noqa: B027 (a hook: followers without memory keep it)
         """Forget controller memory (integrators)."""
 
     def state(self) -> State:

@@ -150,7 +150,7 @@ class BenchmarkFunction:
         """
         return BenchmarkProblem(self, dim, noise_seed)
 
-    def shifted_rotated(self, dim: int, rng, noise_seed=0, rotate: bool = True) -> "TransformedProblem":
+    def shifted_rotated(self, dim: int, rng, noise_seed=0, rotate: bool = True) -> TransformedProblem:
         """The function with its optimum moved off the origin and the box centre, and rotated.
 
         Parameters

@@ -690,6 +690,7 @@ def _corridor_settings(corridors, polish_result: bool):
     if corridors is False or corridors is None:
         return None
     from dataclasses import replace
+
     from planner.paths.corridors2d import CorridorSettings
     s = CorridorSettings() if corridors is True else corridors
     if not isinstance(s, CorridorSettings):
