@@ -4,6 +4,7 @@ Each group's code lives in its own layer (``worlds.cli``, ``planner.commands.pla
 ``planner.commands.tour``, ``sim.cli``); this module only routes, importing the
 group lazily so that ``ibso world`` never loads PyBullet.
 """
+
 from __future__ import annotations
 
 import importlib
@@ -18,8 +19,12 @@ GROUPS = {
     "mission": ("ibso.mission", "main", "mission: plan, generate and verify fleet missions"),
 }
 
-USAGE = "usage: ibso {" + ",".join(GROUPS) + "} ...\n\n" + "\n".join(
-    f"  {name:<8} {doc.split(': ', 1)[1]}" for name, (_, _, doc) in GROUPS.items())
+USAGE = (
+    "usage: ibso {"
+    + ",".join(GROUPS)
+    + "} ...\n\n"
+    + "\n".join(f"  {name:<8} {doc.split(': ', 1)[1]}" for name, (_, _, doc) in GROUPS.items())
+)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -29,12 +34,12 @@ def main(argv: list[str] | None = None) -> int:
         return 0 if argv else 2
     if argv[0] == "--version":
         from planner import __version__
+
         print(f"ibso {__version__}")
         return 0
     group = argv[0]
     if group not in GROUPS:
-        print(f"ibso: error: unknown command {group!r}; choose from {', '.join(GROUPS)}",
-              file=sys.stderr)
+        print(f"ibso: error: unknown command {group!r}; choose from {', '.join(GROUPS)}", file=sys.stderr)
         return 2
     module, func, _ = GROUPS[group]
     entry = getattr(importlib.import_module(module), func)

@@ -3,6 +3,7 @@
 ``plan`` and ``generate`` are planner commands (:mod:`planner.commands.mission`), ``verify`` flies
 a plan in the simulator (:mod:`sim.cli`); each is imported only when called.
 """
+
 from __future__ import annotations
 
 import importlib
@@ -13,8 +14,12 @@ SUBCOMMANDS = {
     "generate": ("planner.commands.mission", "generate_main", "write a random valid mission"),
     "verify": ("sim.cli", "mission_verify_main", "fly a planned mission in PyBullet"),
 }
-USAGE = "usage: ibso mission {" + ",".join(SUBCOMMANDS) + "} ...\n\n" + "\n".join(
-    f"  {name:<9} {doc}" for name, (_, _, doc) in SUBCOMMANDS.items())
+USAGE = (
+    "usage: ibso mission {"
+    + ",".join(SUBCOMMANDS)
+    + "} ...\n\n"
+    + "\n".join(f"  {name:<9} {doc}" for name, (_, _, doc) in SUBCOMMANDS.items())
+)
 
 
 def main(argv=None) -> int:
@@ -23,8 +28,10 @@ def main(argv=None) -> int:
         print(USAGE)
         return 0 if argv else 2
     if argv[0] not in SUBCOMMANDS:
-        print(f"ibso mission: error: unknown subcommand {argv[0]!r}; choose from "
-              f"{', '.join(SUBCOMMANDS)}", file=sys.stderr)
+        print(
+            f"ibso mission: error: unknown subcommand {argv[0]!r}; choose from {', '.join(SUBCOMMANDS)}",
+            file=sys.stderr,
+        )
         return 2
     module, func, _ = SUBCOMMANDS[argv[0]]
     return int(getattr(importlib.import_module(module), func)(argv[1:]) or 0)

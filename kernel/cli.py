@@ -12,6 +12,7 @@ exit code:
   exit 70 (``EX_SOFTWARE``), and the traceback with ``--debug`` anywhere on the
   command line or ``IBSO_DEBUG=1`` in the environment.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -33,8 +34,21 @@ from typing import NoReturn
 
 from kernel.files import InputError, atomic_write_json
 
-__all__ = ["guarded", "write_manifest", "fail", "setup_logging", "ArgumentParser", "UsageError",
-           "Interrupted", "run_folder", "count", "finite", "EXIT_BAD_INPUT", "EXIT_BUG", "EXIT_INTERRUPTED"]
+__all__ = [
+    "guarded",
+    "write_manifest",
+    "fail",
+    "setup_logging",
+    "ArgumentParser",
+    "UsageError",
+    "Interrupted",
+    "run_folder",
+    "count",
+    "finite",
+    "EXIT_BAD_INPUT",
+    "EXIT_BUG",
+    "EXIT_INTERRUPTED",
+]
 
 EXIT_BAD_INPUT = 2
 EXIT_BUG = 70  # sysexits.h EX_SOFTWARE: an internal software error
@@ -42,9 +56,22 @@ EXIT_INTERRUPTED = 130  # 128 + SIGINT; SIGTERM gives 128 + 15
 
 # OS errors that say something about the path the user named (or the disk it is on),
 # not about our code: one line, exit 2.
-_USER_OS_ERRNOS = {errno.ENOENT, errno.EACCES, errno.EPERM, errno.EISDIR, errno.ENOTDIR,
-                   errno.EEXIST, errno.ENOSPC, errno.EROFS, errno.ENAMETOOLONG, errno.ELOOP,
-                   errno.EDQUOT, errno.ENOTEMPTY, errno.EXDEV, errno.EFBIG}
+_USER_OS_ERRNOS = {
+    errno.ENOENT,
+    errno.EACCES,
+    errno.EPERM,
+    errno.EISDIR,
+    errno.ENOTDIR,
+    errno.EEXIST,
+    errno.ENOSPC,
+    errno.EROFS,
+    errno.ENAMETOOLONG,
+    errno.ELOOP,
+    errno.EDQUOT,
+    errno.ENOTEMPTY,
+    errno.EXDEV,
+    errno.EFBIG,
+}
 
 
 class UsageError(InputError):
@@ -70,6 +97,7 @@ class ArgumentParser(argparse.ArgumentParser):
 def count(low: int = 1, high: int | None = None, what: str = "") -> Callable[[str], int]:
     """An argparse type for counts: an integer (``20000``, or written ``2e4``) ``>= low`` and,
     when ``high`` is given, at most that (the resource limit, named in the error)."""
+
     def parse(text: str) -> int:
         try:
             value = float(text)
@@ -82,16 +110,18 @@ def count(low: int = 1, high: int | None = None, what: str = "") -> Callable[[st
             raise argparse.ArgumentTypeError(f"must be >= {low}, got {text!r}")
         if high is not None and n > high:
             raise argparse.ArgumentTypeError(
-                f"{n:,} {what} is above the limit of {high:,} (kernel.limits)".replace("  ", " "))
+                f"{n:,} {what} is above the limit of {high:,} (kernel.limits)".replace("  ", " ")
+            )
         return n
+
     parse.__name__ = "count"
     return parse
 
 
-def finite(low: float | None = 0.0, high: float | None = None,
-           strict: bool = True) -> Callable[[str], float]:
+def finite(low: float | None = 0.0, high: float | None = None, strict: bool = True) -> Callable[[str], float]:
     """An argparse type for a finite number ``> low`` (``>= low`` unless ``strict``), at most
     ``high``: ``nan`` and ``inf`` are refused."""
+
     def parse(text: str) -> float:
         try:
             value = float(text)
@@ -100,12 +130,11 @@ def finite(low: float | None = 0.0, high: float | None = None,
         if not math.isfinite(value):
             raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
         if low is not None and (value <= low if strict else value < low):
-            raise argparse.ArgumentTypeError(f"must be {'>' if strict else '>='} {low:g}, "
-                                             f"got {text!r}")
+            raise argparse.ArgumentTypeError(f"must be {'>' if strict else '>='} {low:g}, got {text!r}")
         if high is not None and value > high:
-            raise argparse.ArgumentTypeError(f"{text} is above the limit of {high:g} "
-                                             "(kernel.limits)")
+            raise argparse.ArgumentTypeError(f"{text} is above the limit of {high:g} (kernel.limits)")
         return value
+
     parse.__name__ = "number"
     return parse
 
@@ -148,6 +177,7 @@ def _on_sigterm(signum, frame):
 def guarded(main: Callable[..., int]) -> Callable[..., int]:
     """Wrap a command's ``main(argv)``: bad input is one line and exit 2, a bug is a short
     message and exit 70 (traceback with ``--debug``), SIGTERM unwinds and exits 143."""
+
     @functools.wraps(main)
     def wrapper(*args, **kwargs):
         args, debug = _take_debug(args)
@@ -170,13 +200,15 @@ def guarded(main: Callable[..., int]) -> Callable[..., int]:
             return _bug(exc, debug)
         except KeyboardInterrupt as exc:
             signum = getattr(exc, "signum", signal.SIGINT)
-            return fail("interrupted" + (f" ({exc})" if isinstance(exc, Interrupted) else ""),
-                        128 + int(signum))
+            return fail(
+                "interrupted" + (f" ({exc})" if isinstance(exc, Interrupted) else ""), 128 + int(signum)
+            )
         except Exception as exc:  # noqa: BLE001 - the last line of defence
             return _bug(exc, debug)
         finally:
             if previous is not None:
                 signal.signal(signal.SIGTERM, previous)
+
     return wrapper
 
 
@@ -185,14 +217,14 @@ def _bug(exc: BaseException, debug: bool) -> int:
         traceback.print_exc()
     detail = _one_line(f"{type(exc).__name__}: {exc}")[:300]
     hint = "" if debug else "; rerun with --debug for the traceback"
-    print(f"ibso: internal error (a bug in ibso, not in your input): {detail}{hint}",
-          file=sys.stderr)
+    print(f"ibso: internal error (a bug in ibso, not in your input): {detail}{hint}", file=sys.stderr)
     return EXIT_BUG
 
 
 def setup_logging(quiet: bool = False) -> None:
-    logging.basicConfig(level=logging.WARNING if quiet else logging.INFO,
-                        format="%(message)s", stream=sys.stderr)
+    logging.basicConfig(
+        level=logging.WARNING if quiet else logging.INFO, format="%(message)s", stream=sys.stderr
+    )
 
 
 @contextlib.contextmanager
@@ -220,8 +252,12 @@ def run_folder(out, command: str, args: dict, scratch: bool = False):
             shutil.rmtree(out, ignore_errors=True)
         else:
             try:
-                write_manifest(out, command, args, extra={
-                    "complete": False, "status": "interrupted" if interrupted else "failed"})
+                write_manifest(
+                    out,
+                    command,
+                    args,
+                    extra={"complete": False, "status": "interrupted" if interrupted else "failed"},
+                )
             except OSError:  # pragma: no cover - the folder went away
                 pass
         raise
@@ -236,11 +272,15 @@ def write_manifest(out_dir, command: str, args: dict, seed=None, extra: dict | N
         ver = version("ibso-planner")
     except PackageNotFoundError:  # running from a source tree
         ver = "unknown"
-    manifest = {"command": command, "args": {k: (str(v) if isinstance(v, Path) else v)
-                                              for k, v in args.items()},
-                "seed": seed, "version": ver, "python": platform.python_version(),
-                "platform": platform.platform(),
-                "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+    manifest = {
+        "command": command,
+        "args": {k: (str(v) if isinstance(v, Path) else v) for k, v in args.items()},
+        "seed": seed,
+        "version": ver,
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+        "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+    }
     manifest["complete"] = True
     if extra:
         manifest.update(extra)

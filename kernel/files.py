@@ -3,6 +3,7 @@
 Nothing half-written is ever left at the destination: a failure while writing
 removes the temporary file and leaves any previous file untouched.
 """
+
 from __future__ import annotations
 
 import json
@@ -13,8 +14,15 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["atomic_write", "atomic_write_text", "atomic_write_json", "read_json", "loads_json", "InputError",
-           "UnknownNameError"]
+__all__ = [
+    "atomic_write",
+    "atomic_write_text",
+    "atomic_write_json",
+    "read_json",
+    "loads_json",
+    "InputError",
+    "UnknownNameError",
+]
 
 
 class InputError(ValueError):
@@ -101,5 +109,4 @@ def loads_json(text: str, source="input"):
     except RecursionError:
         raise InputError(f"{path}: JSON nested too deeply to read") from None
     except json.JSONDecodeError as exc:
-        raise InputError(f"{path}: line {exc.lineno} column {exc.colno}: invalid JSON: "
-                         f"{exc.msg}") from None
+        raise InputError(f"{path}: line {exc.lineno} column {exc.colno}: invalid JSON: {exc.msg}") from None

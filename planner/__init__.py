@@ -6,6 +6,7 @@ The one-call entry point is :func:`minimize`::
     from planner.core.functions import get_function
     res = minimize(get_function("rastrigin").problem(30), "ibso", 80_000, rng=1)
 """
+
 from __future__ import annotations
 
 from planner.core.problem import FunctionProblem, Problem
@@ -13,14 +14,21 @@ from planner.core.result import History, Result
 from planner.core.termination import Termination, as_termination
 from planner.optimizers.base import Optimizer
 
-__all__ = ["minimize", "Problem", "FunctionProblem", "Result", "History", "Termination",
-           "as_termination", "Optimizer"]
+__all__ = [
+    "minimize",
+    "Problem",
+    "FunctionProblem",
+    "Result",
+    "History",
+    "Termination",
+    "as_termination",
+    "Optimizer",
+]
 
 __version__ = "0.1.0"
 
 
-def minimize(problem: Problem, optimizer="ibso", budget=None, rng=None, callback=None,
-             **options) -> Result:
+def minimize(problem: Problem, optimizer="ibso", budget=None, rng=None, callback=None, **options) -> Result:
     """Minimise ``problem`` with ``optimizer`` under ``budget``.
 
     Parameters

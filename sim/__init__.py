@@ -10,10 +10,23 @@ verification.  The only layer that imports pybullet (always in DIRECT mode).
 (``report.log.save("flight.npz")``) is judged again with ``judge(world, plan,
 load_flight_log("flight.npz"))``.
 """
+
 from sim.followers import Follower, GroundRobot, PointMass, Quadrotor, State
 from sim.scene import SceneInfo, Simulation
 from sim.trajectory import RoundedPolyline, SplinePath, Trajectory
 from sim.verify import FlightReport, verify
 
-__all__ = ["Simulation", "SceneInfo", "State", "Follower", "PointMass", "Quadrotor",
-           "GroundRobot", "SplinePath", "RoundedPolyline", "Trajectory", "verify", "FlightReport"]
+__all__ = [
+    "Simulation",
+    "SceneInfo",
+    "State",
+    "Follower",
+    "PointMass",
+    "Quadrotor",
+    "GroundRobot",
+    "SplinePath",
+    "RoundedPolyline",
+    "Trajectory",
+    "verify",
+    "FlightReport",
+]

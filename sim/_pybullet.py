@@ -1,5 +1,6 @@
 """Import pybullet without its ``pybullet build time: ...`` banner on stderr (C-level, fd 2),
 so that ``--quiet`` commands are quiet.  Everything in ``sim`` imports ``pb`` from here."""
+
 from __future__ import annotations
 
 import os
@@ -12,6 +13,7 @@ def _quiet_import():
         saved = os.dup(2)
     except (OSError, ValueError):  # no usable fd 2: import normally
         import pybullet
+
         return pybullet
     devnull = os.open(os.devnull, os.O_WRONLY)
     try:

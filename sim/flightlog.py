@@ -5,6 +5,7 @@ Saved as one ``.npz`` (numpy's zip of arrays, no pickles) with ``schema_version`
 (:data:`SCHEMA_VERSION`); :func:`load_flight_log` checks every array's shape and raises
 :class:`kernel.files.InputError` naming the file and the field.
 """
+
 from __future__ import annotations
 
 import math
@@ -20,9 +21,23 @@ from kernel.files import InputError, atomic_write
 __all__ = ["FlightLog", "SCHEMA_VERSION", "load_flight_log"]
 
 SCHEMA_VERSION = 1
-_SCALARS = ("follower", "plan_kind", "world", "speed_mps", "vehicle_radius_m", "dt_s",
-            "probe_range_m", "spacing_m", "terrain_method", "mesh_error_bound_global_m",
-            "build_time_s", "wall_time_s", "cpu_time_s", "n_ray_fallbacks", "path_length_m")
+_SCALARS = (
+    "follower",
+    "plan_kind",
+    "world",
+    "speed_mps",
+    "vehicle_radius_m",
+    "dt_s",
+    "probe_range_m",
+    "spacing_m",
+    "terrain_method",
+    "mesh_error_bound_global_m",
+    "build_time_s",
+    "wall_time_s",
+    "cpu_time_s",
+    "n_ray_fallbacks",
+    "path_length_m",
+)
 _STRINGS = ("follower", "plan_kind", "world", "terrain_method")
 
 
@@ -127,16 +142,27 @@ def _check_shapes(a: dict[str, Any], source: str) -> None:
     K = a["t"].shape[0] if a["t"].ndim == 1 else -1
     M = a["sample_step"].shape[0] if a["sample_step"].ndim == 1 else -1
     C = a["contact_step"].shape[0] if a["contact_step"].ndim == 1 else -1
-    want = {"t": (K,), "position": (K, 3), "reference": (K, 3), "contact_checked": (K,),
-            "contact_step": (C,), "contact_position": (C, 3), "sample_step": (M,),
-            "clearance_sim": (M,), "mesh_bound": (M,)}
+    want = {
+        "t": (K,),
+        "position": (K, 3),
+        "reference": (K, 3),
+        "contact_checked": (K,),
+        "contact_step": (C,),
+        "contact_position": (C, 3),
+        "sample_step": (M,),
+        "clearance_sim": (M,),
+        "mesh_bound": (M,),
+    }
     for name, shape in want.items():
         if -1 in shape or a[name].shape != shape:
-            raise InputError(f"{source}: field {name!r}: shape {a[name].shape}, expected {shape} "
-                             f"(K = {K} steps, M = {M} samples, C = {C} contacts)")
+            raise InputError(
+                f"{source}: field {name!r}: shape {a[name].shape}, expected {shape} "
+                f"(K = {K} steps, M = {M} samples, C = {C} contacts)"
+            )
     if K < 1 or M < 1:
-        raise InputError(f"{source}: field 't': a flight log needs at least one step and one "
-                         "clearance sample")
+        raise InputError(
+            f"{source}: field 't': a flight log needs at least one step and one clearance sample"
+        )
     for name in ("t", "position", "reference", "mesh_bound"):
         if not np.all(np.isfinite(a[name])):
             raise InputError(f"{source}: field {name!r}: must be finite")
@@ -165,10 +191,10 @@ def load_flight_log(path) -> FlightLog:
     if "schema_version" not in raw:
         raise InputError(f"{source}: field 'schema_version': missing")
     version = raw["schema_version"]
-    if version.shape != () or not np.issubdtype(version.dtype, np.integer) \
-            or int(version) != SCHEMA_VERSION:
-        raise InputError(f"{source}: field 'schema_version': unsupported {version!r} (this "
-                         f"reader knows {SCHEMA_VERSION})")
+    if version.shape != () or not np.issubdtype(version.dtype, np.integer) or int(version) != SCHEMA_VERSION:
+        raise InputError(
+            f"{source}: field 'schema_version': unsupported {version!r} (this reader knows {SCHEMA_VERSION})"
+        )
     kw: dict[str, Any] = {}
     for f in fields(FlightLog):
         if f.name not in raw:
@@ -189,8 +215,7 @@ def load_flight_log(path) -> FlightLog:
         if not (math.isfinite(kw[name]) and kw[name] > 0):
             raise InputError(f"{source}: field {name!r}: must be a positive number")
     kw["contact_checked"] = kw["contact_checked"].astype(bool)
-    for name in ("t", "position", "reference", "contact_position", "clearance_sim",
-                 "mesh_bound"):
+    for name in ("t", "position", "reference", "contact_position", "clearance_sim", "mesh_bound"):
         try:
             kw[name] = kw[name].astype(float)
         except (TypeError, ValueError):

@@ -20,6 +20,7 @@ follower (:mod:`sim.followers`) through the world's collision scene (:mod:`sim.s
 * **the mesh error bound that applies at each measurement** - the largest bound of the terrain
   tiles within the probe's reach (:meth:`sim.scene.SceneInfo.error_bound_near`).
 """
+
 from __future__ import annotations
 
 import math
@@ -37,8 +38,7 @@ from sim.scene import Simulation
 from sim.trajectory import RoundedPolyline, Trajectory, path_from_plan
 from worlds.model import World2D
 
-__all__ = ["fly", "DEFAULT_RADIUS_M", "resolve_follower", "Recorder", "flight_log",
-           "default_probe_range"]
+__all__ = ["fly", "DEFAULT_RADIUS_M", "resolve_follower", "Recorder", "flight_log", "default_probe_range"]
 
 DEFAULT_RADIUS_M = {"pointmass": 0.5, "quadrotor": 0.5, "ground": 0.25}
 CONTACT_SLACK_M = 0.05  # contact checks resume this far before a measured surface distance
@@ -55,8 +55,9 @@ def resolve_follower(world, follower: str, vehicle_radius_m: float | None) -> tu
             raise InputError(f"follower: a 2D plan is flown by the ground robot, not {follower!r}")
         follower = "ground"
     elif follower == "ground":
-        raise InputError("follower: the ground robot flies 2D plans only; use pointmass or "
-                         "quadrotor for a 3D plan")
+        raise InputError(
+            "follower: the ground robot flies 2D plans only; use pointmass or quadrotor for a 3D plan"
+        )
     d_s = float(world.safe_distance_m)
     if vehicle_radius_m is None:
         vehicle_radius_m = DEFAULT_RADIUS_M.get(follower, 0.5)
@@ -166,32 +167,48 @@ def _step_loop(sim, vehicle, body, obstacles, ref, every: int, cap: float) -> _R
     return flight.finish()
 
 
-def _fill_distrusted(sim, world, obstacles, pos: np.ndarray, sim_c: np.ndarray, r: float,
-                     probe_range_m: float) -> int:
+def _fill_distrusted(
+    sim, world, obstacles, pos: np.ndarray, sim_c: np.ndarray, r: float, probe_range_m: float
+) -> int:
     """Ray casts where closest points were distrusted (nan), and at the closest approach when
     nothing came within the probe range; returns the number of ray fallbacks."""
     from worlds import geometry
 
     bad = np.flatnonzero(np.isnan(sim_c))
     for i in bad:  # the scene is static: casting afterwards from the same positions is the same
-        sim_c[i] = sim.ray_clearance(pos[i], obstacles, max_range_m=10 * probe_range_m,
-                                     start_offset_m=r + 1e-3)
+        sim_c[i] = sim.ray_clearance(
+            pos[i], obstacles, max_range_m=10 * probe_range_m, start_offset_m=r + 1e-3
+        )
     n_rays = len(bad)
     if not np.isfinite(sim_c).any():
-        analytic = (geometry.clearance_2d(world, pos[:, :2]) if isinstance(world, World2D)
-                    else geometry.clearance(world, pos))
+        analytic = (
+            geometry.clearance_2d(world, pos[:, :2])
+            if isinstance(world, World2D)
+            else geometry.clearance(world, pos)
+        )
         j = int(np.argmin(analytic))
         sim_c[j] = sim.ray_clearance(pos[j], obstacles, max_range_m=1e4, start_offset_m=r + 1e-3)
         n_rays += 1
     return n_rays
 
 
-def fly(world, plan, follower: str = "pointmass", speed_mps: float = 10.0,
-        accel_mps2: float = 3.0, lateral_accel_mps2: float | None = 4.0,
-        vehicle_radius_m: float | None = None, spacing_m: float | None = None,
-        accuracy_m: float | None = None, heightfield: bool = False,
-        measure_hz: float = 60.0, probe_range_m: float | None = None, settle_s: float = 1.0,
-        corner_deviation_m: float = 0.05, follower_params: dict | None = None) -> FlightLog:
+def fly(
+    world,
+    plan,
+    follower: str = "pointmass",
+    speed_mps: float = 10.0,
+    accel_mps2: float = 3.0,
+    lateral_accel_mps2: float | None = 4.0,
+    vehicle_radius_m: float | None = None,
+    spacing_m: float | None = None,
+    accuracy_m: float | None = None,
+    heightfield: bool = False,
+    measure_hz: float = 60.0,
+    probe_range_m: float | None = None,
+    settle_s: float = 1.0,
+    corner_deviation_m: float = 0.05,
+    follower_params: dict | None = None,
+) -> FlightLog:
     """Fly ``plan`` over ``world`` with a follower in PyBullet and record the flight.
 
     Parameters
@@ -231,27 +248,39 @@ def fly(world, plan, follower: str = "pointmass", speed_mps: float = 10.0,
     traj = Trajectory(path, speed_mps, accel_mps2, lateral_accel_mps2)
     steps = (traj.duration_s + settle_s) / Simulation().dt_s  # refuse before building a scene
     if steps > MAX_FLIGHT_STEPS:
-        raise InputError(f"--speed {speed_mps:g}: a {traj.duration_s:.3g} s flight is {steps:.3g} "
-                         f"physics steps, above the limit of {MAX_FLIGHT_STEPS:,} (kernel.limits)")
+        raise InputError(
+            f"--speed {speed_mps:g}: a {traj.duration_s:.3g} s flight is {steps:.3g} "
+            f"physics steps, above the limit of {MAX_FLIGHT_STEPS:,} (kernel.limits)"
+        )
     vehicle = make_follower(follower, radius, **(follower_params or {}))
     r = vehicle.radius_m
     if probe_range_m is None:  # a few metres above the distances of interest, never huge
         probe_range_m = default_probe_range(world, path)
     with Simulation() as sim:
-        scene = sim.add_world(world, spacing_m=spacing_m, accuracy_m=accuracy_m,
-                              heightfield=heightfield)
+        scene = sim.add_world(world, spacing_m=spacing_m, accuracy_m=accuracy_m, heightfield=heightfield)
         dt = sim.dt_s
         n_steps = int(math.ceil((traj.duration_s + settle_s) / dt)) + 1
-        ref = _reference(traj, n_steps, dt,
-                         vehicle.height_m if isinstance(vehicle, GroundRobot) else None)
+        ref = _reference(traj, n_steps, dt, vehicle.height_m if isinstance(vehicle, GroundRobot) else None)
         body = vehicle.spawn(sim, ref[0][0])
         every = max(1, int(round(1.0 / (dt * measure_hz))))
         wall0, cpu0 = time.perf_counter(), time.process_time()
-        rec = _step_loop(sim, vehicle, body, scene.obstacle_bodies, ref, every,
-                         max(probe_range_m - r, 1e-3))
+        rec = _step_loop(sim, vehicle, body, scene.obstacle_bodies, ref, every, max(probe_range_m - r, 1e-3))
         wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
-        return flight_log(sim, scene, world, plan.kind, follower, speed_mps, r, ref[0], rec,
-                          probe_range_m, path.length_m, wall, cpu)
+        return flight_log(
+            sim,
+            scene,
+            world,
+            plan.kind,
+            follower,
+            speed_mps,
+            r,
+            ref[0],
+            rec,
+            probe_range_m,
+            path.length_m,
+            wall,
+            cpu,
+        )
 
 
 def default_probe_range(world, path) -> float:
@@ -262,26 +291,50 @@ def default_probe_range(world, path) -> float:
     return min(max(d_s, _planned_min_clearance(world, path)), 2 * d_s) + 2.5
 
 
-def flight_log(sim, scene, world, plan_kind: str, follower: str, speed_mps: float, r: float,
-               reference: np.ndarray, rec: _Record, probe_range_m: float, path_length_m: float,
-               wall: float, cpu: float) -> FlightLog:
+def flight_log(
+    sim,
+    scene,
+    world,
+    plan_kind: str,
+    follower: str,
+    speed_mps: float,
+    r: float,
+    reference: np.ndarray,
+    rec: _Record,
+    probe_range_m: float,
+    path_length_m: float,
+    wall: float,
+    cpu: float,
+) -> FlightLog:
     """The :class:`FlightLog` of a recorded flight (ray casts where closest points were
     distrusted: the scene must still be open)."""
     sample_step = np.array(rec.sample_step, dtype=int)
     sample_pos = rec.positions[sample_step]
     sim_c = np.array(rec.sample_sim, dtype=float)
-    n_rays = _fill_distrusted(sim, world, scene.obstacle_bodies, sample_pos, sim_c, r,
-                              probe_range_m)
+    n_rays = _fill_distrusted(sim, world, scene.obstacle_bodies, sample_pos, sim_c, r, probe_range_m)
     return FlightLog(
-        follower=follower, plan_kind=plan_kind, world=world.name, speed_mps=float(speed_mps),
-        vehicle_radius_m=float(r), dt_s=float(sim.dt_s), probe_range_m=float(probe_range_m),
+        follower=follower,
+        plan_kind=plan_kind,
+        world=world.name,
+        speed_mps=float(speed_mps),
+        vehicle_radius_m=float(r),
+        dt_s=float(sim.dt_s),
+        probe_range_m=float(probe_range_m),
         spacing_m=float("nan") if scene.spacing_m is None else float(scene.spacing_m),
         terrain_method=scene.terrain_method or "",
         mesh_error_bound_global_m=float(scene.mesh_error_bound_m),
-        build_time_s=float(scene.build_time_s), wall_time_s=float(wall), cpu_time_s=float(cpu),
-        n_ray_fallbacks=int(n_rays), path_length_m=float(path_length_m),
-        t=np.arange(rec.n_steps) * sim.dt_s, position=rec.positions, reference=reference,
-        contact_checked=rec.checked, contact_step=np.array(rec.contact_step, dtype=int),
+        build_time_s=float(scene.build_time_s),
+        wall_time_s=float(wall),
+        cpu_time_s=float(cpu),
+        n_ray_fallbacks=int(n_rays),
+        path_length_m=float(path_length_m),
+        t=np.arange(rec.n_steps) * sim.dt_s,
+        position=rec.positions,
+        reference=reference,
+        contact_checked=rec.checked,
+        contact_step=np.array(rec.contact_step, dtype=int),
         contact_position=np.array(rec.contact_position, dtype=float).reshape(-1, 3),
-        sample_step=sample_step, clearance_sim=sim_c,
-        mesh_bound=np.asarray(scene.error_bound_near(sample_pos, probe_range_m), dtype=float))
+        sample_step=sample_step,
+        clearance_sim=sim_c,
+        mesh_bound=np.asarray(scene.error_bound_near(sample_pos, probe_range_m), dtype=float),
+    )

@@ -24,6 +24,7 @@ switched off: the only resistance is what each model states.
 * :class:`GroundRobot` - a point mass held in the horizontal plane at ``z = r + gap`` by a stiff
   PD on its height (gravity compensated); it tracks the planar part of its reference.
 """
+
 from __future__ import annotations
 
 import math
@@ -35,8 +36,7 @@ import numpy as np
 from kernel.files import InputError
 from sim._pybullet import pb
 
-__all__ = ["State", "Follower", "PointMass", "Quadrotor", "GroundRobot", "FOLLOWERS",
-           "make_follower"]
+__all__ = ["State", "Follower", "PointMass", "Quadrotor", "GroundRobot", "FOLLOWERS", "make_follower"]
 
 
 class State(NamedTuple):
@@ -58,9 +58,11 @@ def quat_to_matrix(q) -> np.ndarray:
 
 
 def _quat_rows(x: float, y: float, z: float, w: float) -> list[list[float]]:
-    return [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
+    return [
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ]
 
 
 class Follower(ABC):
@@ -82,8 +84,7 @@ class Follower(ABC):
         self.sim = sim
         self._t = 0.0
         self.body = self._create(sim, np.asarray(position, dtype=float))
-        pb.changeDynamics(self.body, -1, linearDamping=0.0, angularDamping=0.0,
-                          physicsClientId=sim.cid)
+        pb.changeDynamics(self.body, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=sim.cid)
         self.reset_controller()
         return self.body
 
@@ -112,11 +113,14 @@ class Follower(ABC):
 def _sphere_body(sim, radius_m: float, mass_kg: float, position, rgba) -> int:
     cid = sim.cid
     col = pb.createCollisionShape(pb.GEOM_SPHERE, radius=radius_m, physicsClientId=cid)
-    vis = pb.createVisualShape(pb.GEOM_SPHERE, radius=radius_m, rgbaColor=rgba,
-                               physicsClientId=cid)
-    return pb.createMultiBody(baseMass=mass_kg, baseCollisionShapeIndex=col,
-                              baseVisualShapeIndex=vis, basePosition=list(position),
-                              physicsClientId=cid)
+    vis = pb.createVisualShape(pb.GEOM_SPHERE, radius=radius_m, rgbaColor=rgba, physicsClientId=cid)
+    return pb.createMultiBody(
+        baseMass=mass_kg,
+        baseCollisionShapeIndex=col,
+        baseVisualShapeIndex=vis,
+        basePosition=list(position),
+        physicsClientId=cid,
+    )
 
 
 class PointMass(Follower):
@@ -135,8 +139,14 @@ class PointMass(Follower):
 
     name = "pointmass"
 
-    def __init__(self, radius_m: float = 0.5, mass_kg: float = 1.0, kp: float = 225.0,
-                 kd: float = 30.0, max_accel_mps2: float = 30.0):
+    def __init__(
+        self,
+        radius_m: float = 0.5,
+        mass_kg: float = 1.0,
+        kp: float = 225.0,
+        kd: float = 30.0,
+        max_accel_mps2: float = 30.0,
+    ):
         super().__init__(radius_m)
         self.mass_kg, self.kp, self.kd = float(mass_kg), float(kp), float(kd)
         self.max_accel_mps2 = float(max_accel_mps2)
@@ -148,9 +158,10 @@ class PointMass(Follower):
         """Commanded acceleration (3 floats), clipped to ``max_accel_mps2`` (scalar arithmetic:
         faster than numpy on 3-vectors)."""
         kp, kd = self.kp, self.kd
-        acc = [float(a) + kp * (float(r) - p) + kd * (float(w) - v)
-               for a, r, p, w, v in zip(ref_acc, ref_pos, state.position, ref_vel,
-                                        state.velocity)]
+        acc = [
+            float(a) + kp * (float(r) - p) + kd * (float(w) - v)
+            for a, r, p, w, v in zip(ref_acc, ref_pos, state.position, ref_vel, state.velocity)
+        ]
         norm = math.sqrt(acc[0] ** 2 + acc[1] ** 2 + acc[2] ** 2)
         if norm > self.max_accel_mps2:
             acc = [a * self.max_accel_mps2 / norm for a in acc]
@@ -159,8 +170,14 @@ class PointMass(Follower):
     def apply_control(self, state, ref_pos, ref_vel, ref_acc) -> None:
         acc = self._command(state, ref_pos, ref_vel, ref_acc)
         acc[2] += self.sim.gravity_mps2
-        pb.applyExternalForce(self.body, -1, [self.mass_kg * a for a in acc], state.position,
-                              pb.WORLD_FRAME, physicsClientId=self.sim.cid)
+        pb.applyExternalForce(
+            self.body,
+            -1,
+            [self.mass_kg * a for a in acc],
+            state.position,
+            pb.WORLD_FRAME,
+            physicsClientId=self.sim.cid,
+        )
 
 
 class GroundRobot(PointMass):
@@ -172,9 +189,17 @@ class GroundRobot(PointMass):
 
     name = "ground"
 
-    def __init__(self, radius_m: float = 0.25, mass_kg: float = 10.0, kp: float = 225.0,
-                 kd: float = 30.0, max_accel_mps2: float = 30.0, gap_m: float = 0.01,
-                 kp_z: float = 2500.0, kd_z: float = 100.0):
+    def __init__(
+        self,
+        radius_m: float = 0.25,
+        mass_kg: float = 10.0,
+        kp: float = 225.0,
+        kd: float = 30.0,
+        max_accel_mps2: float = 30.0,
+        gap_m: float = 0.01,
+        kp_z: float = 2500.0,
+        kd_z: float = 100.0,
+    ):
         super().__init__(radius_m, mass_kg, kp, kd, max_accel_mps2)
         self.gap_m, self.kp_z, self.kd_z = float(gap_m), float(kp_z), float(kd_z)
 
@@ -189,10 +214,19 @@ class GroundRobot(PointMass):
 
     def apply_control(self, state, ref_pos, ref_vel, ref_acc) -> None:
         acc = self._command(state, ref_pos, ref_vel, ref_acc)
-        acc[2] = (self.kp_z * (self.height_m - state.position[2]) - self.kd_z * state.velocity[2]
-                  + self.sim.gravity_mps2)
-        pb.applyExternalForce(self.body, -1, [self.mass_kg * a for a in acc], state.position,
-                              pb.WORLD_FRAME, physicsClientId=self.sim.cid)
+        acc[2] = (
+            self.kp_z * (self.height_m - state.position[2])
+            - self.kd_z * state.velocity[2]
+            + self.sim.gravity_mps2
+        )
+        pb.applyExternalForce(
+            self.body,
+            -1,
+            [self.mass_kg * a for a in acc],
+            state.position,
+            pb.WORLD_FRAME,
+            physicsClientId=self.sim.cid,
+        )
         # keep it from rolling: a ground robot has no business spinning
         pb.resetBaseVelocity(self.body, angularVelocity=[0, 0, 0], physicsClientId=self.sim.cid)
 
@@ -269,12 +303,24 @@ class Quadrotor(Follower):
 
     name = "quadrotor"
 
-    def __init__(self, radius_m: float = 0.5, mass_kg: float = 1.0,
-                 inertia_kgm2=(0.0082, 0.0082, 0.0149), arm_m: float = 0.2,
-                 max_rotor_thrust_n: float = 7.36, yaw_moment_m: float = 0.016,
-                 drag_linear: float = 0.05, drag_quadratic: float = 0.015,
-                 kx: float = 25.0, kv: float = 9.0, ki: float = 6.0, kr: float = 625.0,
-                 kw: float = 45.0, max_tilt_deg: float = 50.0, max_integral_m_s: float = 2.0):
+    def __init__(
+        self,
+        radius_m: float = 0.5,
+        mass_kg: float = 1.0,
+        inertia_kgm2=(0.0082, 0.0082, 0.0149),
+        arm_m: float = 0.2,
+        max_rotor_thrust_n: float = 7.36,
+        yaw_moment_m: float = 0.016,
+        drag_linear: float = 0.05,
+        drag_quadratic: float = 0.015,
+        kx: float = 25.0,
+        kv: float = 9.0,
+        ki: float = 6.0,
+        kr: float = 625.0,
+        kw: float = 45.0,
+        max_tilt_deg: float = 50.0,
+        max_integral_m_s: float = 2.0,
+    ):
         super().__init__(radius_m)
         self.mass_kg = float(mass_kg)
         self.J = np.asarray(inertia_kgm2, dtype=float)
@@ -290,22 +336,33 @@ class Quadrotor(Follower):
         self.rotor_xy = np.array([[a, a], [-a, a], [-a, -a], [a, -a]])
         self.spin = np.array([1.0, -1.0, 1.0, -1.0])
         self._rotor_xy, self._spin = self.rotor_xy.tolist(), self.spin.tolist()
-        alloc = np.vstack([np.ones(4), self.rotor_xy[:, 1], -self.rotor_xy[:, 0],
-                           self.spin * self.yaw_moment_m])
+        alloc = np.vstack(
+            [np.ones(4), self.rotor_xy[:, 1], -self.rotor_xy[:, 0], self.spin * self.yaw_moment_m]
+        )
         self._alloc_inv = np.linalg.inv(alloc)
         self._alloc_cols = self._alloc_inv.T.tolist()
         self.last_thrusts = [0.0] * 4
 
     def urdf(self) -> str:
         """The URDF text of this vehicle."""
-        return _URDF.format(mass=self.mass_kg, ixx=self.J[0], iyy=self.J[1], izz=self.J[2],
-                            span=2 * self.arm_m, radius=self.radius_m)
+        return _URDF.format(
+            mass=self.mass_kg,
+            ixx=self.J[0],
+            iyy=self.J[1],
+            izz=self.J[2],
+            span=2 * self.arm_m,
+            radius=self.radius_m,
+        )
 
     def _create(self, sim, position):
         path = sim.tmp_dir / f"quadrotor_{id(self)}.urdf"
         path.write_text(self.urdf(), encoding="utf-8")
-        return pb.loadURDF(str(path), basePosition=list(position),
-                           flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=sim.cid)
+        return pb.loadURDF(
+            str(path),
+            basePosition=list(position),
+            flags=pb.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=sim.cid,
+        )
 
     def reset_controller(self) -> None:
         self._integral = (0.0, 0.0, 0.0)
@@ -326,8 +383,7 @@ class Quadrotor(Follower):
         ax, ay, az = (float(c) for c in ref_acc)
         ex, ey, ez = px - rx, py - ry, pz - rz
         lim = self.max_integral
-        ix, iy, iz = (min(max(c + e * dt_s, -lim), lim)
-                      for c, e in zip(self._integral, (ex, ey, ez)))
+        ix, iy, iz = (min(max(c + e * dt_s, -lim), lim) for c, e in zip(self._integral, (ex, ey, ez)))
         self._integral = (ix, iy, iz)
         kx, kv, ki = self.kx, self.kv, self.ki
         cx = -kx * ex - kv * (vx - wx) - ki * ix + ax
@@ -353,9 +409,11 @@ class Quadrotor(Follower):
         a = [[_dot(Rd[i], Rc[j]) for j in range(3)] for i in range(3)]
         eR = (0.5 * (a[2][1] - a[1][2]), 0.5 * (a[0][2] - a[2][0]), 0.5 * (a[1][0] - a[0][1]))
         wxw, wyw, wzw = state.angular_velocity
-        om = (Rc[0][0] * wxw + Rc[0][1] * wyw + Rc[0][2] * wzw,
-              Rc[1][0] * wxw + Rc[1][1] * wyw + Rc[1][2] * wzw,
-              Rc[2][0] * wxw + Rc[2][1] * wyw + Rc[2][2] * wzw)  # body rates R^T w
+        om = (
+            Rc[0][0] * wxw + Rc[0][1] * wyw + Rc[0][2] * wzw,
+            Rc[1][0] * wxw + Rc[1][1] * wyw + Rc[1][2] * wzw,
+            Rc[2][0] * wxw + Rc[2][1] * wyw + Rc[2][2] * wzw,
+        )  # body rates R^T w
         J = self._J
         Jom = (J[0] * om[0], J[1] * om[1], J[2] * om[2])
         gyro = _cross(om, Jom)
@@ -386,15 +444,16 @@ class Quadrotor(Follower):
         f = self.control(state, ref_pos, ref_vel, ref_acc, self.sim.dt_s)
         self.last_thrusts = f
         for (x, y), fi in zip(self._rotor_xy, f):
-            pb.applyExternalForce(self.body, -1, [0.0, 0.0, fi], [x, y, 0.0],
-                                  pb.LINK_FRAME, physicsClientId=cid)
+            pb.applyExternalForce(
+                self.body, -1, [0.0, 0.0, fi], [x, y, 0.0], pb.LINK_FRAME, physicsClientId=cid
+            )
         yaw = sum(si * fi for si, fi in zip(self._spin, f)) * self.yaw_moment_m
-        pb.applyExternalTorque(self.body, -1, [0.0, 0.0, yaw],
-                               pb.LINK_FRAME, physicsClientId=cid)
+        pb.applyExternalTorque(self.body, -1, [0.0, 0.0, yaw], pb.LINK_FRAME, physicsClientId=cid)
         v = state.velocity
         c = -(self.drag_linear + self.drag_quadratic * math.sqrt(v[0] ** 2 + v[1] ** 2 + v[2] ** 2))
-        pb.applyExternalForce(self.body, -1, [c * vi for vi in v], state.position,
-                              pb.WORLD_FRAME, physicsClientId=cid)
+        pb.applyExternalForce(
+            self.body, -1, [c * vi for vi in v], state.position, pb.WORLD_FRAME, physicsClientId=cid
+        )
 
 
 FOLLOWERS = {"pointmass": PointMass, "quadrotor": Quadrotor, "ground": GroundRobot}
@@ -405,8 +464,7 @@ def make_follower(name: str, radius_m: float | None = None, **params) -> Followe
     try:
         cls = FOLLOWERS[name]
     except KeyError:
-        raise InputError(f"follower: unknown follower {name!r}; choose from "
-                         f"{', '.join(FOLLOWERS)}") from None
+        raise InputError(f"follower: unknown follower {name!r}; choose from {', '.join(FOLLOWERS)}") from None
     if radius_m is not None:
         params["radius_m"] = radius_m
     return cls(**params)

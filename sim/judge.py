@@ -33,6 +33,7 @@ The verdict has two parts, and both must pass.
 All clearances are centre clearances, the quantity the planner constrains to be at least d_s.
 The sim-vs-analytic discrepancy is reported against ``e + 2 mm`` (``discrepancy_within_bound``).
 """
+
 from __future__ import annotations
 
 import logging
@@ -45,15 +46,22 @@ from kernel.files import InputError
 from sim.flightlog import FlightLog
 from worlds.model import World2D
 
-__all__ = ["judge", "check_plan", "certify_plan", "FlightReport", "PlanCheck",
-           "ENDPOINT_TOLERANCE_M", "ANALYTIC_TOLERANCE_M"]
+__all__ = [
+    "judge",
+    "check_plan",
+    "certify_plan",
+    "FlightReport",
+    "PlanCheck",
+    "ENDPOINT_TOLERANCE_M",
+    "ANALYTIC_TOLERANCE_M",
+]
 
 log = logging.getLogger(__name__)
 
 ENDPOINT_TOLERANCE_M = 0.01  # a plan starts and ends this close to the world's start and goal
 BOX_TOLERANCE_M = 1e-3
 ANALYTIC_TOLERANCE_M = 2e-3  # worlds.geometry's terrain distance accuracy (1e-3) and float slack
-CERTIFY_TOLERANCE_M = 1e-3   # accuracy of worlds.geometry.clearance, taken off every bound
+CERTIFY_TOLERANCE_M = 1e-3  # accuracy of worlds.geometry.clearance, taken off every bound
 CERTIFY_SPACING_M = 2.0
 CERTIFY_MAX_LEVELS = 40
 CERTIFY_MAX_SAMPLES = 10**6
@@ -85,8 +93,9 @@ class PlanCheck:
     goal_error_m: float
 
 
-def certify_plan(world, plan, spacing_m: float = CERTIFY_SPACING_M,
-                 max_levels: int = CERTIFY_MAX_LEVELS) -> tuple[bool, float, float]:
+def certify_plan(
+    world, plan, spacing_m: float = CERTIFY_SPACING_M, max_levels: int = CERTIFY_MAX_LEVELS
+) -> tuple[bool, float, float]:
     """Prove or disprove ``clearance >= d_s`` along the whole plan (see the module text).
 
     Returns
@@ -129,15 +138,14 @@ def _box_problem(world, plan) -> str | None:
     hi = np.asarray(world.bounds_max, float) + BOX_TOLERANCE_M
     pts = plan.waypoints if isinstance(world, World2D) else plan.control_points
     if np.all((pts >= lo) & (pts <= hi)):
-        return None                           # the convex hull of the points holds the path
+        return None  # the convex hull of the points holds the path
     if not isinstance(world, World2D):
         pts = plan.dense_points(1.0)
     out = np.maximum(lo - pts, pts - hi).max(axis=1)
     if out.max() <= 0:
         return None
     i = int(np.argmax(out))
-    return (f"leaves the world's box by {out[i]:.3f} m at "
-            f"({', '.join(f'{v:.1f}' for v in pts[i])})")
+    return f"leaves the world's box by {out[i]:.3f} m at ({', '.join(f'{v:.1f}' for v in pts[i])})"
 
 
 def _endpoints(world, endpoints) -> tuple[np.ndarray, np.ndarray]:
@@ -157,8 +165,9 @@ def check_plan(world, plan, endpoints=None) -> PlanCheck:
         When the plan cannot be a path at all (invalid knots, non-finite points).
     """
     if not isinstance(world, plan.world_type):
-        raise InputError(f"world: a {plan.kind} plan needs a {plan.world_type.__name__}, got "
-                         f"{type(world).__name__}")
+        raise InputError(
+            f"world: a {plan.kind} plan needs a {plan.world_type.__name__}, got {type(world).__name__}"
+        )
     pts = plan.waypoints if isinstance(world, World2D) else plan.control_points
     if not np.all(np.isfinite(pts)):
         raise InputError("plan: its points must be finite")
@@ -173,19 +182,20 @@ def check_plan(world, plan, endpoints=None) -> PlanCheck:
     goal_err = float(np.linalg.norm(b - goal))
     what = "the world's" if endpoints is None else "the required"
     if start_err > ENDPOINT_TOLERANCE_M:
-        problems.append(f"starts {start_err:.3f} m from {what} start (tolerance "
-                        f"{ENDPOINT_TOLERANCE_M:g} m)")
+        problems.append(f"starts {start_err:.3f} m from {what} start (tolerance {ENDPOINT_TOLERANCE_M:g} m)")
     if goal_err > ENDPOINT_TOLERANCE_M:
-        problems.append(f"ends {goal_err:.3f} m from {what} goal (tolerance "
-                        f"{ENDPOINT_TOLERANCE_M:g} m)")
+        problems.append(f"ends {goal_err:.3f} m from {what} goal (tolerance {ENDPOINT_TOLERANCE_M:g} m)")
     box = _box_problem(world, plan)
     if box:
         problems.append(box)
     ok, c_min, lower = certify_plan(world, plan)
     if not ok:
         d_s = float(world.safe_distance_m)
-        problems.append(f"clearance {c_min:.3f} m < d_s {d_s:g} m" if c_min < d_s else
-                        f"clearance not provable >= d_s {d_s:g} m (proven {lower:.3f} m)")
+        problems.append(
+            f"clearance {c_min:.3f} m < d_s {d_s:g} m"
+            if c_min < d_s
+            else f"clearance not provable >= d_s {d_s:g} m (proven {lower:.3f} m)"
+        )
     return PlanCheck(not problems, problems, c_min, lower, start_err, goal_err)
 
 
@@ -303,31 +313,35 @@ def _first_violation(lg: FlightLog, margin: np.ndarray, analytic_step: int):
 
 
 def _goal_distance(goal: np.ndarray, lg: FlightLog) -> float:
-    return float(np.linalg.norm(lg.position[-1, :goal.size] - goal))
+    return float(np.linalg.norm(lg.position[-1, : goal.size] - goal))
 
 
-def _flight_problems(lg: FlightLog, sim_c, need, margin, tight, analytic_min, analytic_step,
-                     err, goal_dist, tol_track, d_s) -> list[str]:
+def _flight_problems(
+    lg: FlightLog, sim_c, need, margin, tight, analytic_min, analytic_step, err, goal_dist, tol_track, d_s
+) -> list[str]:
     problems = []
     if lg.contact_step.size:
         problems.append(f"contact in {lg.contact_step.size} steps")
     n_bad = int((margin < 0).sum())
     if n_bad:
-        problems.append(f"measured clearance {sim_c[tight]:.3f} m < required {need[tight]:.3f} m "
-                        f"in {n_bad} samples")
+        problems.append(
+            f"measured clearance {sim_c[tight]:.3f} m < required {need[tight]:.3f} m in {n_bad} samples"
+        )
     if analytic_step >= 0:
-        problems.append(f"analytic clearance of the flown positions {analytic_min:.3f} m < d_s - "
-                        f"r = {d_s - lg.vehicle_radius_m:.3f} m")
+        problems.append(
+            f"analytic clearance of the flown positions {analytic_min:.3f} m < d_s - "
+            f"r = {d_s - lg.vehicle_radius_m:.3f} m"
+        )
     if err.max() > tol_track:
         problems.append(f"tracking error {err.max():.3f} m > tolerance {tol_track:g} m")
     if not goal_dist <= tol_track:
-        problems.append(f"the flight ends {goal_dist:.3f} m from the goal (tolerance "
-                        f"{tol_track:g} m)")
+        problems.append(f"the flight ends {goal_dist:.3f} m from the goal (tolerance {tol_track:g} m)")
     return problems
 
 
-def judge(world, plan, lg: FlightLog, tracking_tolerance_m: float | None = None,
-          endpoints=None) -> FlightReport:
+def judge(
+    world, plan, lg: FlightLog, tracking_tolerance_m: float | None = None, endpoints=None
+) -> FlightReport:
     """The verdict on ``plan`` flown as ``lg`` in ``world`` (see the module text).
 
     Parameters
@@ -346,8 +360,10 @@ def judge(world, plan, lg: FlightLog, tracking_tolerance_m: float | None = None,
     FlightReport
     """
     if lg.world != world.name or lg.plan_kind != plan.kind:
-        raise InputError(f"flight log: field 'world': flown in {lg.world!r} with a "
-                         f"{lg.plan_kind} plan, judged against {world.name!r} and a {plan.kind}")
+        raise InputError(
+            f"flight log: field 'world': flown in {lg.world!r} with a "
+            f"{lg.plan_kind} plan, judged against {world.name!r} and a {plan.kind}"
+        )
     pc = check_plan(world, plan, endpoints)
     d_s, r = float(world.safe_distance_m), lg.vehicle_radius_m
     tol_track = r if tracking_tolerance_m is None else float(tracking_tolerance_m)
@@ -355,8 +371,11 @@ def judge(world, plan, lg: FlightLog, tracking_tolerance_m: float | None = None,
     finite = np.isfinite(sim_c)
     analytic, analytic_min, between_min, analytic_step = _flown_analytic(world, lg)
     # beyond the probe range the measurement says "at least the range": a lower bound to check
-    disc = np.where(finite, np.abs(sim_c - analytic),
-                    np.maximum(lg.probe_range_m - np.where(finite, lg.probe_range_m, analytic), 0))
+    disc = np.where(
+        finite,
+        np.abs(sim_c - analytic),
+        np.maximum(lg.probe_range_m - np.where(finite, lg.probe_range_m, analytic), 0),
+    )
     near = finite | (analytic < lg.probe_range_m)
     at = int(np.flatnonzero(near)[np.argmax(local[near])]) if near.any() else int(np.argmin(analytic))
     bound = float(local[at])
@@ -365,55 +384,121 @@ def judge(world, plan, lg: FlightLog, tracking_tolerance_m: float | None = None,
     tight = int(np.argmin(margin))
     err = lg.tracking_error
     goal_dist = _goal_distance(_endpoints(world, endpoints)[1], lg)
-    flight = _flight_problems(lg, sim_c, need, margin, tight, between_min, analytic_step, err,
-                              goal_dist, tol_track, d_s)
+    flight = _flight_problems(
+        lg, sim_c, need, margin, tight, between_min, analytic_step, err, goal_dist, tol_track, d_s
+    )
     passed = pc.passed and not flight
     min_sim = float(sim_c[finite].min()) if finite.any() else float("inf")
     if passed:
-        reason = (f"plan certified (clearance >= {pc.lower_bound_m:.3f} m, d_s {d_s:g}); no "
-                  f"contact; measured clearance {min_sim:.3f} m, tightest sample "
-                  f"{sim_c[tight]:.3f} m >= required {need[tight]:.3f} m (d_s {d_s:g} - r {r:g} - "
-                  f"local mesh bound {local[tight]:.3g}); tracking <= {err.max():.3f} m "
-                  f"(tolerance {tol_track:g} m)")
+        reason = (
+            f"plan certified (clearance >= {pc.lower_bound_m:.3f} m, d_s {d_s:g}); no "
+            f"contact; measured clearance {min_sim:.3f} m, tightest sample "
+            f"{sim_c[tight]:.3f} m >= required {need[tight]:.3f} m (d_s {d_s:g} - r {r:g} - "
+            f"local mesh bound {local[tight]:.3g}); tracking <= {err.max():.3f} m "
+            f"(tolerance {tol_track:g} m)"
+        )
     else:
         reason = "; ".join([f"plan: {p}" for p in pc.problems] + flight)
-    return _report(world, plan, lg, pc, passed=passed, reason=reason, flight_ok=not flight,
-                   required=float(need[tight]), min_sim=min_sim, analytic=analytic,
-                   analytic_min=analytic_min, between_min=between_min, max_disc=float(disc.max(initial=0.0)),
-                   disc_ok=bool(np.all(disc <= local + ANALYTIC_TOLERANCE_M + 1e-12)),
-                   bound=bound, bound_at=lg.sample_position[at].tolist(),
-                   first=_first_violation(lg, margin, analytic_step), err=err,
-                   tol_track=tol_track, goal_dist=goal_dist, need=need)
+    return _report(
+        world,
+        plan,
+        lg,
+        pc,
+        passed=passed,
+        reason=reason,
+        flight_ok=not flight,
+        required=float(need[tight]),
+        min_sim=min_sim,
+        analytic=analytic,
+        analytic_min=analytic_min,
+        between_min=between_min,
+        max_disc=float(disc.max(initial=0.0)),
+        disc_ok=bool(np.all(disc <= local + ANALYTIC_TOLERANCE_M + 1e-12)),
+        bound=bound,
+        bound_at=lg.sample_position[at].tolist(),
+        first=_first_violation(lg, margin, analytic_step),
+        err=err,
+        tol_track=tol_track,
+        goal_dist=goal_dist,
+        need=need,
+    )
 
 
-def _report(world, plan, lg: FlightLog, pc: PlanCheck, *, passed, reason, flight_ok, required,
-            min_sim, analytic, analytic_min, between_min, max_disc, disc_ok, bound, bound_at, first, err,
-            tol_track, goal_dist, need) -> FlightReport:
+def _report(
+    world,
+    plan,
+    lg: FlightLog,
+    pc: PlanCheck,
+    *,
+    passed,
+    reason,
+    flight_ok,
+    required,
+    min_sim,
+    analytic,
+    analytic_min,
+    between_min,
+    max_disc,
+    disc_ok,
+    bound,
+    bound_at,
+    first,
+    err,
+    tol_track,
+    goal_dist,
+    need,
+) -> FlightReport:
     duration, wall, cpu = lg.duration_s, lg.wall_time_s, lg.cpu_time_s
     report = FlightReport(
-        passed=bool(passed), reason=reason, follower=lg.follower, plan_kind=plan.kind,
-        world=world.name, speed_mps=lg.speed_mps, vehicle_radius_m=lg.vehicle_radius_m,
-        safe_distance_m=float(world.safe_distance_m), required_clearance_m=required,
-        min_clearance_sim_m=min_sim, min_clearance_analytic_m=analytic_min,
+        passed=bool(passed),
+        reason=reason,
+        follower=lg.follower,
+        plan_kind=plan.kind,
+        world=world.name,
+        speed_mps=lg.speed_mps,
+        vehicle_radius_m=lg.vehicle_radius_m,
+        safe_distance_m=float(world.safe_distance_m),
+        required_clearance_m=required,
+        min_clearance_sim_m=min_sim,
+        min_clearance_analytic_m=analytic_min,
         min_clearance_analytic_between_steps_m=between_min,
-        planned_min_clearance_m=pc.min_clearance_m, max_discrepancy_m=max_disc,
-        discrepancy_bound_m=float(bound + ANALYTIC_TOLERANCE_M), discrepancy_within_bound=disc_ok,
-        mesh_error_bound_m=bound, mesh_error_bound_global_m=lg.mesh_error_bound_global_m,
+        planned_min_clearance_m=pc.min_clearance_m,
+        max_discrepancy_m=max_disc,
+        discrepancy_bound_m=float(bound + ANALYTIC_TOLERANCE_M),
+        discrepancy_within_bound=disc_ok,
+        mesh_error_bound_m=bound,
+        mesh_error_bound_global_m=lg.mesh_error_bound_global_m,
         mesh_error_bound_at=bound_at,
         spacing_m=None if math.isnan(lg.spacing_m) else lg.spacing_m,
-        terrain_method=lg.terrain_method or None, contacts=int(lg.contact_step.size),
-        first_violation=first, tracking_rms_m=float(np.sqrt(np.mean(err**2))),
-        tracking_max_m=float(err.max()), duration_s=float(duration), wall_time_s=wall,
-        real_time_factor=float(duration / wall) if wall > 0 else float("inf"), cpu_time_s=cpu,
+        terrain_method=lg.terrain_method or None,
+        contacts=int(lg.contact_step.size),
+        first_violation=first,
+        tracking_rms_m=float(np.sqrt(np.mean(err**2))),
+        tracking_max_m=float(err.max()),
+        duration_s=float(duration),
+        wall_time_s=wall,
+        real_time_factor=float(duration / wall) if wall > 0 else float("inf"),
+        cpu_time_s=cpu,
         real_time_factor_cpu=float(duration / cpu) if cpu > 0 else float("inf"),
-        build_time_s=lg.build_time_s, path_length_m=lg.path_length_m, n_steps=lg.n_steps,
-        n_samples=int(lg.sample_step.size), n_beyond_probe=int((~np.isfinite(lg.clearance_sim)).sum()),
-        n_ray_fallbacks=lg.n_ray_fallbacks, probe_range_m=lg.probe_range_m,
-        plan_passed=pc.passed, plan_problems=list(pc.problems),
-        planned_clearance_lower_bound_m=pc.lower_bound_m, plan_start_error_m=pc.start_error_m,
-        plan_goal_error_m=pc.goal_error_m, flight_passed=bool(flight_ok),
-        tracking_tolerance_m=tol_track, goal_distance_m=goal_dist,
-        contact_steps_checked=int(lg.contact_checked.sum()), log=lg,
-        analytic_at_samples=analytic, required_at_samples=need)
+        build_time_s=lg.build_time_s,
+        path_length_m=lg.path_length_m,
+        n_steps=lg.n_steps,
+        n_samples=int(lg.sample_step.size),
+        n_beyond_probe=int((~np.isfinite(lg.clearance_sim)).sum()),
+        n_ray_fallbacks=lg.n_ray_fallbacks,
+        probe_range_m=lg.probe_range_m,
+        plan_passed=pc.passed,
+        plan_problems=list(pc.problems),
+        planned_clearance_lower_bound_m=pc.lower_bound_m,
+        plan_start_error_m=pc.start_error_m,
+        plan_goal_error_m=pc.goal_error_m,
+        flight_passed=bool(flight_ok),
+        tracking_tolerance_m=tol_track,
+        goal_distance_m=goal_dist,
+        contact_steps_checked=int(lg.contact_checked.sum()),
+        log=lg,
+        analytic_at_samples=analytic,
+        required_at_samples=need,
+    )
     log.info("judge: %s %s: %s", lg.follower, "PASS" if passed else "FAIL", reason)
     return report

@@ -22,6 +22,7 @@
 
 Passed when every vehicle passes, every target is reached and the separation holds.
 """
+
 from __future__ import annotations
 
 import logging
@@ -79,9 +80,15 @@ class FleetLog:
         return best
 
 
-def fly_fleet(world, plan: dict, follower: str = "pointmass", radius_m: float | None = None,
-              spacing_m: float | None = None, hold_s: float | None = None,
-              measure_hz: float = 60.0) -> FleetLog:
+def fly_fleet(
+    world,
+    plan: dict,
+    follower: str = "pointmass",
+    radius_m: float | None = None,
+    spacing_m: float | None = None,
+    hold_s: float | None = None,
+    measure_hz: float = 60.0,
+) -> FleetLog:
     """Fly every vehicle of a (checked) mission plan in one scene (see the module text).
 
     Each airborne vehicle is recorded by a :class:`sim.fly.Recorder` (contacts, clearance
@@ -94,8 +101,10 @@ def fly_fleet(world, plan: dict, follower: str = "pointmass", radius_m: float | 
     follower, r = resolve_follower(world, follower, radius_m)
     hold = HOLD_S if hold_s is None else float(hold_s)
     speed = float(plan["speed_mps"])
-    trajs = [timed_route(v["path"], speed, float(plan["accel_mps2"]),
-                         float(plan["lateral_accel_mps2"])) for v in plan["vehicles"]]
+    trajs = [
+        timed_route(v["path"], speed, float(plan["accel_mps2"]), float(plan["lateral_accel_mps2"]))
+        for v in plan["vehicles"]
+    ]
     probe = [default_probe_range(world, tr.path) for tr in trajs]
     M = len(trajs)
     with Simulation() as sim:
@@ -117,10 +126,11 @@ def fly_fleet(world, plan: dict, follower: str = "pointmass", radius_m: float | 
                 if k == first[v]:
                     vehicles[v].spawn(sim, refs[v].position[0])
                     ref = (refs[v].position, refs[v].velocity, refs[v].acceleration)
-                    rec[v] = Recorder(sim, vehicles[v], scene.obstacle_bodies, ref, every,
-                                      max(probe[v] - r, 1e-3))
+                    rec[v] = Recorder(
+                        sim, vehicles[v], scene.obstacle_bodies, ref, every, max(probe[v] - r, 1e-3)
+                    )
                     active.append(v)
-                elif v in active and k == first[v] + n_own[v]:   # landed: leaves the scene
+                elif v in active and k == first[v] + n_own[v]:  # landed: leaves the scene
                     done[v] = rec[v].finish()
                     pb.removeBody(vehicles[v].body, physicsClientId=sim.cid)
                     active.remove(v)
@@ -131,9 +141,24 @@ def fly_fleet(world, plan: dict, follower: str = "pointmass", radius_m: float | 
             for v in active:
                 vehicles[v]._t += dt  # the follower's clock (Follower.advance steps the scene)
         wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
-        logs = [flight_log(sim, scene, world, "path3d", follower, speed, r, refs[v].position,
-                           done[v], probe[v], trajs[v].path.length_m, wall, cpu)
-                for v in range(M)]
+        logs = [
+            flight_log(
+                sim,
+                scene,
+                world,
+                "path3d",
+                follower,
+                speed,
+                r,
+                refs[v].position,
+                done[v],
+                probe[v],
+                trajs[v].path.length_m,
+                wall,
+                cpu,
+            )
+            for v in range(M)
+        ]
     return FleetLog(np.arange(n_steps) * dt, pos, logs, first, wall, cpu)
 
 
@@ -150,15 +175,29 @@ def _targets_reached(plan: dict, flog: FleetLog, tolerance_m: float) -> list[dic
             i = int(np.argmin(d))
             a, b = max(i - 1, 0), min(i + 1, len(Q) - 1)
             speed = float(np.linalg.norm(Q[b] - Q[a]) / max(T[b] - T[a], 1e-12))
-            out.append({"target": int(t), "name": targets[t]["name"], "vehicle": v,
-                        "distance_m": float(d[i]), "t": float(T[i]), "speed_mps": speed,
-                        "reached": bool(d[i] <= tolerance_m)})
+            out.append(
+                {
+                    "target": int(t),
+                    "name": targets[t]["name"],
+                    "vehicle": v,
+                    "distance_m": float(d[i]),
+                    "t": float(T[i]),
+                    "speed_mps": speed,
+                    "reached": bool(d[i] <= tolerance_m),
+                }
+            )
     return sorted(out, key=lambda e: e["target"])
 
 
-def verify_mission(plan: dict, follower: str = "pointmass", spacing_m: float | None = None,
-                   target_tolerance_m: float = TARGET_TOLERANCE_M, radius_m: float | None = None,
-                   source: str = "mission.json", judge_vehicles: bool = True):
+def verify_mission(
+    plan: dict,
+    follower: str = "pointmass",
+    spacing_m: float | None = None,
+    target_tolerance_m: float = TARGET_TOLERANCE_M,
+    radius_m: float | None = None,
+    source: str = "mission.json",
+    judge_vehicles: bool = True,
+):
     """Fly and judge a mission plan; returns ``(report dict, FleetLog, vehicle reports)``.
 
     ``judge_vehicles=False`` skips the per-vehicle ``ibso verify`` judgement (the fleet rules
@@ -179,37 +218,57 @@ def verify_mission(plan: dict, follower: str = "pointmass", spacing_m: float | N
     targets = _targets_reached(plan, flog, target_tolerance_m)
     K = len(plan["mission"]["targets"])
     visited = sorted(e["target"] for e in targets)
-    reports = [judge(world, veh["path"], lg, endpoints=(mission.depot, mission.depot))
-               for veh, lg in zip(plan["vehicles"], flog.vehicles)] if judge_vehicles else []
+    reports = (
+        [
+            judge(world, veh["path"], lg, endpoints=(mission.depot, mission.depot))
+            for veh, lg in zip(plan["vehicles"], flog.vehicles)
+        ]
+        if judge_vehicles
+        else []
+    )
     reasons = [f"vehicle {v}: {rep.reason}" for v, rep in enumerate(reports) if not rep.passed]
     if not judge_vehicles:
         reasons.append("the vehicles were not judged one by one (judge_vehicles=False)")
     missed = [e["name"] for e in targets if not e["reached"]]
     if missed:
-        reasons.append(f"targets not reached within {target_tolerance_m:g} m: "
-                       f"{', '.join(missed)}")
+        reasons.append(f"targets not reached within {target_tolerance_m:g} m: {', '.join(missed)}")
     if visited != list(range(K)):
         reasons.append(f"the routes visit targets {visited}, not each of 0..{K - 1} once")
     if not min_sep >= mission.separation_m:
         near = [v for v in range(flog.position.shape[1]) if not np.isnan(flog.position[k, v, 0])]
-        reasons.append(f"separation {min_sep:.3f} m < {mission.separation_m:g} m at t = "
-                       f"{flog.t[k]:.2f} s (airborne vehicles {near})")
+        reasons.append(
+            f"separation {min_sep:.3f} m < {mission.separation_m:g} m at t = "
+            f"{flog.t[k]:.2f} s (airborne vehicles {near})"
+        )
     passed = not reasons
-    reason = "; ".join(reasons) if reasons else (
-        f"{len(reports)} vehicles pass; {K} targets reached within {target_tolerance_m:g} m; "
-        f"separation {min_sep:.2f} m >= {mission.separation_m:g} m")
+    reason = (
+        "; ".join(reasons)
+        if reasons
+        else (
+            f"{len(reports)} vehicles pass; {K} targets reached within {target_tolerance_m:g} m; "
+            f"separation {min_sep:.2f} m >= {mission.separation_m:g} m"
+        )
+    )
     fleet_s = float(flog.t[-1])
-    report = {"passed": passed, "reason": reason, "follower": follower,
-              "vehicles": [r.to_dict() for r in reports], "targets_reached": targets,
-              "n_targets": K, "n_reached": int(sum(e["reached"] for e in targets)),
-              "target_pass_speed_min_mps": min(e["speed_mps"] for e in targets),
-              "target_pass_speed_median_mps": float(np.median([e["speed_mps"] for e in targets])),
-              "target_tolerance_m": float(target_tolerance_m),
-              "min_separation_m": min_sep, "separation_m": float(mission.separation_m),
-              "min_separation_t": float(flog.t[k]) if math.isfinite(min_sep) else None,
-              "fleet_duration_s": fleet_s, "fleet_wall_time_s": flog.wall_time_s,
-              "fleet_cpu_time_s": flog.cpu_time_s,
-              "fleet_real_time_factor": fleet_s / flog.wall_time_s if flog.wall_time_s else None,
-              "wall_time_s": time.perf_counter() - t0}
+    report = {
+        "passed": passed,
+        "reason": reason,
+        "follower": follower,
+        "vehicles": [r.to_dict() for r in reports],
+        "targets_reached": targets,
+        "n_targets": K,
+        "n_reached": int(sum(e["reached"] for e in targets)),
+        "target_pass_speed_min_mps": min(e["speed_mps"] for e in targets),
+        "target_pass_speed_median_mps": float(np.median([e["speed_mps"] for e in targets])),
+        "target_tolerance_m": float(target_tolerance_m),
+        "min_separation_m": min_sep,
+        "separation_m": float(mission.separation_m),
+        "min_separation_t": float(flog.t[k]) if math.isfinite(min_sep) else None,
+        "fleet_duration_s": fleet_s,
+        "fleet_wall_time_s": flog.wall_time_s,
+        "fleet_cpu_time_s": flog.cpu_time_s,
+        "fleet_real_time_factor": fleet_s / flog.wall_time_s if flog.wall_time_s else None,
+        "wall_time_s": time.perf_counter() - t0,
+    }
     log.info("mission verify: %s: %s", "PASS" if passed else "FAIL", reason)
     return report, flog, reports

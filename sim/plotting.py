@@ -2,6 +2,7 @@
 
 matplotlib is imported inside the functions (Agg backend); each returns a Figure.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -35,18 +36,28 @@ def plot_clearance(report, ax=None):
     sim_c = np.where(np.isfinite(lg.clearance_sim), lg.clearance_sim, np.nan)
     analytic = report.analytic_at_samples
     ax.plot(lg.sample_t, analytic, color="0.55", lw=2.2, label="analytic (same positions)")
-    ax.plot(lg.sample_t, sim_c, color="tab:blue", lw=1.0,
-            label=f"PyBullet (probe range {report.probe_range_m:g} m)")
+    ax.plot(
+        lg.sample_t,
+        sim_c,
+        color="tab:blue",
+        lw=1.0,
+        label=f"PyBullet (probe range {report.probe_range_m:g} m)",
+    )
     ax.axhline(report.safe_distance_m, color="tab:green", ls="--", lw=1, label="d_s")
-    ax.plot(lg.sample_t, report.required_at_samples, color="tab:red", ls=":", lw=1.2,
-            label="pass threshold d_s - r - local mesh bound")
+    ax.plot(
+        lg.sample_t,
+        report.required_at_samples,
+        color="tab:red",
+        ls=":",
+        lw=1.2,
+        label="pass threshold d_s - r - local mesh bound",
+    )
     if report.first_violation is not None:
         ax.axvline(report.first_violation["t"], color="tab:red", lw=0.8)
     finite = analytic[np.isfinite(analytic)]
     low = min(0.0, float(finite.min()) if finite.size else 0.0)
     # the interesting band: up to a few d_s (the whole curve when it stays lower)
-    top = max(4 * report.safe_distance_m, 2 * report.min_clearance_sim_m,
-              report.required_clearance_m + 5.0)
+    top = max(4 * report.safe_distance_m, 2 * report.min_clearance_sim_m, report.required_clearance_m + 5.0)
     if finite.size:
         top = min(top, 1.05 * float(finite.max()) + 0.5)
     ax.set_ylim(low - 0.5, top)
@@ -67,7 +78,9 @@ def plot_tracking(report, ax=None):
     ax.plot(lg.t, lg.tracking_error * scale, color="tab:purple", lw=0.9)
     ax.set_xlabel("t (s)")
     ax.set_ylabel(f"tracking error ({unit})")
-    ax.set_title(f"{report.follower}: RMS {report.tracking_rms_m * scale:.2f} {unit}, "
-                 f"max {report.tracking_max_m * scale:.2f} {unit}")
+    ax.set_title(
+        f"{report.follower}: RMS {report.tracking_rms_m * scale:.2f} {unit}, "
+        f"max {report.tracking_max_m * scale:.2f} {unit}"
+    )
     ax.grid(alpha=0.3)
     return fig

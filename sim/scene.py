@@ -25,6 +25,7 @@ and a minimum of 0.0, while a 20 m cap gave the right 15.47 m), so the cap stays
 above the distances of interest and a result with too many pairs is rejected; ray casts
 (``rayTestBatch``) are the fallback beyond the cap.
 """
+
 from __future__ import annotations
 
 import logging
@@ -39,8 +40,15 @@ from kernel.files import InputError
 from sim._pybullet import pb
 from worlds.model import Cylinder, Sphere, World2D, World3D
 
-__all__ = ["Simulation", "SceneInfo", "ErrorTiles", "spacing_for_accuracy", "MAX_VERTICES",
-           "MAX_INDICES", "DEFAULT_SPACING_M"]
+__all__ = [
+    "Simulation",
+    "SceneInfo",
+    "ErrorTiles",
+    "spacing_for_accuracy",
+    "MAX_VERTICES",
+    "MAX_INDICES",
+    "DEFAULT_SPACING_M",
+]
 
 log = logging.getLogger(__name__)
 
@@ -123,8 +131,10 @@ class ErrorTiles:
         self.h = float(self.xs[1] - self.xs[0])
         self.cells = max(1, int(round(tile_m / self.h)))
         self.width_m = self.cells * self.h
-        self.shape = (int(np.ceil((len(self.xs) - 1) / self.cells)),
-                      int(np.ceil((len(self.ys) - 1) / self.cells)))
+        self.shape = (
+            int(np.ceil((len(self.xs) - 1) / self.cells)),
+            int(np.ceil((len(self.ys) - 1) / self.cells)),
+        )
         self._cache: dict[tuple[int, int], float] = {}
 
     @classmethod
@@ -138,13 +148,13 @@ class ErrorTiles:
         self.width_m = self.cells * self.h
         ncx, ncy = len(self.xs) - 1, len(self.ys) - 1
         self.shape = (int(np.ceil(ncx / self.cells)), int(np.ceil(ncy / self.cells)))
-        cb = tm.cell_bounds()                                  # (ncy, ncx)
+        cb = tm.cell_bounds()  # (ncy, ncx)
         out = np.zeros(self.shape)
-        jj, ii = np.meshgrid(np.arange(ncy) // self.cells, np.arange(ncx) // self.cells,
-                             indexing="ij")
+        jj, ii = np.meshgrid(np.arange(ncy) // self.cells, np.arange(ncx) // self.cells, indexing="ij")
         np.maximum.at(out, (ii.ravel(), jj.ravel()), cb.ravel())
-        self._cache = {(i, j): float(out[i, j]) + extra_m for i in range(self.shape[0])
-                       for j in range(self.shape[1])}
+        self._cache = {
+            (i, j): float(out[i, j]) + extra_m for i in range(self.shape[0]) for j in range(self.shape[1])
+        }
         return self
 
     def tile_bound(self, i: int, j: int) -> float:
@@ -159,15 +169,17 @@ class ErrorTiles:
             xs, ys, c = self.xs, self.ys, self.cells
             x0, x1 = xs[i * c], xs[min((i + 1) * c, len(xs) - 1)]
             y0, y1 = ys[j * c], ys[min((j + 1) * c, len(ys) - 1)]
-            sub = replace(self.world, bounds_min=(x0, y0, self.world.bounds_min[2]),
-                          bounds_max=(x1, y1, self.world.bounds_max[2]))
+            sub = replace(
+                self.world,
+                bounds_min=(x0, y0, self.world.bounds_min[2]),
+                bounds_max=(x1, y1, self.world.bounds_max[2]),
+            )
             self._cache[key] = float(height_error_bound(sub, self.h))
         return self._cache[key]
 
     def all_bounds(self) -> np.ndarray:
         """Every tile's bound, shape ``self.shape``."""
-        return np.array([[self.tile_bound(i, j) for j in range(self.shape[1])]
-                         for i in range(self.shape[0])])
+        return np.array([[self.tile_bound(i, j) for j in range(self.shape[1])] for i in range(self.shape[0])])
 
     def bound_near(self, xy: np.ndarray, radius_m: float) -> np.ndarray:
         """Largest tile bound within ``radius_m`` (a square reach) of each point ``xy`` (N, 2)."""
@@ -180,8 +192,7 @@ class ErrorTiles:
         for n, ((a, b), (c, d)) in enumerate(zip(lo.tolist(), hi.tolist())):
             key = (a, b, c, d)
             if key not in memo:
-                memo[key] = max(self.tile_bound(i, j) for i in range(a, c + 1)
-                                for j in range(b, d + 1))
+                memo[key] = max(self.tile_bound(i, j) for i in range(a, c + 1) for j in range(b, d + 1))
             out[n] = memo[key]
         return out
 
@@ -203,9 +214,11 @@ def spacing_for_accuracy(world: World3D, accuracy_m: float, min_spacing_m: float
     if height_error_bound(world, hi) <= accuracy_m:
         return hi
     if height_error_bound(world, lo) > accuracy_m:
-        raise InputError(f"accuracy_m: {accuracy_m} m is out of reach (the bound is "
-                         f"{height_error_bound(world, lo):.3g} m at the finest spacing "
-                         f"{lo:g} m)")
+        raise InputError(
+            f"accuracy_m: {accuracy_m} m is out of reach (the bound is "
+            f"{height_error_bound(world, lo):.3g} m at the finest spacing "
+            f"{lo:g} m)"
+        )
     for _ in range(40):
         mid = 0.5 * (lo + hi)
         if height_error_bound(world, mid) <= accuracy_m:
@@ -303,10 +316,13 @@ class Simulation:
         vertices = np.asarray(vertices, dtype=float)
         faces = np.asarray(faces, dtype=np.int64)
         if len(vertices) <= MAX_VERTICES and faces.size <= MAX_INDICES:
-            shape = pb.createCollisionShape(pb.GEOM_MESH, vertices=vertices.tolist(),
-                                            indices=faces.ravel().tolist(),
-                                            flags=pb.GEOM_FORCE_CONCAVE_TRIMESH,
-                                            physicsClientId=self.cid)
+            shape = pb.createCollisionShape(
+                pb.GEOM_MESH,
+                vertices=vertices.tolist(),
+                indices=faces.ravel().tolist(),
+                flags=pb.GEOM_FORCE_CONCAVE_TRIMESH,
+                physicsClientId=self.cid,
+            )
             method = "vertices"
         else:
             # a fresh name per mesh: PyBullet caches meshes by file name
@@ -314,14 +330,18 @@ class Simulation:
             with open(path, "w", encoding="ascii") as fh:
                 np.savetxt(fh, vertices, fmt="v %.6f %.6f %.6f")
                 np.savetxt(fh, faces + 1, fmt="f %d %d %d")
-            shape = pb.createCollisionShape(pb.GEOM_MESH, fileName=str(path),
-                                            flags=pb.GEOM_FORCE_CONCAVE_TRIMESH,
-                                            physicsClientId=self.cid)
+            shape = pb.createCollisionShape(
+                pb.GEOM_MESH,
+                fileName=str(path),
+                flags=pb.GEOM_FORCE_CONCAVE_TRIMESH,
+                physicsClientId=self.cid,
+            )
             method = "obj"
         if shape < 0:  # pragma: no cover - PyBullet failure
             raise RuntimeError(f"pybullet: could not create a mesh of {len(vertices)} vertices")
-        body = pb.createMultiBody(baseMass=0, baseCollisionShapeIndex=shape,
-                                  basePosition=list(position), physicsClientId=self.cid)
+        body = pb.createMultiBody(
+            baseMass=0, baseCollisionShapeIndex=shape, basePosition=list(position), physicsClientId=self.cid
+        )
         return body, method
 
     def add_terrain_chunks(self, tm) -> tuple[tuple[int, ...], str]:
@@ -330,10 +350,14 @@ class Simulation:
         ncx = len(tm.xs) - 1
         col = tm.face_cell % ncx
         order = np.argsort(col, kind="stable")
-        n = max(1, int(np.ceil(max(len(tm.vertices) / (0.8 * MAX_VERTICES),
-                                   3 * len(tm.faces) / (0.8 * MAX_INDICES)))))
+        n = max(
+            1,
+            int(
+                np.ceil(max(len(tm.vertices) / (0.8 * MAX_VERTICES), 3 * len(tm.faces) / (0.8 * MAX_INDICES)))
+            ),
+        )
         while True:
-            sc = col[order]                 # equal face counts, cut at column boundaries
+            sc = col[order]  # equal face counts, cut at column boundaries
             cuts = np.searchsorted(sc, sc[(np.arange(1, n) * len(sc)) // n])
             groups = np.split(order, cuts)
             parts = []
@@ -356,35 +380,51 @@ class Simulation:
         """A static heightfield; ``heights[i, j]`` is the height at ``(x0 + i dx, y0 + j dy)``."""
         heights = np.asarray(heights, dtype=float)
         nx, ny = heights.shape
-        shape = pb.createCollisionShape(pb.GEOM_HEIGHTFIELD, meshScale=[spacing_m, spacing_m, 1.0],
-                                        heightfieldData=heights.ravel(order="F").tolist(),
-                                        numHeightfieldRows=nx, numHeightfieldColumns=ny,
-                                        physicsClientId=self.cid)
+        shape = pb.createCollisionShape(
+            pb.GEOM_HEIGHTFIELD,
+            meshScale=[spacing_m, spacing_m, 1.0],
+            heightfieldData=heights.ravel(order="F").tolist(),
+            numHeightfieldRows=nx,
+            numHeightfieldColumns=ny,
+            physicsClientId=self.cid,
+        )
         # Bullet centres the field on its origin, in z on the middle of its height range
-        centre = [x0 + 0.5 * (nx - 1) * spacing_m, y0 + 0.5 * (ny - 1) * spacing_m,
-                  0.5 * (heights.min() + heights.max())]
-        return pb.createMultiBody(baseMass=0, baseCollisionShapeIndex=shape, basePosition=centre,
-                                  physicsClientId=self.cid)
+        centre = [
+            x0 + 0.5 * (nx - 1) * spacing_m,
+            y0 + 0.5 * (ny - 1) * spacing_m,
+            0.5 * (heights.min() + heights.max()),
+        ]
+        return pb.createMultiBody(
+            baseMass=0, baseCollisionShapeIndex=shape, basePosition=centre, physicsClientId=self.cid
+        )
 
     def add_threat(self, threat) -> int:
         """A static cylinder (``z_min`` .. ``z_max``) or sphere threat."""
         if isinstance(threat, Cylinder):
-            shape = pb.createCollisionShape(pb.GEOM_CYLINDER, radius=threat.r,
-                                            height=threat.z_max - threat.z_min,
-                                            physicsClientId=self.cid)
+            shape = pb.createCollisionShape(
+                pb.GEOM_CYLINDER,
+                radius=threat.r,
+                height=threat.z_max - threat.z_min,
+                physicsClientId=self.cid,
+            )
             pos = [threat.x, threat.y, 0.5 * (threat.z_min + threat.z_max)]
         elif isinstance(threat, Sphere):
-            shape = pb.createCollisionShape(pb.GEOM_SPHERE, radius=threat.r,
-                                            physicsClientId=self.cid)
+            shape = pb.createCollisionShape(pb.GEOM_SPHERE, radius=threat.r, physicsClientId=self.cid)
             pos = [threat.x, threat.y, threat.z]
         else:
             raise ValueError(f"world: unknown threat type {type(threat).__name__}")
-        return pb.createMultiBody(baseMass=0, baseCollisionShapeIndex=shape, basePosition=pos,
-                                  physicsClientId=self.cid)
+        return pb.createMultiBody(
+            baseMass=0, baseCollisionShapeIndex=shape, basePosition=pos, physicsClientId=self.cid
+        )
 
-    def add_world(self, world, spacing_m: float | None = None,
-                  accuracy_m: float | None = None, heightfield: bool = False,
-                  obstacle_height_m: float = 2.0) -> SceneInfo:
+    def add_world(
+        self,
+        world,
+        spacing_m: float | None = None,
+        accuracy_m: float | None = None,
+        heightfield: bool = False,
+        obstacle_height_m: float = 2.0,
+    ) -> SceneInfo:
         """Build ``world`` into this simulation.
 
         Parameters
@@ -407,18 +447,21 @@ class Simulation:
         if isinstance(world, World2D):
             plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=self.cid)
             ground = pb.createMultiBody(0, plane, physicsClientId=self.cid)
-            bodies = tuple(self.add_threat(Cylinder(c.x, c.y, c.r, 0.0, obstacle_height_m))
-                           for c in world.obstacles)
-            return SceneInfo(bodies, None, ground, None, 0.0, None, 0, 0,
-                             time.perf_counter() - t0)
+            bodies = tuple(
+                self.add_threat(Cylinder(c.x, c.y, c.r, 0.0, obstacle_height_m)) for c in world.obstacles
+            )
+            return SceneInfo(bodies, None, ground, None, 0.0, None, 0, 0, time.perf_counter() - t0)
         if not isinstance(world, World3D):
             raise ValueError(f"world: expected a World3D or World2D, got {type(world).__name__}")
         from worlds.mesh import height_error_bound, terrain_mesh
         from worlds.terrain_mesh import DEFAULT_TARGET_M, adaptive_terrain
 
         if spacing_m is None:
-            spacing_m = (DEFAULT_SPACING_M if accuracy_m is None or not heightfield
-                         else spacing_for_accuracy(world, accuracy_m))
+            spacing_m = (
+                DEFAULT_SPACING_M
+                if accuracy_m is None or not heightfield
+                else spacing_for_accuracy(world, accuracy_m)
+            )
         if not spacing_m > 0:
             raise InputError(f"spacing_m must be positive, got {spacing_m}")
         tiles, where = None, None
@@ -442,17 +485,38 @@ class Simulation:
             tiles = ErrorTiles.from_mesh(tm, extra_m=OBJ_ROUNDING_M * (method == "obj"))
             where = tm.where_xy
             if accuracy_m is not None and tm.bound_m > accuracy_m:
-                raise InputError(f"--accuracy: {accuracy_m:g} m is out of reach: the mesh bound "
-                                 f"is {tm.bound_m:.3g} m at ({where[0]:.1f}, {where[1]:.1f}) "
-                                 f"at the finest refinement")
+                raise InputError(
+                    f"--accuracy: {accuracy_m:g} m is out of reach: the mesh bound "
+                    f"is {tm.bound_m:.3g} m at ({where[0]:.1f}, {where[1]:.1f}) "
+                    f"at the finest refinement"
+                )
         threats = tuple(self.add_threat(t) for t in world.threats)
-        info = SceneInfo(bodies + threats, bodies[0], None, float(spacing_m), bound, method,
-                         len(vertices), len(faces), time.perf_counter() - t0, tiles, where)
-        log.info("scene: %s terrain %d vertices on a %.3g m base grid (%s, %d bodies), bound "
-                 "%.3g m%s, %d threats, %.2f s",
-                 world.name, len(vertices), spacing_m, method, len(bodies), bound,
-                 "" if where is None else f" (largest at x={where[0]:.1f}, y={where[1]:.1f})",
-                 len(threats), info.build_time_s)
+        info = SceneInfo(
+            bodies + threats,
+            bodies[0],
+            None,
+            float(spacing_m),
+            bound,
+            method,
+            len(vertices),
+            len(faces),
+            time.perf_counter() - t0,
+            tiles,
+            where,
+        )
+        log.info(
+            "scene: %s terrain %d vertices on a %.3g m base grid (%s, %d bodies), bound "
+            "%.3g m%s, %d threats, %.2f s",
+            world.name,
+            len(vertices),
+            spacing_m,
+            method,
+            len(bodies),
+            bound,
+            "" if where is None else f" (largest at x={where[0]:.1f}, y={where[1]:.1f})",
+            len(threats),
+            info.build_time_s,
+        )
         return info
 
     # -- measuring --------------------------------------------------------------------------
@@ -472,8 +536,9 @@ class Simulation:
                     best = p[8]
         return float(best)
 
-    def ray_clearance(self, position, others, max_range_m: float, n_rays: int = 400,
-                      start_offset_m: float = 0.0) -> float:
+    def ray_clearance(
+        self, position, others, max_range_m: float, n_rays: int = 400, start_offset_m: float = 0.0
+    ) -> float:
         """Distance from ``position`` to the nearest hit among ``others`` by ray casts.
 
         A first batch of ``n_rays`` directions over the sphere, then a second batch in a cone
@@ -486,8 +551,9 @@ class Simulation:
 
         def cast(dirs):
             origin = position + dirs * start_offset_m
-            hits = pb.rayTestBatch(origin.tolist(), (position + dirs * max_range_m).tolist(),
-                                   physicsClientId=self.cid)
+            hits = pb.rayTestBatch(
+                origin.tolist(), (position + dirs * max_range_m).tolist(), physicsClientId=self.cid
+            )
             frac = np.array([h[2] if h[0] in others else np.inf for h in hits])
             dist = start_offset_m + frac * (max_range_m - start_offset_m)
             return dist

@@ -10,6 +10,7 @@ point of the smoothed path is within ``corner_deviation_m`` of the polyline, so 
 at least the polyline's minus that deviation; the curvature is bounded, so a follower can track
 it at speed.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -34,8 +35,7 @@ class RoundedPolyline:
     def __init__(self, waypoints, corner_deviation_m: float = 0.05):
         pts = np.asarray(waypoints, dtype=float)
         if pts.ndim != 2 or pts.shape[0] < 2 or not np.all(np.isfinite(pts)):
-            raise InputError(f"plan: waypoints must be a finite array of shape (n >= 2, D), "
-                             f"got {pts.shape}")
+            raise InputError(f"plan: waypoints must be a finite array of shape (n >= 2, D), got {pts.shape}")
         if corner_deviation_m < 0:
             raise InputError("corner_deviation_m must be >= 0")
         seg = np.diff(pts, axis=0)
@@ -139,5 +139,4 @@ def path_from_plan(plan, corner_deviation_m: float = 0.05):
         return SplinePath(plan.knots, plan.control_points, int(plan.degree))
     if isinstance(plan, WaypointPlan):
         return RoundedPolyline(plan.waypoints, corner_deviation_m)
-    raise TypeError(f"path_from_plan: expected a BSplinePlan or a WaypointPlan, got "
-                    f"{type(plan).__name__}")
+    raise TypeError(f"path_from_plan: expected a BSplinePlan or a WaypointPlan, got {type(plan).__name__}")

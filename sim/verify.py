@@ -5,6 +5,7 @@
 a path is an :class:`kernel.files.InputError` before anything is built).  A saved flight
 (:meth:`sim.flightlog.FlightLog.save`) is judged again with :func:`sim.judge.judge`.
 """
+
 from __future__ import annotations
 
 from dataclasses import replace
@@ -20,13 +21,20 @@ def _checked_world(world, plan):
     from planner.paths.plan import Plan
 
     if not isinstance(plan, Plan):
-        raise TypeError(f"verify: expected a plan object (planner.paths.plan), got "
-                        f"{type(plan).__name__}")
+        raise TypeError(f"verify: expected a plan object (planner.paths.plan), got {type(plan).__name__}")
     return plan.world if world is None else world
 
 
-def verify(world, plan, follower: str = "pointmass", *, tracking_tolerance_m: float | None = None,
-           endpoints=None, keep_log: bool = True, **flight) -> FlightReport:
+def verify(
+    world,
+    plan,
+    follower: str = "pointmass",
+    *,
+    tracking_tolerance_m: float | None = None,
+    endpoints=None,
+    keep_log: bool = True,
+    **flight,
+) -> FlightReport:
     """Fly ``plan`` over ``world`` with a follower and judge the flight.
 
     Parameters
@@ -54,6 +62,5 @@ def verify(world, plan, follower: str = "pointmass", *, tracking_tolerance_m: fl
     resolve_follower(world, follower, flight.get("vehicle_radius_m"))
     check_plan(world, plan, endpoints)  # raises before flying when the plan cannot be a path at all
     lg = fly(world, plan, follower, **flight)
-    report = judge(world, plan, lg, tracking_tolerance_m=tracking_tolerance_m,
-                   endpoints=endpoints)
+    report = judge(world, plan, lg, tracking_tolerance_m=tracking_tolerance_m, endpoints=endpoints)
     return report if keep_log else replace(report, log=None)

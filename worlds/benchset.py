@@ -8,6 +8,7 @@ start and goal heights drawn over most of the box height.  The ``sum`` worlds us
 world from its spec; ``{"case": name}`` specs are the built-in cases.  The specs are plain JSON
 (they go into the set's manifest), so a world can be rebuilt from the manifest alone.
 """
+
 from __future__ import annotations
 
 from typing import cast
@@ -25,16 +26,27 @@ def benchmark_specs(n_generated: int = 38, seed: int = 2026, cases=("case1", "ca
     specs: list[dict] = [{"case": c} for c in cases]
     for i in range(n_generated):
         combine = "max" if i % 2 == 0 else "sum"
-        params = {"combine": combine,
-                  "sphere_fraction": round(float(gen.uniform(0.2, 0.5)), 3),
-                  "full_height_fraction": float(gen.choice([0.0, 0.5])),
-                  "start_z": [0.05, 0.6], "goal_z": [0.05, 0.8], "lift_ends": True}
+        params = {
+            "combine": combine,
+            "sphere_fraction": round(float(gen.uniform(0.2, 0.5)), 3),
+            "full_height_fraction": float(gen.choice([0.0, 0.5])),
+            "start_z": [0.05, 0.6],
+            "goal_z": [0.05, 0.8],
+            "lift_ends": True,
+        }
         n_peaks = int(gen.integers(6, 25))
         if combine == "sum":
             params["height_m"] = [60.0, float(np.clip(3000.0 / n_peaks, 120.0, 220.0))]
-        specs.append({"gen": {"n_peaks": n_peaks,
-                              "n_threats": int(gen.integers(0, 13)),
-                              "seed": int(seed * 10 + i), "params": params}})
+        specs.append(
+            {
+                "gen": {
+                    "n_peaks": n_peaks,
+                    "n_threats": int(gen.integers(0, 13)),
+                    "seed": int(seed * 10 + i),
+                    "params": params,
+                }
+            }
+        )
     return specs
 
 

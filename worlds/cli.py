@@ -9,6 +9,7 @@
 Every file command writes only where the user points; folders get a
 ``manifest.json``.  Errors are one line on stderr and exit code 2.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -62,25 +63,33 @@ def summary(world) -> str:
     """A few lines describing a world (for ``check``)."""
     from worlds import geometry
 
-    lines = [f"{world.name}: {world.kind}, bounds {list(world.bounds_min)} .. {list(world.bounds_max)}, "
-             f"d_s = {world.safe_distance_m:g} m"]
+    lines = [
+        f"{world.name}: {world.kind}, bounds {list(world.bounds_min)} .. {list(world.bounds_max)}, "
+        f"d_s = {world.safe_distance_m:g} m"
+    ]
     s, g = np.array(world.start), np.array(world.goal)
     line = s + np.linspace(0.0, 1.0, 2001)[:, None] * (g - s)
     if world.kind == "peaks3d":
         c_end = geometry.clearance(world, np.array([s, g]))
         c_line = geometry.clearance(world, line).min()
-        lines.append(f"terrain: {len(world.peaks)} peaks, combine={world.combine}, "
-                     f"k1={world.k1:g}, k2={world.k2:g}, max slope {geometry.max_slope(world):.2f}")
+        lines.append(
+            f"terrain: {len(world.peaks)} peaks, combine={world.combine}, "
+            f"k1={world.k1:g}, k2={world.k2:g}, max slope {geometry.max_slope(world):.2f}"
+        )
         n_cyl = sum(t.type == "cylinder" for t in world.threats)
         lines.append(f"threats: {n_cyl} cylinders, {len(world.threats) - n_cyl} spheres")
     else:
         c_end = geometry.clearance_2d(world, np.array([s, g]))
         c_line = geometry.segment_clearance_2d(world, s[None], g[None])[0]
         lines.append(f"obstacles: {len(world.obstacles)} circles")
-    lines.append(f"start {list(world.start)} clearance {c_end[0]:.2f} m; goal {list(world.goal)} "
-                 f"clearance {c_end[1]:.2f} m")
-    lines.append(f"straight line: length {np.linalg.norm(g - s):.2f} m, min clearance {c_line:.2f} m "
-                 f"({'blocked' if c_line < world.safe_distance_m else 'free'})")
+    lines.append(
+        f"start {list(world.start)} clearance {c_end[0]:.2f} m; goal {list(world.goal)} "
+        f"clearance {c_end[1]:.2f} m"
+    )
+    lines.append(
+        f"straight line: length {np.linalg.norm(g - s):.2f} m, min clearance {c_line:.2f} m "
+        f"({'blocked' if c_line < world.safe_distance_m else 'free'})"
+    )
     return "\n".join(lines)
 
 
@@ -132,8 +141,12 @@ def main(argv=None) -> int:
         if args.out.exists() and not args.out.is_dir():
             raise InputError(f"--out {args.out}: exists and is not a folder")
         files = export(world, args.format, args.out, args.spacing)
-        write_manifest(args.out, "ibso world export", vars(args) | {"file": str(args.file)},
-                       extra={"files": [f.name for f in files]})
+        write_manifest(
+            args.out,
+            "ibso world export",
+            vars(args) | {"file": str(args.file)},
+            extra={"files": [f.name for f in files]},
+        )
         _say(args, "wrote " + ", ".join(str(f) for f in files))
     else:
         print(summary(io.load(args.file)))

@@ -52,6 +52,7 @@ Memory and build time
     251 x 251 x 201 nodes (51 MB).  The spacing grows (``h ~ n_max^(-1/3)``) when the box would
     need more than ``max_nodes``; the figures per box size are in ``results/worlds/field.md``.
 """
+
 from __future__ import annotations
 
 import functools
@@ -75,8 +76,8 @@ _CHUNK = 65536
 
 @dataclass(frozen=True)
 class _Threats:
-    cyl: np.ndarray   # (Mc, 5): x, y, r, z_min, z_max
-    sph: np.ndarray   # (Ms, 4): x, y, z, r
+    cyl: np.ndarray  # (Mc, 5): x, y, r, z_min, z_max
+    sph: np.ndarray  # (Ms, 4): x, y, z, r
 
 
 def _threats(world: World3D) -> _Threats:
@@ -122,8 +123,14 @@ class ClearanceField:
         Node error the bound assumes (:data:`NODE_TOL_M`).
     """
 
-    def __init__(self, world: World3D, spacing_m: float | None = None, cap_m: float | None = None,
-                 below_m: float | None = None, max_nodes: int = DEFAULT_MAX_NODES):
+    def __init__(
+        self,
+        world: World3D,
+        spacing_m: float | None = None,
+        cap_m: float | None = None,
+        below_m: float | None = None,
+        max_nodes: int = DEFAULT_MAX_NODES,
+    ):
         t0 = time.perf_counter()
         self.world = world
         d_s = float(world.safe_distance_m)
@@ -135,7 +142,7 @@ class ClearanceField:
         h, (nx, ny, _) = grid_shape(world, spacing_m, self.cap_m, max_nodes)
         self.h = h
         self.below_m = float(below_m) if below_m is not None else max(d_s / 2.0, 2.0 * h)
-        W = int(np.ceil(self.cap_m / h)) + 1                    # window half-width (cells)
+        W = int(np.ceil(self.cap_m / h)) + 1  # window half-width (cells)
         self._W = W
         # exact heights on the grid columns, padded by W cells (the terrain goes on outside)
         gx = lo[0] + h * np.arange(-W, nx + W)
@@ -170,20 +177,22 @@ class ClearanceField:
         zhi = _dome(Zp, h, cap, W, +1)[W:-W, W:-W] + 2 * h
         wb = int(np.ceil(below / h)) + 1
         zlo = _dome(Zp, h, below, wb, -1)[W:-W, W:-W] - 2 * h
-        khi = np.clip(np.ceil((zhi - z0) / h), -1, nz - 1).astype(np.int64)     # (nx, ny)
+        khi = np.clip(np.ceil((zhi - z0) / h), -1, nz - 1).astype(np.int64)  # (nx, ny)
         klo = np.clip(np.floor((zlo - z0) / h), 0, nz).astype(np.int64)
         kk = np.arange(nz)
-        khi1 = ndimage.maximum_filter1d(np.pad(khi, ((0, 0), (W, W)), constant_values=-1),
-                                        size, axis=1, mode="constant", cval=-1)
-        klo1 = ndimage.minimum_filter1d(np.pad(klo, ((0, 0), (W, W)), constant_values=nz),
-                                        size, axis=1, mode="constant", cval=nz)
+        khi1 = ndimage.maximum_filter1d(
+            np.pad(khi, ((0, 0), (W, W)), constant_values=-1), size, axis=1, mode="constant", cval=-1
+        )
+        klo1 = ndimage.minimum_filter1d(
+            np.pad(klo, ((0, 0), (W, W)), constant_values=nz), size, axis=1, mode="constant", cval=nz
+        )
         out = np.where(kk[None, None, :] > khi[:, :, None], np.float32(cap), np.float32(-below))
         # pass-1 band: rows y' within W of a band column need g there
         nyp = ny + 2 * W
         Zf = Zp.astype(np.float32).reshape(-1)
         out_flat = out.reshape(-1)
         n_band = 0
-        slab = 8                      # x columns per slab: keeps every temporary in cache
+        slab = 8  # x columns per slab: keeps every temporary in cache
         for i0 in range(0, nx, slab):
             i1 = min(nx, i0 + slab)
             il, jj, k = _band_nodes(klo[i0:i1], khi[i0:i1], nz)
@@ -198,12 +207,12 @@ class ClearanceField:
             # ---- pass 1 (along x): G[i, j', k] = min_o (o h)^2 + (z_k - Z[i + o, j'])^2 on
             # the rows within W of the band (full window)
             G = np.full((i1 - i0, nyp, nz), np.inf, dtype=np.float32)
-            GX = np.zeros((i1 - i0, nyp, nz), dtype=np.float32)      # foot x offset (cells)
+            GX = np.zeros((i1 - i0, nyp, nz), dtype=np.float32)  # foot x offset (cells)
             il1, jj1, k1 = _band_nodes(klo1[i0:i1], khi1[i0:i1], nz)
             f1 = (il1 * nyp + jj1) * nz + k1
             w1 = np.full(f1.size, W)
             z = (z0 + h * k1).astype(np.float32)
-            zb = (W + i0 + il1) * nyp + jj1            # flat index of Z[W + i, j']
+            zb = (W + i0 + il1) * nyp + jj1  # flat index of Z[W + i, j']
             g, _, fx = _min_plus(Zf, zb, nyp, h, W, w1, z)
             G.reshape(-1)[f1] = g
             GX.reshape(-1)[f1] = fx
@@ -223,14 +232,15 @@ class ClearanceField:
                 ci = np.clip(np.rint((foot[:, 0] - lo_xy[0]) / h) + W, 0, Zp.shape[0] - 1)
                 cj = np.clip(np.rint((foot[:, 1] - lo_xy[1]) / h) + W, 0, Zp.shape[1] - 1)
                 near = top[ci.astype(np.int64), cj.astype(np.int64)]
-                if self.world.combine == "max":     # the highest peaks, one at a time
+                if self.world.combine == "max":  # the highest peaks, one at a time
                     pl = p[live]
                     dn = _newton_distance(self.world, pl, foot, near[:, :1], h)
                     for c in range(1, near.shape[1]):
-                        s2 = np.flatnonzero(near[:, c] >= 0)      # near a crease only
+                        s2 = np.flatnonzero(near[:, c] >= 0)  # near a crease only
                         if s2.size:
-                            dn[s2] = np.minimum(dn[s2], _newton_distance(
-                                self.world, pl[s2], foot[s2], near[s2, c:c + 1], h))
+                            dn[s2] = np.minimum(
+                                dn[s2], _newton_distance(self.world, pl[s2], foot[s2], near[s2, c : c + 1], h)
+                            )
                 else:
                     dn = _newton_distance(self.world, p[live], foot, near, h)
                 d[live] = np.minimum(d[live], dn)
@@ -246,7 +256,7 @@ class ClearanceField:
         p = _as_points(points)
         out = np.empty(p.shape[0])
         for a in range(0, p.shape[0], _CHUNK):
-            out[a:a + _CHUNK] = self._terrain(p[a:a + _CHUNK])[0]
+            out[a : a + _CHUNK] = self._terrain(p[a : a + _CHUNK])[0]
         return out
 
     def _terrain(self, p: np.ndarray, grad: bool = False):
@@ -317,7 +327,7 @@ class ClearanceField:
                     sz = np.where(p[:, 2] > (z_min + z_max) / 2, 1.0, -1.0)
                     rr = np.maximum(rho, 1e-12)
                     gc = np.column_stack([wr * dx / rr, wr * dy / rr, wz * sz])
-                    assert g is not None            # allocated above when grad
+                    assert g is not None  # allocated above when grad
                     g[closer] = gc[closer]
             best = np.minimum(best, d)
         for x, y, z, r in T.sph:
@@ -326,7 +336,7 @@ class ClearanceField:
             d = rho - r
             if grad:
                 closer = d < best
-                assert g is not None            # allocated above when grad
+                assert g is not None  # allocated above when grad
                 g[closer] = dv[closer] / np.maximum(rho[closer, None], 1e-12)
             best = np.minimum(best, d)
         return best, g
@@ -340,8 +350,8 @@ class ClearanceField:
         p = _as_points(points)
         out = np.empty(p.shape[0])
         for a in range(0, p.shape[0], _CHUNK):
-            q = p[a:a + _CHUNK]
-            out[a:a + _CHUNK] = np.minimum(self._terrain(q)[0], self._threat_dist(q)[0])
+            q = p[a : a + _CHUNK]
+            out[a : a + _CHUNK] = np.minimum(self._terrain(q)[0], self._threat_dist(q)[0])
         return out
 
     __call__ = clearance
@@ -364,7 +374,7 @@ class ClearanceField:
         d = np.asarray(d, float)
         lip = self.h * _SQRT3 / 2.0
         rho = d - self.h * _SQRT3
-        semi = np.where(rho > 0, 3.0 * self.h ** 2 / (8.0 * np.where(rho > 0, rho, 1.0)), np.inf)
+        semi = np.where(rho > 0, 3.0 * self.h**2 / (8.0 * np.where(rho > 0, rho, 1.0)), np.inf)
         e = self.node_tol_m
         return np.full(d.shape, lip + e), np.minimum(lip, semi) + e
 
@@ -430,8 +440,12 @@ class ClearanceField:
         return int(self.values.nbytes)
 
 
-def grid_shape(world: World3D, spacing_m: float | None = None, cap_m: float | None = None,
-               max_nodes: int = DEFAULT_MAX_NODES) -> tuple[float, tuple[int, int, int]]:
+def grid_shape(
+    world: World3D,
+    spacing_m: float | None = None,
+    cap_m: float | None = None,
+    max_nodes: int = DEFAULT_MAX_NODES,
+) -> tuple[float, tuple[int, int, int]]:
     """The spacing and the largest grid ``(nx, ny, nz)`` a field of ``world`` may use (the z
     extent from the bound on the terrain height: the highest peak, or the sum of all for
     ``combine="sum"``); the spacing grows by 10 % steps until the grid has at most
@@ -461,8 +475,9 @@ def _as_points(points) -> np.ndarray:
     return p
 
 
-def _newton_distance(world: World3D, p: np.ndarray, foot: np.ndarray, peaks: np.ndarray,
-                     h: float, n_iter: int = 3) -> np.ndarray:
+def _newton_distance(
+    world: World3D, p: np.ndarray, foot: np.ndarray, peaks: np.ndarray, h: float, n_iter: int = 3
+) -> np.ndarray:
     """Distance from ``p (K, 3)`` (above the terrain) to the surface point reached by damped
     Newton steps on ``|(u, Z'(u)) - p|^2`` from the foot estimate ``foot (K, 2)``.
 
@@ -475,7 +490,7 @@ def _newton_distance(world: World3D, p: np.ndarray, foot: np.ndarray, peaks: np.
 
     pk = _peaks(world)
     u = foot.copy()
-    one = peaks.shape[1] == 1                     # a single peak: 1-D arrays, no reductions
+    one = peaks.shape[1] == 1  # a single peak: 1-D arrays, no reductions
     sel = peaks[:, 0] if one else peaks
     px, py, ph, ax, by = (a[sel] for a in (pk.x, pk.y, pk.h, pk.alpha, pk.beta))
     red = (lambda a: a) if one else (lambda a: a.sum(1))
@@ -511,7 +526,7 @@ def _newton_distance(world: World3D, p: np.ndarray, foot: np.ndarray, peaks: np.
         ux = ux - scale * sx
         uy = uy - scale * sy
     u = np.column_stack([ux, uy])
-    if world.combine == "sum":      # the surface point itself (all peaks)
+    if world.combine == "sum":  # the surface point itself (all peaks)
         from worlds.geometry import terrain_height
 
         Z = terrain_height(world, u)
@@ -539,7 +554,7 @@ def _top_peaks(world: World3D, shape, origin, h: float, m_max: int = 2, m_sum: i
     else:
         idx = np.argpartition(-Zi, m - 1, axis=1)[:, :m]
     rows = np.arange(Zi.shape[0])[:, None]
-    idx = np.take_along_axis(idx, np.argsort(-Zi[rows, idx], axis=1), axis=1)   # highest first
+    idx = np.take_along_axis(idx, np.argsort(-Zi[rows, idx], axis=1), axis=1)  # highest first
     if world.combine == "max" and m > 1:
         # the second peak can own the foot only near a crease: where it is within reach of
         # the first over a few cells (slope bounds of both)
@@ -556,13 +571,11 @@ def _dome(Z: np.ndarray, h: float, radius: float, w: int, sign: int) -> np.ndarr
 
     o = np.arange(-w, w + 1) * h
     r2 = o[:, None] ** 2 + o[None, :] ** 2
-    foot = r2 <= radius ** 2
-    cap = np.sqrt(np.maximum(radius ** 2 - r2, 0.0))
+    foot = r2 <= radius**2
+    cap = np.sqrt(np.maximum(radius**2 - r2, 0.0))
     if sign > 0:
-        return ndimage.grey_dilation(Z, footprint=foot, structure=np.where(foot, cap, 0.0),
-                                     mode="nearest")
-    return ndimage.grey_erosion(Z, footprint=foot, structure=np.where(foot, cap, 0.0),
-                                mode="nearest")
+        return ndimage.grey_dilation(Z, footprint=foot, structure=np.where(foot, cap, 0.0), mode="nearest")
+    return ndimage.grey_erosion(Z, footprint=foot, structure=np.where(foot, cap, 0.0), mode="nearest")
 
 
 def _band_nodes(klo: np.ndarray, khi: np.ndarray, nz: int):
@@ -575,8 +588,15 @@ def _band_nodes(klo: np.ndarray, khi: np.ndarray, nz: int):
     return i, j, k
 
 
-def _min_plus(src: np.ndarray, base: np.ndarray, stride: int, h: float, W: int,
-              win: np.ndarray, z: np.ndarray | None = None):
+def _min_plus(
+    src: np.ndarray,
+    base: np.ndarray,
+    stride: int,
+    h: float,
+    W: int,
+    win: np.ndarray,
+    z: np.ndarray | None = None,
+):
     """One separable pass: ``min_{|o| <= win} (o h)^2 + s(o)`` per element.
 
     ``s(o) = src[base + o stride]`` (pass along y) or ``(z - src[base + o stride])^2`` (pass
@@ -590,12 +610,12 @@ def _min_plus(src: np.ndarray, base: np.ndarray, stride: int, h: float, W: int,
     out = np.empty(n)
     arg = np.empty(n, np.int64)
     frac = np.empty(n)
-    block = 8192                                   # temporaries stay in cache
+    block = 8192  # temporaries stay in cache
     for a in range(0, n, block):
         b = slice(a, min(n, a + block))
         w = int(win[b.start]) if win.size else W
         offs = np.arange(-w, w + 1)
-        idx = base[b, None] + offs[None, :] * stride            # (B, 2w + 1)
+        idx = base[b, None] + offs[None, :] * stride  # (B, 2w + 1)
         V = np.take(src, idx)
         if z is not None:
             np.subtract(z[b, None], V, out=V)
@@ -620,8 +640,9 @@ def _cached(world: World3D, spacing_m, cap_m, below_m) -> ClearanceField:
     return ClearanceField(world, spacing_m=spacing_m, cap_m=cap_m, below_m=below_m)
 
 
-def field_for(world: World3D, spacing_m: float | None = None, cap_m: float | None = None,
-              below_m: float | None = None) -> ClearanceField:
+def field_for(
+    world: World3D, spacing_m: float | None = None, cap_m: float | None = None, below_m: float | None = None
+) -> ClearanceField:
     """A :class:`ClearanceField` of ``world``, built once per (world, parameters) and cached
     (the last 4)."""
     return _cached(world, spacing_m, cap_m, below_m)

@@ -35,6 +35,7 @@ Guarantees and overlap rules (2D)
   the start-goal segment, so the straight line is blocked;
 * start and goal are at least ``d_s + gap`` clear of every circle.
 """
+
 from __future__ import annotations
 
 from typing import cast
@@ -46,22 +47,44 @@ from worlds.model import Circle, Cylinder, Peak, Sphere, World2D, World3D
 
 __all__ = ["generate_peaks3d", "generate_circles2d", "PEAKS3D_DEFAULTS", "CIRCLES2D_DEFAULTS"]
 
-PEAKS3D_DEFAULTS = dict(bounds_max=(500.0, 500.0, 500.0), height_m=(200.0, 380.0),
-                        sigma_m=(40.0, 90.0), k1=1.0, k2=1.0, combine="max",
-                        threat_radius_m=(20.0, 40.0), threat_top_m=(250.0, 460.0),
-                        sphere_fraction=0.25, safe_distance_m=10.0,
-                        start=None, goal=None, max_tries=200,
-                        start_z=(0.3, 0.45), goal_z=(0.5, 0.7), full_height_fraction=0.0,
-                        full_height_gap_m=10.0, lift_ends=False)
-CIRCLES2D_DEFAULTS = dict(bounds_max=(10.0, 10.0), radius=(0.4, 1.2), safe_distance_m=0.0,
-                          gap=0.1, start=None, goal=None, max_tries=200)
+PEAKS3D_DEFAULTS = dict(
+    bounds_max=(500.0, 500.0, 500.0),
+    height_m=(200.0, 380.0),
+    sigma_m=(40.0, 90.0),
+    k1=1.0,
+    k2=1.0,
+    combine="max",
+    threat_radius_m=(20.0, 40.0),
+    threat_top_m=(250.0, 460.0),
+    sphere_fraction=0.25,
+    safe_distance_m=10.0,
+    start=None,
+    goal=None,
+    max_tries=200,
+    start_z=(0.3, 0.45),
+    goal_z=(0.5, 0.7),
+    full_height_fraction=0.0,
+    full_height_gap_m=10.0,
+    lift_ends=False,
+)
+CIRCLES2D_DEFAULTS = dict(
+    bounds_max=(10.0, 10.0),
+    radius=(0.4, 1.2),
+    safe_distance_m=0.0,
+    gap=0.1,
+    start=None,
+    goal=None,
+    max_tries=200,
+)
 
 
 def _params(defaults: dict, params: dict, what: str) -> dict:
     unknown = set(params) - set(defaults)
     if unknown:
-        raise InputError(f"{what}: unknown parameter(s) {', '.join(sorted(unknown))}; "
-                         f"allowed: {', '.join(sorted(defaults))}")
+        raise InputError(
+            f"{what}: unknown parameter(s) {', '.join(sorted(unknown))}; "
+            f"allowed: {', '.join(sorted(defaults))}"
+        )
     out = dict(defaults)
     out.update(params)
     return out
@@ -94,7 +117,9 @@ def generate_peaks3d(n_peaks: int, n_threats: int, rng=None, **params) -> World3
     from worlds.io import from_dict, to_dict
 
     if n_peaks < 1 or n_threats < 0:
-        raise InputError(f"generate_peaks3d: need n_peaks >= 1 and n_threats >= 0, got {n_peaks}, {n_threats}")
+        raise InputError(
+            f"generate_peaks3d: need n_peaks >= 1 and n_threats >= 0, got {n_peaks}, {n_threats}"
+        )
     p = _params(PEAKS3D_DEFAULTS, params, "generate_peaks3d")
     seed = _seed_of(rng)
     gen = np.random.default_rng(rng)
@@ -102,14 +127,20 @@ def generate_peaks3d(n_peaks: int, n_threats: int, rng=None, **params) -> World3
     bx, by, bz = map(float, p["bounds_max"])
     top_limit = bz - 2.0 * ds
     if p["height_m"][1] > top_limit or p["threat_top_m"][1] > top_limit:
-        raise InputError(f"generate_peaks3d: height_m and threat_top_m must stay <= z_max - 2 d_s = {top_limit:g}")
+        raise InputError(
+            f"generate_peaks3d: height_m and threat_top_m must stay <= z_max - 2 d_s = {top_limit:g}"
+        )
     for _ in range(int(p["max_tries"])):
-        start = np.array(p["start"] if p["start"] is not None else
-                         [gen.uniform(0.02, 0.1) * bx, gen.uniform(0.02, 0.1) * by,
-                          gen.uniform(*p["start_z"]) * bz])
-        goal = np.array(p["goal"] if p["goal"] is not None else
-                        [gen.uniform(0.85, 0.95) * bx, gen.uniform(0.85, 0.95) * by,
-                         gen.uniform(*p["goal_z"]) * bz])
+        start = np.array(
+            p["start"]
+            if p["start"] is not None
+            else [gen.uniform(0.02, 0.1) * bx, gen.uniform(0.02, 0.1) * by, gen.uniform(*p["start_z"]) * bz]
+        )
+        goal = np.array(
+            p["goal"]
+            if p["goal"] is not None
+            else [gen.uniform(0.85, 0.95) * bx, gen.uniform(0.85, 0.95) * by, gen.uniform(*p["goal_z"]) * bz]
+        )
         t0 = gen.uniform(0.3, 0.7)
         on_line = start + t0 * (goal - start)
         peaks = []
@@ -127,21 +158,38 @@ def generate_peaks3d(n_peaks: int, n_threats: int, rng=None, **params) -> World3
         if threats is None:
             continue
         if p["lift_ends"] or p["combine"] == "sum":
-            probe = World3D(name="probe", bounds_min=(0.0, 0.0, 0.0), bounds_max=(bx, by, bz),
-                            peaks=tuple(peaks), threats=(), start=tuple(start), goal=tuple(goal),
-                            k1=float(p["k1"]), k2=float(p["k2"]), combine=p["combine"])
+            probe = World3D(
+                name="probe",
+                bounds_min=(0.0, 0.0, 0.0),
+                bounds_max=(bx, by, bz),
+                peaks=tuple(peaks),
+                threats=(),
+                start=tuple(start),
+                goal=tuple(goal),
+                k1=float(p["k1"]),
+                k2=float(p["k2"]),
+                combine=p["combine"],
+            )
             ground = terrain_height(probe, np.array([start[:2], goal[:2]]))
             for end, g, given in ((start, ground[0], p["start"]), (goal, ground[1], p["goal"])):
                 if given is None and p["lift_ends"]:
                     end[2] = min(max(end[2], g + 1.5 * ds), bz - ds)
             if p["combine"] == "sum" and _sum_top_bound(probe) > top_limit:
                 continue
-        world = World3D(name=f"peaks3d-{seed if seed is not None else 'rng'}",
-                        bounds_min=(0.0, 0.0, 0.0), bounds_max=(bx, by, bz), peaks=tuple(peaks),
-                        threats=threats, start=tuple(map(float, start)), goal=tuple(map(float, goal)),  # type: ignore[arg-type]
-                        safe_distance_m=ds, k1=float(p["k1"]), k2=float(p["k2"]), combine=p["combine"],
-                        generator={"seed": seed, "params": _jsonable(
-                            {"n_peaks": n_peaks, "n_threats": n_threats, **p})})
+        world = World3D(
+            name=f"peaks3d-{seed if seed is not None else 'rng'}",
+            bounds_min=(0.0, 0.0, 0.0),
+            bounds_max=(bx, by, bz),
+            peaks=tuple(peaks),
+            threats=threats,
+            start=tuple(map(float, start)),  # type: ignore[arg-type]
+            goal=tuple(map(float, goal)),  # type: ignore[arg-type]
+            safe_distance_m=ds,
+            k1=float(p["k1"]),
+            k2=float(p["k2"]),
+            combine=p["combine"],
+            generator={"seed": seed, "params": _jsonable({"n_peaks": n_peaks, "n_threats": n_threats, **p})},
+        )
         line = start + np.linspace(0.0, 1.0, 400)[:, None] * (goal - start)
         if clearance(world, line, max_distance=2 * ds).min() >= ds:
             continue
@@ -175,18 +223,22 @@ def _draw_threats(gen, n, p, start, goal, bx, by, bz, ds):
             top = gen.uniform(*p["threat_top_m"])
             sphere = gen.uniform() < p["sphere_fraction"]
             # (no draw when the fraction is 0: default worlds stay what they were)
-            full = (not sphere and p["full_height_fraction"] > 0
-                    and gen.uniform() < p["full_height_fraction"])
+            full = not sphere and p["full_height_fraction"] > 0 and gen.uniform() < p["full_height_fraction"]
             far_ends = all(np.hypot(x - e[0], y - e[1]) >= r + ds + 20.0 for e in (start, goal))
-            apart = all(np.hypot(x - q[0], y - q[1]) >= r + q[2] + 2.0 * ds
-                        + (full_gap if (full or q[3]) else 0.0) for q in placed)
+            apart = all(
+                np.hypot(x - q[0], y - q[1]) >= r + q[2] + 2.0 * ds + (full_gap if (full or q[3]) else 0.0)
+                for q in placed
+            )
             if far_ends and apart and (not sphere or top - 2 * r > ds):
                 break
         else:
             return None
         placed.append((x, y, r, full))
-        threats.append(Sphere(float(x), float(y), float(top - r), float(r)) if sphere
-                       else Cylinder(float(x), float(y), float(r), 0.0, float(bz if full else top)))
+        threats.append(
+            Sphere(float(x), float(y), float(top - r), float(r))
+            if sphere
+            else Cylinder(float(x), float(y), float(r), 0.0, float(bz if full else top))
+        )
     return tuple(threats)
 
 
@@ -212,10 +264,14 @@ def generate_circles2d(n_obstacles: int, rng=None, **params) -> World2D:
     ds, gap = float(p["safe_distance_m"]), float(p["gap"])
     sep = 2.0 * ds + gap
     for _ in range(int(p["max_tries"])):
-        start = np.array(p["start"] if p["start"] is not None else
-                         [gen.uniform(0.03, 0.1) * bx, gen.uniform(0.03, 0.1) * by])
-        goal = np.array(p["goal"] if p["goal"] is not None else
-                        [gen.uniform(0.9, 0.97) * bx, gen.uniform(0.9, 0.97) * by])
+        start = np.array(
+            p["start"]
+            if p["start"] is not None
+            else [gen.uniform(0.03, 0.1) * bx, gen.uniform(0.03, 0.1) * by]
+        )
+        goal = np.array(
+            p["goal"] if p["goal"] is not None else [gen.uniform(0.9, 0.97) * bx, gen.uniform(0.9, 0.97) * by]
+        )
         circles: list[Circle] = []
         for i in range(n_obstacles):
             for _attempt in range(200):
@@ -234,10 +290,16 @@ def generate_circles2d(n_obstacles: int, rng=None, **params) -> World2D:
                 break
         if len(circles) < n_obstacles:
             continue
-        world = World2D(name=f"circles2d-{seed if seed is not None else 'rng'}", bounds_min=(0.0, 0.0),
-                        bounds_max=(bx, by), obstacles=tuple(circles),
-                        start=tuple(map(float, start)), goal=tuple(map(float, goal)), safe_distance_m=ds,  # type: ignore[arg-type]
-                        generator={"seed": seed, "params": _jsonable({"n_obstacles": n_obstacles, **p})})
+        world = World2D(
+            name=f"circles2d-{seed if seed is not None else 'rng'}",
+            bounds_min=(0.0, 0.0),
+            bounds_max=(bx, by),
+            obstacles=tuple(circles),
+            start=tuple(map(float, start)),  # type: ignore[arg-type]
+            goal=tuple(map(float, goal)),  # type: ignore[arg-type]
+            safe_distance_m=ds,
+            generator={"seed": seed, "params": _jsonable({"n_obstacles": n_obstacles, **p})},
+        )
         if segment_clearance_2d(world, start[None], goal[None])[0] >= ds:
             continue
         try:

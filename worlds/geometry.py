@@ -42,6 +42,7 @@ threat, the nearest exact peak distance so far, or ``max_distance``).
 ``(p_x, p_y)``; a 21 x 21 grid there is searched and refined by damped
 Newton iterations on the squared distance.
 """
+
 from __future__ import annotations
 
 import functools
@@ -51,26 +52,37 @@ import numpy as np
 
 from worlds.model import Cylinder, World2D, World3D
 
-__all__ = ["terrain_height", "terrain_gradient", "max_slope", "clearance", "clearance_details",
-           "Clearance", "terrain_clearance", "threat_clearance", "clearance_2d",
-           "segment_clearance_2d", "segment_circle_intersections", "TERRAIN"]
+__all__ = [
+    "terrain_height",
+    "terrain_gradient",
+    "max_slope",
+    "clearance",
+    "clearance_details",
+    "Clearance",
+    "terrain_clearance",
+    "threat_clearance",
+    "clearance_2d",
+    "segment_clearance_2d",
+    "segment_circle_intersections",
+    "TERRAIN",
+]
 
 TERRAIN = -1
 _N_SAMPLES = 24
 _N_GOLDEN = 18
 _CHUNK = 4096  # pairs per block (keeps the (K, samples) temporaries in cache)
-_N_REFINE = 2   # sampled local minima refined per (point, peak) pair
-_TOL = 1e-5   # a pair is skipped when its lower bound is within this of the known distance
+_N_REFINE = 2  # sampled local minima refined per (point, peak) pair
+_TOL = 1e-5  # a pair is skipped when its lower bound is within this of the known distance
 _INV_PHI = (np.sqrt(5.0) - 1.0) / 2.0
 
 
 @dataclass(frozen=True)
 class _Peaks:
-    x: np.ndarray      # (P,)
+    x: np.ndarray  # (P,)
     y: np.ndarray
     h: np.ndarray
     alpha: np.ndarray  # k1 / sx^2
-    beta: np.ndarray   # k2 / sy^2
+    beta: np.ndarray  # k2 / sy^2
     slope: np.ndarray  # max |grad Z_i|
 
 
@@ -174,8 +186,9 @@ def threat_clearance(world: World3D, points) -> tuple[np.ndarray, np.ndarray]:
             d = p - c
             rho = np.linalg.norm(d, axis=1)
             dist[:, j] = rho - t.r
-            unit = np.where(rho[:, None] > 0, d / np.where(rho > 0, rho, 1.0)[:, None],
-                            np.array([0.0, 0.0, 1.0]))
+            unit = np.where(
+                rho[:, None] > 0, d / np.where(rho > 0, rho, 1.0)[:, None], np.array([0.0, 0.0, 1.0])
+            )
             near[:, j] = c + t.r * unit
     return dist, near
 
@@ -208,8 +221,12 @@ def _golden(f, lo: np.ndarray, hi: np.ndarray, n_iter: int):
         lo = np.where(left, lo, c1)
         newc = np.where(left, hi - _INV_PHI * (hi - lo), lo + _INV_PHI * (hi - lo))
         fnew = f(newc)
-        c2, f2, c1, f1 = (np.where(left, c1, newc), np.where(left, f1, fnew),
-                          np.where(left, newc, c2), np.where(left, fnew, f2))
+        c2, f2, c1, f1 = (
+            np.where(left, c1, newc),
+            np.where(left, f1, fnew),
+            np.where(left, newc, c2),
+            np.where(left, fnew, f2),
+        )
     return np.where(f1 < f2, c1, c2), np.minimum(f1, f2)
 
 
@@ -236,7 +253,9 @@ def _single_peak_distance(p: np.ndarray, pk: _Peaks, idx: np.ndarray):
     dist = np.empty(len(idx))
     foot = np.empty((len(idx), 3))
     for a in range(0, len(idx), _CHUNK):
-        dist[a:a + _CHUNK], foot[a:a + _CHUNK] = _single_peak_chunk(p[a:a + _CHUNK], pk, idx[a:a + _CHUNK])
+        dist[a : a + _CHUNK], foot[a : a + _CHUNK] = _single_peak_chunk(
+            p[a : a + _CHUNK], pk, idx[a : a + _CHUNK]
+        )
     return dist, foot
 
 
@@ -283,7 +302,7 @@ def _local_lower_bound(pk: _Peaks, p, dz, lb, radius):
     Bounds at or above ``radius`` are only reported as ``radius``-or-more.
     """
     out = lb.copy()
-    rows, cols = np.nonzero(lb < radius[:, None] - _TOL)     # only pairs still undecided
+    rows, cols = np.nonzero(lb < radius[:, None] - _TOL)  # only pairs still undecided
     if rows.size == 0:
         return out
     alpha, beta, h = pk.alpha[cols], pk.beta[cols], pk.h[cols]
@@ -309,14 +328,14 @@ def _terrain_max(world: World3D, p: np.ndarray, Zi: np.ndarray, cutoff: np.ndarr
     """
     pk = _peaks(world)
     n = p.shape[0]
-    dist = p[:, 2].copy()                       # the ground plane z = 0
+    dist = p[:, 2].copy()  # the ground plane z = 0
     foot = np.column_stack([p[:, 0], p[:, 1], np.zeros(n)])
     if pk.h.size == 0:
         return dist, foot
     dz = p[:, 2, None] - Zi
-    lb = np.maximum(dz / np.sqrt(1.0 + pk.slope ** 2), p[:, 2, None] - pk.h)
+    lb = np.maximum(dz / np.sqrt(1.0 + pk.slope**2), p[:, 2, None] - pk.h)
     rows = np.arange(n)
-    k_top = dz.argmin(axis=1)                   # the point straight below, on the top peak
+    k_top = dz.argmin(axis=1)  # the point straight below, on the top peak
     vert = dz[rows, k_top]
     below = vert < dist
     dist[below] = vert[below]
@@ -336,7 +355,7 @@ def _terrain_max(world: World3D, p: np.ndarray, Zi: np.ndarray, cutoff: np.ndarr
             continue
         computed[pi, ki] = True
         d, f = _single_peak_distance(p[pi], pk, ki)
-        order = np.lexsort((d, pi))              # per point, keep the smallest
+        order = np.lexsort((d, pi))  # per point, keep the smallest
         pi, d, f = pi[order], d[order], f[order]
         keep = np.ones(pi.size, bool)
         keep[1:] = pi[1:] != pi[:-1]
@@ -354,8 +373,9 @@ def _terrain_max(world: World3D, p: np.ndarray, Zi: np.ndarray, cutoff: np.ndarr
     return dist, foot
 
 
-def _newton_foot(pk: _Peaks, q: np.ndarray, x: np.ndarray, y: np.ndarray, max_step: np.ndarray,
-                 n_iter: int = 12):
+def _newton_foot(
+    pk: _Peaks, q: np.ndarray, x: np.ndarray, y: np.ndarray, max_step: np.ndarray, n_iter: int = 12
+):
     """Damped Newton iterations on ``|(x, y, Z_sum(x, y)) - q|^2`` from (x, y), all (K,)."""
     for _ in range(n_iter):
         du = x[:, None] - pk.x
@@ -363,8 +383,8 @@ def _newton_foot(pk: _Peaks, q: np.ndarray, x: np.ndarray, y: np.ndarray, max_st
         Zi = pk.h * np.exp(-pk.alpha * du * du - pk.beta * dv * dv)
         zx = (-2 * pk.alpha * du * Zi).sum(1)
         zy = (-2 * pk.beta * dv * Zi).sum(1)
-        zxx = (Zi * (4 * pk.alpha ** 2 * du * du - 2 * pk.alpha)).sum(1)
-        zyy = (Zi * (4 * pk.beta ** 2 * dv * dv - 2 * pk.beta)).sum(1)
+        zxx = (Zi * (4 * pk.alpha**2 * du * du - 2 * pk.alpha)).sum(1)
+        zyy = (Zi * (4 * pk.beta**2 * dv * dv - 2 * pk.beta)).sum(1)
         zxy = (Zi * 4 * pk.alpha * pk.beta * du * dv).sum(1)
         e = Zi.sum(1) - q[:, 2]
         gxv = (x - q[:, 0]) + e * zx
@@ -413,7 +433,7 @@ def _terrain_sum(world: World3D, p: np.ndarray, dz: np.ndarray, cutoff: np.ndarr
     _, pf = _single_peak_distance(np.repeat(q, n_peaks, axis=0), pk, np.tile(np.arange(n_peaks), k_n))
     sx_parts.append(pf[:, 0].reshape(k_n, n_peaks))
     sy_parts.append(pf[:, 1].reshape(k_n, n_peaks))
-    sx, sy = np.concatenate(sx_parts, axis=1), np.concatenate(sy_parts, axis=1)   # (K, S)
+    sx, sy = np.concatenate(sx_parts, axis=1), np.concatenate(sy_parts, axis=1)  # (K, S)
     n_seeds = sx.shape[1]
     qq = np.repeat(q, n_seeds, axis=0)
     x, y = _newton_foot(pk, qq, sx.ravel(), sy.ravel(), np.repeat(radius / 4, n_seeds))
@@ -425,14 +445,15 @@ def _terrain_sum(world: World3D, p: np.ndarray, dz: np.ndarray, cutoff: np.ndarr
     rr = np.arange(k_n)
     dist[idx] = np.sqrt(d2[rr, j])
     foot[idx] = np.column_stack([cand_x[rr, j], cand_y[rr, j], cand_z[rr, j]])
-    below = dz[idx] < dist[idx]     # straight down is a surface point too
+    below = dz[idx] < dist[idx]  # straight down is a surface point too
     dist[idx[below]] = dz[idx][below]
     foot[idx[below]] = np.column_stack([q[below, 0], q[below, 1], q[below, 2] - dz[idx][below]])
     return dist, foot
 
 
-def terrain_clearance(world: World3D, points, max_distance: float | None = None,
-                      _cutoff: np.ndarray | None = None):
+def terrain_clearance(
+    world: World3D, points, max_distance: float | None = None, _cutoff: np.ndarray | None = None
+):
     """Signed distance to the terrain surface and the foot point.
 
     Returns
@@ -513,10 +534,14 @@ def _details(world: World3D, points, max_distance, prune: bool) -> Clearance:
     cutoff = np.where(threat > 0, threat, np.inf) if prune else None
     terr, vertical, foot = terrain_clearance(world, p, max_distance, _cutoff=cutoff)
     use_threat = threat <= terr
-    return Clearance(distance=np.where(use_threat, threat, terr), vertical=vertical,
-                     nearest=np.where(use_threat, j, TERRAIN).astype(int),
-                     nearest_point=np.where(use_threat[:, None], threat_pt, foot),
-                     terrain=terr, threat=threat)
+    return Clearance(
+        distance=np.where(use_threat, threat, terr),
+        vertical=vertical,
+        nearest=np.where(use_threat, j, TERRAIN).astype(int),
+        nearest_point=np.where(use_threat[:, None], threat_pt, foot),
+        terrain=terr,
+        threat=threat,
+    )
 
 
 def clearance(world: World3D, points, max_distance: float | None = None) -> np.ndarray:
@@ -615,7 +640,7 @@ def segment_circle_intersections(P0, P1, centers, radii) -> np.ndarray:
     A = np.einsum("ij,ij->i", d, d)[:, None]
     w = P0[:, None, :] - centers[None]
     B = 2.0 * np.einsum("nmj,nj->nm", w, d)
-    C = np.einsum("nmj,nmj->nm", w, w) - radii ** 2
+    C = np.einsum("nmj,nmj->nm", w, w) - radii**2
     disc = B * B - 4.0 * A * C
     valid = (A > 0) & (disc >= 0)
     sq = np.sqrt(np.where(valid, disc, 0.0))

@@ -9,6 +9,7 @@ the field path, for example::
 
 The format is documented field by field in the README (section "Worlds").
 """
+
 from __future__ import annotations
 
 import math
@@ -27,12 +28,23 @@ SCHEMA_VERSION = 1
 KINDS = ("peaks3d", "circles2d")
 
 _TOP_KEYS = {
-    "peaks3d": {"required": {"schema_version", "kind", "bounds", "terrain", "threats", "start",
-                             "goal", "safe_distance_m"},
-                "optional": {"name", "generator"}},
-    "circles2d": {"required": {"schema_version", "kind", "bounds", "obstacles", "start", "goal",
-                               "safe_distance_m"},
-                  "optional": {"name", "generator"}},
+    "peaks3d": {
+        "required": {
+            "schema_version",
+            "kind",
+            "bounds",
+            "terrain",
+            "threats",
+            "start",
+            "goal",
+            "safe_distance_m",
+        },
+        "optional": {"name", "generator"},
+    },
+    "circles2d": {
+        "required": {"schema_version", "kind", "bounds", "obstacles", "start", "goal", "safe_distance_m"},
+        "optional": {"name", "generator"},
+    },
 }
 _PEAK_KEYS = ("x", "y", "h", "sx", "sy")
 _CYL_KEYS = ("x", "y", "r", "z_min", "z_max")
@@ -48,23 +60,34 @@ def _vec(v) -> list[float]:
 def to_dict(world: World3D | World2D) -> dict:
     """The JSON object of ``world`` (schema version 1); ``from_dict`` inverts it exactly."""
     gen = world.generator or {"seed": None, "params": {}}
-    common_head = {"schema_version": SCHEMA_VERSION, "kind": world.kind, "name": world.name,
-                   "bounds": {"min": _vec(world.bounds_min), "max": _vec(world.bounds_max)}}
-    common_tail = {"start": _vec(world.start), "goal": _vec(world.goal),
-                   "safe_distance_m": float(world.safe_distance_m),
-                   "generator": {"seed": gen.get("seed"), "params": dict(gen.get("params", {}))}}
+    common_head = {
+        "schema_version": SCHEMA_VERSION,
+        "kind": world.kind,
+        "name": world.name,
+        "bounds": {"min": _vec(world.bounds_min), "max": _vec(world.bounds_max)},
+    }
+    common_tail = {
+        "start": _vec(world.start),
+        "goal": _vec(world.goal),
+        "safe_distance_m": float(world.safe_distance_m),
+        "generator": {"seed": gen.get("seed"), "params": dict(gen.get("params", {}))},
+    }
     if isinstance(world, World3D):
         threats = []
         for t in world.threats:
             keys = _CYL_KEYS if isinstance(t, Cylinder) else _SPH_KEYS
             threats.append({"type": t.type, **{k: float(getattr(t, k)) for k in keys}})
-        body = {"terrain": {"combine": world.combine, "k1": float(world.k1), "k2": float(world.k2),
-                            "peaks": [{k: float(getattr(p, k)) for k in _PEAK_KEYS}
-                                      for p in world.peaks]},
-                "threats": threats}
+        body = {
+            "terrain": {
+                "combine": world.combine,
+                "k1": float(world.k1),
+                "k2": float(world.k2),
+                "peaks": [{k: float(getattr(p, k)) for k in _PEAK_KEYS} for p in world.peaks],
+            },
+            "threats": threats,
+        }
     elif isinstance(world, World2D):
-        body = {"obstacles": [{k: float(getattr(c, k)) for k in _CIRCLE_KEYS}
-                              for c in world.obstacles]}
+        body = {"obstacles": [{k: float(getattr(c, k)) for k in _CIRCLE_KEYS} for c in world.obstacles]}
     else:
         raise TypeError(f"to_dict: not a world: {type(world).__name__}")
     return {**common_head, **body, **common_tail}
@@ -98,13 +121,15 @@ class _Reader:
         try:
             x = float(value)
         except OverflowError:  # an integer too large for a float
-            self.fail(path, f"must be a number of magnitude <= {MAX_COORD_M:g}, got a "
-                      f"{len(str(abs(value)))}-digit integer")
+            self.fail(
+                path,
+                f"must be a number of magnitude <= {MAX_COORD_M:g}, got a "
+                f"{len(str(abs(value)))}-digit integer",
+            )
         if not math.isfinite(x):
             self.fail(path, f"must be finite, got {value}")
         if abs(x) > MAX_COORD_M:
-            self.fail(path, f"magnitude {x:.3g} is above the limit of {MAX_COORD_M:g} "
-                      "(kernel.limits)")
+            self.fail(path, f"magnitude {x:.3g} is above the limit of {MAX_COORD_M:g} (kernel.limits)")
         if gt is not None and not x > gt:
             self.fail(path, f"must be > {_fmt(gt)}, got {_fmt(x)}")
         if ge is not None and not x >= ge:
@@ -122,8 +147,7 @@ class _Reader:
         if not isinstance(value, list):
             self.fail(path, f"must be a list, got {_type(value)}")
         if max_len is not None and len(value) > max_len:
-            self.fail(path, f"{len(value):,} entries is above the limit of {max_len:,} "
-                      "(kernel.limits)")
+            self.fail(path, f"{len(value):,} entries is above the limit of {max_len:,} (kernel.limits)")
         return value
 
     def choice(self, value, path: str, choices) -> str:
@@ -137,8 +161,9 @@ def _join(path: str, key: str) -> str:
 
 
 def _type(value) -> str:
-    return {dict: "an object", list: "a list", str: "a string", bool: "a boolean",
-            type(None): "null"}.get(type(value), type(value).__name__)
+    return {dict: "an object", list: "a list", str: "a string", bool: "a boolean", type(None): "null"}.get(
+        type(value), type(value).__name__
+    )
 
 
 def _fmt(x: float) -> str:
@@ -173,8 +198,10 @@ def _read_endpoints(r: _Reader, d: dict, lo, hi, dim: int):
         p = r.vec(d[key], key, dim)
         for i in range(dim):
             if not lo[i] <= p[i] <= hi[i]:
-                r.fail(f"{key}[{i}]", f"must lie inside the bounds [{_fmt(lo[i])}, {_fmt(hi[i])}],"
-                       f" got {_fmt(p[i])}")
+                r.fail(
+                    f"{key}[{i}]",
+                    f"must lie inside the bounds [{_fmt(lo[i])}, {_fmt(hi[i])}], got {_fmt(p[i])}",
+                )
         points[key] = p
     return points["start"], points["goal"]
 
@@ -193,8 +220,11 @@ def _check_endpoints_clear(r: _Reader, world) -> None:
         names = [f"obstacles[{n}]" for n in nearest]
     for key, dd, name in zip(("start", "goal"), dist, names):
         if not dd >= world.safe_distance_m - 1e-9:
-            r.fail(key, f"must be at least safe_distance_m = {_fmt(world.safe_distance_m)} clear of "
-                   f"every obstacle, but is {dd:.3f} m from {name}")
+            r.fail(
+                key,
+                f"must be at least safe_distance_m = {_fmt(world.safe_distance_m)} clear of "
+                f"every obstacle, but is {dd:.3f} m from {name}",
+            )
 
 
 def from_dict(d: Any, source: str = "<dict>") -> World3D | World2D:
@@ -222,12 +252,28 @@ def from_dict(d: Any, source: str = "<dict>") -> World3D | World2D:
     generator = _read_generator(r, d)
     world: World3D | World2D
     if kind == "peaks3d":
-        world = World3D(name=name, bounds_min=lo, bounds_max=hi, start=start, goal=goal,
-                        safe_distance_m=ds, generator=generator, **_read_terrain(r, d),
-                        threats=_read_threats(r, d))
+        world = World3D(
+            name=name,
+            bounds_min=lo,
+            bounds_max=hi,
+            start=start,
+            goal=goal,
+            safe_distance_m=ds,
+            generator=generator,
+            **_read_terrain(r, d),
+            threats=_read_threats(r, d),
+        )
     else:
-        world = World2D(name=name, bounds_min=lo, bounds_max=hi, start=start, goal=goal,
-                        safe_distance_m=ds, generator=generator, obstacles=_read_circles(r, d))
+        world = World2D(
+            name=name,
+            bounds_min=lo,
+            bounds_max=hi,
+            start=start,
+            goal=goal,
+            safe_distance_m=ds,
+            generator=generator,
+            obstacles=_read_circles(r, d),
+        )
     _check_endpoints_clear(r, world)
     return world
 
@@ -241,8 +287,7 @@ def _read_terrain(r: _Reader, d: dict) -> dict:
     for i, p in enumerate(r.lst(t["peaks"], "terrain.peaks", MAX_PEAKS)):
         path = f"terrain.peaks[{i}]"
         r.obj(p, path, set(_PEAK_KEYS))
-        vals = {k: r.num(p[k], f"{path}.{k}", gt=0 if k in ("h", "sx", "sy") else None)
-                for k in _PEAK_KEYS}
+        vals = {k: r.num(p[k], f"{path}.{k}", gt=0 if k in ("h", "sx", "sy") else None) for k in _PEAK_KEYS}
         peaks.append(Peak(**vals))
     return {"combine": combine, "k1": k1, "k2": k2, "peaks": tuple(peaks)}
 
@@ -261,8 +306,7 @@ def _read_threats(r: _Reader, d: dict) -> tuple:
         vals = {k: r.num(t[k], f"{path}.{k}", gt=0 if k == "r" else None) for k in keys}
         if typ == "cylinder":
             if not vals["z_max"] > vals["z_min"]:
-                r.fail(f"{path}.z_max", f"must be > z_min = {_fmt(vals['z_min'])}, "
-                       f"got {_fmt(vals['z_max'])}")
+                r.fail(f"{path}.z_max", f"must be > z_min = {_fmt(vals['z_min'])}, got {_fmt(vals['z_max'])}")
             threats.append(Cylinder(**vals))
         else:
             threats.append(Sphere(**vals))
@@ -274,8 +318,9 @@ def _read_circles(r: _Reader, d: dict) -> tuple:
     for i, c in enumerate(r.lst(d["obstacles"], "obstacles", MAX_OBSTACLES)):
         path = f"obstacles[{i}]"
         r.obj(c, path, set(_CIRCLE_KEYS))
-        circles.append(Circle(**{k: r.num(c[k], f"{path}.{k}", gt=0 if k == "r" else None)
-                                 for k in _CIRCLE_KEYS}))
+        circles.append(
+            Circle(**{k: r.num(c[k], f"{path}.{k}", gt=0 if k == "r" else None) for k in _CIRCLE_KEYS})
+        )
     return tuple(circles)
 
 

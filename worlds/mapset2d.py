@@ -27,6 +27,7 @@ collision-free path, otherwise it draws again from the same stream).
 The set lives in a folder with one world file per map and ``manifest.json``
 (:func:`load_map_set` reads and validates it).
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -38,8 +39,7 @@ import numpy as np
 from kernel.files import InputError, read_json
 from worlds.model import Circle, World2D
 
-__all__ = ["FAMILIES", "generate_family2d", "MapEntry", "load_map_set", "file_sha256",
-           "MANIFEST_KIND"]
+__all__ = ["FAMILIES", "generate_family2d", "MapEntry", "load_map_set", "file_sha256", "MANIFEST_KIND"]
 
 FAMILIES = ("clutter", "dense", "narrow", "wall", "near_end")
 SIZE_M = 100.0
@@ -133,7 +133,7 @@ def _family_narrow(gen, P):
     ts = np.sort(gen.uniform(0.2, 0.8, n_pairs))
     for t in ts:
         gap = gen.uniform(0.3, 1.5)
-        off = gen.uniform(-6.0, 6.0)                # the gap's centre, off the line
+        off = gen.uniform(-6.0, 6.0)  # the gap's centre, off the line
         r1, r2 = gen.uniform(4.0, 9.0, 2)
         mid = S + t * L * u + off * nrm
         c1 = mid + nrm * (gap / 2 + P.ds + r1)
@@ -156,12 +156,12 @@ def _family_wall(gen, P):
     r = gen.uniform(3.0, 6.0)
     x0 = gen.uniform(35.0, 65.0)
     tilt = np.deg2rad(gen.uniform(-20.0, 20.0))
-    v = np.array([np.sin(tilt), np.cos(tilt)])      # along the wall
+    v = np.array([np.sin(tilt), np.cos(tilt)])  # along the wall
     base = np.array([x0, 0.0])
-    width = gen.uniform(1.0, 4.0)                   # between the grown circles of the opening
-    u0 = gen.uniform(15.0, 85.0) / np.cos(tilt)     # the opening's centre along the wall
+    width = gen.uniform(1.0, 4.0)  # between the grown circles of the opening
+    u0 = gen.uniform(15.0, 85.0) / np.cos(tilt)  # the opening's centre along the wall
     spacing = 1.6 * r
-    g = r + P.ds                                    # grown radius
+    g = r + P.ds  # grown radius
     # circles below the opening, from the opening outwards, then above it
     span = (SIZE_M + 2 * g) / np.cos(tilt)
     below = np.arange(u0 - width / 2 - g, -2 * g / np.cos(tilt), -spacing)
@@ -196,8 +196,13 @@ def _family_near_end(gen, P):
     return _clutter(gen, P, n, (4.0, 10.0))
 
 
-_BUILDERS = {"clutter": _family_clutter, "dense": _family_dense, "narrow": _family_narrow,
-             "wall": _family_wall, "near_end": _family_near_end}
+_BUILDERS = {
+    "clutter": _family_clutter,
+    "dense": _family_dense,
+    "narrow": _family_narrow,
+    "wall": _family_wall,
+    "near_end": _family_near_end,
+}
 
 
 def generate_family2d(family: str, rng=None, name: str | None = None) -> World2D:
@@ -215,8 +220,7 @@ def generate_family2d(family: str, rng=None, name: str | None = None) -> World2D
     from worlds.io import from_dict, to_dict
 
     if family not in _BUILDERS:
-        raise InputError(f"generate_family2d: family must be one of {', '.join(FAMILIES)}, "
-                         f"got {family!r}")
+        raise InputError(f"generate_family2d: family must be one of {', '.join(FAMILIES)}, got {family!r}")
     seed = int(rng) if isinstance(rng, (int, np.integer)) and not isinstance(rng, bool) else None
     gen = np.random.default_rng(rng)
     for _ in range(_MAX_TRIES):
@@ -225,14 +229,18 @@ def generate_family2d(family: str, rng=None, name: str | None = None) -> World2D
         P = _Placer(S, E, ds)
         if not _BUILDERS[family](gen, P) or not 5 <= len(P.circles) <= 30:
             continue
-        world = World2D(name=name or f"{family}-{seed if seed is not None else 'rng'}",
-                        bounds_min=(0.0, 0.0), bounds_max=(SIZE_M, SIZE_M),
-                        obstacles=tuple(Circle(*c) for c in P.circles),
-                        start=(float(S[0]), float(S[1])), goal=(float(E[0]), float(E[1])),
-                        safe_distance_m=ds,
-                        generator={"seed": seed, "params": {"family": family}})
+        world = World2D(
+            name=name or f"{family}-{seed if seed is not None else 'rng'}",
+            bounds_min=(0.0, 0.0),
+            bounds_max=(SIZE_M, SIZE_M),
+            obstacles=tuple(Circle(*c) for c in P.circles),
+            start=(float(S[0]), float(S[1])),
+            goal=(float(E[0]), float(E[1])),
+            safe_distance_m=ds,
+            generator={"seed": seed, "params": {"family": family}},
+        )
         if segment_clearance_2d(world, S[None], E[None])[0] >= ds:
-            continue                                 # the straight line is free: too easy
+            continue  # the straight line is free: too easy
         try:
             checked = from_dict(to_dict(world), source="generated world")
         except InputError:
@@ -290,16 +298,26 @@ def load_map_set(folder, split: str | None = None, families=None) -> list[MapEnt
         where = f"{mpath}: maps[{i}]"
         if not isinstance(e, dict):
             raise InputError(f"{where}: must be an object")
-        for key in ("name", "family", "split", "seed", "draw", "file", "sha256", "optimum_m",
-                    "encoding_optimum_m"):
+        for key in (
+            "name",
+            "family",
+            "split",
+            "seed",
+            "draw",
+            "file",
+            "sha256",
+            "optimum_m",
+            "encoding_optimum_m",
+        ):
             if key not in e:
                 raise InputError(f"{where}.{key}: missing")
         if e["family"] not in FAMILIES:
             raise InputError(f"{where}.family: must be one of {', '.join(FAMILIES)}")
         if e["split"] not in ("tune", "test"):
             raise InputError(f"{where}.split: must be 'tune' or 'test'")
-        if (split is not None and e["split"] != split) or (families is not None
-                                                           and e["family"] not in families):
+        if (split is not None and e["split"] != split) or (
+            families is not None and e["family"] not in families
+        ):
             continue
         f = folder / str(e["file"])
         if not f.is_file():
@@ -315,6 +333,17 @@ def load_map_set(folder, split: str | None = None, families=None) -> list[MapEnt
             raise InputError(f"{where}.optimum_m: must be finite and >= |SE| = {se:.6g}")
         if not (isinstance(enc, (int, float)) and np.isfinite(enc) and enc >= opt * (1 - 1e-9)):
             raise InputError(f"{where}.encoding_optimum_m: must be finite and >= optimum_m")
-        out.append(MapEntry(str(e["name"]), e["family"], e["split"], int(e["seed"]),
-                            int(e["draw"]), world, float(opt), float(enc), f))
+        out.append(
+            MapEntry(
+                str(e["name"]),
+                e["family"],
+                e["split"],
+                int(e["seed"]),
+                int(e["draw"]),
+                world,
+                float(opt),
+                float(enc),
+                f,
+            )
+        )
     return out

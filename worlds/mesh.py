@@ -27,6 +27,7 @@ at its vertices plus ``2 M diam``, the gradients being M-Lipschitz) and
 the maximum is returned (:func:`height_error_bound_below` gives the one-sided
 ``M h^2 / 4``: the mesh is never lower than that below the terrain); ``tests/worlds/test_mesh.py`` checks it against dense samples.
 """
+
 from __future__ import annotations
 
 import json
@@ -40,9 +41,20 @@ from worlds.geometry import _peaks, terrain_height
 from worlds.model import Cylinder, World2D, World3D
 from worlds.terrain_mesh import check_cells, grid_axis
 
-__all__ = ["terrain_grid", "terrain_mesh", "tight_terrain_mesh", "terrain_solid", "height_error_bound",
-           "height_error_bound_below", "mesh_height", "threat_meshes",
-           "scene", "export", "geojson", "FORMATS"]
+__all__ = [
+    "terrain_grid",
+    "terrain_mesh",
+    "tight_terrain_mesh",
+    "terrain_solid",
+    "height_error_bound",
+    "height_error_bound_below",
+    "mesh_height",
+    "threat_meshes",
+    "scene",
+    "export",
+    "geojson",
+    "FORMATS",
+]
 
 FORMATS = ("obj", "stl", "glb", "urdf", "geojson")
 _CYLINDER_SECTIONS = 64
@@ -90,8 +102,9 @@ def mesh_height(world: World3D, spacing_m: float, xy) -> np.ndarray:
     fx, fy = (xy[:, 0] - xs[i]) / hx, (xy[:, 1] - ys[j]) / hy
     z00, z10, z01, z11 = Z[j, i], Z[j, i + 1], Z[j + 1, i], Z[j + 1, i + 1]
     # faces (a, b, d) where fx >= fy and (a, d, c) otherwise, diagonal a-d (see _grid_faces)
-    return np.where(fx >= fy, z00 + (z10 - z00) * fx + (z11 - z10) * fy,
-                    z00 + (z11 - z01) * fx + (z01 - z00) * fy)
+    return np.where(
+        fx >= fy, z00 + (z10 - z00) * fx + (z11 - z10) * fy, z00 + (z11 - z01) * fx + (z01 - z00) * fy
+    )
 
 
 def tight_terrain_mesh(world: World3D, spacing_m: float = 2.0, target_m: float | None = None):
@@ -102,8 +115,14 @@ def tight_terrain_mesh(world: World3D, spacing_m: float = 2.0, target_m: float |
 
     tm = adaptive_terrain(world, spacing_m, DEFAULT_TARGET_M if target_m is None else target_m)
     m = tm.to_trimesh()
-    m.metadata.update({"error_bound_m": tm.bound_m, "error_bound_below_m": tm.bound_below_m,
-                       "bound_where_xy": list(tm.where_xy), "base_spacing_m": float(spacing_m)})
+    m.metadata.update(
+        {
+            "error_bound_m": tm.bound_m,
+            "error_bound_below_m": tm.bound_below_m,
+            "bound_where_xy": list(tm.where_xy),
+            "base_spacing_m": float(spacing_m),
+        }
+    )
     return m
 
 
@@ -116,7 +135,7 @@ def _closed_block(top, base_z: float):
     e = np.vstack([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
     key = np.sort(e, axis=1)
     _, inv, cnt = np.unique(key, axis=0, return_inverse=True, return_counts=True)
-    bd = e[cnt[inv.ravel()] == 1]                              # boundary edges, CCW seen from above
+    bd = e[cnt[inv.ravel()] == 1]  # boundary edges, CCW seen from above
     n = len(V)
     bottom = V.copy()
     bottom[:, 2] = base_z
@@ -124,12 +143,18 @@ def _closed_block(top, base_z: float):
     u, v = bd[:, 0], bd[:, 1]
     walls = np.vstack([np.column_stack([u, u + n, v + n]), np.column_stack([u, v + n, v])])
     floor = np.column_stack([np.full(len(bd), 2 * n), v + n, u + n])
-    return trimesh.Trimesh(vertices=np.vstack([V, bottom, centre]),
-                           faces=np.vstack([F, walls, floor]), process=False)
+    return trimesh.Trimesh(
+        vertices=np.vstack([V, bottom, centre]), faces=np.vstack([F, walls, floor]), process=False
+    )
 
 
-def terrain_solid(world: World3D, spacing_m: float = 2.0, base_z: float = -5.0,
-                  tight: bool = True, target_m: float | None = None):
+def terrain_solid(
+    world: World3D,
+    spacing_m: float = 2.0,
+    base_z: float = -5.0,
+    tight: bool = True,
+    target_m: float | None = None,
+):
     """A closed (watertight) terrain block: the surface (the tight adaptive mesh, or the regular
     grid with ``tight=False``), side walls and a bottom at ``base_z``."""
     import trimesh
@@ -184,13 +209,13 @@ def height_error_bound(world: World3D, spacing_m: float) -> float:
     gx = -2.0 * pk.alpha * du * Zi
     gy = -2.0 * pk.beta * dv * Zi
     faces = _grid_faces(len(xs), len(ys))
-    ka = arg[faces]                                            # (F, 3) peak owning each vertex
+    ka = arg[faces]  # (F, 3) peak owning each vertex
     mixed = ~((ka[:, 0] == ka[:, 1]) & (ka[:, 1] == ka[:, 2]))
     if not mixed.any():
         return float(smooth)
     f, k = faces[mixed], ka[mixed]
     worst = np.zeros(f.shape[0])
-    for a in range(3):          # gradient differences between the owning peaks, at every vertex
+    for a in range(3):  # gradient differences between the owning peaks, at every vertex
         for b in range(a + 1, 3):
             for v in range(3):
                 ddx = gx[f[:, v], k[:, a]] - gx[f[:, v], k[:, b]]
@@ -207,14 +232,13 @@ def threat_meshes(world: World3D) -> list:
     out = []
     for t in world.threats:
         if isinstance(t, Cylinder):
-            r = t.r / np.cos(np.pi / _CYLINDER_SECTIONS)   # polygon around the circle
-            m = trimesh.creation.cylinder(radius=r, height=t.z_max - t.z_min,
-                                          sections=_CYLINDER_SECTIONS)
+            r = t.r / np.cos(np.pi / _CYLINDER_SECTIONS)  # polygon around the circle
+            m = trimesh.creation.cylinder(radius=r, height=t.z_max - t.z_min, sections=_CYLINDER_SECTIONS)
             m.apply_translation([t.x, t.y, 0.5 * (t.z_min + t.z_max)])
         else:
             m = trimesh.creation.icosphere(subdivisions=3, radius=1.0)
             inner = np.min(np.abs(np.einsum("ij,ij->i", m.face_normals, m.triangles[:, 0])))
-            m.apply_scale(t.r / inner)                      # faces tangent-or-outside the sphere
+            m.apply_scale(t.r / inner)  # faces tangent-or-outside the sphere
             m.apply_translation([t.x, t.y, t.z])
         out.append(m)
     return out
@@ -238,16 +262,30 @@ def geojson(world: World2D, n_vertices: int = 64) -> dict:
     for i, o in enumerate(world.obstacles):
         ring = np.column_stack([o.x + o.r * np.cos(th), o.y + o.r * np.sin(th)])
         ring[-1] = ring[0]
-        feats.append({"type": "Feature", "properties": {"kind": "obstacle", "index": i, "x": o.x,
-                                                        "y": o.y, "r": o.r},
-                      "geometry": {"type": "Polygon", "coordinates": [ring.tolist()]}})
+        feats.append(
+            {
+                "type": "Feature",
+                "properties": {"kind": "obstacle", "index": i, "x": o.x, "y": o.y, "r": o.r},
+                "geometry": {"type": "Polygon", "coordinates": [ring.tolist()]},
+            }
+        )
     for key in ("start", "goal"):
-        feats.append({"type": "Feature", "properties": {"kind": key},
-                      "geometry": {"type": "Point", "coordinates": list(getattr(world, key))}})
-    return {"type": "FeatureCollection", "name": world.name,
-            "properties": {"safe_distance_m": world.safe_distance_m,
-                           "bounds": [*world.bounds_min, *world.bounds_max]},
-            "features": feats}
+        feats.append(
+            {
+                "type": "Feature",
+                "properties": {"kind": key},
+                "geometry": {"type": "Point", "coordinates": list(getattr(world, key))},
+            }
+        )
+    return {
+        "type": "FeatureCollection",
+        "name": world.name,
+        "properties": {
+            "safe_distance_m": world.safe_distance_m,
+            "bounds": [*world.bounds_min, *world.bounds_max],
+        },
+        "features": feats,
+    }
 
 
 _URDF = """<?xml version="1.0"?>
@@ -265,8 +303,7 @@ def _export_mesh(mesh, path: Path, file_type: str) -> Path:
     return atomic_write(path, lambda p: mesh.export(p, file_type=file_type))
 
 
-def export(world, fmt: str, out_dir, spacing_m: float = 2.0,
-           target_m: float | None = None) -> list[Path]:
+def export(world, fmt: str, out_dir, spacing_m: float = 2.0, target_m: float | None = None) -> list[Path]:
     """Write ``world`` in ``fmt`` into ``out_dir``; returns the files written.
 
     * ``obj``, ``stl``: ``terrain.<fmt>`` and ``threats.<fmt>`` (all threats in one mesh)
@@ -302,6 +339,7 @@ def export(world, fmt: str, out_dir, spacing_m: float = 2.0,
     else:
         solid = terrain_solid(world, spacing_m, target_m=target_m)
         written.append(_export_mesh(solid, out / "terrain_solid.obj", "obj"))
-        written.append(atomic_write_text(out / "terrain.urdf",
-                                         _URDF.format(name=world.name, mesh="terrain_solid.obj")))
+        written.append(
+            atomic_write_text(out / "terrain.urdf", _URDF.format(name=world.name, mesh="terrain_solid.obj"))
+        )
     return written

@@ -11,6 +11,7 @@ terrain height is ``max_i Z_i`` (``combine="max"``, the default) or
 ``sum_i Z_i`` (``combine="sum"``).  The ground plane is ``z = 0`` below every
 peak.  Geometry lives in :mod:`worlds.geometry`, files in :mod:`worlds.io`.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -88,8 +89,9 @@ class World3D:
     k1: float = 1.0
     k2: float = 1.0
     combine: Literal["max", "sum"] = "max"
-    generator: dict[str, Any] = field(default_factory=lambda: {"seed": None, "params": {}},
-                                      compare=False, hash=False)
+    generator: dict[str, Any] = field(
+        default_factory=lambda: {"seed": None, "params": {}}, compare=False, hash=False
+    )
 
     kind = "peaks3d"
     dim = 3
@@ -115,8 +117,9 @@ class World2D:
     start: tuple[float, float]
     goal: tuple[float, float]
     safe_distance_m: float = 0.0
-    generator: dict[str, Any] = field(default_factory=lambda: {"seed": None, "params": {}},
-                                      compare=False, hash=False)
+    generator: dict[str, Any] = field(
+        default_factory=lambda: {"seed": None, "params": {}}, compare=False, hash=False
+    )
 
     kind = "circles2d"
     dim = 2

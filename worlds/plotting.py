@@ -3,6 +3,7 @@
 matplotlib is imported inside the functions only (Agg backend); each function
 draws onto ``ax`` when given and returns the Figure.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -44,8 +45,11 @@ def plot_world_top(world: World3D, ax=None, levels: int = 12):
     ax.contour(X, Y, Z, levels=levels, colors="k", linewidths=0.3)
     fig.colorbar(cs, ax=ax, label="terrain height (m)")
     for i, t in enumerate(world.threats):
-        style = dict(fill=True, alpha=0.35, color="red") if isinstance(t, Cylinder) else \
-            dict(fill=False, color="red", linestyle="--", linewidth=1.5)
+        style = (
+            dict(fill=True, alpha=0.35, color="red")
+            if isinstance(t, Cylinder)
+            else dict(fill=False, color="red", linestyle="--", linewidth=1.5)
+        )
         ax.add_patch(CirclePatch((t.x, t.y), t.r, **style))
         label = f"T{i}" + (f" z {t.z_min:.0f}-{t.z_max:.0f}" if isinstance(t, Cylinder) else f" z {t.z:.0f}")
         ax.annotate(label, (t.x, t.y), ha="center", va="center", fontsize=7)
@@ -59,8 +63,11 @@ def plot_world_top(world: World3D, ax=None, levels: int = 12):
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.set_title(f"{world.name}: {len(world.peaks)} peaks, {len(world.threats)} threats, "
-                 f"d_s = {world.safe_distance_m:g} m", fontsize=9)
+    ax.set_title(
+        f"{world.name}: {len(world.peaks)} peaks, {len(world.threats)} threats, "
+        f"d_s = {world.safe_distance_m:g} m",
+        fontsize=9,
+    )
     ax.legend(loc="lower right", fontsize=7)
     return fig
 
@@ -78,8 +85,13 @@ def plot_world_3d(world: World3D, ax=None):
             ax.plot_surface(t.x + t.r * np.cos(TH), t.y + t.r * np.sin(TH), ZZ, color="red", alpha=0.3)
         else:
             u, v = np.meshgrid(th, np.linspace(0, np.pi, 20))
-            ax.plot_surface(t.x + t.r * np.cos(u) * np.sin(v), t.y + t.r * np.sin(u) * np.sin(v),
-                            t.z + t.r * np.cos(v), color="red", alpha=0.3)
+            ax.plot_surface(
+                t.x + t.r * np.cos(u) * np.sin(v),
+                t.y + t.r * np.sin(u) * np.sin(v),
+                t.z + t.r * np.cos(v),
+                color="red",
+                alpha=0.3,
+            )
     ax.scatter(*world.start, color="g", s=40)
     ax.scatter(*world.goal, color="m", s=60, marker="*")
     ax.set_xlim(world.bounds_min[0], world.bounds_max[0])
@@ -100,16 +112,23 @@ def plot_world_2d(world: World2D, ax=None):
     for o in world.obstacles:
         ax.add_patch(CirclePatch((o.x, o.y), o.r, color="0.6"))
         if world.safe_distance_m > 0:
-            ax.add_patch(CirclePatch((o.x, o.y), o.r + world.safe_distance_m, fill=False,
-                                     linestyle="--", color="0.4", linewidth=0.6))
+            ax.add_patch(
+                CirclePatch(
+                    (o.x, o.y),
+                    o.r + world.safe_distance_m,
+                    fill=False,
+                    linestyle="--",
+                    color="0.4",
+                    linewidth=0.6,
+                )
+            )
     ax.plot(*world.start, "go", ms=8, label="start")
     ax.plot(*world.goal, "m*", ms=12, label="goal")
     ax.plot([world.start[0], world.goal[0]], [world.start[1], world.goal[1]], "k:", lw=1)
     ax.set_xlim(world.bounds_min[0], world.bounds_max[0])
     ax.set_ylim(world.bounds_min[1], world.bounds_max[1])
     ax.set_aspect("equal")
-    ax.set_title(f"{world.name}: {len(world.obstacles)} circles, d_s = {world.safe_distance_m:g}",
-                 fontsize=9)
+    ax.set_title(f"{world.name}: {len(world.obstacles)} circles, d_s = {world.safe_distance_m:g}", fontsize=9)
     ax.legend(loc="lower right", fontsize=7)
     return fig
 

@@ -5,6 +5,7 @@ The terrain surface is sampled on a dense grid (``grid_m``); for each point the
 distance to the true surface ``(x, y, Z(x, y))``.  It shares nothing with the
 fast method of :mod:`worlds.geometry` except :func:`terrain_height`.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -15,8 +16,9 @@ from worlds.model import World3D
 __all__ = ["brute_terrain_distance"]
 
 
-def brute_terrain_distance(world: World3D, points, grid_m: float = 1.0, k: int = 6,
-                           margin_m: float = 60.0) -> np.ndarray:
+def brute_terrain_distance(
+    world: World3D, points, grid_m: float = 1.0, k: int = 6, margin_m: float = 60.0
+) -> np.ndarray:
     """Reference distance (N,) from points (N, 3) above the terrain to the terrain surface."""
     from scipy.optimize import minimize
     from scipy.spatial import cKDTree
@@ -34,9 +36,11 @@ def brute_terrain_distance(world: World3D, points, grid_m: float = 1.0, k: int =
 
         def f(q, p=p):
             return np.sum((np.r_[q, terrain_height(world, q[None])[0]] - p) ** 2)
+
         for i in np.atleast_1d(ii):
-            res = minimize(f, S[i, :2], method="Nelder-Mead",
-                           options=dict(xatol=1e-6, fatol=1e-9, maxiter=1000))
+            res = minimize(
+                f, S[i, :2], method="Nelder-Mead", options=dict(xatol=1e-6, fatol=1e-9, maxiter=1000)
+            )
             best = min(best, res.fun)
         out.append(np.sqrt(best))
     return np.array(out)

@@ -12,6 +12,7 @@ shortest grid path; greedy shortcutting then replaces runs of grid nodes by
 straight segments whose samples (spacing ``step``) keep at least
 ``d_s + step / 2`` clearance, so the final polyline is feasible.
 """
+
 from __future__ import annotations
 
 import itertools
@@ -79,7 +80,7 @@ def grid_shortest_path(world: World3D, spacing_m: float = 10.0, step_m: float = 
     index = np.arange(grid.shape[0]).reshape(shape)
     rows, cols, lens = [], [], []
     for off in itertools.product((-1, 0, 1), repeat=3):
-        if off <= (0, 0, 0):           # each undirected pair once
+        if off <= (0, 0, 0):  # each undirected pair once
             continue
         src = tuple(slice(max(0, -o), s - max(0, o)) for o, s in zip(off, shape))
         dst = tuple(slice(max(0, o), s + min(0, o)) for o, s in zip(off, shape))
@@ -90,7 +91,7 @@ def grid_shortest_path(world: World3D, spacing_m: float = 10.0, step_m: float = 
         lens.append(np.full(ok.sum(), spacing_m * np.sqrt(sum(o * o for o in off))))
     n = grid.shape[0]
     ends = [np.asarray(world.start, float), np.asarray(world.goal, float)]
-    for e_i, e in enumerate(ends):   # connect start (node n) and goal (node n + 1)
+    for e_i, e in enumerate(ends):  # connect start (node n) and goal (node n + 1)
         near = np.nonzero(free & (np.linalg.norm(grid - e, axis=1) <= 2.0 * spacing_m))[0]
         near = np.array([j for j in near if segment_is_clear(world, e, grid[j], step_m)], dtype=int)
         rows.append(np.full(len(near), n + e_i))
@@ -107,8 +108,9 @@ def grid_shortest_path(world: World3D, spacing_m: float = 10.0, step_m: float = 
     allpts = np.vstack([grid, ends[0], ends[1]])
     raw = allpts[nodes[::-1]]
     pts = _relax(world, _shortcut(world, raw, step_m))
-    return GridPath(points=pts, length_m=polyline_length(pts), grid_length_m=float(dist[n + 1]),
-                    spacing_m=spacing_m)
+    return GridPath(
+        points=pts, length_m=polyline_length(pts), grid_length_m=float(dist[n + 1]), spacing_m=spacing_m
+    )
 
 
 def _resample(pts: np.ndarray, spacing: float) -> np.ndarray:

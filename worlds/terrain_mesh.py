@@ -34,6 +34,7 @@ On a triangle whose vertices all belong to ``a`` (crease vertices belong to both
 and the bound is quadratic in the size; the crease term only appears where another peak can
 actually rise above ``a`` inside the triangle.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -125,8 +126,12 @@ class TerrainMesh:
             p = xy[idx]
             det = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])
             with np.errstate(divide="ignore", invalid="ignore"):
-                l1 = ((p[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (p[:, 1] - a[:, 1])) / det
-                l2 = ((b[:, 0] - a[:, 0]) * (p[:, 1] - a[:, 1]) - (p[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])) / det
+                l1 = (
+                    (p[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (p[:, 1] - a[:, 1])
+                ) / det
+                l2 = (
+                    (b[:, 0] - a[:, 0]) * (p[:, 1] - a[:, 1]) - (p[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])
+                ) / det
             l0 = 1.0 - l1 - l2
             inside = np.minimum(np.minimum(l0, l1), l2)  # the most inside face wins (edges: ties)
             better = np.isfinite(inside) & (inside > best[idx])
@@ -220,36 +225,38 @@ def _face_bounds(ter: _Terrain, V2: np.ndarray, Zi: np.ndarray, z: np.ndarray, f
     if ter.P == 0 or nF == 0:
         return both, below
     for s in range(0, nF, _CHUNK):
-        f = faces[s:s + _CHUNK]
-        p = V2[f]                                              # (n, 3, 2)
+        f = faces[s : s + _CHUNK]
+        p = V2[f]  # (n, 3, 2)
         e = np.stack([np.sum((p[:, (i + 1) % 3] - p[:, (i + 2) % 3]) ** 2, axis=1) for i in range(3)], 1)
         emax = e.max(axis=1)
-        obtuse = 2.0 * emax >= e.sum(axis=1)                   # largest^2 >= sum of the other two
-        area2 = np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
-                       - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
+        obtuse = 2.0 * emax >= e.sum(axis=1)  # largest^2 >= sum of the other two
+        area2 = np.abs(
+            (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
+            - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1])
+        )
         with np.errstate(divide="ignore", invalid="ignore"):
-            R2 = e.prod(axis=1) / (4.0 * area2 * area2)        # (abc)^2 / (16 A^2), area2 = 2A
+            R2 = e.prod(axis=1) / (4.0 * area2 * area2)  # (abc)^2 / (16 A^2), area2 = 2A
         rho2 = np.where(obtuse | ~np.isfinite(R2), emax / 4.0, R2)
         c = p.mean(axis=1)
         # scaled radius around the centroid reaching every vertex, per peak
         du = p[:, :, 0] - c[:, None, 0]
         dv = p[:, :, 1] - c[:, None, 1]
         r_s = np.sqrt(np.max(du[:, :, None] ** 2 * ter.alpha + dv[:, :, None] ** 2 * ter.beta, axis=1))
-        M = ter.local_M(c[:, 0], c[:, 1], r_s)                 # (n, P)
+        M = ter.local_M(c[:, 0], c[:, 1], r_s)  # (n, P)
         half = 0.5 * rho2
         if ter.sum:
             b = M.sum(axis=1) * half
-            both[s:s + len(f)], below[s:s + len(f)] = b, b
+            both[s : s + len(f)], below[s : s + len(f)] = b, b
             continue
-        G = Zi[f]                                              # (n, 3, P) peak heights at vertices
-        zv = z[f]                                              # (n, 3)
+        G = Zi[f]  # (n, 3, P) peak heights at vertices
+        zv = z[f]  # (n, 3)
         best_both = np.full(len(f), np.inf)
         best_below = np.full(len(f), np.inf)
         rows = np.arange(len(f))
-        for v in range(3):                                     # candidate a: owner of vertex v
+        for v in range(3):  # candidate a: owner of vertex v
             a = G[:, v, :].argmax(axis=1)
-            ga = G[rows, :, a]                                 # (n, 3)
-            d = np.max(zv - ga, axis=1)                        # max_v (z - g_a)(v) >= 0
+            ga = G[rows, :, a]  # (n, 3)
+            d = np.max(zv - ga, axis=1)  # max_v (z - g_a)(v) >= 0
             Ma = M[rows, a]
             rise = np.max(G - ga[:, :, None], axis=1) + (Ma[:, None] + M) * half[:, None]  # (n, P)
             rise[rows, a] = 0.0
@@ -258,7 +265,7 @@ def _face_bounds(ter: _Terrain, V2: np.ndarray, Zi: np.ndarray, z: np.ndarray, f
             up = Ma * half + d
             best_below = np.minimum(best_below, lo)
             best_both = np.minimum(best_both, np.maximum(lo, up))
-        both[s:s + len(f)], below[s:s + len(f)] = best_both, best_below
+        both[s : s + len(f)], below[s : s + len(f)] = best_both, best_below
     # rounding: vertex heights and the interpolation itself carry ~1e-13 relative error
     scale = 1e-9 + 1e-12 * (np.abs(z).max() if len(z) else 0.0)
     return both + scale, below + scale
@@ -284,7 +291,7 @@ class _Builder:
     def __init__(self, world: World3D, xs, ys, max_level: int):
         self.ter = _Terrain(world)
         self.xs, self.ys = xs, ys
-        self.K = 2 ** max_level
+        self.K = 2**max_level
         self.ncx, self.ncy = len(xs) - 1, len(ys) - 1
         self.NI = self.ncx * self.K + 1
         self.dx = (xs[1] - xs[0]) / self.K
@@ -314,7 +321,7 @@ class _Builder:
         special = self._special_mask(L)
         cell_bound = self._regular_cell_bounds(L, special)
         faces, fcell, fsub, n_regular = self._regular_faces(L, special)
-        extra_xy: list = []                                   # crease and centre vertices
+        extra_xy: list = []  # crease and centre vertices
         sp = self._special(L, special, extra_xy)
         if sp is not None:
             faces.append(sp[0])
@@ -326,8 +333,7 @@ class _Builder:
         V2, Zi, z, faces_idx = self._vertices(F, extra_xy)
         both, below = _face_bounds(self.ter, V2, Zi, z, faces_idx[n_regular:])
         reg = cell_bound.ravel()[cells[:n_regular]]
-        return (V2, z, faces_idx, cells, subs, np.concatenate([reg, both]),
-                np.concatenate([reg, below]))
+        return (V2, z, faces_idx, cells, subs, np.concatenate([reg, both]), np.concatenate([reg, below]))
 
     @staticmethod
     def _special_mask(L: np.ndarray) -> np.ndarray:
@@ -348,7 +354,7 @@ class _Builder:
             cj, ci = np.nonzero((L == lev) & ~special)
             if len(ci) == 0 or ter.P == 0:
                 continue
-            k, step = 2 ** lev, K >> lev
+            k, step = 2**lev, K >> lev
             o = np.arange(k + 1) * step
             II = np.broadcast_to(ci[:, None, None] * K + o[None, None, :], (len(ci), k + 1, k + 1))
             J = np.broadcast_to(cj[:, None, None] * K + o[None, :, None], (len(ci), k + 1, k + 1))
@@ -357,7 +363,7 @@ class _Builder:
             cx, cy = self.xs[0] + (ci + 0.5) * hx, self.ys[0] + (cj + 0.5) * hy
             r = 0.5 * np.hypot(hx * np.sqrt(ter.alpha), hy * np.sqrt(ter.beta))
             M = ter.local_M(cx, cy, np.broadcast_to(r, (len(ci), ter.P)))
-            half = 0.5 * (hx * hx + hy * hy) / (4.0 * k * k)   # rho^2 / 2 of the right triangles
+            half = 0.5 * (hx * hx + hy * hy) / (4.0 * k * k)  # rho^2 / 2 of the right triangles
             if ter.sum:
                 cell_bound[cj, ci] = M.sum(axis=1) * half
                 continue
@@ -366,7 +372,7 @@ class _Builder:
             special[cj[mixed], ci[mixed]] = True
             rows = np.arange(len(ci))
             a = own[:, 0]
-            ga = G[rows, :, a]                                      # (n, V)
+            ga = G[rows, :, a]  # (n, V)
             Ma = M[rows, a]
             rise = np.max(G - ga[:, :, None], axis=1) + (Ma[:, None] + M) * half
             rise[rows, a] = 0.0
@@ -377,13 +383,13 @@ class _Builder:
     def _regular_faces(self, L: np.ndarray, special: np.ndarray):
         """Two triangles per sub-cell of the regular cells, vectorized per level, as lattice keys."""
         K, NI, ncx = self.K, self.NI, self.ncx
-        faces, fcell, fsub = [], [], []                       # faces as lattice keys or negative ids
+        faces, fcell, fsub = [], [], []  # faces as lattice keys or negative ids
         n_regular = 0
         for lev in np.unique(L):
             cj, ci = np.nonzero((L == lev) & ~special)
             if len(ci) == 0:
                 continue
-            k, step = 2 ** lev, K >> lev
+            k, step = 2**lev, K >> lev
             s = np.arange(k) * step
             shape = (len(ci), k, k)
             II = np.broadcast_to(ci[:, None, None] * K + s[None, None, :], shape).ravel()
@@ -417,14 +423,18 @@ class _Builder:
         """Crease points from (u, owned by a) to (v, owned by b), in order, when other peaks
         own parts of the segment between."""
         ter = self.ter
-        t = _bisect(lambda t: ter.diff(np.array([a]), np.array([b]), ux + t * (vx - ux),
-                                       uy + t * (vy - uy)), np.zeros(1), np.ones(1))[0]
+        t = _bisect(
+            lambda t: ter.diff(np.array([a]), np.array([b]), ux + t * (vx - ux), uy + t * (vy - uy)),
+            np.zeros(1),
+            np.ones(1),
+        )[0]
         rx, ry = ux + t * (vx - ux), uy + t * (vy - uy)
         c = int(ter.owner(np.array([rx]), np.array([ry]))[0])
         if c in (a, b) or depth >= 4:
             return [(rx, ry, a, b)]
-        return (self._crease_chain(a, c, ux, uy, rx, ry, depth + 1)
-                + self._crease_chain(c, b, rx, ry, vx, vy, depth + 1))
+        return self._crease_chain(a, c, ux, uy, rx, ry, depth + 1) + self._crease_chain(
+            c, b, rx, ry, vx, vy, depth + 1
+        )
 
     def _special(self, L, special, extra_xy):
         """Fans over the boundary rings of the sub-cells of special cells."""
@@ -447,16 +457,24 @@ class _Builder:
         rings, meta = [], []
         for cj, ci in zip(cj_s.tolist(), ci_s.tolist()):
             lev = int(L[cj, ci])
-            k, step = 2 ** lev, K >> lev
-            nb = {"s": L[cj - 1, ci] if cj > 0 else -1, "n": L[cj + 1, ci] if cj + 1 < L.shape[0] else -1,
-                  "w": L[cj, ci - 1] if ci > 0 else -1, "e": L[cj, ci + 1] if ci + 1 < L.shape[1] else -1}
+            k, step = 2**lev, K >> lev
+            nb = {
+                "s": L[cj - 1, ci] if cj > 0 else -1,
+                "n": L[cj + 1, ci] if cj + 1 < L.shape[0] else -1,
+                "w": L[cj, ci - 1] if ci > 0 else -1,
+                "e": L[cj, ci + 1] if ci + 1 < L.shape[1] else -1,
+            }
             for sj in range(k):
                 for si in range(k):
                     I0, J0 = ci * K + si * step, cj * K + sj * step
                     ring = []
                     # sides counter-clockwise: south, east, north, west
-                    for (di, dj), side, edge in (((1, 0), "s", sj == 0), ((0, 1), "e", si == k - 1),
-                                                 ((-1, 0), "n", sj == k - 1), ((0, -1), "w", si == 0)):
+                    for (di, dj), side, edge in (
+                        ((1, 0), "s", sj == 0),
+                        ((0, 1), "e", si == k - 1),
+                        ((-1, 0), "n", sj == k - 1),
+                        ((0, -1), "w", si == 0),
+                    ):
                         m = 1
                         if edge and nb[side] > lev:
                             m = 2 ** (int(nb[side]) - lev)
@@ -465,15 +483,20 @@ class _Builder:
                             ring.append((J0 + dj * t * sub) * NI + I0 + di * t * sub)
                         I0, J0 = I0 + di * step, J0 + dj * step
                     rings.append(ring)
-                    meta.append((cj * self.ncx + ci, sj * k + si, ci * K + si * step, cj * K + sj * step, step))
+                    meta.append(
+                        (cj * self.ncx + ci, sj * k + si, ci * K + si * step, cj * K + sj * step, step)
+                    )
         return rings, meta
 
     def _ring_owners(self, rings) -> dict:
         """Lattice key -> owning peak (0 for ``sum`` or no peaks) for every ring vertex."""
         ter = self.ter
         allk = np.unique(np.fromiter((q for r in rings for q in r), dtype=np.int64))
-        own_a = (self.lattice_peaks(allk).argmax(axis=1) if ter.P and not ter.sum
-                 else np.zeros(len(allk), dtype=int))
+        own_a = (
+            self.lattice_peaks(allk).argmax(axis=1)
+            if ter.P and not ter.sum
+            else np.zeros(len(allk), dtype=int)
+        )
         return dict(zip(allk.tolist(), own_a.tolist()))
 
     def _crease_points(self, rings, own, extra_xy):
@@ -485,8 +508,8 @@ class _Builder:
             for u, v in zip(r, r[1:] + r[:1]):
                 if own[u] != own[v]:
                     segs.add((min(u, v), max(u, v)))
-        seg_pts: dict = {}                                    # (u, v), u < v -> crease ids u..v
-        pair_of: dict = {}                                    # crease id -> (owner, owner)
+        seg_pts: dict = {}  # (u, v), u < v -> crease ids u..v
+        pair_of: dict = {}  # crease id -> (owner, owner)
         if not segs:
             return seg_pts, pair_of
         S = np.array(sorted(segs), dtype=np.int64)
@@ -494,8 +517,11 @@ class _Builder:
         vx, vy = self.lattice_xy(S[:, 1])
         a = np.array([own[u] for u in S[:, 0].tolist()])
         b = np.array([own[v] for v in S[:, 1].tolist()])
-        t = _bisect(lambda t: ter.diff(a, b, ux + t * (vx - ux), uy + t * (vy - uy)),
-                    np.zeros(len(S)), np.ones(len(S)))
+        t = _bisect(
+            lambda t: ter.diff(a, b, ux + t * (vx - ux), uy + t * (vy - uy)),
+            np.zeros(len(S)),
+            np.ones(len(S)),
+        )
         rx, ry = ux + t * (vx - ux), uy + t * (vy - uy)
         top = ter.owner(rx, ry)
         for n, (u, v) in enumerate(S.tolist()):
@@ -556,8 +582,13 @@ class _Builder:
         t = _bisect(f, -reach, reach)
         px, py = mx + t * d[:, 0], my + t * d[:, 1]
         mgx, mgy = 0.02 * wx[idx], 0.02 * wy[idx]
-        inside = (bracket & (px > x0[idx] + mgx) & (px < x0[idx] + wx[idx] - mgx)
-                  & (py > y0[idx] + mgy) & (py < y0[idx] + wy[idx] - mgy))
+        inside = (
+            bracket
+            & (px > x0[idx] + mgx)
+            & (px < x0[idx] + wx[idx] - mgx)
+            & (py > y0[idx] + mgy)
+            & (py < y0[idx] + wy[idx] - mgy)
+        )
         cx[idx[inside]], cy[idx[inside]] = px[inside], py[inside]
 
     def _triple_centres(self, three, owners, x0, y0, wx, wy, cx, cy) -> None:
@@ -566,7 +597,7 @@ class _Builder:
         idx = np.array(three)
         abc = np.array([sorted(owners[i]) for i in three])
         px, py = cx[idx].copy(), cy[idx].copy()
-        for _ in range(30):       # Newton on (g_a - g_b, g_a - g_c) = 0
+        for _ in range(30):  # Newton on (g_a - g_b, g_a - g_c) = 0
             f1 = ter.diff(abc[:, 0], abc[:, 1], px, py)
             f2 = ter.diff(abc[:, 0], abc[:, 2], px, py)
             j1 = ter.diff_grad(abc[:, 0], abc[:, 1], px, py)
@@ -576,9 +607,14 @@ class _Builder:
             px = px - (j2[:, 1] * f1 - j1[:, 1] * f2) / det
             py = py - (-j2[:, 0] * f1 + j1[:, 0] * f2) / det
         mgx, mgy = 0.02 * wx[idx], 0.02 * wy[idx]
-        inside = (np.isfinite(px) & np.isfinite(py) & (px > x0[idx] + mgx)
-                  & (px < x0[idx] + wx[idx] - mgx) & (py > y0[idx] + mgy)
-                  & (py < y0[idx] + wy[idx] - mgy))
+        inside = (
+            np.isfinite(px)
+            & np.isfinite(py)
+            & (px > x0[idx] + mgx)
+            & (px < x0[idx] + wx[idx] - mgx)
+            & (py > y0[idx] + mgy)
+            & (py < y0[idx] + wy[idx] - mgy)
+        )
         cx[idx[inside]], cy[idx[inside]] = px[inside], py[inside]
 
     def _fans(self, full, owners, meta, pair_of, extra_xy, base):
@@ -599,8 +635,7 @@ class _Builder:
                     tri.append((c, u, v))
                 cell.extend([meta[i][0]] * len(pc))
                 sub.extend([meta[i][1]] * len(pc))
-        return (np.array(tri, dtype=np.int64), np.array(cell, dtype=np.int64),
-                np.array(sub, dtype=np.int64))
+        return (np.array(tri, dtype=np.int64), np.array(cell, dtype=np.int64), np.array(sub, dtype=np.int64))
 
 
 def _rings_with_creases(rings, own, seg_pts):
@@ -643,13 +678,17 @@ def _chord_pieces(ring: list, pair_of: dict):
                 a, b = min(a, b), max(a, b)
                 if b - a < 2 and (a + len(pc) - b) < 2:
                     break
-                pieces[k:k + 1] = [pc[a:b + 1], pc[b:] + pc[:a + 1]]
+                pieces[k : k + 1] = [pc[a : b + 1], pc[b:] + pc[: a + 1]]
                 break
     return [[ring[n] for n in pc] for pc in pieces if len(pc) >= 3]
 
 
-def adaptive_terrain(world: World3D, spacing_m: float = 2.0, target_m: float = DEFAULT_TARGET_M,
-                     max_level: int = DEFAULT_MAX_LEVEL) -> TerrainMesh:
+def adaptive_terrain(
+    world: World3D,
+    spacing_m: float = 2.0,
+    target_m: float = DEFAULT_TARGET_M,
+    max_level: int = DEFAULT_MAX_LEVEL,
+) -> TerrainMesh:
     """The terrain mesh on a base grid of ``spacing_m`` refined until every face's two-sided
     bound is at most ``target_m`` (or the cell reached ``max_level``: the bound then says so).
 
@@ -685,5 +724,16 @@ def adaptive_terrain(world: World3D, spacing_m: float = 2.0, target_m: float = D
         # the bound shrinks about 4x per level (quadratic in the size): jump there at once
         step = np.ceil(np.log(np.maximum(cb / target_m, 1.0)) / np.log(4.0) - 1e-9).astype(int)
         levels = np.where(grow, np.minimum(levels + np.maximum(step, 1), max_level), levels)
-    return TerrainMesh(np.column_stack([V2, z]), faces, both, below, fcell, fsub, xs, ys, levels,
-                       float(target_m), world.combine)
+    return TerrainMesh(
+        np.column_stack([V2, z]),
+        faces,
+        both,
+        below,
+        fcell,
+        fsub,
+        xs,
+        ys,
+        levels,
+        float(target_m),
+        world.combine,
+    )

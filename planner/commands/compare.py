@@ -10,6 +10,7 @@ default budget is small (a quick look, not the paper protocol: see
 ``scripts/bench_functions.py``).  ``--out DIR`` also writes ``compare.md``,
 ``runs.csv`` and ``manifest.json`` there.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -33,13 +34,13 @@ DEFAULT_RUNS = 3
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--evals", default=str(DEFAULT_EVALS),
-                   help=f"evaluations per run (default {DEFAULT_EVALS:,})")
+    p.add_argument(
+        "--evals", default=str(DEFAULT_EVALS), help=f"evaluations per run (default {DEFAULT_EVALS:,})"
+    )
     p.add_argument("--runs", default=str(DEFAULT_RUNS), help=f"runs per cell (default {DEFAULT_RUNS})")
     p.add_argument("--dim", default="30", help="number of variables (default 30)")
     p.add_argument("--functions", nargs="+", default=None, help="names or f1..f10 (default all 10)")
-    p.add_argument("--optimizers", nargs="+", default=None,
-                   help="registry names (default all but random)")
+    p.add_argument("--optimizers", nargs="+", default=None, help="registry names (default all but random)")
     p.add_argument("--seed", default="0", help="root seed of the SeedSequence (default 0)")
     p.add_argument("--out", type=Path, default=None, help="also write the table and runs here")
 
@@ -125,8 +126,7 @@ def run(args) -> int:
     runs = parse_int(args.runs, "--runs")
     seed = parse_int(args.seed, "--seed", low=0)
     try:
-        functions = ([get_function(n) for n in args.functions] if args.functions
-                     else list(FUNCTIONS))
+        functions = [get_function(n) for n in args.functions] if args.functions else list(FUNCTIONS)
     except KeyError as exc:
         raise InputError(f"--functions: {exc.args[0]}") from None
     dim = parse_int(args.dim, "--dim", low=max(f.min_dim for f in functions))
@@ -137,8 +137,10 @@ def run(args) -> int:
         if isinstance(pop, int) and pop > evals:
             raise InputError(f"--evals: {evals} is below {o}'s population of {pop}")
     out = compare(functions, optimizers, dim, evals, runs, seed)
-    title = (f"Median best of {runs} runs, D = {dim}, {evals:,} evaluations per run, "
-             f"root seed {seed} (bold: best per function; rank by median)")
+    title = (
+        f"Median best of {runs} runs, D = {dim}, {evals:,} evaluations per run, "
+        f"root seed {seed} (bold: best per function; rank by median)"
+    )
     table = markdown(out["best"], title)
     print(table)
     if args.out is not None:
@@ -159,6 +161,10 @@ def _write(args, out: dict, table: str) -> None:
                 w.writerow([f, o, r, s, repr(float(v))])
     atomic_write_text(args.out / "runs.csv", buf.getvalue())
     atomic_write_text(args.out / "compare.md", table + "\n")
-    write_manifest(args.out, "ibso plan compare",
-                   {k: v for k, v in vars(args).items() if not k.startswith("_")},
-                   seed=args.seed, extra={"seconds": out["seconds"], "seeds": out["seeds"]})
+    write_manifest(
+        args.out,
+        "ibso plan compare",
+        {k: v for k, v in vars(args).items() if not k.startswith("_")},
+        seed=args.seed,
+        extra={"seconds": out["seconds"], "seeds": out["seeds"]},
+    )

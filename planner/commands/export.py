@@ -4,6 +4,7 @@ Writes FILE atomically and records the export in ``manifest.json`` of FILE's fol
 manifest when there is none, otherwise the existing one (e.g. the plan's own) keeps its content
 and gains an entry in its ``exports`` list.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -22,13 +23,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     parser.add_argument("plan", type=Path, help="a plan.json written by ibso plan path3d")
     parser.add_argument("--format", required=True, choices=FORMATS, help="output format")
-    parser.add_argument("--origin", default=None,
-                        help="LAT,LON,ALT of the world origin (degrees, degrees, m AMSL); "
-                             "default PX4 SITL home 47.397742,8.545594,488")
-    parser.add_argument("--spacing", type=float, default=25.0,
-                        help="waypoint spacing along the curve in metres (default 25)")
-    parser.add_argument("--frame", type=int, default=3, choices=(0, 3),
-                        help="QGC altitude frame: 3 relative to home (default), 0 AMSL")
+    parser.add_argument(
+        "--origin",
+        default=None,
+        help="LAT,LON,ALT of the world origin (degrees, degrees, m AMSL); "
+        "default PX4 SITL home 47.397742,8.545594,488",
+    )
+    parser.add_argument(
+        "--spacing", type=float, default=25.0, help="waypoint spacing along the curve in metres (default 25)"
+    )
+    parser.add_argument(
+        "--frame",
+        type=int,
+        default=3,
+        choices=(0, 3),
+        help="QGC altitude frame: 3 relative to home (default), 0 AMSL",
+    )
     parser.add_argument("--out", required=True, type=Path, help="output file")
 
 
@@ -55,17 +65,26 @@ def run(args: argparse.Namespace) -> int:
             old = None
         if not isinstance(old, dict):
             raise InputError(f"{manifest}: exists but is not a JSON object; not overwriting it")
-    path = export_plan(plan, args.format, args.out, spacing_m=args.spacing, origin=origin,
-                       frame=args.frame)
-    entry = {"command": "ibso plan export", "plan": str(args.plan), "format": args.format,
-             "file": path.name, "origin": list(origin), "spacing_m": args.spacing,
-             "frame": args.frame, "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+    path = export_plan(plan, args.format, args.out, spacing_m=args.spacing, origin=origin, frame=args.frame)
+    entry = {
+        "command": "ibso plan export",
+        "plan": str(args.plan),
+        "format": args.format,
+        "file": path.name,
+        "origin": list(origin),
+        "spacing_m": args.spacing,
+        "frame": args.frame,
+        "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+    }
     if old is not None:
         old.setdefault("exports", []).append(entry)
         atomic_write_json(manifest, old)
     else:
-        write_manifest(path.parent, "ibso plan export",
-                       {k: v for k, v in vars(args).items() if not k.startswith("_")},
-                       extra={"exports": [entry]})
+        write_manifest(
+            path.parent,
+            "ibso plan export",
+            {k: v for k, v in vars(args).items() if not k.startswith("_")},
+            extra={"exports": [entry]},
+        )
     log.info("export: %s -> %s", args.format, path)
     return 0

@@ -7,6 +7,7 @@ prints one JSON object (``best``, ``x``, ``n_evals``, ``n_iter``, ``wall_time_s`
 ``--evals`` (exact), ``--iters`` and/or ``--time-limit``, whichever stops first (80,000
 evaluations when none is given).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -24,15 +25,23 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--name", required=True, help="function: sphere .. griewank or f1 .. f10")
     p.add_argument("--dim", default="30", help="number of variables (default 30)")
     p.add_argument("--optimizer", default="ibso", help="registry name (default ibso)")
-    p.add_argument("--evals", default=None, help="exact evaluation budget "
-                   f"(default {DEFAULT_EVALS:,} when no budget is given)")
+    p.add_argument(
+        "--evals",
+        default=None,
+        help=f"exact evaluation budget (default {DEFAULT_EVALS:,} when no budget is given)",
+    )
     p.add_argument("--iters", default=None, help="iteration budget")
     p.add_argument("--time-limit", default=None, help="wall-clock budget in seconds")
     p.add_argument("--seed", default="0", help="integer seed (default 0); f7's noise uses it too")
     p.add_argument("--preset", default=None, help="optimizer preset (ibso: hybrid, the default, or paper)")
     p.add_argument("--pop-size", default=None, help="population size")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="hyper-parameter, repeatable (values parsed as JSON: 0.5, true, \"clip\")")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help='hyper-parameter, repeatable (values parsed as JSON: 0.5, true, "clip")',
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -91,8 +100,9 @@ def budget_from_args(args, pop_size: int | None = None):
     if evals is None and iters is None and time_s is None:
         evals = DEFAULT_EVALS
     if evals is not None and pop_size is not None and pop_size > evals:
-        raise InputError(f"--pop-size: {pop_size} beetles/particles cannot be evaluated within "
-                         f"--evals {evals}")
+        raise InputError(
+            f"--pop-size: {pop_size} beetles/particles cannot be evaluated within --evals {evals}"
+        )
     return Termination(max_evals=evals, max_iter=iters, max_time_s=time_s)
 
 
@@ -131,19 +141,34 @@ def run(args) -> int:
     budget = budget_from_args(args, pop)
     problem = fn.problem(dim, noise_seed=seed)
     res = opt.run(problem, budget, rng=seed)
-    out = {"function": fn.name, "alias": fn.alias, "dim": dim, "optimizer": args.optimizer,
-           "preset": getattr(opt, "preset", None), "seed": seed,
-           "best": res.f if math.isfinite(res.f) else None, "x": res.x.tolist(),
-           "n_evals": res.n_evals, "n_iter": res.n_iter, "wall_time_s": res.wall_time_s,
-           "stop_reason": res.stop_reason, "evals_to_best": res.evals_to_best,
-           "optimum": fn.optimum,
-           "budget": {"max_evals": budget.max_evals, "max_iter": budget.max_iter,
-                      "max_time_s": budget.max_time_s}}
+    out = {
+        "function": fn.name,
+        "alias": fn.alias,
+        "dim": dim,
+        "optimizer": args.optimizer,
+        "preset": getattr(opt, "preset", None),
+        "seed": seed,
+        "best": res.f if math.isfinite(res.f) else None,
+        "x": res.x.tolist(),
+        "n_evals": res.n_evals,
+        "n_iter": res.n_iter,
+        "wall_time_s": res.wall_time_s,
+        "stop_reason": res.stop_reason,
+        "evals_to_best": res.evals_to_best,
+        "optimum": fn.optimum,
+        "budget": {
+            "max_evals": budget.max_evals,
+            "max_iter": budget.max_iter,
+            "max_time_s": budget.max_time_s,
+        },
+    }
     if args.json:
         print(json.dumps(out))
     else:
-        print(f"{args.optimizer} on {fn.name} ({fn.alias}, D={dim}, seed {seed}): best {res.f:.6g} "
-              f"after {res.n_evals} evaluations, {res.n_iter} iterations, "
-              f"{res.wall_time_s:.2f} s ({res.stop_reason})")
+        print(
+            f"{args.optimizer} on {fn.name} ({fn.alias}, D={dim}, seed {seed}): best {res.f:.6g} "
+            f"after {res.n_evals} evaluations, {res.n_iter} iterations, "
+            f"{res.wall_time_s:.2f} s ({res.stop_reason})"
+        )
     sys.stdout.flush()
     return 0

@@ -10,6 +10,7 @@
 
 (``ibso mission verify`` flies a plan: :mod:`sim.cli`.)
 """
+
 from __future__ import annotations
 
 import argparse
@@ -35,18 +36,24 @@ def _check_seed(seed: int) -> None:
 def build_plan_parser() -> argparse.ArgumentParser:
     from planner.missions.legs import DEFAULT_LEG_EVALS
 
-    p = argparse.ArgumentParser(prog="ibso mission plan",
-                                description="plan a multi-vehicle mission: routes, 3D legs, "
-                                            "take-off times")
+    p = argparse.ArgumentParser(
+        prog="ibso mission plan", description="plan a multi-vehicle mission: routes, 3D legs, take-off times"
+    )
     p.add_argument("mission", type=Path, help="mission file (JSON, schema_version 1)")
     p.add_argument("--out", required=True, type=Path, help="output folder")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--jobs", type=positive_int, default=1,
-                   help="worker processes for the legs (default 1)")
-    p.add_argument("--scheduler", default=None,
-                   help="Dask scheduler address (tcp://host:8786) for the legs (the dask extra)")
-    p.add_argument("--leg-evals", type=positive_int, default=DEFAULT_LEG_EVALS,
-                   help=f"evaluation budget per planned leg (default {DEFAULT_LEG_EVALS})")
+    p.add_argument("--jobs", type=positive_int, default=1, help="worker processes for the legs (default 1)")
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        help="Dask scheduler address (tcp://host:8786) for the legs (the dask extra)",
+    )
+    p.add_argument(
+        "--leg-evals",
+        type=positive_int,
+        default=DEFAULT_LEG_EVALS,
+        help=f"evaluation budget per planned leg (default {DEFAULT_LEG_EVALS})",
+    )
     p.add_argument("--no-plots", action="store_true", help="no PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return p
@@ -58,7 +65,7 @@ def write_plan_outputs(d: dict, out: Path, plots: bool = True) -> list[Path]:
     from planner.missions.plan import check_mission_plan, vehicle_qgc_plan
 
     written = [atomic_write_json(out / "mission.json", d)]
-    d = check_mission_plan(d, str(out / "mission.json"))   # plan objects, and a self-check
+    d = check_mission_plan(d, str(out / "mission.json"))  # plan objects, and a self-check
     for v, veh in enumerate(d["vehicles"]):
         qgc = vehicle_qgc_plan(veh, cruise_speed_mps=d["speed_mps"])
         written.append(atomic_write_text(out / f"vehicle-{v}.plan", json.dumps(qgc, indent=1) + "\n"))
@@ -79,23 +86,39 @@ def plan_main(argv=None) -> int:
     if args.out.exists() and not args.out.is_dir():
         raise InputError(f"--out: {args.out} exists and is not a folder")
     mission = load_mission(args.mission)
-    log.info("mission: %s on %s: %d targets, %d vehicles, %s", mission.name, mission.world.name,
-             mission.n_targets, mission.vehicles, mission.objective)
-    plan = plan_mission(mission, seed=args.seed, jobs=args.jobs, leg_evals=args.leg_evals,
-                        scheduler=args.scheduler)
+    log.info(
+        "mission: %s on %s: %d targets, %d vehicles, %s",
+        mission.name,
+        mission.world.name,
+        mission.n_targets,
+        mission.vehicles,
+        mission.objective,
+    )
+    plan = plan_mission(
+        mission, seed=args.seed, jobs=args.jobs, leg_evals=args.leg_evals, scheduler=args.scheduler
+    )
     d = plan.to_dict()
     files = write_plan_outputs(d, args.out, plots=not args.no_plots)
-    write_manifest(args.out, "ibso mission plan", vars(args), seed=args.seed,
-                   extra={"outputs": sorted(p.name for p in files), "feasible": d["feasible"]})
+    write_manifest(
+        args.out,
+        "ibso mission plan",
+        vars(args),
+        seed=args.seed,
+        extra={"outputs": sorted(p.name for p in files), "feasible": d["feasible"]},
+    )
     for veh in d["vehicles"]:
-        print(f"vehicle {veh['vehicle']}: {len(veh['route'])} targets "
-              f"{' '.join(veh['route_names'])}: {veh['length_m']:.1f} m, take-off "
-              f"{veh['takeoff_s']:.1f} s, {'certified' if veh['feasible'] else 'NOT CERTIFIED'}")
+        print(
+            f"vehicle {veh['vehicle']}: {len(veh['route'])} targets "
+            f"{' '.join(veh['route_names'])}: {veh['length_m']:.1f} m, take-off "
+            f"{veh['takeoff_s']:.1f} s, {'certified' if veh['feasible'] else 'NOT CERTIFIED'}"
+        )
     gap = 100 * (d["total_length_m"] / d["lower_bound_total_m"] - 1)
-    print(f"mission {mission.name}: total {d['total_length_m']:.1f} m (straight-line MTSP bound "
-          f"{d['lower_bound_total_m']:.1f} m, +{gap:.1f} %), longest {d['longest_m']:.1f} m, "
-          f"{d['legs_planned']}/{d['legs_total']} legs planned, planned in "
-          f"{d['wall_time_s']:.1f} s -> {args.out / 'mission.json'}")
+    print(
+        f"mission {mission.name}: total {d['total_length_m']:.1f} m (straight-line MTSP bound "
+        f"{d['lower_bound_total_m']:.1f} m, +{gap:.1f} %), longest {d['longest_m']:.1f} m, "
+        f"{d['legs_planned']}/{d['legs_total']} legs planned, planned in "
+        f"{d['wall_time_s']:.1f} s -> {args.out / 'mission.json'}"
+    )
     if not d["feasible"]:
         print("ibso: warning: a route is NOT certified (feasible: false)", file=sys.stderr)
         return EXIT_INFEASIBLE
@@ -103,19 +126,21 @@ def plan_main(argv=None) -> int:
 
 
 def build_generate_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="ibso mission generate",
-                                description="write a random valid mission file")
-    p.add_argument("--world", required=True,
-                   help="built-in case name or world file (stored in the mission as given)")
+    p = argparse.ArgumentParser(prog="ibso mission generate", description="write a random valid mission file")
+    p.add_argument(
+        "--world", required=True, help="built-in case name or world file (stored in the mission as given)"
+    )
     p.add_argument("--targets", required=True, type=positive_int, help="number of targets")
     p.add_argument("--vehicles", required=True, type=positive_int, help="number of vehicles")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--objective", choices=("minsum", "minmax"), default="minsum")
     p.add_argument("--separation", type=float, default=5.0, help="separation (m), default 5")
     p.add_argument("--speed", type=float, default=10.0, help="cruise speed (m/s), default 10")
-    p.add_argument("--altitude", default="15,80",
-                   help="LO,HI: targets and depot this many metres above the terrain "
-                        "(default 15,80)")
+    p.add_argument(
+        "--altitude",
+        default="15,80",
+        help="LO,HI: targets and depot this many metres above the terrain (default 15,80)",
+    )
     p.add_argument("--embed-world", action="store_true", help="write the world object inline")
     p.add_argument("--out", required=True, type=Path, help="mission file to write")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
@@ -134,8 +159,7 @@ def generate_main(argv=None) -> int:
     for name in ("separation", "speed"):
         value = getattr(args, name)
         if not (value >= 0 if name == "separation" else value > 0):
-            raise InputError(f"--{name}: must be {'>= 0' if name == 'separation' else '> 0'}, "
-                             f"got {value}")
+            raise InputError(f"--{name}: must be {'>= 0' if name == 'separation' else '> 0'}, got {value}")
     try:
         lo, hi = (float(v) for v in args.altitude.split(","))
     except ValueError:
@@ -148,12 +172,21 @@ def generate_main(argv=None) -> int:
         import os
 
         ref = os.path.relpath(Path(args.world).resolve(), args.out.resolve().parent)
-    mission = generate_mission(world, args.targets, args.vehicles, rng=args.seed,
-                               objective=args.objective, separation_m=args.separation,
-                               speed_mps=args.speed, altitude_m=(lo, hi),
-                               world_ref=None if args.embed_world else ref,
-                               name=args.out.stem)
+    mission = generate_mission(
+        world,
+        args.targets,
+        args.vehicles,
+        rng=args.seed,
+        objective=args.objective,
+        separation_m=args.separation,
+        speed_mps=args.speed,
+        altitude_m=(lo, hi),
+        world_ref=None if args.embed_world else ref,
+        name=args.out.stem,
+    )
     save_mission(mission, args.out, embed_world=args.embed_world)
-    print(f"mission {mission.name}: {mission.n_targets} targets, {mission.vehicles} vehicles on "
-          f"{world.name} -> {args.out}")
+    print(
+        f"mission {mission.name}: {mission.n_targets} targets, {mission.vehicles} vehicles on "
+        f"{world.name} -> {args.out}"
+    )
     return 0

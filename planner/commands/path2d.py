@@ -7,6 +7,7 @@ encoding optimum), ``DIR/path2d.png`` (map, path, exact optimum, perpendicular l
 ``DIR/convergence.png`` and ``DIR/manifest.json``.  A thin layer over
 :func:`planner.paths.path2d.plan_path2d`.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -31,31 +32,69 @@ log = logging.getLogger(__name__)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--world", required=True,
-                   help="a built-in 2D case (2d-a, 2d-b) or a world JSON file (kind circles2d)")
+    p.add_argument(
+        "--world", required=True, help="a built-in 2D case (2d-a, 2d-b) or a world JSON file (kind circles2d)"
+    )
     p.add_argument("--optimizer", default="ibso", help="registry name (default: ibso)")
-    p.add_argument("--evals", type=count(1, MAX_EVALS, "evaluations"), default=DEFAULT_EVALS,
-                   help=f"exact evaluation budget (default: {DEFAULT_EVALS})")
+    p.add_argument(
+        "--evals",
+        type=count(1, MAX_EVALS, "evaluations"),
+        default=DEFAULT_EVALS,
+        help=f"exact evaluation budget (default: {DEFAULT_EVALS})",
+    )
     p.add_argument("--seed", type=count(0), default=0, help="random seed (default: 0)")
     p.add_argument("--out", required=True, type=Path, help="output folder")
-    p.add_argument("--n-lines", type=count(2, MAX_N_LINES, "lines"), default=30, help="perpendicular lines D (default: 30)")
-    p.add_argument("--mu", type=float, default=MU_DEFAULT,
-                   help=f"intersection penalty of L (1 + mu sum alpha) (default: {MU_DEFAULT})")
-    p.add_argument("--penalty", choices=("depth", "paper"), default=PENALTY_DEFAULT,
-                   help="optimizer cost: the paper's fitness plus a penetration-depth term "
-                        "(depth, default) or the paper's fitness alone (paper)")
-    p.add_argument("--depth-weight", type=float, default=DEPTH_WEIGHT_DEFAULT,
-                   help=f"cost per metre of penetration (default: {DEPTH_WEIGHT_DEFAULT})")
-    p.add_argument("--init", choices=("smooth", "uniform"), default=INIT_DEFAULT,
-                   help=f"optimizers' starting paths (default: {INIT_DEFAULT})")
-    p.add_argument("--hyper", action="append", default=[], metavar="KEY=VALUE",
-                   help="optimizer hyper-parameter, repeatable (e.g. pop_size=50, preset=paper)")
-    p.add_argument("--polish", action="store_true",
-                   help="refine the optimizer's best path with SLSQP (its evaluations are added)")
-    p.add_argument("--corridors", default="on", metavar="SPEC",
-                   help="corridor stages around the optimizer (planner.paths.corridors2d): on "
-                        "(default), off (the plain optimizer, the paper's protocol), or "
-                        "overrides such as graph_seeds=off,rounds=1")
+    p.add_argument(
+        "--n-lines",
+        type=count(2, MAX_N_LINES, "lines"),
+        default=30,
+        help="perpendicular lines D (default: 30)",
+    )
+    p.add_argument(
+        "--mu",
+        type=float,
+        default=MU_DEFAULT,
+        help=f"intersection penalty of L (1 + mu sum alpha) (default: {MU_DEFAULT})",
+    )
+    p.add_argument(
+        "--penalty",
+        choices=("depth", "paper"),
+        default=PENALTY_DEFAULT,
+        help="optimizer cost: the paper's fitness plus a penetration-depth term "
+        "(depth, default) or the paper's fitness alone (paper)",
+    )
+    p.add_argument(
+        "--depth-weight",
+        type=float,
+        default=DEPTH_WEIGHT_DEFAULT,
+        help=f"cost per metre of penetration (default: {DEPTH_WEIGHT_DEFAULT})",
+    )
+    p.add_argument(
+        "--init",
+        choices=("smooth", "uniform"),
+        default=INIT_DEFAULT,
+        help=f"optimizers' starting paths (default: {INIT_DEFAULT})",
+    )
+    p.add_argument(
+        "--hyper",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="optimizer hyper-parameter, repeatable (e.g. pop_size=50, preset=paper)",
+    )
+    p.add_argument(
+        "--polish",
+        action="store_true",
+        help="refine the optimizer's best path with SLSQP (its evaluations are added)",
+    )
+    p.add_argument(
+        "--corridors",
+        default="on",
+        metavar="SPEC",
+        help="corridor stages around the optimizer (planner.paths.corridors2d): on "
+        "(default), off (the plain optimizer, the paper's protocol), or "
+        "overrides such as graph_seeds=off,rounds=1",
+    )
     p.add_argument("--no-plots", action="store_true", help="write plan.json and manifest only")
 
 
@@ -80,14 +119,15 @@ def load_world2d(spec: str):
     path = Path(spec)
     if path.suffix or path.exists():
         from worlds.io import load
+
         if not path.exists():
             raise InputError(f"--world: file {spec} does not exist")
         world = load(path)
     else:
         from worlds.cases import CASE_NAMES, case
+
         if spec not in CASE_NAMES:
-            raise InputError(f"--world: {spec!r} is neither a file nor a case "
-                             f"({', '.join(CASE_NAMES)})")
+            raise InputError(f"--world: {spec!r} is neither a file nor a case ({', '.join(CASE_NAMES)})")
         world = case(spec)
     if not isinstance(world, World2D):
         raise InputError(f"--world: {spec} is a {world.kind} world; path2d needs circles2d")
@@ -105,14 +145,25 @@ def run(args: argparse.Namespace) -> int:
     world = load_world2d(args.world)
     hyper = parse_hyper(args.hyper)
     from planner.paths.corridors2d import CorridorSettings
+
     settings = CorridorSettings.parse(args.corridors)
     corridors = False if settings == CorridorSettings.off() else settings
-    log.info("path2d: planning on %s with %s, %d evaluations", world.name, args.optimizer,
-             args.evals)
+    log.info("path2d: planning on %s with %s, %d evaluations", world.name, args.optimizer, args.evals)
     try:
-        plan = plan_path2d(world, args.optimizer, args.evals, args.seed, args.n_lines, mu=args.mu,
-                           penalty=args.penalty, depth_weight=args.depth_weight, init=args.init,
-                           polish_result=args.polish, corridors=corridors, **hyper)
+        plan = plan_path2d(
+            world,
+            args.optimizer,
+            args.evals,
+            args.seed,
+            args.n_lines,
+            mu=args.mu,
+            penalty=args.penalty,
+            depth_weight=args.depth_weight,
+            init=args.init,
+            polish_result=args.polish,
+            corridors=corridors,
+            **hyper,
+        )
     except TypeError as exc:  # an unknown hyper-parameter of the optimizer class
         raise InputError(f"--hyper: {exc}") from None
     enc = plan.encoding
@@ -127,11 +178,13 @@ def run(args: argparse.Namespace) -> int:
         figures = [p.name for p in save_plan_figures(plan.to_plan(), out)]
     path = write_plan2d(plan, out, command_args=cmd_args, files=figures)
     gap = plan.gap_percent
-    print(f"{path}: length {plan.length_m:.3f} m, "
-          f"optimum {plan.optimum_length_m:.3f} m (gap {gap:.3f} %), "
-          f"encoding optimum {enc.length_m:.3f} m, "
-          f"min clearance {plan.min_clearance_m:.3f} m, "
-          f"{'feasible' if plan.feasible else 'COLLIDES'}, "
-          f"{plan.result.n_evals + (plan.polish_evals or 0)} evaluations, "
-          f"{plan.wall_time_s:.2f} s")
+    print(
+        f"{path}: length {plan.length_m:.3f} m, "
+        f"optimum {plan.optimum_length_m:.3f} m (gap {gap:.3f} %), "
+        f"encoding optimum {enc.length_m:.3f} m, "
+        f"min clearance {plan.min_clearance_m:.3f} m, "
+        f"{'feasible' if plan.feasible else 'COLLIDES'}, "
+        f"{plan.result.n_evals + (plan.polish_evals or 0)} evaluations, "
+        f"{plan.wall_time_s:.2f} s"
+    )
     return 0

@@ -9,6 +9,7 @@ Subcommands live in their own modules (imported lazily), each exposing
 * ``path3d``   - a cubic B-spline UAV path over a peak/threat world (``planner.commands.path3d``)
 * ``export``   - a 3D plan as CSV, GeoJSON, QGroundControl .plan or QGC WPL 110
 """
+
 from __future__ import annotations
 
 import argparse

@@ -20,6 +20,7 @@ from the centre) and the coordinates rotated, ``f(R (x - o) + x*)``, as COCO's b
 functions are built (Hansen et al. 2009, Real-parameter black-box optimization
 benchmarking 2009: noiseless functions definitions, INRIA RR-6829).
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable
@@ -30,9 +31,25 @@ import numpy as np
 from kernel.files import InputError, UnknownNameError
 from planner.core.problem import Problem
 
-__all__ = ["BenchmarkFunction", "BenchmarkProblem", "TransformedProblem", "random_rotation", "FUNCTIONS", "get_function", "function_names",
-           "sphere", "schwefel222", "schwefel12", "schwefel221", "rosenbrock", "step", "quartic",
-           "rastrigin", "ackley", "griewank"]
+__all__ = [
+    "BenchmarkFunction",
+    "BenchmarkProblem",
+    "TransformedProblem",
+    "random_rotation",
+    "FUNCTIONS",
+    "get_function",
+    "function_names",
+    "sphere",
+    "schwefel222",
+    "schwefel12",
+    "schwefel221",
+    "rosenbrock",
+    "step",
+    "quartic",
+    "rastrigin",
+    "ackley",
+    "griewank",
+]
 
 
 def sphere(X: np.ndarray) -> np.ndarray:
@@ -72,7 +89,7 @@ def step(X: np.ndarray) -> np.ndarray:
 def quartic(X: np.ndarray, rng: np.random.Generator | None = None) -> np.ndarray:
     """f7: sum i x_i^4 (+ U[0, 1) noise per evaluation when ``rng`` is given)."""
     i = np.arange(1, X.shape[1] + 1, dtype=float)
-    F = (i * X ** 4).sum(axis=1)
+    F = (i * X**4).sum(axis=1)
     if rng is not None:
         F = F + rng.random(X.shape[0])
     return F
@@ -181,11 +198,14 @@ class BenchmarkProblem(Problem):
 
     def __init__(self, function: BenchmarkFunction, dim: int, noise_seed=0):
         if isinstance(dim, bool) or int(dim) != dim or dim < function.min_dim:
-            raise InputError(f"{function.name}: dim must be an integer >= {function.min_dim}, "
-                             f"got {dim!r}")
+            raise InputError(f"{function.name}: dim must be an integer >= {function.min_dim}, got {dim!r}")
         dim = int(dim)
-        super().__init__(np.full(dim, function.lower), np.full(dim, function.upper),
-                         name=function.name, optimum=function.optimum)
+        super().__init__(
+            np.full(dim, function.lower),
+            np.full(dim, function.upper),
+            name=function.name,
+            optimum=function.optimum,
+        )
         self.function = function
         self.noise_seed = noise_seed
         self.noise_rng = np.random.default_rng(noise_seed) if function.noisy else None
@@ -250,5 +270,6 @@ def get_function(name: str) -> BenchmarkFunction:
     try:
         return _BY_NAME[key]
     except KeyError:
-        raise UnknownNameError(f"unknown function {name!r}; known: "
-                       f"{', '.join(f'{f.alias}={f.name}' for f in FUNCTIONS)}") from None
+        raise UnknownNameError(
+            f"unknown function {name!r}; known: {', '.join(f'{f.alias}={f.name}' for f in FUNCTIONS)}"
+        ) from None

@@ -6,6 +6,7 @@ and evaluates a whole population at a time: ``evaluate(X)`` takes ``X`` of shape
 ``_evaluate``; problems with several named cost terms (path length, violation,
 ...) also implement ``_evaluate_terms``.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable
@@ -100,8 +101,14 @@ class Problem:
 class FunctionProblem(Problem):
     """A problem given by a vectorized function ``f(X) -> F``."""
 
-    def __init__(self, func: Callable[[np.ndarray], np.ndarray], lb, ub, name: str = "function",
-                 optimum: float | None = None):
+    def __init__(
+        self,
+        func: Callable[[np.ndarray], np.ndarray],
+        lb,
+        ub,
+        name: str = "function",
+        optimum: float | None = None,
+    ):
         super().__init__(lb, ub, name=name, optimum=optimum)
         self.func = func
 

@@ -1,4 +1,5 @@
 """The outcome of one optimizer run (in the spirit of scipy's ``OptimizeResult``)."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -31,9 +32,11 @@ class History:
     mean: np.ndarray
 
     def to_dict(self) -> dict[str, list]:
-        return {"n_evals": self.n_evals.astype(int).tolist(),
-                "best": [_finite_or_none(v) for v in self.best],
-                "mean": [_finite_or_none(v) for v in self.mean]}
+        return {
+            "n_evals": self.n_evals.astype(int).tolist(),
+            "best": [_finite_or_none(v) for v in self.best],
+            "mean": [_finite_or_none(v) for v in self.mean],
+        }
 
     @classmethod
     def from_dict(cls, d: dict) -> History:
@@ -91,11 +94,18 @@ class Result:
     iter_to_best: int = 0
 
     def to_dict(self) -> dict[str, Any]:
-        return {"optimizer": self.optimizer, "problem": self.problem,
-                "best": _finite_or_none(self.f), "x": np.asarray(self.x, dtype=float).tolist(),
-                "n_evals": int(self.n_evals), "n_iter": int(self.n_iter),
-                "wall_time_s": float(self.wall_time_s), "seed": self.seed,
-                "stop_reason": self.stop_reason, "evals_to_best": int(self.evals_to_best),
-                "iter_to_best": int(self.iter_to_best),
-                "terms": {k: _finite_or_none(v) for k, v in self.terms.items()},
-                "history": self.history.to_dict()}
+        return {
+            "optimizer": self.optimizer,
+            "problem": self.problem,
+            "best": _finite_or_none(self.f),
+            "x": np.asarray(self.x, dtype=float).tolist(),
+            "n_evals": int(self.n_evals),
+            "n_iter": int(self.n_iter),
+            "wall_time_s": float(self.wall_time_s),
+            "seed": self.seed,
+            "stop_reason": self.stop_reason,
+            "evals_to_best": int(self.evals_to_best),
+            "iter_to_best": int(self.iter_to_best),
+            "terms": {k: _finite_or_none(v) for k, v in self.terms.items()},
+            "history": self.history.to_dict(),
+        }

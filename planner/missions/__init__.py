@@ -7,8 +7,16 @@ the leg costs, tangents, one curve per vehicle), ``schedule`` (deconfliction by 
     from planner.missions import load_mission, plan_mission
     plan = plan_mission(load_mission("mission.json"), seed=1, jobs=2)
 """
+
 from planner.missions.mission import Mission, Target, generate_mission, load_mission, save_mission
 from planner.missions.plan import MissionPlan, plan_mission
 
-__all__ = ["Mission", "Target", "load_mission", "save_mission", "generate_mission",
-           "plan_mission", "MissionPlan"]
+__all__ = [
+    "Mission",
+    "Target",
+    "load_mission",
+    "save_mission",
+    "generate_mission",
+    "plan_mission",
+    "MissionPlan",
+]

@@ -19,6 +19,7 @@ The straight-line distance bounds every leg from below, so :func:`lazy_cost_matr
 it and plans only the legs that a tour over the current (optimistic) costs uses, until the tour
 uses planned legs only (see :mod:`planner.missions.plan`).
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -34,8 +35,15 @@ from planner.paths.path3d import DEGREE, Path3DProblem, certify, plan_path
 from planner.paths.plan import BSplinePlan
 from worlds.model import World3D
 
-__all__ = ["LegProblem", "leg_world", "straight_leg", "plan_leg", "reverse_leg", "run_tasks",
-           "DEFAULT_LEG_EVALS"]
+__all__ = [
+    "LegProblem",
+    "leg_world",
+    "straight_leg",
+    "plan_leg",
+    "reverse_leg",
+    "run_tasks",
+    "DEFAULT_LEG_EVALS",
+]
 
 log = logging.getLogger(__name__)
 
@@ -68,16 +76,24 @@ class LegProblem(Path3DProblem):
         :class:`Path3DProblem` options (``n_ctrl``, ...).
     """
 
-    def __init__(self, world: World3D, tangent_start=None, tangent_goal=None,
-                 lead_m: float | None = None, warm=None, **kw):
+    def __init__(
+        self,
+        world: World3D,
+        tangent_start=None,
+        tangent_goal=None,
+        lead_m: float | None = None,
+        warm=None,
+        **kw,
+    ):
         super().__init__(world, **kw)
         chord = float(np.linalg.norm(self.goal - self.start))
-        lead = (min(LEAD_CHORD * chord, LEAD_DS * self.d_s) if lead_m is None
-                else float(lead_m))
-        self.head = (np.empty((0, 3)) if tangent_start is None else
-                     (self.start + lead * _unit(tangent_start))[None])
-        self.tail = (np.empty((0, 3)) if tangent_goal is None else
-                     (self.goal - lead * _unit(tangent_goal))[None])
+        lead = min(LEAD_CHORD * chord, LEAD_DS * self.d_s) if lead_m is None else float(lead_m)
+        self.head = (
+            np.empty((0, 3)) if tangent_start is None else (self.start + lead * _unit(tangent_start))[None]
+        )
+        self.tail = (
+            np.empty((0, 3)) if tangent_goal is None else (self.goal - lead * _unit(tangent_goal))[None]
+        )
         self.warm = None if warm is None else np.asarray(warm, float).reshape(self.n_ctrl, 3)
         n_total = self.n_ctrl + 2 + len(self.head) + len(self.tail)
         if n_total != self.spline.n_ctrl:  # more pinned points: a longer polygon, new samples
@@ -95,17 +111,20 @@ class LegProblem(Path3DProblem):
         X = np.atleast_2d(X)
         S = X.shape[0]
         inner = X.reshape(S, self.n_ctrl, 3)
-        parts = [np.broadcast_to(self.start, (S, 1, 3)),
-                 np.broadcast_to(self.head, (S,) + self.head.shape), inner,
-                 np.broadcast_to(self.tail, (S,) + self.tail.shape),
-                 np.broadcast_to(self.goal, (S, 1, 3))]
+        parts = [
+            np.broadcast_to(self.start, (S, 1, 3)),
+            np.broadcast_to(self.head, (S,) + self.head.shape),
+            inner,
+            np.broadcast_to(self.tail, (S,) + self.tail.shape),
+            np.broadcast_to(self.goal, (S, 1, 3)),
+        ]
         ctrl = np.concatenate(parts, axis=1)
         return ctrl[0] if single else ctrl
 
     def encode(self, ctrl) -> np.ndarray:
         ctrl = np.asarray(ctrl, dtype=float)
         h, t = len(self.head), len(self.tail)
-        inner = np.clip(ctrl[..., 1 + h:ctrl.shape[-2] - 1 - t, :], self.lo, self.hi)
+        inner = np.clip(ctrl[..., 1 + h : ctrl.shape[-2] - 1 - t, :], self.lo, self.hi)
         return inner.reshape(ctrl.shape[:-2] + (3 * self.n_ctrl,))
 
     def initial_population(self, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -128,16 +147,35 @@ def straight_leg(world: World3D, a, b, n_ctrl: int = 3) -> BSplinePlan | None:
     cert = certify(w, ctrl)
     if not cert.feasible:
         return None
-    return BSplinePlan(world=w, control_points=ctrl,
-                       knots=ClampedBSpline(n_ctrl + 2, DEGREE).knots, degree=DEGREE,
-                       length_m=float(np.linalg.norm(b - a)), min_clearance_m=cert.min_clearance_m,
-                       clearance_lower_bound_m=cert.lower_bound_m, feasible=True,
-                       optimizer="straight", seed=None, n_evals=0, wall_time_s=0.0)
+    return BSplinePlan(
+        world=w,
+        control_points=ctrl,
+        knots=ClampedBSpline(n_ctrl + 2, DEGREE).knots,
+        degree=DEGREE,
+        length_m=float(np.linalg.norm(b - a)),
+        min_clearance_m=cert.min_clearance_m,
+        clearance_lower_bound_m=cert.lower_bound_m,
+        feasible=True,
+        optimizer="straight",
+        seed=None,
+        n_evals=0,
+        wall_time_s=0.0,
+    )
 
 
-def plan_leg(world: World3D, a, b, evals: int = DEFAULT_LEG_EVALS, seed: int = 0,
-             optimizer: str = "ibso", tangent_start=None, tangent_goal=None, warm=None,
-             lead_m: float | None = None, try_straight: bool = True) -> BSplinePlan:
+def plan_leg(
+    world: World3D,
+    a,
+    b,
+    evals: int = DEFAULT_LEG_EVALS,
+    seed: int = 0,
+    optimizer: str = "ibso",
+    tangent_start=None,
+    tangent_goal=None,
+    warm=None,
+    lead_m: float | None = None,
+    try_straight: bool = True,
+) -> BSplinePlan:
     """One leg ``a -> b`` as a plan, straight when that is clear.
 
     With pinned tangents the straight segment is used only when both tangents point along it.
@@ -151,16 +189,18 @@ def plan_leg(world: World3D, a, b, evals: int = DEFAULT_LEG_EVALS, seed: int = 0
         if plan is not None:
             return plan
     w = leg_world(world, a, b)
-    problem = LegProblem(w, tangent_start=tangent_start, tangent_goal=tangent_goal, warm=warm,
-                         lead_m=lead_m)
+    problem = LegProblem(w, tangent_start=tangent_start, tangent_goal=tangent_goal, warm=warm, lead_m=lead_m)
     return plan_path(w, optimizer, evals=int(evals), rng=int(seed), problem=problem).to_plan()
 
 
 def reverse_leg(plan: BSplinePlan) -> BSplinePlan:
     """The same curve flown the other way (control polygon reversed, start and goal swapped)."""
     w = plan.world
-    return dataclasses.replace(plan, control_points=plan.control_points[::-1].copy(),
-                               world=dataclasses.replace(w, start=w.goal, goal=w.start))
+    return dataclasses.replace(
+        plan,
+        control_points=plan.control_points[::-1].copy(),
+        world=dataclasses.replace(w, start=w.goal, goal=w.start),
+    )
 
 
 def _task(kw: dict) -> BSplinePlan:

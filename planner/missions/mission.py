@@ -21,6 +21,7 @@ outside the box or too close is an input error naming the target.  Targets must 
 ``T1, T2, ...`` (1-based); :func:`to_dict` always writes the object form, so a mission
 round-trips exactly.
 """
+
 from __future__ import annotations
 
 import math
@@ -34,8 +35,19 @@ from kernel.files import InputError, atomic_write_json, read_json
 from worlds.io import _Reader
 from worlds.model import World3D
 
-__all__ = ["Target", "Mission", "from_dict", "to_dict", "load_mission", "save_mission",
-           "generate_mission", "resolve_world", "xyz", "SCHEMA_VERSION", "OBJECTIVES"]
+__all__ = [
+    "Target",
+    "Mission",
+    "from_dict",
+    "to_dict",
+    "load_mission",
+    "save_mission",
+    "generate_mission",
+    "resolve_world",
+    "xyz",
+    "SCHEMA_VERSION",
+    "OBJECTIVES",
+]
 
 SCHEMA_VERSION = 1
 OBJECTIVES = ("minsum", "minmax")
@@ -111,15 +123,21 @@ def resolve_world(spec, source: str = "mission", base_dir: Path | None = None) -
             if not path.is_absolute() and base_dir is not None:
                 path = base_dir / path
             if not path.exists():
-                raise InputError(f"{source}: world: {spec!r} is neither a built-in case "
-                                 f"({', '.join(worlds.CASE_NAMES)}) nor an existing world file")
+                raise InputError(
+                    f"{source}: world: {spec!r} is neither a built-in case "
+                    f"({', '.join(worlds.CASE_NAMES)}) nor an existing world file"
+                )
             world = worlds.load(path)
     else:
-        raise InputError(f"{source}: world: must be a case name, a world file path or a world "
-                         f"object, got {type(spec).__name__}")
+        raise InputError(
+            f"{source}: world: must be a case name, a world file path or a world "
+            f"object, got {type(spec).__name__}"
+        )
     if not isinstance(world, World3D):
-        raise InputError(f"{source}: world: {getattr(world, 'name', spec)!r} is a 2D world; "
-                         "missions need a 3D (peaks3d) world")
+        raise InputError(
+            f"{source}: world: {getattr(world, 'name', spec)!r} is a 2D world; "
+            "missions need a 3D (peaks3d) world"
+        )
     return world
 
 
@@ -130,8 +148,10 @@ def _check_point(r: _Reader, world: World3D, p, path: str, label: str) -> None:
     lo, hi = np.asarray(world.bounds_min), np.asarray(world.bounds_max)
     q = np.asarray(p, float)
     if np.any(q <= lo) or np.any(q >= hi):
-        r.fail(path, f"{label} {list(p)} lies outside the world box (or on its walls) "
-               f"[{lo.tolist()}, {hi.tolist()}]")
+        r.fail(
+            path,
+            f"{label} {list(p)} lies outside the world box (or on its walls) [{lo.tolist()}, {hi.tolist()}]",
+        )
     det = geometry.clearance_details(world, q[None])
     ground = float(geometry.terrain_height(world, q[None, :2])[0])
     if q[2] <= ground:
@@ -143,8 +163,11 @@ def _check_point(r: _Reader, world: World3D, p, path: str, label: str) -> None:
     d_s = float(world.safe_distance_m)
     if det.distance[0] < d_s:
         what = "the terrain" if det.nearest[0] < 0 else f"threat {int(det.nearest[0])}"
-        r.fail(path, f"{label} {list(p)} is {det.distance[0]:.2f} m from {what}, closer than the "
-               f"world's safe_distance_m = {d_s:g} m, so no safe path can reach it")
+        r.fail(
+            path,
+            f"{label} {list(p)} is {det.distance[0]:.2f} m from {what}, closer than the "
+            f"world's safe_distance_m = {d_s:g} m, so no safe path can reach it",
+        )
 
 
 def from_dict(d: Any, source: str = "<dict>", base_dir: Path | None = None) -> Mission:
@@ -186,21 +209,35 @@ def from_dict(d: Any, source: str = "<dict>", base_dir: Path | None = None) -> M
     a, b = sorted(int(k) for k in np.unravel_index(int(np.argmin(gap)), gap.shape))
     if gap[a, b] < MIN_GAP_M:
         first = "the depot" if a == 0 else f"target {targets[a - 1].name!r}"
-        r.fail(f"targets[{b - 1}]", f"target {targets[b - 1].name!r} is {gap[a, b]:.3f} m from "
-               f"{first}; targets must be at least {MIN_GAP_M:g} m apart and from the depot")
+        r.fail(
+            f"targets[{b - 1}]",
+            f"target {targets[b - 1].name!r} is {gap[a, b]:.3f} m from "
+            f"{first}; targets must be at least {MIN_GAP_M:g} m apart and from the depot",
+        )
     m = d["vehicles"]
     if isinstance(m, bool) or not isinstance(m, int) or m < 1:
         r.fail("vehicles", f"must be an integer >= 1, got {m!r}")
     if m > len(targets):
-        r.fail("vehicles", f"{m} vehicles for {len(targets)} targets: every vehicle visits at "
-               "least one target, so at most one vehicle per target")
+        r.fail(
+            "vehicles",
+            f"{m} vehicles for {len(targets)} targets: every vehicle visits at "
+            "least one target, so at most one vehicle per target",
+        )
     objective = r.choice(d["objective"], "objective", OBJECTIVES)
     sep = r.num(d.get("separation_m", DEFAULT_SEPARATION_M), "separation_m", ge=0)
     speed = r.num(d.get("speed_mps", DEFAULT_SPEED_MPS), "speed_mps", gt=0)
     ref = d["world"] if isinstance(d["world"], str) else None
-    return Mission(world=world, depot=xyz(depot), targets=tuple(targets), vehicles=m,
-                   objective=objective, separation_m=sep, speed_mps=speed, name=name,
-                   world_ref=ref)
+    return Mission(
+        world=world,
+        depot=xyz(depot),
+        targets=tuple(targets),
+        vehicles=m,
+        objective=objective,
+        separation_m=sep,
+        speed_mps=speed,
+        name=name,
+        world_ref=ref,
+    )
 
 
 def to_dict(mission: Mission, embed_world: bool = False) -> dict:
@@ -208,14 +245,22 @@ def to_dict(mission: Mission, embed_world: bool = False) -> dict:
     way the file gave it (case name or path) unless ``embed_world`` or it came as an object."""
     from worlds.io import to_dict as world_to_dict
 
-    world = (mission.world_ref if mission.world_ref is not None and not embed_world
-             else world_to_dict(mission.world))
-    return {"schema_version": SCHEMA_VERSION, "name": mission.name, "world": world,
-            "depot": [float(v) for v in mission.depot],
-            "targets": [{"name": t.name, "position": [float(v) for v in t.position]}
-                        for t in mission.targets],
-            "vehicles": int(mission.vehicles), "objective": mission.objective,
-            "separation_m": float(mission.separation_m), "speed_mps": float(mission.speed_mps)}
+    world = (
+        mission.world_ref
+        if mission.world_ref is not None and not embed_world
+        else world_to_dict(mission.world)
+    )
+    return {
+        "schema_version": SCHEMA_VERSION,
+        "name": mission.name,
+        "world": world,
+        "depot": [float(v) for v in mission.depot],
+        "targets": [{"name": t.name, "position": [float(v) for v in t.position]} for t in mission.targets],
+        "vehicles": int(mission.vehicles),
+        "objective": mission.objective,
+        "separation_m": float(mission.separation_m),
+        "speed_mps": float(mission.speed_mps),
+    }
 
 
 def load_mission(path) -> Mission:
@@ -228,11 +273,20 @@ def save_mission(mission: Mission, path, embed_world: bool = False) -> Path:
     return atomic_write_json(path, to_dict(mission, embed_world))
 
 
-def generate_mission(world: World3D, n_targets: int, vehicles: int, rng=None,
-                     objective: str = "minsum", separation_m: float = DEFAULT_SEPARATION_M,
-                     speed_mps: float = DEFAULT_SPEED_MPS, altitude_m: tuple = (15.0, 80.0),
-                     min_gap_m: float = 30.0, world_ref: str | None = None,
-                     name: str = "mission", max_tries: int = 10000) -> Mission:
+def generate_mission(
+    world: World3D,
+    n_targets: int,
+    vehicles: int,
+    rng=None,
+    objective: str = "minsum",
+    separation_m: float = DEFAULT_SEPARATION_M,
+    speed_mps: float = DEFAULT_SPEED_MPS,
+    altitude_m: tuple = (15.0, 80.0),
+    min_gap_m: float = 30.0,
+    world_ref: str | None = None,
+    name: str = "mission",
+    max_tries: int = 10000,
+) -> Mission:
     """A random valid mission: depot and targets at ``altitude_m`` (a range) above the terrain,
     at least ``d_s + 2 m`` clear of everything and ``min_gap_m`` apart (horizontally).
 
@@ -257,9 +311,11 @@ def generate_mission(world: World3D, n_targets: int, vehicles: int, rng=None,
     while len(pts) < n_targets + 1:
         tries += 1
         if tries > max_tries:
-            raise InputError(f"mission generate: could not place {n_targets} targets "
-                             f"{min_gap_m:g} m apart in world {world.name!r} after {max_tries} "
-                             "draws; ask for fewer targets")
+            raise InputError(
+                f"mission generate: could not place {n_targets} targets "
+                f"{min_gap_m:g} m apart in world {world.name!r} after {max_tries} "
+                "draws; ask for fewer targets"
+            )
         xy = lo[:2] + pad + gen.random(2) * (hi[:2] - lo[:2] - 2 * pad)
         ground = float(geometry.terrain_height(world, xy[None])[0])
         z = max(ground, lo[2]) + gen.uniform(*altitude_m)
@@ -270,6 +326,14 @@ def generate_mission(world: World3D, n_targets: int, vehicles: int, rng=None,
             continue
         pts.append(np.round(p, 2))
     targets = tuple(Target(f"T{i + 1}", xyz(p)) for i, p in enumerate(pts[1:]))
-    return Mission(world=world, depot=xyz(pts[0]), targets=targets,
-                   vehicles=vehicles, objective=objective, separation_m=float(separation_m),
-                   speed_mps=float(speed_mps), name=name, world_ref=world_ref)
+    return Mission(
+        world=world,
+        depot=xyz(pts[0]),
+        targets=targets,
+        vehicles=vehicles,
+        objective=objective,
+        separation_m=float(separation_m),
+        speed_mps=float(speed_mps),
+        name=name,
+        world_ref=world_ref,
+    )

@@ -17,6 +17,7 @@
   targets.  The result is an ordinary :class:`planner.paths.plan.BSplinePlan`, so the simulator
   and the exporters take it unchanged.
 """
+
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
@@ -32,8 +33,9 @@ __all__ = ["solve_routes", "route_edges", "target_tangents", "join_legs", "COST_
 COST_SCALE = 100.0
 
 
-def solve_routes(C: np.ndarray, vehicles: int, objective: str, seed: int,
-                 evals: int | None = None) -> list[list[int]]:
+def solve_routes(
+    C: np.ndarray, vehicles: int, objective: str, seed: int, evals: int | None = None
+) -> list[list[int]]:
     """Routes (lists of nodes 1..K, depot 0 excluded) minimising ``objective`` over ``C``.
 
     Parameters
@@ -106,13 +108,18 @@ def join_legs(legs: list, world) -> BSplinePlan:
         t = (leg.knots - leg.knots[0]) / (leg.knots[-1] - leg.knots[0])
         mapped = (i + t) / n
         ctrl.append(leg.control_points if i == 0 else leg.control_points[1:])  # shared ends once
-        knots.append(mapped[:-1] if i == 0 else mapped[deg + 1:-1])  # junctions keep 3 copies
+        knots.append(mapped[:-1] if i == 0 else mapped[deg + 1 : -1])  # junctions keep 3 copies
     knots.append([1.0])
     bounds = [leg.clearance_lower_bound_m for leg in legs]
-    return BSplinePlan(world=world, control_points=np.concatenate(ctrl),
-                       knots=np.concatenate(knots), degree=deg,
-                       length_m=float(sum(leg.length_m for leg in legs)),
-                       min_clearance_m=float(min(leg.min_clearance_m for leg in legs)),
-                       clearance_lower_bound_m=(None if None in bounds else float(min(bounds))),
-                       feasible=bool(all(leg.feasible for leg in legs)), optimizer="mission",
-                       info={"safe_distance_m": float(world.safe_distance_m), "n_legs": n})
+    return BSplinePlan(
+        world=world,
+        control_points=np.concatenate(ctrl),
+        knots=np.concatenate(knots),
+        degree=deg,
+        length_m=float(sum(leg.length_m for leg in legs)),
+        min_clearance_m=float(min(leg.min_clearance_m for leg in legs)),
+        clearance_lower_bound_m=(None if None in bounds else float(min(bounds))),
+        feasible=bool(all(leg.feasible for leg in legs)),
+        optimizer="mission",
+        info={"safe_distance_m": float(world.safe_distance_m), "n_legs": n},
+    )

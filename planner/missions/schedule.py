@@ -15,6 +15,7 @@ already scheduled, sampled every ``dt_s`` while both are airborne, is at least
 ``v`` can close between two samples) plus ``tracking_m`` for the followers' tracking error.  A
 delay after every earlier vehicle has landed always works, so the search ends.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -23,8 +24,15 @@ import numpy as np
 
 from planner.paths.trajectory import SplinePath, Trajectory
 
-__all__ = ["Schedule", "timed_route", "deconflict", "min_separation", "DEFAULT_ACCEL_MPS2",
-           "DEFAULT_LATERAL_ACCEL_MPS2", "HOLD_S"]
+__all__ = [
+    "Schedule",
+    "timed_route",
+    "deconflict",
+    "min_separation",
+    "DEFAULT_ACCEL_MPS2",
+    "DEFAULT_LATERAL_ACCEL_MPS2",
+    "HOLD_S",
+]
 
 DEFAULT_ACCEL_MPS2 = 3.0
 DEFAULT_LATERAL_ACCEL_MPS2 = 4.0
@@ -32,8 +40,12 @@ HOLD_S = 1.0
 TRACKING_M = 0.5
 
 
-def timed_route(route_plan, speed_mps: float, accel_mps2: float = DEFAULT_ACCEL_MPS2,
-                lateral_accel_mps2: float = DEFAULT_LATERAL_ACCEL_MPS2) -> Trajectory:
+def timed_route(
+    route_plan,
+    speed_mps: float,
+    accel_mps2: float = DEFAULT_ACCEL_MPS2,
+    lateral_accel_mps2: float = DEFAULT_LATERAL_ACCEL_MPS2,
+) -> Trajectory:
     """The trajectory a vehicle flies along a route (a BSplinePlan)."""
     path = SplinePath(route_plan.knots, route_plan.control_points, int(route_plan.degree))
     return Trajectory(path, speed_mps, accel_mps2, lateral_accel_mps2)
@@ -64,11 +76,15 @@ class Schedule:
     makespan_s: float
 
     def to_dict(self) -> dict:
-        return {"method": "take-off delays", "takeoff_s": [float(v) for v in self.takeoff_s],
-                "duration_s": [float(v) for v in self.duration_s],
-                "min_separation_planned_m": float(self.min_separation_m),
-                "required_m": float(self.required_m), "makespan_s": float(self.makespan_s),
-                "hold_s": HOLD_S}
+        return {
+            "method": "take-off delays",
+            "takeoff_s": [float(v) for v in self.takeoff_s],
+            "duration_s": [float(v) for v in self.duration_s],
+            "min_separation_planned_m": float(self.min_separation_m),
+            "required_m": float(self.required_m),
+            "makespan_s": float(self.makespan_s),
+            "hold_s": HOLD_S,
+        }
 
 
 def _positions(traj: Trajectory, dt_s: float) -> np.ndarray:
@@ -82,7 +98,7 @@ def _pair_min(p: np.ndarray, k0: int, q: np.ndarray, j0: int) -> float:
     lo, hi = max(k0, j0), min(k0 + len(p), j0 + len(q))
     if hi <= lo:
         return float("inf")
-    d = p[lo - k0:hi - k0] - q[lo - j0:hi - j0]
+    d = p[lo - k0 : hi - k0] - q[lo - j0 : hi - j0]
     return float(np.sqrt(np.min(np.einsum("ij,ij->i", d, d))))
 
 
@@ -95,9 +111,15 @@ def min_separation(tracks: list[np.ndarray], starts: list[int]) -> float:
     return best
 
 
-def deconflict(trajectories: list[Trajectory], separation_m: float, speed_mps: float,
-               dt_s: float = 0.05, step_s: float = 0.5, tracking_m: float = TRACKING_M,
-               buffer_m: float | None = None) -> Schedule:
+def deconflict(
+    trajectories: list[Trajectory],
+    separation_m: float,
+    speed_mps: float,
+    dt_s: float = 0.05,
+    step_s: float = 0.5,
+    tracking_m: float = TRACKING_M,
+    buffer_m: float | None = None,
+) -> Schedule:
     """Take-off delays such that airborne vehicles keep ``separation_m`` (see the module text)."""
     buffer = 2 * speed_mps * dt_s + tracking_m if buffer_m is None else float(buffer_m)
     need = float(separation_m) + buffer
@@ -117,5 +139,4 @@ def deconflict(trajectories: list[Trajectory], separation_m: float, speed_mps: f
     sep = min_separation(tracks, starts)
     durations = [t.duration_s for t in trajectories]
     takeoff = [s * dt_s for s in starts]
-    return Schedule(takeoff, durations, sep, need,
-                    max(t + d for t, d in zip(takeoff, durations)))
+    return Schedule(takeoff, durations, sep, need, max(t + d for t, d in zip(takeoff, durations)))

@@ -20,6 +20,7 @@ large slows convergence.  Samples outside the box are projected onto it.
 Socha & Dorigo use ``k = 50``, ``q = 1e-4``, ``xi = 0.85`` with 2 ants; with a
 larger colony a larger ``q`` keeps the guides diverse (default 0.1).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -34,7 +35,7 @@ __all__ = ["ACOR", "archive_weights", "kernel_sample", "best_of"]
 def archive_weights(k: int, q: float) -> np.ndarray:
     """Selection probabilities of the ranks ``1..k``, shape ``(k,)``, summing to 1."""
     ranks = np.arange(k, dtype=float)
-    w = np.exp(-(ranks ** 2) / (2.0 * (q * k) ** 2))
+    w = np.exp(-(ranks**2) / (2.0 * (q * k) ** 2))
     return w / w.sum()
 
 
@@ -57,8 +58,7 @@ def best_of(k: int, *pairs) -> tuple[np.ndarray, np.ndarray]:
     return X[keep], F[keep]
 
 
-def kernel_sample(S: np.ndarray, p: np.ndarray, n: int, xi: float,
-                  rng: np.random.Generator) -> np.ndarray:
+def kernel_sample(S: np.ndarray, p: np.ndarray, n: int, xi: float, rng: np.random.Generator) -> np.ndarray:
     """``n`` samples from the Gaussian kernel of the sorted archive ``S``.
 
     Parameters
@@ -99,8 +99,7 @@ class ACOR(Optimizer):
         Kernel spread (convergence speed).
     """
 
-    def __init__(self, pop_size: int = 50, archive_size: int = 50, q: float = 0.1,
-                 xi: float = 0.85):
+    def __init__(self, pop_size: int = 50, archive_size: int = 50, q: float = 0.1, xi: float = 0.85):
         if pop_size < 1:
             raise InputError("aco-r: pop_size must be >= 1")
         if archive_size < 2:

@@ -25,6 +25,7 @@ centred on the antlion with the box half-width (Mirjalili's ``lb / I`` and
 ``ub / I`` for the symmetric boxes he uses); the roulette wheel weights the
 antlions by rank, ``N - rank``, since ``1 / f`` (his code) fails for ``f <= 0``.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -43,11 +44,12 @@ def shrink_ratio(progress: float) -> float:
     for threshold, exponent in ((0.1, 2), (0.5, 3), (0.75, 4), (0.9, 5), (0.95, 6)):
         if progress > threshold:
             k = exponent
-    return 1.0 + (10.0 ** k) * progress if k else 1.0
+    return 1.0 + (10.0**k) * progress if k else 1.0
 
 
-def normalized_walks(centers: np.ndarray, half_width: np.ndarray, n_steps: int, position: int,
-                     rng: np.random.Generator) -> np.ndarray:
+def normalized_walks(
+    centers: np.ndarray, half_width: np.ndarray, n_steps: int, position: int, rng: np.random.Generator
+) -> np.ndarray:
     """Random walks min-max normalised into ``[c - h, c + h]``, read at ``position``.
 
     Parameters
@@ -109,8 +111,7 @@ class ALO(Optimizer):
             pos = max(1, int(np.ceil(prog * self.walk_steps)))
             chosen = A[rng.choice(N, size=N, p=p)]
             RA = normalized_walks(chosen, half, self.walk_steps, pos, rng)
-            RE = normalized_walks(np.broadcast_to(A[0], (N, problem.n_var)), half,
-                                  self.walk_steps, pos, rng)
+            RE = normalized_walks(np.broadcast_to(A[0], (N, problem.n_var)), half, self.walk_steps, pos, rng)
             ants = np.clip((RA + RE) / 2.0, problem.lb, problem.ub)
             F = yield ants
             A, FA = best_of(N, (A, FA), (ants, F))

@@ -23,6 +23,7 @@ antenna length ``d_t = d_ratio * delta_t``.  The paper's absolute values are the
 
 Each iteration costs 3 evaluations per beetle (the position and its two antennae).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -47,8 +48,7 @@ def random_directions(n: int, dim: int, rng: np.random.Generator) -> np.ndarray:
     return U / np.where(norm > 0, norm, 1.0)
 
 
-def bas_move(X: np.ndarray, B: np.ndarray, f_left: np.ndarray, f_right: np.ndarray,
-             step) -> np.ndarray:
+def bas_move(X: np.ndarray, B: np.ndarray, f_left: np.ndarray, f_right: np.ndarray, step) -> np.ndarray:
     """The BAS position update ``X - step * sign(f_l - f_r) * B``.
 
     Parameters
@@ -76,15 +76,28 @@ class _BeetleBase(Optimizer):
 
     _n_beetles = 1
 
-    def __init__(self, preset: str | None = None, relative: bool | None = None,
-                 step0: float | None = None, step_end: float | None = None,
-                 d_ratio: float | None = None, d0: float | None = None, eta: float | None = None):
+    def __init__(
+        self,
+        preset: str | None = None,
+        relative: bool | None = None,
+        step0: float | None = None,
+        step_end: float | None = None,
+        d_ratio: float | None = None,
+        d0: float | None = None,
+        eta: float | None = None,
+    ):
         key = preset or "relative"
         if key not in BAS_PRESETS:
             raise InputError(f"{self.name}: unknown preset {preset!r}; known: {', '.join(BAS_PRESETS)}")
         p = dict(BAS_PRESETS[key])
-        for k, v in (("relative", relative), ("step0", step0), ("step_end", step_end),
-                     ("d_ratio", d_ratio), ("d0", d0), ("eta", eta)):
+        for k, v in (
+            ("relative", relative),
+            ("step0", step0),
+            ("step_end", step_end),
+            ("d_ratio", d_ratio),
+            ("d0", d0),
+            ("eta", eta),
+        ):
             if v is not None:
                 p[k] = v
         self.preset = key
@@ -125,7 +138,7 @@ class _BeetleBase(Optimizer):
             F = yield np.concatenate([X, left, right])
             if t > 0:
                 self._end_iteration(F[:n])
-            X = clip_to_bounds(bas_move(X, B, F[n:2 * n], F[2 * n:], step), problem)
+            X = clip_to_bounds(bas_move(X, B, F[n : 2 * n], F[2 * n :], step), problem)
             t += 1
 
 

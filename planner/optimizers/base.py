@@ -20,6 +20,7 @@ evaluations and enforces the budget *exactly*: when fewer evaluations remain
 than the algorithm asks for, only the first rows are evaluated and the rest are
 handed back as ``+inf`` (and the run stops).
 """
+
 from __future__ import annotations
 
 import time
@@ -167,19 +168,34 @@ class Optimizer:
             h_best = h_best + [self.best_f]
             h_mean = h_mean + [h_mean[-1] if h_mean else np.inf]
         terms = {}
-        if hasattr(problem, "_evaluate_terms") and type(problem)._evaluate_terms is not Problem._evaluate_terms:
+        if (
+            hasattr(problem, "_evaluate_terms")
+            and type(problem)._evaluate_terms is not Problem._evaluate_terms
+        ):
             terms = {k: float(v[0]) for k, v in problem.evaluate_terms(self.best_x[None, :]).items()}
-        return Result(x=self.best_x.copy(), f=self.best_f, n_evals=self.n_evals, n_iter=self.n_iter,
-                      wall_time_s=time.perf_counter() - self._t0, seed=self.seed,
-                      stop_reason=self._stop_reason or "running",
-                      history=History(np.asarray(h_evals, dtype=int),
-                                      np.asarray(h_best, dtype=float),
-                                      np.asarray(h_mean, dtype=float)),
-                      optimizer=self.name, problem=problem.name, terms=terms,
-                      evals_to_best=self.evals_to_best, iter_to_best=self.iter_to_best)
+        return Result(
+            x=self.best_x.copy(),
+            f=self.best_f,
+            n_evals=self.n_evals,
+            n_iter=self.n_iter,
+            wall_time_s=time.perf_counter() - self._t0,
+            seed=self.seed,
+            stop_reason=self._stop_reason or "running",
+            history=History(
+                np.asarray(h_evals, dtype=int),
+                np.asarray(h_best, dtype=float),
+                np.asarray(h_mean, dtype=float),
+            ),
+            optimizer=self.name,
+            problem=problem.name,
+            terms=terms,
+            evals_to_best=self.evals_to_best,
+            iter_to_best=self.iter_to_best,
+        )
 
-    def run(self, problem: Problem, termination, rng=None,
-            callback: Callable[[Optimizer], object] | None = None) -> Result:
+    def run(
+        self, problem: Problem, termination, rng=None, callback: Callable[[Optimizer], object] | None = None
+    ) -> Result:
         """Run to termination; ``callback(self)`` after every tell (return True to stop)."""
         self.setup(problem, termination, rng)
         while not self.done:
@@ -239,11 +255,26 @@ class Optimizer:
         if self._stop_reason is not None or self.termination is None:
             return
         self._stop_reason = self.termination.reason(
-            self.n_evals, self.n_iter, time.perf_counter() - self._t0, self._stall, self.best_f)
+            self.n_evals, self.n_iter, time.perf_counter() - self._t0, self._stall, self.best_f
+        )
 
     def __repr__(self) -> str:
-        params = ", ".join(f"{k}={v!r}" for k, v in vars(self).items()
-                           if not k.startswith("_") and k not in
-                           {"problem", "termination", "rng", "seed", "n_evals", "n_iter",
-                            "best_x", "best_f", "evals_to_best", "iter_to_best"})
+        params = ", ".join(
+            f"{k}={v!r}"
+            for k, v in vars(self).items()
+            if not k.startswith("_")
+            and k
+            not in {
+                "problem",
+                "termination",
+                "rng",
+                "seed",
+                "n_evals",
+                "n_iter",
+                "best_x",
+                "best_f",
+                "evals_to_best",
+                "iter_to_best",
+            }
+        )
         return f"{type(self).__name__}({params})"

@@ -25,6 +25,7 @@ cycle, as in Karaboga's code).  Evaluations per cycle: ``2 SN`` (+1 with a scout
 [decide] Onlookers are evaluated as one array: several onlookers that pick the
 same source all start from it, and the best of their candidates is the one kept.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -44,8 +45,9 @@ def abc_fitness(F: np.ndarray) -> np.ndarray:
     return np.where(np.isfinite(F), fit, 0.0)
 
 
-def neighbour_moves(X: np.ndarray, idx: np.ndarray, rng: np.random.Generator,
-                    gbest: np.ndarray | None = None, C: float = 1.5):
+def neighbour_moves(
+    X: np.ndarray, idx: np.ndarray, rng: np.random.Generator, gbest: np.ndarray | None = None, C: float = 1.5
+):
     """One-coordinate neighbour candidates of the sources ``X[idx]``.
 
     Parameters

@@ -33,6 +33,7 @@ whole swarm restarts when its best has not improved for ``restart`` iterations.
 Schedules use the base loop's ``progress()`` (fraction of the budget used) as ``t / T``,
 so the same code runs under an evaluation, iteration or time budget.
 """
+
 from __future__ import annotations
 
 import math
@@ -45,9 +46,23 @@ from planner.optimizers.base import Optimizer, initial_population
 from planner.optimizers.levy import check_beta, levy
 from planner.optimizers.registry import register
 
-__all__ = ["IBSO", "PRESETS", "random_directions", "difference_vectors", "difference_directions",
-           "antennae", "bas_move", "disturbance_amplitude", "neighbour_search", "greedy_select",
-           "repair", "best_of", "step_schedule", "onlooker_sources", "best_per_source"]
+__all__ = [
+    "IBSO",
+    "PRESETS",
+    "random_directions",
+    "difference_vectors",
+    "difference_directions",
+    "antennae",
+    "bas_move",
+    "disturbance_amplitude",
+    "neighbour_search",
+    "greedy_select",
+    "repair",
+    "best_of",
+    "step_schedule",
+    "onlooker_sources",
+    "best_per_source",
+]
 
 
 # ---------------------------------------------------------------- pure update rules
@@ -110,8 +125,15 @@ def toward_better(FL: np.ndarray, FR: np.ndarray) -> np.ndarray:
     return ((FL < FR).astype(float) - (FL > FR))[:, None]
 
 
-def bas_move(X: np.ndarray, B: np.ndarray, FL: np.ndarray, FR: np.ndarray, step,
-             L: np.ndarray | None = None, r: np.ndarray | None = None) -> np.ndarray:
+def bas_move(
+    X: np.ndarray,
+    B: np.ndarray,
+    FL: np.ndarray,
+    FR: np.ndarray,
+    step,
+    L: np.ndarray | None = None,
+    r: np.ndarray | None = None,
+) -> np.ndarray:
     """The IBSO position update (Eq. 29, reconstructed), for minimisation.
 
     ``X - step sign(FL - FR) (B (x) L) + r step B``: towards the antenna that smells
@@ -149,8 +171,7 @@ def disturbance_amplitude(progress, omega: float = 2.0):
     return np.sin(0.5 * np.pi * (1.0 - p)) ** omega
 
 
-def step_schedule(step0: float, progress: float, n_iter: int, step_min: float | None,
-                  eta: float) -> float:
+def step_schedule(step0: float, progress: float, n_iter: int, step_min: float | None, eta: float) -> float:
     """Step length at the current point of the run.
 
     With ``step_min`` the step decays exponentially in the budget fraction,
@@ -159,11 +180,16 @@ def step_schedule(step0: float, progress: float, n_iter: int, step_min: float | 
     """
     if step_min is not None:
         return step0 * (step_min / step0) ** float(np.clip(progress, 0.0, 1.0))
-    return step0 * eta ** n_iter
+    return step0 * eta**n_iter
 
 
-def neighbour_search(X: np.ndarray, rng: np.random.Generator, idx: np.ndarray | None = None,
-                     best: np.ndarray | None = None, psi_max: float = 1.5) -> np.ndarray:
+def neighbour_search(
+    X: np.ndarray,
+    rng: np.random.Generator,
+    idx: np.ndarray | None = None,
+    best: np.ndarray | None = None,
+    psi_max: float = 1.5,
+) -> np.ndarray:
     """Bee candidates: one random coordinate of each source moves relative to a partner.
 
     ``v_ij = x_ij + phi (x_ij - x_kj)``, ``phi ~ U(-1, 1)``, ``k != i`` random, ``j``
@@ -228,8 +254,9 @@ def best_of(*pairs):
     return np.stack(pairs[0::2])[k, rows], Fs[k, rows]
 
 
-def repair(Xn: np.ndarray, Xold: np.ndarray, lb: np.ndarray, ub: np.ndarray,
-           mode: str = "clip") -> np.ndarray:
+def repair(
+    Xn: np.ndarray, Xold: np.ndarray, lb: np.ndarray, ub: np.ndarray, mode: str = "clip"
+) -> np.ndarray:
     """Bound repair: ``clip`` projects onto the box; ``midpoint`` puts a coordinate that left
     the box half-way between its old value and the bound it crossed."""
     if mode == "clip":
@@ -293,11 +320,34 @@ RESTART_TOL = 1e-9
 #: would change nothing).  ``hybrid`` is the default, chosen by ``scripts/ablation_ibso.py``
 #: (results/ablation/); ``paper`` is the reconstruction (docs/ibso.md, "Presets").
 PRESETS: dict[str, dict] = {
-    "hybrid": dict(pop_size="auto", diff_scale=0.3, antenna=2.0, beta=1.5, omega=2.0,
-                   levy=True, disturbance=True, bee_search=True, onlooker=True, greedy=True,
-                   antenna_select=True, elite=True, repair="midpoint", restart=40),
-    "paper": dict(pop_size=100, step0=1.0, d0=3.0, eta=0.95, beta=2.0, omega=2.0,
-                  levy=True, disturbance=True, bee_search=True, onlooker=True),
+    "hybrid": dict(
+        pop_size="auto",
+        diff_scale=0.3,
+        antenna=2.0,
+        beta=1.5,
+        omega=2.0,
+        levy=True,
+        disturbance=True,
+        bee_search=True,
+        onlooker=True,
+        greedy=True,
+        antenna_select=True,
+        elite=True,
+        repair="midpoint",
+        restart=40,
+    ),
+    "paper": dict(
+        pop_size=100,
+        step0=1.0,
+        d0=3.0,
+        eta=0.95,
+        beta=2.0,
+        omega=2.0,
+        levy=True,
+        disturbance=True,
+        bee_search=True,
+        onlooker=True,
+    ),
 }
 #: older name of the default preset, still accepted
 ALIASES = {"tuned": "hybrid"}
@@ -362,20 +412,23 @@ class IBSO(Optimizer):
         unknown = set(hyper) - set(known)
         if unknown:
             other = [k for k in unknown if any(k in p for p in PRESETS.values())]
-            why = (f" ({', '.join(sorted(other))} act only under another preset)" if other else "")
-            raise InputError(f"ibso: unknown hyper-parameter(s) {', '.join(sorted(unknown))} for "
-                             f"preset {preset!r}{why}; its knobs: {', '.join(known)}")
+            why = f" ({', '.join(sorted(other))} act only under another preset)" if other else ""
+            raise InputError(
+                f"ibso: unknown hyper-parameter(s) {', '.join(sorted(unknown))} for "
+                f"preset {preset!r}{why}; its knobs: {', '.join(known)}"
+            )
         p = {**known, **hyper}
         self.preset = preset
         self._knobs = tuple(known)
-        self.pop_size: int | str = "auto" if p["pop_size"] == "auto" else _int_at_least("pop_size", p["pop_size"], 2)
+        self.pop_size: int | str = (
+            "auto" if p["pop_size"] == "auto" else _int_at_least("pop_size", p["pop_size"], 2)
+        )
         try:
             self.beta = check_beta(p["beta"])
         except ValueError as exc:
             raise InputError(f"ibso: {exc}") from None
         self.omega = _positive("omega", p["omega"])
-        for flag in ("levy", "disturbance", "bee_search", "onlooker", "greedy", "antenna_select",
-                     "elite"):
+        for flag in ("levy", "disturbance", "bee_search", "onlooker", "greedy", "antenna_select", "elite"):
             setattr(self, flag, bool(p.get(flag, False)))
         if preset == "paper":
             self.step0 = _positive("step0", p["step0"])
@@ -437,12 +490,12 @@ class IBSO(Optimizer):
             # 1. antennae
             if hybrid:  # direction and step from the difference of two other beetles
                 U = difference_vectors(X, rng)
-                S = self.diff_scale * U               # step * b
-                half = (0.5 * self.antenna) * S       # (d / 2) * b
+                S = self.diff_scale * U  # step * b
+                half = (0.5 * self.antenna) * S  # (d / 2) * b
             else:
                 B = random_directions(rng, n, dim)
                 S = step_schedule(self.step0, p, self.n_iter, None, self.eta) * B
-                half = (0.5 * self.d0 * self.eta ** self.n_iter) * B
+                half = (0.5 * self.d0 * self.eta**self.n_iter) * B
             XLR = _into_box(np.concatenate((X + half, X - half)), lb, ub)
             XL, XR = XLR[:n], XLR[n:]
             FLR = yield XLR

@@ -17,6 +17,7 @@ silently switches its Levy term off).  :func:`levy` therefore returns standard n
 steps at ``beta = 2`` and never evaluates the vanishing formula;
 :func:`mantegna_sigma` with ``raw=True`` shows what the raw formula would give.
 """
+
 from __future__ import annotations
 
 import functools
@@ -36,8 +37,10 @@ def check_beta(beta) -> float:
     except (TypeError, ValueError):
         raise InputError(f"levy: beta must be a number in (0, 2], got {beta!r}") from None
     if not (math.isfinite(b) and 0.0 < b <= 2.0):
-        raise InputError(f"levy: beta must be in (0, 2] (beta = 2 is the Gaussian limit; the "
-                         f"power-law exponent is beta + 1), got {beta!r}")
+        raise InputError(
+            f"levy: beta must be in (0, 2] (beta = 2 is the Gaussian limit; the "
+            f"power-law exponent is beta + 1), got {beta!r}"
+        )
     return b
 
 
@@ -59,8 +62,10 @@ def mantegna_sigma(beta: float, raw: bool = False) -> float:
     """
     b = check_beta(beta)
     if b == 2.0 and not raw:
-        raise InputError("levy: Mantegna's sigma_u vanishes at beta = 2 (sin(pi) = 0); "
-                         "levy() uses the Gaussian limit there")
+        raise InputError(
+            "levy: Mantegna's sigma_u vanishes at beta = 2 (sin(pi) = 0); "
+            "levy() uses the Gaussian limit there"
+        )
     num = math.gamma(1.0 + b) * math.sin(math.pi * b / 2.0)
     den = math.gamma((1.0 + b) / 2.0) * b * 2.0 ** ((b - 1.0) / 2.0)
     return abs(num / den) ** (1.0 / b)

@@ -15,6 +15,7 @@ with ``w_t`` decreasing linearly from ``w_start = 0.9`` to ``w_end = 0.4`` over
 the budget progress, and ``c1 = c2 = 2`` as in the IBSO paper.  One evaluation
 per particle per iteration.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -66,8 +67,15 @@ class PSO(Optimizer):
         Velocity clamp as a fraction of the box width.
     """
 
-    def __init__(self, pop_size: int = 50, w_start: float = 0.9, w_end: float = 0.4,
-                 c1: float = 2.0, c2: float = 2.0, vmax_ratio: float = 0.2):
+    def __init__(
+        self,
+        pop_size: int = 50,
+        w_start: float = 0.9,
+        w_end: float = 0.4,
+        c1: float = 2.0,
+        c2: float = 2.0,
+        vmax_ratio: float = 0.2,
+    ):
         if pop_size < 1:
             raise InputError("pso: pop_size must be >= 1")
         if vmax_ratio <= 0:

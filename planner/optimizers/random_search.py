@@ -4,6 +4,7 @@ unless the problem defines ``initial_population``).  The floor every optimizer m
 Reference: Brooks, S. H. (1958). A discussion of random methods for seeking maxima.
 Operations Research 6(2), 244-251.
 """
+
 from __future__ import annotations
 
 from kernel.files import InputError

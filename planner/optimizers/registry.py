@@ -4,6 +4,7 @@ One mechanism, :class:`Registry`, serves two registries: the continuous optimize
 (:data:`OPTIMIZERS`, the module-level :func:`register`, :func:`get`, :func:`create`,
 :func:`names`) and the permutation (tour) solvers in :mod:`planner.tours.registry`.
 """
+
 from __future__ import annotations
 
 import importlib
@@ -33,12 +34,14 @@ class Registry:
 
     def register(self, name: str):
         """Class decorator: ``@register("pso")``."""
+
         def deco(cls):
             if name in self._classes and self._classes[name] is not cls:
                 raise ValueError(f"{self.kind} {name!r} registered twice")
             cls.name = name
             self._classes[name] = cls
             return cls
+
         return deco
 
     def _load(self) -> None:
@@ -62,8 +65,9 @@ class Registry:
         try:
             return self._classes[name]
         except KeyError:
-            raise UnknownNameError(f"unknown {self.kind} {name!r}; known: "
-                                   f"{', '.join(sorted(self._classes))}") from None
+            raise UnknownNameError(
+                f"unknown {self.kind} {name!r}; known: {', '.join(sorted(self._classes))}"
+            ) from None
 
     def create(self, name: str, **options):
         """An instance by registry name, with hyper-parameters."""
@@ -71,8 +75,9 @@ class Registry:
 
 
 #: the continuous optimizers (modules that register when imported, loaded on first use)
-OPTIMIZERS = Registry(__package__, ("random_search", "ibso", "bas", "pso", "bee_colony", "ant_lion",
-                                    "sooty_tern", "aco_r"))
+OPTIMIZERS = Registry(
+    __package__, ("random_search", "ibso", "bas", "pso", "bee_colony", "ant_lion", "sooty_tern", "aco_r")
+)
 register = OPTIMIZERS.register
 names = OPTIMIZERS.names
 get = OPTIMIZERS.get

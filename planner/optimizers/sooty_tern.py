@@ -19,6 +19,7 @@ additive spiral of the authors' published code (the form shared with the whale
 optimizer), with the paper's ``C_f``, ``C_B``, ``u`` and ``v``.  One evaluation
 per tern per iteration; ``t / T`` is the budget progress.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -30,8 +31,9 @@ from planner.optimizers.registry import register
 __all__ = ["STOA", "stoa_move"]
 
 
-def stoa_move(X: np.ndarray, best: np.ndarray, s_a: float, rng: np.random.Generator,
-              u: float = 1.0, v: float = 1.0) -> np.ndarray:
+def stoa_move(
+    X: np.ndarray, best: np.ndarray, s_a: float, rng: np.random.Generator, u: float = 1.0, v: float = 1.0
+) -> np.ndarray:
     """One STOA position update (unrepaired).
 
     Parameters

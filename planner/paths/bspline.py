@@ -16,6 +16,7 @@ Because the basis depends only on the parameters ``u`` (not on the control point
 population of control polygons ``P`` of shape ``(S, n, d)`` is then evaluated with one matmul
 ``B @ P -> (S, m_samples, d)``.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -41,8 +42,9 @@ def clamped_uniform_knots(n_ctrl: int, degree: int = 3) -> np.ndarray:
     if degree < 1:
         raise InputError(f"bspline: degree must be >= 1, got {degree}")
     if n_ctrl < degree + 1:
-        raise InputError(f"bspline: a degree-{degree} spline needs at least {degree + 1} control "
-                         f"points, got {n_ctrl}")
+        raise InputError(
+            f"bspline: a degree-{degree} spline needs at least {degree + 1} control points, got {n_ctrl}"
+        )
     inner = np.linspace(0.0, 1.0, n_ctrl - degree + 1)
     return np.concatenate([np.zeros(degree), inner, np.ones(degree)])
 
@@ -198,7 +200,7 @@ class ClampedBSpline:
         """
         ctrl = np.asarray(ctrl, dtype=float)
         k, t = self.degree, self.knots
-        den = t[k + 1: k + self.n_ctrl] - t[1: self.n_ctrl]
+        den = t[k + 1 : k + self.n_ctrl] - t[1 : self.n_ctrl]
         return k * np.diff(ctrl, axis=-2) / den[:, None]
 
     def speed_bound_per_span(self, ctrl) -> np.ndarray:
@@ -215,7 +217,7 @@ class ClampedBSpline:
         q = np.linalg.norm(self.derivative_ctrl(ctrl), axis=-1)  # (..., n_ctrl - 1)
         k = self.degree
         # span j (0-based, u in [j/m, (j+1)/m]) uses derivative control points j .. j + k - 1
-        win = np.stack([q[..., j: j + self.n_spans] for j in range(k)], axis=-1)
+        win = np.stack([q[..., j : j + self.n_spans] for j in range(k)], axis=-1)
         return win.max(axis=-1)
 
     def arc_length(self, ctrl, n_gauss: int = 8) -> np.ndarray:

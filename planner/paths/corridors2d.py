@@ -38,6 +38,7 @@ Evaluations of every stage count against one budget (SLSQP: ``nfev + njev``, as
 :func:`planner.paths.path2d.polish`); the graph stage costs no path evaluations but its time is
 in the wall time.  With every stage off this is the plain optimizer run.
 """
+
 from __future__ import annotations
 
 import logging
@@ -53,8 +54,15 @@ from planner.core.problem import Problem
 from planner.core.result import History, Result
 from planner.paths.exact2d import tangent_graph
 
-__all__ = ["CorridorSettings", "STAGES", "SideSignature", "corridor_candidates",
-           "corridor_search", "CorridorSearch", "shorten"]
+__all__ = [
+    "CorridorSettings",
+    "STAGES",
+    "SideSignature",
+    "corridor_candidates",
+    "corridor_search",
+    "CorridorSearch",
+    "shorten",
+]
 
 log = logging.getLogger(__name__)
 
@@ -134,8 +142,9 @@ class CorridorSettings:
         for item in spec.split(","):
             key, sep, value = (t.strip() for t in item.partition("="))
             if not sep or key not in types:
-                raise InputError(f"--corridors: expected KEY=VALUE with KEY one of "
-                                 f"{', '.join(types)}, got {item!r}")
+                raise InputError(
+                    f"--corridors: expected KEY=VALUE with KEY one of {', '.join(types)}, got {item!r}"
+                )
             if key in STAGES:
                 if value not in ("on", "off", "true", "false", "1", "0"):
                     raise InputError(f"--corridors: {key} must be on or off, got {value!r}")
@@ -158,7 +167,7 @@ def _first_crossing(Q: np.ndarray, xs: np.ndarray):
     Returns ``(y (m,), reached (m,) bool)``.
     """
     x, y = Q[:, 0], Q[:, 1]
-    s = (x[None, :-1] - xs[:, None]) * (x[None, 1:] - xs[:, None]) <= 0      # (m, n-1)
+    s = (x[None, :-1] - xs[:, None]) * (x[None, 1:] - xs[:, None]) <= 0  # (m, n-1)
     reached = s.any(axis=1)
     k = np.argmax(s, axis=1)
     dx = x[k + 1] - x[k]
@@ -313,7 +322,7 @@ class _Round(Problem):
         top = np.argsort(F, kind="stable")[:pool]
         X, F = X[top], F[top]
         keys = np.packbits(sig.of(X), axis=1) if sig.cx.size else np.zeros((len(X), 1), np.uint8)
-        _, first = np.unique(keys, axis=0, return_index=True)   # first = best (sorted by F)
+        _, first = np.unique(keys, axis=0, return_index=True)  # first = best (sorted by F)
         first = np.sort(first)[:n]
         return X[first], F[first]
 
@@ -368,7 +377,7 @@ def shorten(problem, x, maxiter: int = 200, max_evals: int | None = None):
         return x, 0
     fun, jac, cons, cons_jac = problem.smooth_model(1e-7 * problem.frame.length_m)
     count = [0]
-    seen = []                          # (length, x) of the collision-free iterates
+    seen = []  # (length, x) of the collision-free iterates
 
     def f(z):
         count[0] += 1
@@ -388,12 +397,17 @@ def shorten(problem, x, maxiter: int = 200, max_evals: int | None = None):
             seen.append((fun(z), np.array(z)))
         return v
 
-    constraints = ([{"type": "ineq", "fun": c, "jac": cons_jac}]
-                   if problem._k_near.size else [])
+    constraints = [{"type": "ineq", "fun": c, "jac": cons_jac}] if problem._k_near.size else []
     try:
-        res = sp_minimize(f, x, jac=g, method="SLSQP", bounds=list(zip(problem.lb, problem.ub)),
-                          constraints=constraints,
-                          options={"maxiter": int(maxiter), "ftol": 1e-10})
+        res = sp_minimize(
+            f,
+            x,
+            jac=g,
+            method="SLSQP",
+            bounds=list(zip(problem.lb, problem.ub)),
+            constraints=constraints,
+            options={"maxiter": int(maxiter), "ftol": 1e-10},
+        )
         new = res.x
     except _OutOfBudget:
         new = min(seen, key=lambda t: t[0])[1] if seen else x
@@ -412,8 +426,9 @@ def _feasible_length(problem, X):
     return np.where(ok, t["length_m"], np.inf), t["cost"]
 
 
-def corridor_search(problem, optimizer="ibso", evals: int = 5_000, rng=None,
-                    settings: CorridorSettings | None = None, **hyper) -> CorridorSearch:
+def corridor_search(
+    problem, optimizer="ibso", evals: int = 5_000, rng=None, settings: CorridorSettings | None = None, **hyper
+) -> CorridorSearch:
     """Run the stages (module docstring) around ``optimizer`` under ``evals`` evaluations.
 
     Parameters
@@ -440,11 +455,12 @@ def corridor_search(problem, optimizer="ibso", evals: int = 5_000, rng=None,
     if s.graph_seeds:
         t0 = time.perf_counter()
         pool, via = corridor_candidates(problem, s.n_corridors)
-        stages["graph_seeds"].update(time_s=time.perf_counter() - t0, corridors=len(pool),
-                                     via_lengths_m=via.tolist())
+        stages["graph_seeds"].update(
+            time_s=time.perf_counter() - t0, corridors=len(pool), via_lengths_m=via.tolist()
+        )
     polish_reserve = min(2 * s.polish_maxiter * s.n_keep, evals // 10) if s.polish else 0
     results = []
-    best_x, best_key = None, (np.inf, np.inf)     # (feasible length, cost)
+    best_x, best_key = None, (np.inf, np.inf)  # (feasible length, cost)
 
     def consider(X):
         nonlocal best_x, best_key
@@ -464,7 +480,7 @@ def corridor_search(problem, optimizer="ibso", evals: int = 5_000, rng=None,
                 used += e
                 stages["lamarck"]["evals"] += e
                 out.append(xn)
-            pool = np.vstack([np.array(out).reshape(-1, problem.n_var), pool[s.n_keep:]])
+            pool = np.vstack([np.array(out).reshape(-1, problem.n_var), pool[s.n_keep :]])
             stages["lamarck"]["time_s"] += time.perf_counter() - t0
         if len(pool):
             consider(pool)
@@ -506,8 +522,9 @@ def corridor_search(problem, optimizer="ibso", evals: int = 5_000, rng=None,
         best_x = min((res for _, res in results), key=lambda r: r.f).x
     elif best_x is None:
         best_x = pool[0]
-    result = _merge(results, problem, best_x, stages["lamarck"]["evals"],
-                    time.perf_counter() - t_start, optimizer)
+    result = _merge(
+        results, problem, best_x, stages["lamarck"]["evals"], time.perf_counter() - t_start, optimizer
+    )
     stages["swarm"].update(rounds=len(results), evals=int(sum(r.n_evals for _, r in results)))
     return CorridorSearch(np.asarray(best_x, dtype=float), result, polish_evals, stages)
 
@@ -518,10 +535,19 @@ def _merge(results, problem, x, lamarck_evals, wall_s, optimizer) -> Result:
     terms = {k: float(v[0]) for k, v in problem.evaluate_terms(np.atleast_2d(x)).items()}
     if not results:  # swarm off: the graph seeds and their shortening
         n = int(lamarck_evals)
-        return Result(x=np.asarray(x, dtype=float).copy(), f=f, n_evals=n, n_iter=0,
-                      wall_time_s=wall_s, seed=None, stop_reason="no swarm",
-                      history=History(np.array([n]), np.array([f]), np.array([f])),
-                      optimizer=str(optimizer), problem=problem.name, terms=terms)
+        return Result(
+            x=np.asarray(x, dtype=float).copy(),
+            f=f,
+            n_evals=n,
+            n_iter=0,
+            wall_time_s=wall_s,
+            seed=None,
+            stop_reason="no swarm",
+            history=History(np.array([n]), np.array([f]), np.array([f])),
+            optimizer=str(optimizer),
+            problem=problem.name,
+            terms=terms,
+        )
     ev, best, mean = [], [], []
     run_best = np.inf
     for offset, res in results:
@@ -533,10 +559,18 @@ def _merge(results, problem, x, lamarck_evals, wall_s, optimizer) -> Result:
         run_best = float(run_best_h[-1]) if len(run_best_h) else run_best
     last = results[-1][1]
     n_evals = int(sum(r.n_evals for _, r in results)) + int(lamarck_evals)
-    return Result(x=np.asarray(x, dtype=float).copy(), f=f, n_evals=n_evals,
-                  n_iter=int(sum(r.n_iter for _, r in results)), wall_time_s=wall_s,
-                  seed=last.seed, stop_reason=last.stop_reason,
-                  history=History(np.concatenate(ev).astype(int), np.concatenate(best),
-                                  np.concatenate(mean)),
-                  optimizer=last.optimizer, problem=problem.name, terms=terms,
-                  evals_to_best=last.evals_to_best, iter_to_best=last.iter_to_best)
+    return Result(
+        x=np.asarray(x, dtype=float).copy(),
+        f=f,
+        n_evals=n_evals,
+        n_iter=int(sum(r.n_iter for _, r in results)),
+        wall_time_s=wall_s,
+        seed=last.seed,
+        stop_reason=last.stop_reason,
+        history=History(np.concatenate(ev).astype(int), np.concatenate(best), np.concatenate(mean)),
+        optimizer=last.optimizer,
+        problem=problem.name,
+        terms=terms,
+        evals_to_best=last.evals_to_best,
+        iter_to_best=last.iter_to_best,
+    )

@@ -21,6 +21,7 @@ graph's shortest path is the exact optimum.  The obstacles are the world's circl
 safe distance ``d_s`` (radius ``r + d_s``); the world rectangle is not an obstacle (the returned
 :attr:`ExactPath2D.inside_bounds` says whether the optimum stays inside it).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -31,8 +32,16 @@ from scipy.sparse.csgraph import dijkstra
 
 from kernel.files import InputError
 
-__all__ = ["ExactPath2D", "Piece", "TangentGraph", "tangent_graph", "solve_graph", "shortest_path",
-           "shortest_path_world", "grown_circles"]
+__all__ = [
+    "ExactPath2D",
+    "Piece",
+    "TangentGraph",
+    "tangent_graph",
+    "solve_graph",
+    "shortest_path",
+    "shortest_path_world",
+    "grown_circles",
+]
 
 TWO_PI = 2.0 * np.pi
 #: relative tolerance of the "enters no disk" tests (tangent segments touch their disks)
@@ -98,13 +107,25 @@ class ExactPath2D:
     inside_bounds: bool = True
 
     def to_dict(self) -> dict:
-        return {"length_m": self.length_m, "n_nodes": self.n_nodes, "n_edges": self.n_edges,
-                "inside_bounds": self.inside_bounds,
-                "pieces": [{"kind": p.kind, "start": list(p.start), "end": list(p.end),
-                            "length_m": p.length_m, "circle": p.circle,
-                            "theta0_rad": p.theta0_rad, "dtheta_rad": p.dtheta_rad}
-                           for p in self.pieces],
-                "polyline": self.polyline.tolist()}
+        return {
+            "length_m": self.length_m,
+            "n_nodes": self.n_nodes,
+            "n_edges": self.n_edges,
+            "inside_bounds": self.inside_bounds,
+            "pieces": [
+                {
+                    "kind": p.kind,
+                    "start": list(p.start),
+                    "end": list(p.end),
+                    "length_m": p.length_m,
+                    "circle": p.circle,
+                    "theta0_rad": p.theta0_rad,
+                    "dtheta_rad": p.dtheta_rad,
+                }
+                for p in self.pieces
+            ],
+            "polyline": self.polyline.tolist(),
+        }
 
 
 # ----------------------------------------------------------------------------- tangents
@@ -146,7 +167,7 @@ def _bitangents(centers: np.ndarray, radii: np.ndarray):
         perp = np.column_stack([-uu[:, 1], uu[:, 0]])
         st = np.sqrt(1.0 - ct * ct)
         for sign in (1.0, -1.0):
-            n = ct[:, None] * uu + sign * st[:, None] * perp      # unit normal of the line
+            n = ct[:, None] * uu + sign * st[:, None] * perp  # unit normal of the line
             out[0].append(i)
             out[1].append(j)
             out[2].append(centers[i] - radii[i, None] * n)
@@ -154,12 +175,10 @@ def _bitangents(centers: np.ndarray, radii: np.ndarray):
     if not out[0]:
         e = np.empty(0, dtype=int)
         return e, e, np.empty((0, 2)), np.empty((0, 2))
-    return (np.concatenate(out[0]), np.concatenate(out[1]),
-            np.concatenate(out[2]), np.concatenate(out[3]))
+    return (np.concatenate(out[0]), np.concatenate(out[1]), np.concatenate(out[2]), np.concatenate(out[3]))
 
 
-def segments_free(P0: np.ndarray, P1: np.ndarray, centers: np.ndarray,
-                  radii: np.ndarray) -> np.ndarray:
+def segments_free(P0: np.ndarray, P1: np.ndarray, centers: np.ndarray, radii: np.ndarray) -> np.ndarray:
     """Whether each segment enters no open disk (touching is allowed), shape (N,) bool.
 
     Parameters
@@ -170,8 +189,8 @@ def segments_free(P0: np.ndarray, P1: np.ndarray, centers: np.ndarray,
     """
     if len(radii) == 0 or len(P0) == 0:
         return np.ones(len(P0), dtype=bool)
-    d = P1 - P0                                                   # (N, 2)
-    w = centers[None, :, :] - P0[:, None, :]                      # (N, M, 2)
+    d = P1 - P0  # (N, 2)
+    w = centers[None, :, :] - P0[:, None, :]  # (N, M, 2)
     dd = np.einsum("nk,nk->n", d, d)
     t = np.einsum("nmk,nk->nm", w, d) / np.where(dd > 0, dd, 1.0)[:, None]
     t = np.clip(t, 0.0, 1.0)
@@ -189,9 +208,9 @@ def _covered_intervals(i: int, centers: np.ndarray, radii: np.ndarray):
         v = centers[j] - centers[i]
         d = float(np.hypot(*v))
         tol = REL_TOL * max(radii[i], radii[j])
-        if d <= tol and abs(radii[i] - radii[j]) <= tol:           # the same circle twice
+        if d <= tol and abs(radii[i] - radii[j]) <= tol:  # the same circle twice
             continue
-        if d + radii[i] <= radii[j] + tol:                         # circle i inside disk j
+        if d + radii[i] <= radii[j] + tol:  # circle i inside disk j
             cov.append((0.0, np.pi + 1.0))
         elif abs(radii[i] - radii[j]) < d < radii[i] + radii[j]:
             cg = (d * d + radii[i] ** 2 - radii[j] ** 2) / (2 * d * radii[i])
@@ -205,7 +224,7 @@ def _arc_free(a: float, sweep: float, cov) -> bool:
     for c, g in cov:
         if g > np.pi:
             return False
-        s = (c - g - a) % TWO_PI                                  # interval start, arc frame
+        s = (c - g - a) % TWO_PI  # interval start, arc frame
         if s < sweep - eps or s + 2 * g > TWO_PI + eps:
             return False
     return True
@@ -252,8 +271,7 @@ class TangentGraph:
             if info[0] == "segment":
                 out.append(Piece("segment", tuple(P[u]), tuple(P[v]), wgt))
             else:
-                out.append(Piece("arc", tuple(P[u]), tuple(P[v]), wgt, info[1], info[2],
-                                 info[3]))
+                out.append(Piece("arc", tuple(P[u]), tuple(P[v]), wgt, info[1], info[2], info[3]))
         return tuple(out)
 
     def polyline(self, pieces, spacing_m: float) -> np.ndarray:
@@ -285,8 +303,9 @@ def tangent_graph(start, goal, centers, radii) -> TangentGraph:
     for label, p in (("start", S), ("goal", E)):
         inside = np.hypot(*(p - C).T) < R * (1 - REL_TOL)
         if inside.any():
-            raise InputError(f"exact2d: {label} {p.tolist()} lies inside grown obstacle "
-                             f"{int(np.argmax(inside))}")
+            raise InputError(
+                f"exact2d: {label} {p.tolist()} lies inside grown obstacle {int(np.argmax(inside))}"
+            )
 
     # nodes: 0 = S, 1 = E, then tangent points with their circle
     pts = [S[None], E[None]]
@@ -347,8 +366,7 @@ def tangent_graph(start, goal, centers, radii) -> TangentGraph:
     return TangentGraph(S, E, C, R, P, node_circle, weights, G)
 
 
-def shortest_path(start, goal, centers, radii, spacing_m: float | None = None,
-                  bounds=None) -> ExactPath2D:
+def shortest_path(start, goal, centers, radii, spacing_m: float | None = None, bounds=None) -> ExactPath2D:
     """Exact shortest path from ``start`` to ``goal`` avoiding the open disks.
 
     Parameters
@@ -391,8 +409,7 @@ def solve_graph(g: TangentGraph, spacing_m: float | None = None, bounds=None) ->
         lo, hi = np.asarray(bounds[0], float), np.asarray(bounds[1], float)
         tol = 1e-9 * float(np.max(hi - lo))
         inside = bool(np.all(polyline >= lo - tol) and np.all(polyline <= hi + tol))
-    return ExactPath2D(float(sum(p.length_m for p in pieces)), pieces, polyline, n,
-                       len(g.edges), inside)
+    return ExactPath2D(float(sum(p.length_m for p in pieces)), pieces, polyline, n, len(g.edges), inside)
 
 
 def _reverse(info):
@@ -420,7 +437,8 @@ def shortest_path_world(world, spacing_m: float | None = None) -> ExactPath2D:
     """
     C, R = grown_circles(world)
     try:
-        return shortest_path(world.start, world.goal, C, R, spacing_m,
-                             bounds=(world.bounds_min, world.bounds_max))
+        return shortest_path(
+            world.start, world.goal, C, R, spacing_m, bounds=(world.bounds_min, world.bounds_max)
+        )
     except ValueError as exc:
         raise InputError(f"world {world.name!r}: {exc}") from None

@@ -25,6 +25,7 @@ Local frame -> WGS84 (documented approximation)
 Altitudes: frame 3 (default) writes ``z`` (metres above the world's ``z = 0``, i.e. above home
 when home is the world origin); frame 0 writes ``alt0 + z`` (AMSL).
 """
+
 from __future__ import annotations
 
 import csv
@@ -39,14 +40,25 @@ from kernel.files import InputError, atomic_write_text
 from kernel.limits import MAX_EXPORT_POINTS
 from planner.paths.plan import BSplinePlan
 
-__all__ = ["DEFAULT_ORIGIN", "FORMATS", "sample_waypoints", "enu_to_wgs84", "wgs84_to_enu",
-           "to_csv", "to_geojson", "to_qgc_plan", "to_qgc_wpl", "export_plan", "parse_origin"]
+__all__ = [
+    "DEFAULT_ORIGIN",
+    "FORMATS",
+    "sample_waypoints",
+    "enu_to_wgs84",
+    "wgs84_to_enu",
+    "to_csv",
+    "to_geojson",
+    "to_qgc_plan",
+    "to_qgc_wpl",
+    "export_plan",
+    "parse_origin",
+]
 
 #: PX4 SITL default home: latitude, longitude (degrees), altitude AMSL (m)
 DEFAULT_ORIGIN = (47.397742, 8.545594, 488.0)
 FORMATS = ("csv", "geojson", "qgc-plan", "qgc-wpl")
-_A = 6378137.0                  # WGS84 semi-major axis (m)
-_E2 = 6.69437999014e-3          # WGS84 first eccentricity squared
+_A = 6378137.0  # WGS84 semi-major axis (m)
+_E2 = 6.69437999014e-3  # WGS84 first eccentricity squared
 MAV_CMD_NAV_WAYPOINT = 16
 FRAMES = {0: "MAV_FRAME_GLOBAL (AMSL)", 3: "MAV_FRAME_GLOBAL_RELATIVE_ALT"}
 
@@ -54,7 +66,7 @@ FRAMES = {0: "MAV_FRAME_GLOBAL (AMSL)", 3: "MAV_FRAME_GLOBAL_RELATIVE_ALT"}
 def _radii(lat0_deg: float) -> tuple[float, float]:
     s = math.sin(math.radians(lat0_deg))
     w = 1.0 - _E2 * s * s
-    return _A * (1.0 - _E2) / w ** 1.5, _A / math.sqrt(w)   # M (meridional), N (prime vertical)
+    return _A * (1.0 - _E2) / w**1.5, _A / math.sqrt(w)  # M (meridional), N (prime vertical)
 
 
 def parse_origin(text: str) -> tuple[float, float, float]:
@@ -62,8 +74,7 @@ def parse_origin(text: str) -> tuple[float, float, float]:
     try:
         lat, lon, alt = (float(v) for v in text.split(","))
     except ValueError:
-        raise InputError(f"--origin: expected LAT,LON,ALT (degrees, degrees, metres), got "
-                         f"{text!r}") from None
+        raise InputError(f"--origin: expected LAT,LON,ALT (degrees, degrees, metres), got {text!r}") from None
     return check_origin((lat, lon, alt))
 
 
@@ -72,8 +83,7 @@ def check_origin(origin) -> tuple[float, float, float]:
     if not all(math.isfinite(v) for v in (lat, lon, alt)):
         raise InputError("origin: latitude, longitude and altitude must be finite")
     if not -89.0 <= lat <= 89.0:
-        raise InputError(f"origin: latitude must lie in [-89, 89] degrees for the flat-earth "
-                         f"map, got {lat}")
+        raise InputError(f"origin: latitude must lie in [-89, 89] degrees for the flat-earth map, got {lat}")
     if not -180.0 <= lon <= 180.0:
         raise InputError(f"origin: longitude must lie in [-180, 180] degrees, got {lon}")
     return lat, lon, alt
@@ -106,12 +116,12 @@ def wgs84_to_enu(geo, origin=DEFAULT_ORIGIN) -> np.ndarray:
     g = np.asarray(geo, dtype=float).reshape(-1, 3)
     M, N = _radii(lat0)
     dlon = (g[:, 1] - lon0 + 180.0) % 360.0 - 180.0
-    return np.column_stack([np.radians(dlon) * N * math.cos(math.radians(lat0)),
-                            np.radians(g[:, 0] - lat0) * M, g[:, 2] - alt0])
+    return np.column_stack(
+        [np.radians(dlon) * N * math.cos(math.radians(lat0)), np.radians(g[:, 0] - lat0) * M, g[:, 2] - alt0]
+    )
 
 
-def sample_waypoints(plan: BSplinePlan, spacing_m: float = 25.0
-                     ) -> tuple[np.ndarray, np.ndarray]:
+def sample_waypoints(plan: BSplinePlan, spacing_m: float = 25.0) -> tuple[np.ndarray, np.ndarray]:
     """Waypoints at (nearly) equal arc-length spacing along the plan's curve, ends included.
 
     Parameters
@@ -139,8 +149,10 @@ def sample_waypoints(plan: BSplinePlan, spacing_m: float = 25.0
     cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
     pieces = cum[-1] / spacing_m
     if not pieces <= MAX_EXPORT_POINTS:
-        raise InputError(f"--spacing {spacing_m:g}: {pieces:.3g} waypoints is above the limit of "
-                         f"{MAX_EXPORT_POINTS:,} (kernel.limits)")
+        raise InputError(
+            f"--spacing {spacing_m:g}: {pieces:.3g} waypoints is above the limit of "
+            f"{MAX_EXPORT_POINTS:,} (kernel.limits)"
+        )
     n = max(1, int(math.ceil(pieces)))
     s = np.linspace(0.0, cum[-1], n + 1)
     pts = np.column_stack([np.interp(s, cum, dense[:, k]) for k in range(3)])
@@ -156,8 +168,16 @@ def to_csv(plan: BSplinePlan, spacing_m: float = 25.0, origin=DEFAULT_ORIGIN) ->
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(["index", "s_m", "x_m", "y_m", "z_m", "lat_deg", "lon_deg", "alt_amsl_m"])
     for i in range(len(s)):
-        w.writerow([i, f"{s[i]:.3f}", *(f"{v:.3f}" for v in pts[i]), f"{geo[i, 0]:.8f}",
-                    f"{geo[i, 1]:.8f}", f"{geo[i, 2]:.3f}"])
+        w.writerow(
+            [
+                i,
+                f"{s[i]:.3f}",
+                *(f"{v:.3f}" for v in pts[i]),
+                f"{geo[i, 0]:.8f}",
+                f"{geo[i, 1]:.8f}",
+                f"{geo[i, 2]:.3f}",
+            ]
+        )
     return buf.getvalue()
 
 
@@ -165,17 +185,25 @@ def to_geojson(plan: BSplinePlan, spacing_m: float = 25.0, origin=DEFAULT_ORIGIN
     """A GeoJSON Feature with a LineString ``[lon, lat, alt AMSL]`` (RFC 7946)."""
     s, pts = sample_waypoints(plan, spacing_m)
     geo = enu_to_wgs84(pts, origin)
-    return {"type": "Feature",
-            "geometry": {"type": "LineString",
-                         "coordinates": [[round(g[1], 9), round(g[0], 9), round(g[2], 3)]
-                                         for g in geo]},
-            "properties": {"name": plan.world.name or "path3d", "kind": "path3d",
-                           "length_m": plan.length_m, "feasible": plan.feasible,
-                           "min_clearance_m": plan.min_clearance_m,
-                           "optimizer": plan.optimizer, "seed": plan.seed,
-                           "origin_lat_lon_alt": list(check_origin(origin)),
-                           "altitude": "metres above mean sea level",
-                           "waypoint_spacing_m": spacing_m}}
+    return {
+        "type": "Feature",
+        "geometry": {
+            "type": "LineString",
+            "coordinates": [[round(g[1], 9), round(g[0], 9), round(g[2], 3)] for g in geo],
+        },
+        "properties": {
+            "name": plan.world.name or "path3d",
+            "kind": "path3d",
+            "length_m": plan.length_m,
+            "feasible": plan.feasible,
+            "min_clearance_m": plan.min_clearance_m,
+            "optimizer": plan.optimizer,
+            "seed": plan.seed,
+            "origin_lat_lon_alt": list(check_origin(origin)),
+            "altitude": "metres above mean sea level",
+            "waypoint_spacing_m": spacing_m,
+        },
+    }
 
 
 def _frame_alt(pts: np.ndarray, geo: np.ndarray, frame: int) -> np.ndarray:
@@ -184,30 +212,52 @@ def _frame_alt(pts: np.ndarray, geo: np.ndarray, frame: int) -> np.ndarray:
     return geo[:, 2] if frame == 0 else pts[:, 2]
 
 
-def to_qgc_plan(plan: BSplinePlan, spacing_m: float = 25.0, origin=DEFAULT_ORIGIN,
-                frame: int = 3, cruise_speed_mps: float = 10.0) -> dict:
+def to_qgc_plan(
+    plan: BSplinePlan,
+    spacing_m: float = 25.0,
+    origin=DEFAULT_ORIGIN,
+    frame: int = 3,
+    cruise_speed_mps: float = 10.0,
+) -> dict:
     """A QGroundControl ``.plan`` mission: one ``SimpleItem`` NAV_WAYPOINT per waypoint."""
     _, pts = sample_waypoints(plan, spacing_m)
     geo = enu_to_wgs84(pts, origin)
     alt = _frame_alt(pts, geo, frame)
     lat0, lon0, alt0 = check_origin(origin)
-    items = [{"type": "SimpleItem", "autoContinue": True, "command": MAV_CMD_NAV_WAYPOINT,
-              "doJumpId": i + 1, "frame": frame, "Altitude": round(float(a), 3),
-              "AltitudeMode": 1 if frame == 3 else 2, "AMSLAltAboveTerrain": None,
-              "params": [0, 0, 0, None, round(float(g[0]), 9), round(float(g[1]), 9),
-                         round(float(a), 3)]}
-             for i, (g, a) in enumerate(zip(geo, alt))]
-    return {"fileType": "Plan", "groundStation": "QGroundControl", "version": 1,
-            "geoFence": {"circles": [], "polygons": [], "version": 2},
-            "rallyPoints": {"points": [], "version": 2},
-            "mission": {"version": 2, "firmwareType": 12, "vehicleType": 2,
-                        "cruiseSpeed": cruise_speed_mps, "hoverSpeed": cruise_speed_mps,
-                        "globalPlanAltitudeMode": 1 if frame == 3 else 2,
-                        "plannedHomePosition": [lat0, lon0, alt0], "items": items}}
+    items = [
+        {
+            "type": "SimpleItem",
+            "autoContinue": True,
+            "command": MAV_CMD_NAV_WAYPOINT,
+            "doJumpId": i + 1,
+            "frame": frame,
+            "Altitude": round(float(a), 3),
+            "AltitudeMode": 1 if frame == 3 else 2,
+            "AMSLAltAboveTerrain": None,
+            "params": [0, 0, 0, None, round(float(g[0]), 9), round(float(g[1]), 9), round(float(a), 3)],
+        }
+        for i, (g, a) in enumerate(zip(geo, alt))
+    ]
+    return {
+        "fileType": "Plan",
+        "groundStation": "QGroundControl",
+        "version": 1,
+        "geoFence": {"circles": [], "polygons": [], "version": 2},
+        "rallyPoints": {"points": [], "version": 2},
+        "mission": {
+            "version": 2,
+            "firmwareType": 12,
+            "vehicleType": 2,
+            "cruiseSpeed": cruise_speed_mps,
+            "hoverSpeed": cruise_speed_mps,
+            "globalPlanAltitudeMode": 1 if frame == 3 else 2,
+            "plannedHomePosition": [lat0, lon0, alt0],
+            "items": items,
+        },
+    }
 
 
-def to_qgc_wpl(plan: BSplinePlan, spacing_m: float = 25.0, origin=DEFAULT_ORIGIN,
-               frame: int = 3) -> str:
+def to_qgc_wpl(plan: BSplinePlan, spacing_m: float = 25.0, origin=DEFAULT_ORIGIN, frame: int = 3) -> str:
     """``QGC WPL 110`` text: line 0 is home (frame 0, AMSL), then one NAV_WAYPOINT per line.
 
     Columns (tab separated): index, current, frame, command, param1..param4, lat, lon, alt,
@@ -217,17 +267,50 @@ def to_qgc_wpl(plan: BSplinePlan, spacing_m: float = 25.0, origin=DEFAULT_ORIGIN
     geo = enu_to_wgs84(pts, origin)
     alt = _frame_alt(pts, geo, frame)
     lat0, lon0, alt0 = check_origin(origin)
-    rows = ["QGC WPL 110",
-            "\t".join(["0", "1", "0", str(MAV_CMD_NAV_WAYPOINT), "0", "0", "0", "0",
-                       f"{lat0:.8f}", f"{lon0:.8f}", f"{alt0:.3f}", "1"])]
+    rows = [
+        "QGC WPL 110",
+        "\t".join(
+            [
+                "0",
+                "1",
+                "0",
+                str(MAV_CMD_NAV_WAYPOINT),
+                "0",
+                "0",
+                "0",
+                "0",
+                f"{lat0:.8f}",
+                f"{lon0:.8f}",
+                f"{alt0:.3f}",
+                "1",
+            ]
+        ),
+    ]
     for i, (g, a) in enumerate(zip(geo, alt), start=1):
-        rows.append("\t".join([str(i), "0", str(frame), str(MAV_CMD_NAV_WAYPOINT), "0", "0", "0",
-                               "0", f"{g[0]:.8f}", f"{g[1]:.8f}", f"{a:.3f}", "1"]))
+        rows.append(
+            "\t".join(
+                [
+                    str(i),
+                    "0",
+                    str(frame),
+                    str(MAV_CMD_NAV_WAYPOINT),
+                    "0",
+                    "0",
+                    "0",
+                    "0",
+                    f"{g[0]:.8f}",
+                    f"{g[1]:.8f}",
+                    f"{a:.3f}",
+                    "1",
+                ]
+            )
+        )
     return "\n".join(rows) + "\n"
 
 
-def export_plan(plan: BSplinePlan, fmt: str, out_file, spacing_m: float = 25.0,
-                origin=DEFAULT_ORIGIN, frame: int = 3) -> Path:
+def export_plan(
+    plan: BSplinePlan, fmt: str, out_file, spacing_m: float = 25.0, origin=DEFAULT_ORIGIN, frame: int = 3
+) -> Path:
     """Write one export format atomically to ``out_file``; returns its path."""
     if fmt not in FORMATS:
         raise InputError(f"--format must be one of {', '.join(FORMATS)}, got {fmt!r}")

@@ -31,6 +31,7 @@ Cost, for a population ``X (P, D)`` at once (no loop over individuals):
 A path is feasible when no segment comes closer than ``d_s`` to any circle (exact point-segment
 distance); :func:`check_path` re-checks plans independently with :mod:`worlds.geometry`.
 """
+
 from __future__ import annotations
 
 import logging
@@ -48,10 +49,22 @@ from planner.optimizers.base import normalize_rng
 from planner.paths.exact2d import ExactPath2D, grown_circles, shortest_path_world
 from planner.paths.plan import WaypointPlan
 
-__all__ = ["SEFrame", "SELineProblem", "Path2DPlan", "MU_DEFAULT", "PENALTY_DEFAULT",
-           "DEPTH_WEIGHT_DEFAULT",
-           "DEFAULT_EVALS", "plan_path2d", "write_plan2d", "check_path",
-           "encoding_optimum", "EncodingOptimum", "segment_terms", "polish"]
+__all__ = [
+    "SEFrame",
+    "SELineProblem",
+    "Path2DPlan",
+    "MU_DEFAULT",
+    "PENALTY_DEFAULT",
+    "DEPTH_WEIGHT_DEFAULT",
+    "DEFAULT_EVALS",
+    "plan_path2d",
+    "write_plan2d",
+    "check_path",
+    "encoding_optimum",
+    "EncodingOptimum",
+    "segment_terms",
+    "polish",
+]
 
 log = logging.getLogger(__name__)
 
@@ -128,7 +141,7 @@ def line_bounds(frame: SEFrame, x_local: np.ndarray, bounds_min, bounds_max):
     """Offsets ``[lo, hi]`` of each perpendicular line inside the rectangle, each (D,)."""
     lo_box = np.asarray(bounds_min, dtype=float)
     hi_box = np.asarray(bounds_max, dtype=float)
-    foot = frame.start + x_local[:, None] * frame.u                # (D, 2) points on SE
+    foot = frame.start + x_local[:, None] * frame.u  # (D, 2) points on SE
     n = frame.n
     lo = np.full(x_local.shape, -np.inf)
     hi = np.full(x_local.shape, np.inf)
@@ -161,10 +174,10 @@ def segment_terms(P0: np.ndarray, P1: np.ndarray, centers: np.ndarray, radii: np
         Intersection points of each segment with each circle boundary (0, 1 or 2; a tangency
         counts 0).
     """
-    d = P1 - P0                                                    # (..., 2)
-    w = P0[..., None, :] - centers                                 # (..., M, 2)
-    a = np.einsum("...k,...k->...", d, d)[..., None]               # (..., 1)
-    b = np.einsum("...mk,...k->...m", w, d)                        # (..., M)
+    d = P1 - P0  # (..., 2)
+    w = P0[..., None, :] - centers  # (..., M, 2)
+    a = np.einsum("...k,...k->...", d, d)[..., None]  # (..., 1)
+    b = np.einsum("...mk,...k->...m", w, d)  # (..., M)
     ww = np.einsum("...mk,...mk->...m", w, w)
     a_safe = np.where(a > 0, a, 1.0)
     t = np.clip(-b / a_safe, 0.0, 1.0)
@@ -198,9 +211,15 @@ class SELineProblem(Problem):
         offsets uniform in the box (white-noise zigzags, the plain reading of the paper).
     """
 
-    def __init__(self, world, n_lines: int = 30, mu: float = MU_DEFAULT,
-                 penalty: str = PENALTY_DEFAULT,
-                 depth_weight: float = DEPTH_WEIGHT_DEFAULT, init: str = INIT_DEFAULT):
+    def __init__(
+        self,
+        world,
+        n_lines: int = 30,
+        mu: float = MU_DEFAULT,
+        penalty: str = PENALTY_DEFAULT,
+        depth_weight: float = DEPTH_WEIGHT_DEFAULT,
+        init: str = INIT_DEFAULT,
+    ):
         if int(n_lines) != n_lines or n_lines < 1:
             raise InputError(f"path2d: n_lines must be a positive integer, got {n_lines!r}")
         if not (np.isfinite(mu) and mu >= 0):
@@ -224,14 +243,15 @@ class SELineProblem(Problem):
         # constants of the local-frame kernel (segment k runs from x'_k to x'_k + h)
         self._h = self.frame.length_m / (self.n_lines + 1)
         c_local = self.frame.to_local(self.centers).reshape(-1, 2)
-        wx = np.concatenate([[0.0], self.x_local])[:, None] - c_local[:, 0]   # (K, M)
+        wx = np.concatenate([[0.0], self.x_local])[:, None] - c_local[:, 0]  # (K, M)
         self._bx = wx * self._h
         self._wx2 = wx * wx
         self._cy = c_local[:, 1]
-        self._r2 = self.radii ** 2
-        x0 = np.concatenate([[0.0], self.x_local])                 # segment starts (K,)
-        near = ((x0[:, None] - self.radii <= c_local[:, 0])
-                & (c_local[:, 0] <= x0[:, None] + self._h + self.radii))
+        self._r2 = self.radii**2
+        x0 = np.concatenate([[0.0], self.x_local])  # segment starts (K,)
+        near = (x0[:, None] - self.radii <= c_local[:, 0]) & (
+            c_local[:, 0] <= x0[:, None] + self._h + self.radii
+        )
         self._k_near, self._j_near = np.nonzero(near)
         self._k_all, self._j_all = np.nonzero(np.ones_like(near))
         super().__init__(lo, hi, name=f"path2d:{world.name}")
@@ -247,7 +267,7 @@ class SELineProblem(Problem):
         local[:, 1:-1, 0] = self.x_local
         local[:, 1:-1, 1] = X
         W = self.frame.to_world(local)
-        W[:, 0], W[:, -1] = self.frame.start, self.frame.goal     # pinned exactly
+        W[:, 0], W[:, -1] = self.frame.start, self.frame.goal  # pinned exactly
         return W
 
     def decode(self, x) -> np.ndarray:
@@ -302,16 +322,16 @@ class SELineProblem(Problem):
         P = X.shape[0]
         Y = np.zeros((P, self.n_lines + 2))
         Y[:, 1:-1] = X
-        dy = np.diff(Y, axis=1)                                    # (P, K)
+        dy = np.diff(Y, axis=1)  # (P, K)
         h = self._h
-        a = h * h + dy * dy                                        # (P, K), > 0
+        a = h * h + dy * dy  # (P, K), > 0
         length = np.sqrt(a).sum(axis=1)
         kk, jj = (self._k_all, self._j_all) if full else (self._k_near, self._j_near)
         if kk.size:
             dyk = dy[:, kk]
-            wy = Y[:, kk] - self._cy[jj]                           # (P, Q)
-            b = self._bx[kk, jj] + wy * dyk                        # w . d
-            ww = self._wx2[kk, jj] + wy * wy                       # |w|^2
+            wy = Y[:, kk] - self._cy[jj]  # (P, Q)
+            b = self._bx[kk, jj] + wy * dyk  # w . d
+            ww = self._wx2[kk, jj] + wy * wy  # |w|^2
             a2 = a[:, kk]
             t = np.clip(-b / a2, 0.0, 1.0)
             dist = np.sqrt(np.maximum(ww + t * (2.0 * b + t * a2), 0.0))
@@ -320,9 +340,10 @@ class SELineProblem(Problem):
             real = disc > 0
             t1 = (-b - sq) / a2
             t2 = (-b + sq) / a2
-            n_int = ((real & (t1 >= 0) & (t1 <= 1)).sum(axis=1)
-                     + (real & (t2 >= 0) & (t2 <= 1)).sum(axis=1)).astype(float)
-            gap = dist - self.radii[jj]                            # (P, Q), < 0 inside
+            n_int = (
+                (real & (t1 >= 0) & (t1 <= 1)).sum(axis=1) + (real & (t2 >= 0) & (t2 <= 1)).sum(axis=1)
+            ).astype(float)
+            gap = dist - self.radii[jj]  # (P, Q), < 0 inside
             violation = np.maximum(-gap, 0.0).sum(axis=1)
             clearance = gap.min(axis=1) + self.world.safe_distance_m
         else:
@@ -331,15 +352,20 @@ class SELineProblem(Problem):
             clearance = np.full(P, np.inf)
         fitness = length * (1.0 + self.mu * n_int)
         cost = fitness + (self.depth_weight * violation if self.penalty == "depth" else 0.0)
-        return {"cost": cost, "length_m": length, "n_intersections": n_int,
-                "fitness_paper": fitness, "violation_m": violation, "min_clearance_m": clearance}
+        return {
+            "cost": cost,
+            "length_m": length,
+            "n_intersections": n_int,
+            "fitness_paper": fitness,
+            "violation_m": violation,
+            "min_clearance_m": clearance,
+        }
 
     def _evaluate(self, X: np.ndarray) -> np.ndarray:
         return self._terms(X, full=False)["cost"]
 
     def _evaluate_terms(self, X: np.ndarray) -> dict[str, np.ndarray]:
         return self._terms(X)
-
 
     # ------------------------------------------------------ smooth model (local search)
     def smooth_model(self, margin_m: float = 0.0):
@@ -362,7 +388,7 @@ class SELineProblem(Problem):
 
         def grad(x):
             dy = np.diff(full(x))
-            g = dy / np.sqrt(h * h + dy * dy)                      # dL/d(dy_k)
+            g = dy / np.sqrt(h * h + dy * dy)  # dL/d(dy_k)
             return g[:-1] - g[1:]
 
         def geometry(x):
@@ -372,7 +398,7 @@ class SELineProblem(Problem):
             wx = self._bx[kk, jj] / h
             a = h * h + dy * dy
             t = np.clip(-(wx * h + wy * dy) / a, 0.0, 1.0)
-            qx, qy = wx + t * h, wy + t * dy                       # closest point - centre
+            qx, qy = wx + t * h, wy + t * dy  # closest point - centre
             return t, qy, np.maximum(np.hypot(qx, qy), 1e-300)
 
         def cons(x):
@@ -411,14 +437,17 @@ def check_path(world, waypoints) -> dict[str, Any]:
     P0, P1 = W[:-1], W[1:]
     length = float(np.hypot(*(P1 - P0).T).sum())
     if not world.obstacles:
-        return {"length_m": length, "min_clearance_m": float("inf"), "n_intersections": 0,
-                "feasible": True}
+        return {"length_m": length, "min_clearance_m": float("inf"), "n_intersections": 0, "feasible": True}
     clear = np.asarray(geometry.segment_clearance_2d(world, P0, P1), dtype=float)
     C, R = grown_circles(world)
     n_int = int(np.asarray(geometry.segment_circle_intersections(P0, P1, C, R)).sum())
     min_clear = float(clear.min())
-    return {"length_m": length, "min_clearance_m": min_clear, "n_intersections": n_int,
-            "feasible": bool(min_clear >= world.safe_distance_m - FEAS_TOL_M)}
+    return {
+        "length_m": length,
+        "min_clearance_m": min_clear,
+        "n_intersections": n_int,
+        "feasible": bool(min_clear >= world.safe_distance_m - FEAS_TOL_M),
+    }
 
 
 # ----------------------------------------------------------------- encoding optimum
@@ -441,8 +470,9 @@ class EncodingOptimum:
     feasible: bool
 
 
-def encoding_optimum(problem: SELineProblem, exact: ExactPath2D | None = None,
-                     maxiter: int = 300) -> EncodingOptimum:
+def encoding_optimum(
+    problem: SELineProblem, exact: ExactPath2D | None = None, maxiter: int = 300
+) -> EncodingOptimum:
     """Optimise the encoding directly from the exact path's crossings with the lines.
 
     The waypoints start where the exact path crosses each perpendicular line; the chords of the
@@ -459,14 +489,19 @@ def encoding_optimum(problem: SELineProblem, exact: ExactPath2D | None = None,
     x0 = problem.encode(exact.polyline)
     margin = 1e-7 * problem.frame.length_m
     fun, jac, cons, cons_jac = problem.smooth_model(margin)
-    constraints = ([{"type": "ineq", "fun": cons, "jac": cons_jac}]
-                   if problem._k_near.size else [])
+    constraints = [{"type": "ineq", "fun": cons, "jac": cons_jac}] if problem._k_near.size else []
     best = None
     x = x0
     for _ in range(3):
-        res = sp_minimize(fun, x, jac=jac, method="SLSQP",
-                          bounds=list(zip(problem.lb, problem.ub)), constraints=constraints,
-                          options={"maxiter": maxiter, "ftol": 1e-12})
+        res = sp_minimize(
+            fun,
+            x,
+            jac=jac,
+            method="SLSQP",
+            bounds=list(zip(problem.lb, problem.ub)),
+            constraints=constraints,
+            options={"maxiter": maxiter, "ftol": 1e-12},
+        )
         x = np.clip(res.x, problem.lb, problem.ub)
         terms = problem.evaluate_terms(x[None])
         feasible = bool(terms["min_clearance_m"][0] >= problem.world.safe_distance_m - FEAS_TOL_M)
@@ -497,10 +532,16 @@ def polish(problem: SELineProblem, x, maxiter: int = 200) -> tuple[np.ndarray, i
 
     x = np.asarray(x, dtype=float)
     fun, jac, cons, cons_jac = problem.smooth_model(1e-7 * problem.frame.length_m)
-    constraints = ([{"type": "ineq", "fun": cons, "jac": cons_jac}]
-                   if problem._k_near.size else [])
-    res = sp_minimize(fun, x, jac=jac, method="SLSQP", bounds=list(zip(problem.lb, problem.ub)),
-                      constraints=constraints, options={"maxiter": maxiter, "ftol": 1e-10})
+    constraints = [{"type": "ineq", "fun": cons, "jac": cons_jac}] if problem._k_near.size else []
+    res = sp_minimize(
+        fun,
+        x,
+        jac=jac,
+        method="SLSQP",
+        bounds=list(zip(problem.lb, problem.ub)),
+        constraints=constraints,
+        options={"maxiter": maxiter, "ftol": 1e-10},
+    )
     n_evals = int(res.nfev + res.njev)
     new = np.clip(res.x, problem.lb, problem.ub)
     t = problem.evaluate_terms(np.vstack([x, new]))
@@ -578,37 +619,70 @@ class Path2DPlan:
         r = self.result
         enc = self.encoding
         opt = self.optimum
-        info = {"n_iter": r.n_iter, "optimizer_evals": r.n_evals,
-                "polish_evals": self.polish_evals, "stop_reason": r.stop_reason,
-                "optimizer_wall_time_s": r.wall_time_s, "polish_wall_time_s": self.polish_time_s,
-                "optimum_length_m": self.optimum_length_m, "gap_percent": self.gap_percent,
-                "encoding_optimum_m": None if enc is None else enc.length_m,
-                "encoding_gap_percent": (None if enc is None or opt is None
-                                         or not np.isfinite(enc.length_m) else
-                                         100.0 * (enc.length_m - opt.length_m) / opt.length_m),
-                "encoding_optimum_waypoints": None if enc is None else enc.waypoints.tolist(),
-                "optimum_path": None if opt is None else opt.to_dict(),
-                "fitness_paper": self.fitness_paper, "n_intersections": self.n_intersections,
-                "model": {"n_lines": self.n_lines, "mu": self.mu, "penalty": self.penalty,
-                          "depth_weight": self.depth_weight, "init": self.init,
-                          "safe_distance_m": self.world.safe_distance_m},
-                "hyper": self.hyper}
-        return WaypointPlan(world=self.world, waypoints=self.waypoints, length_m=self.length_m,
-                            min_clearance_m=self.min_clearance_m, feasible=bool(self.feasible),
-                            optimizer=r.optimizer, seed=r.seed,
-                            n_evals=r.n_evals + (self.polish_evals or 0),
-                            wall_time_s=self.wall_time_s, history=r.history, info=info)
+        info = {
+            "n_iter": r.n_iter,
+            "optimizer_evals": r.n_evals,
+            "polish_evals": self.polish_evals,
+            "stop_reason": r.stop_reason,
+            "optimizer_wall_time_s": r.wall_time_s,
+            "polish_wall_time_s": self.polish_time_s,
+            "optimum_length_m": self.optimum_length_m,
+            "gap_percent": self.gap_percent,
+            "encoding_optimum_m": None if enc is None else enc.length_m,
+            "encoding_gap_percent": (
+                None
+                if enc is None or opt is None or not np.isfinite(enc.length_m)
+                else 100.0 * (enc.length_m - opt.length_m) / opt.length_m
+            ),
+            "encoding_optimum_waypoints": None if enc is None else enc.waypoints.tolist(),
+            "optimum_path": None if opt is None else opt.to_dict(),
+            "fitness_paper": self.fitness_paper,
+            "n_intersections": self.n_intersections,
+            "model": {
+                "n_lines": self.n_lines,
+                "mu": self.mu,
+                "penalty": self.penalty,
+                "depth_weight": self.depth_weight,
+                "init": self.init,
+                "safe_distance_m": self.world.safe_distance_m,
+            },
+            "hyper": self.hyper,
+        }
+        return WaypointPlan(
+            world=self.world,
+            waypoints=self.waypoints,
+            length_m=self.length_m,
+            min_clearance_m=self.min_clearance_m,
+            feasible=bool(self.feasible),
+            optimizer=r.optimizer,
+            seed=r.seed,
+            n_evals=r.n_evals + (self.polish_evals or 0),
+            wall_time_s=self.wall_time_s,
+            history=r.history,
+            info=info,
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """The agreed ``plan.json`` content (``kind = "path2d"``)."""
         return self.to_plan().to_dict()
 
 
-def plan_path2d(world, optimizer="ibso", evals: int | None = None, rng=None, n_lines: int = 30,
-                *, mu: float = MU_DEFAULT, penalty: str = PENALTY_DEFAULT,
-                depth_weight: float = DEPTH_WEIGHT_DEFAULT, init: str = INIT_DEFAULT,
-                reference: bool = True, polish_result: bool = False, corridors=True,
-                **hyper) -> Path2DPlan:
+def plan_path2d(
+    world,
+    optimizer="ibso",
+    evals: int | None = None,
+    rng=None,
+    n_lines: int = 30,
+    *,
+    mu: float = MU_DEFAULT,
+    penalty: str = PENALTY_DEFAULT,
+    depth_weight: float = DEPTH_WEIGHT_DEFAULT,
+    init: str = INIT_DEFAULT,
+    reference: bool = True,
+    polish_result: bool = False,
+    corridors=True,
+    **hyper,
+) -> Path2DPlan:
     """Plan a 2D path with the SE-line model.
 
     Parameters
@@ -644,12 +718,12 @@ def plan_path2d(world, optimizer="ibso", evals: int | None = None, rng=None, n_l
     if int(evals) != evals or evals < 1:
         raise InputError(f"path2d: evals must be a positive integer, got {evals!r}")
     gen, seed = normalize_rng(rng)
-    problem = SELineProblem(world, n_lines, mu=mu, penalty=penalty, depth_weight=depth_weight,
-                            init=init)
+    problem = SELineProblem(world, n_lines, mu=mu, penalty=penalty, depth_weight=depth_weight, init=init)
     t0 = time.perf_counter()
     settings = _corridor_settings(corridors, polish_result)
     if settings is not None:
         from planner.paths.corridors2d import corridor_search
+
         cs = corridor_search(problem, optimizer, int(evals), rng=gen, settings=settings, **hyper)
         res, x, polish_evals = cs.result, cs.x, cs.polish_evals
         polish_result = settings.polish
@@ -658,8 +732,13 @@ def plan_path2d(world, optimizer="ibso", evals: int | None = None, rng=None, n_l
         res = minimize(problem, optimizer, int(evals), rng=gen, **hyper)
     if seed is not None:  # minimize saw a Generator; record the integer seed the user gave
         res = _with_seed(res, seed)
-    log.info("path2d: %s on %s, %d evaluations in %.2f s", res.optimizer, world.name, res.n_evals,
-             time.perf_counter() - t0)
+    log.info(
+        "path2d: %s on %s, %d evaluations in %.2f s",
+        res.optimizer,
+        world.name,
+        res.n_evals,
+        time.perf_counter() - t0,
+    )
     polish_s = 0.0
     if settings is None:
         x = res.x
@@ -675,14 +754,26 @@ def plan_path2d(world, optimizer="ibso", evals: int | None = None, rng=None, n_l
     if reference:
         optimum = shortest_path_world(world)
         enc = encoding_optimum(problem, optimum)
-    return Path2DPlan(world=world, waypoints=W, length_m=check["length_m"],
-                      min_clearance_m=check["min_clearance_m"], feasible=check["feasible"],
-                      fitness_paper=float(terms["fitness_paper"][0]),
-                      n_intersections=int(check["n_intersections"]), result=res,
-                      n_lines=problem.n_lines, mu=problem.mu, penalty=penalty,
-                      depth_weight=problem.depth_weight, init=init, optimum=optimum, encoding=enc,
-                      hyper=dict(hyper), polish_evals=polish_evals if polish_result else None,
-                      polish_time_s=polish_s)
+    return Path2DPlan(
+        world=world,
+        waypoints=W,
+        length_m=check["length_m"],
+        min_clearance_m=check["min_clearance_m"],
+        feasible=check["feasible"],
+        fitness_paper=float(terms["fitness_paper"][0]),
+        n_intersections=int(check["n_intersections"]),
+        result=res,
+        n_lines=problem.n_lines,
+        mu=problem.mu,
+        penalty=penalty,
+        depth_weight=problem.depth_weight,
+        init=init,
+        optimum=optimum,
+        encoding=enc,
+        hyper=dict(hyper),
+        polish_evals=polish_evals if polish_result else None,
+        polish_time_s=polish_s,
+    )
 
 
 def _corridor_settings(corridors, polish_result: bool):
@@ -692,20 +783,24 @@ def _corridor_settings(corridors, polish_result: bool):
     from dataclasses import replace
 
     from planner.paths.corridors2d import CorridorSettings
+
     s = CorridorSettings() if corridors is True else corridors
     if not isinstance(s, CorridorSettings):
-        raise InputError(f"path2d: corridors must be True, False or CorridorSettings, "
-                         f"got {type(corridors).__name__}")
+        raise InputError(
+            f"path2d: corridors must be True, False or CorridorSettings, got {type(corridors).__name__}"
+        )
     return replace(s, polish=True) if polish_result else s
 
 
 def _with_seed(res: Result, seed: int) -> Result:
     from dataclasses import replace
+
     return replace(res, seed=seed)
 
 
-def write_plan2d(plan: Path2DPlan, out_dir, command_args: dict | None = None,
-                 files: tuple[str, ...] | list[str] = ()) -> Path:
+def write_plan2d(
+    plan: Path2DPlan, out_dir, command_args: dict | None = None, files: tuple[str, ...] | list[str] = ()
+) -> Path:
     """Write ``out_dir/plan.json`` and ``manifest.json`` (listing ``plan.json`` and ``files``,
     e.g. the figures the command drew with :func:`planner.plotting.path2d.save_plan_figures`).
 
@@ -721,6 +816,11 @@ def write_plan2d(plan: Path2DPlan, out_dir, command_args: dict | None = None,
         raise InputError(f"path2d: output {out} exists and is not a folder")
     out.mkdir(parents=True, exist_ok=True)
     path = plan.to_plan().save(out / "plan.json")
-    write_manifest(out, "ibso plan path2d", command_args or {}, seed=plan.result.seed,
-                   extra={"files": ["plan.json", *files]})
+    write_manifest(
+        out,
+        "ibso plan path2d",
+        command_args or {},
+        seed=plan.result.seed,
+        extra={"files": ["plan.json", *files]},
+    )
     return path

@@ -31,6 +31,7 @@ Feasibility (what may be reported as feasible: the paper's "infinite when d_min 
     are bisected until proven, or until a sample below ``d_s`` disproves feasibility (or a depth
     limit is hit: then the path is *not* reported feasible).
 """
+
 from __future__ import annotations
 
 import logging
@@ -49,8 +50,17 @@ from planner.paths.plan import BSplinePlan
 from planner.paths.seeds3d import CorridorMixin
 from worlds.model import World3D
 
-__all__ = ["Path3DProblem", "Certificate", "certify", "PathPlan", "plan_path", "write_plan",
-           "DEFAULT_N_CTRL", "DEFAULT_EVALS", "plan_curve"]
+__all__ = [
+    "Path3DProblem",
+    "Certificate",
+    "certify",
+    "PathPlan",
+    "plan_path",
+    "write_plan",
+    "DEFAULT_N_CTRL",
+    "DEFAULT_EVALS",
+    "plan_curve",
+]
 
 log = logging.getLogger(__name__)
 
@@ -115,11 +125,21 @@ class Path3DProblem(Problem):
         Keyword arguments of :func:`worlds.field.field_for` (``spacing_m``, ``cap_m``).
     """
 
-    def __init__(self, world: World3D, n_ctrl: int | None = None, spacing_m: float | None = None,
-                 margin_m: float = 0.1, curvature_radius_m: float = 20.0, w_area: float = 10.0,
-                 w_max: float = 100.0, w_altitude: float = 0.0, w_smooth: float = 0.0,
-                 seeding: str = "lifted", clearance: str = "field",
-                 field_options: dict | None = None):
+    def __init__(
+        self,
+        world: World3D,
+        n_ctrl: int | None = None,
+        spacing_m: float | None = None,
+        margin_m: float = 0.1,
+        curvature_radius_m: float = 20.0,
+        w_area: float = 10.0,
+        w_max: float = 100.0,
+        w_altitude: float = 0.0,
+        w_smooth: float = 0.0,
+        seeding: str = "lifted",
+        clearance: str = "field",
+        field_options: dict | None = None,
+    ):
         self.world = _check_world(world)
         n = DEFAULT_N_CTRL if n_ctrl is None else int(n_ctrl)
         if n < 2:
@@ -175,8 +195,9 @@ class Path3DProblem(Problem):
         X = np.atleast_2d(X)
         inner = X.reshape(X.shape[0], self.n_ctrl, 3)
         S = X.shape[0]
-        ctrl = np.concatenate([np.broadcast_to(self.start, (S, 1, 3)), inner,
-                               np.broadcast_to(self.goal, (S, 1, 3))], axis=1)
+        ctrl = np.concatenate(
+            [np.broadcast_to(self.start, (S, 1, 3)), inner, np.broadcast_to(self.goal, (S, 1, 3))], axis=1
+        )
         return ctrl[0] if single else ctrl
 
     def encode(self, ctrl) -> np.ndarray:
@@ -192,8 +213,10 @@ class Path3DProblem(Problem):
         """
         ctrl = np.asarray(ctrl, dtype=float)
         if ctrl.shape[-2:] != (self.n_ctrl + 2, 3):
-            raise ValueError(f"{self.name}: expected control polygons of shape "
-                             f"(..., {self.n_ctrl + 2}, 3), got {ctrl.shape}")
+            raise ValueError(
+                f"{self.name}: expected control polygons of shape "
+                f"(..., {self.n_ctrl + 2}, 3), got {ctrl.shape}"
+            )
         inner = np.clip(ctrl[..., 1:-1, :], self.lo, self.hi)
         return inner.reshape(ctrl.shape[:-2] + (3 * self.n_ctrl,))
 
@@ -204,7 +227,7 @@ class Path3DProblem(Problem):
             return U
         k = n // 2
         s = np.linspace(0.0, 1.0, self.n_ctrl + 2)[1:-1]
-        line = self.start + s[:, None] * (self.goal - self.start)          # (n, 3)
+        line = self.start + s[:, None] * (self.goal - self.start)  # (n, 3)
         d = self.goal - self.start
         side = np.array([-d[1], d[0], 0.0])
         side /= max(np.linalg.norm(side), 1e-12)
@@ -213,11 +236,15 @@ class Path3DProblem(Problem):
         wiggle = rng.normal(0.0, 0.05 * span, (k, self.n_ctrl, 3))
         P = line[None] + bend[..., None] * side + wiggle
         from worlds import geometry
-        ground = geometry.terrain_height(self.world, np.clip(P[..., :2].reshape(-1, 2),
-                                                             self.lo[:2], self.hi[:2]))
+
+        ground = geometry.terrain_height(
+            self.world, np.clip(P[..., :2].reshape(-1, 2), self.lo[:2], self.hi[:2])
+        )
         lift = rng.uniform(0.0, 1.0, (k, 1)) * (self.hi[2] - ground.reshape(k, self.n_ctrl))
-        P[..., 2] = np.maximum(P[..., 2], ground.reshape(k, self.n_ctrl) + self.d_s) + \
-            rng.uniform(0.0, 0.3, (k, 1)) * lift
+        P[..., 2] = (
+            np.maximum(P[..., 2], ground.reshape(k, self.n_ctrl) + self.d_s)
+            + rng.uniform(0.0, 0.3, (k, 1)) * lift
+        )
         U[:k] = np.clip(P, self.lo, self.hi).reshape(k, -1)
         return U
 
@@ -229,12 +256,12 @@ class Path3DProblem(Problem):
         return self._terms(X)
 
     def _terms(self, X: np.ndarray) -> dict[str, np.ndarray]:
-        ctrl = self.decode(X)                       # (S, n + 2, 3)
-        pts = self.B @ ctrl                         # (S, m, 3)
+        ctrl = self.decode(X)  # (S, n + 2, 3)
+        pts = self.B @ ctrl  # (S, m, 3)
         S, m, _ = pts.shape
-        seg = np.linalg.norm(np.diff(pts, axis=1), axis=2)   # (S, m - 1)
+        seg = np.linalg.norm(np.diff(pts, axis=1), axis=2)  # (S, m - 1)
         length = seg.sum(axis=1)
-        dip = seg ** 2 / (8.0 * self.curvature_radius_m)
+        dip = seg**2 / (8.0 * self.curvature_radius_m)
         # clearance matters only below the violation threshold plus the largest dip allowance
         if self.field is not None:
             d = self.field.clearance(pts.reshape(-1, 3)).reshape(S, m)
@@ -246,13 +273,16 @@ class Path3DProblem(Problem):
         area = (v * seg).sum(axis=1)
         vmax = v.max(axis=1)
         cost = length + self.w_area * area / max(self.d_s, 1.0) + self.w_max * vmax
-        terms = {"length": length, "violation": np.maximum(0.0, self.d_s - d.min(axis=1)),
-                 "violation_area": area, "min_clearance": d.min(axis=1)}
+        terms = {
+            "length": length,
+            "violation": np.maximum(0.0, self.d_s - d.min(axis=1)),
+            "violation_area": area,
+            "min_clearance": d.min(axis=1),
+        }
         if self.w_altitude or self.w_smooth:
             altitude = (pts[..., 2] - self.lo[2]).mean(axis=1)
             acc = self.B2 @ ctrl
-            smooth = (np.einsum("smk,smk->sm", acc, acc).mean(axis=1)
-                      / np.maximum(length, 1e-9) ** 3)
+            smooth = np.einsum("smk,smk->sm", acc, acc).mean(axis=1) / np.maximum(length, 1e-9) ** 3
             cost = cost + self.w_altitude * altitude + self.w_smooth * smooth
             terms["altitude"], terms["smoothness"] = altitude, smooth
         terms["cost"] = cost
@@ -302,8 +332,9 @@ class Certificate:
     n_refine: int
 
 
-def certify(world: World3D, ctrl, spacing_m: float = 2.0, max_levels: int = 40,
-            tol_m: float = CLEARANCE_TOL_M) -> Certificate:
+def certify(
+    world: World3D, ctrl, spacing_m: float = 2.0, max_levels: int = 40, tol_m: float = CLEARANCE_TOL_M
+) -> Certificate:
     """Prove (or disprove) ``clearance >= d_s`` along the whole B-spline (see the module text).
 
     Parameters
@@ -325,7 +356,7 @@ def certify(world: World3D, ctrl, spacing_m: float = 2.0, max_levels: int = 40,
     ctrl = np.asarray(ctrl, dtype=float)
     spline = ClampedBSpline(ctrl.shape[0], DEGREE)
     d_s = float(world.safe_distance_m)
-    speed = spline.speed_bound_per_span(ctrl)                    # (n_spans,)
+    speed = spline.speed_bound_per_span(ctrl)  # (n_spans,)
     per_span = max(1, int(np.ceil(speed.max() / spline.n_spans / spacing_m)))
     u = spline.params(per_span)
     d = _clearance(world, spline.evaluate(ctrl, u))
@@ -347,9 +378,16 @@ def certify(world: World3D, ctrl, spacing_m: float = 2.0, max_levels: int = 40,
         level += 1
     pts = spline.evaluate(ctrl, u)
     feasible = bool(d.min() >= d_s and not bad.any())
-    return Certificate(feasible=feasible, min_clearance_m=float(d.min()),
-                       lower_bound_m=float(min(lb.min(), d.min())), u=u, points=pts, clearance=d,
-                       length_m=float(polyline_length(pts)), n_refine=level)
+    return Certificate(
+        feasible=feasible,
+        min_clearance_m=float(d.min()),
+        lower_bound_m=float(min(lb.min(), d.min())),
+        u=u,
+        points=pts,
+        clearance=d,
+        length_m=float(polyline_length(pts)),
+        n_refine=level,
+    )
 
 
 # ---------------------------------------------------------------------------------- plans
@@ -399,16 +437,26 @@ class PathPlan:
 
     def to_plan(self) -> BSplinePlan:
         """The plan artifact (what ``plan.json`` holds and verification flies)."""
-        return BSplinePlan(world=self.world, control_points=self.control_points,
-                           knots=self.knots, degree=int(self.degree), length_m=self.length_m,
-                           min_clearance_m=self.min_clearance_m,
-                           clearance_lower_bound_m=self.clearance_lower_bound_m,
-                           feasible=bool(self.feasible), optimizer=self.optimizer, seed=self.seed,
-                           n_evals=int(self.n_evals), wall_time_s=float(self.wall_time_s),
-                           history=self.history,
-                           info={"safe_distance_m": float(self.world.safe_distance_m),
-                                 "terms": {k: float(v) for k, v in self.terms.items()},
-                                 **self.extra})
+        return BSplinePlan(
+            world=self.world,
+            control_points=self.control_points,
+            knots=self.knots,
+            degree=int(self.degree),
+            length_m=self.length_m,
+            min_clearance_m=self.min_clearance_m,
+            clearance_lower_bound_m=self.clearance_lower_bound_m,
+            feasible=bool(self.feasible),
+            optimizer=self.optimizer,
+            seed=self.seed,
+            n_evals=int(self.n_evals),
+            wall_time_s=float(self.wall_time_s),
+            history=self.history,
+            info={
+                "safe_distance_m": float(self.world.safe_distance_m),
+                "terms": {k: float(v) for k, v in self.terms.items()},
+                **self.extra,
+            },
+        )
 
     def curve(self, u) -> np.ndarray:
         """Points of the path at parameters ``u (m,)`` -> ``(m, 3)``."""
@@ -427,9 +475,17 @@ def plan_curve(plan, u) -> np.ndarray:
     return basis_matrix(u, np.asarray(plan["knots"], float), int(plan["degree"])) @ ctrl
 
 
-def plan_path(world: World3D, optimizer="ibso", evals: int | None = None, rng=None,
-              n_ctrl: int | None = None, problem_options: dict | None = None,
-              problem: Path3DProblem | None = None, stages=None, **hyper) -> PathPlan:
+def plan_path(
+    world: World3D,
+    optimizer="ibso",
+    evals: int | None = None,
+    rng=None,
+    n_ctrl: int | None = None,
+    problem_options: dict | None = None,
+    problem: Path3DProblem | None = None,
+    stages=None,
+    **hyper,
+) -> PathPlan:
     """Plan a 3D path over ``world`` with a registry optimizer.
 
     Parameters
@@ -477,48 +533,76 @@ def plan_path(world: World3D, optimizer="ibso", evals: int | None = None, rng=No
 
     if problem is None:
         stages = refine3d.check_stages(refine3d.DEFAULT_STAGES if stages is None else stages)
-        problem = CorridorProblem(world, n_ctrl=n_ctrl, seeds="seeds" in stages,
-                                  **(problem_options or {}))
+        problem = CorridorProblem(world, n_ctrl=n_ctrl, seeds="seeds" in stages, **(problem_options or {}))
     elif stages:
-        raise InputError("path3d: stages cannot be combined with a given problem (they would "
-                         "not keep its own pinned control points)")
+        raise InputError(
+            "path3d: stages cannot be combined with a given problem (they would "
+            "not keep its own pinned control points)"
+        )
     else:
         stages = ()
     gen, seed = normalize_rng(rng)
     c0 = time.process_time()
     res = minimize(problem, optimizer, budget, rng=gen, **hyper)
-    search = {"name": "search", "wall_time_s": time.perf_counter() - t0,
-              "cpu_time_s": time.process_time() - c0, "n_ctrl": problem.n_ctrl,
-              "length_m": float(problem.spline.arc_length(problem.decode(res.x), 16)),
-              "seed_evals": getattr(problem, "n_seed_evals", 0),
-              "seeds": getattr(problem, "seed_labels", [])}
-    others = (cast(CorridorProblem, problem).corridor_starts(refine3d.N_CORRIDORS, refine3d.DEFAULT_LEVELS[0])
-              if "multistart" in stages else ())
-    ctrl, reports, cert = refine3d.run_stages(world, problem.decode(res.x), certify, stages,
-                                              others, field=getattr(problem, "field", None))
-    spline = problem.spline if ctrl.shape[0] == problem.n_ctrl + 2 else \
-        type(problem.spline)(ctrl.shape[0], DEGREE)
+    search = {
+        "name": "search",
+        "wall_time_s": time.perf_counter() - t0,
+        "cpu_time_s": time.process_time() - c0,
+        "n_ctrl": problem.n_ctrl,
+        "length_m": float(problem.spline.arc_length(problem.decode(res.x), 16)),
+        "seed_evals": getattr(problem, "n_seed_evals", 0),
+        "seeds": getattr(problem, "seed_labels", []),
+    }
+    others = (
+        cast(CorridorProblem, problem).corridor_starts(refine3d.N_CORRIDORS, refine3d.DEFAULT_LEVELS[0])
+        if "multistart" in stages
+        else ()
+    )
+    ctrl, reports, cert = refine3d.run_stages(
+        world, problem.decode(res.x), certify, stages, others, field=getattr(problem, "field", None)
+    )
+    spline = (
+        problem.spline if ctrl.shape[0] == problem.n_ctrl + 2 else type(problem.spline)(ctrl.shape[0], DEGREE)
+    )
     wall = time.perf_counter() - t0
     if not cert.feasible:
-        log.info("path3d: the best path is NOT feasible: clearance %.3f m < d_s = %.3f m "
-                    "(or not provable)", cert.min_clearance_m, problem.d_s)
-    return PathPlan(world=world, control_points=ctrl, knots=spline.knots.copy(),
-                    degree=DEGREE, length_m=float(spline.arc_length(ctrl, 16)),
-                    min_clearance_m=cert.min_clearance_m,
-                    clearance_lower_bound_m=cert.lower_bound_m, feasible=cert.feasible,
-                    optimizer=res.optimizer or str(optimizer), seed=seed, n_evals=res.n_evals,
-                    wall_time_s=wall, history=res.history, terms=dict(res.terms),
-                    extra={"n_ctrl": ctrl.shape[0] - 2, "search_n_ctrl": problem.n_ctrl,
-                           "stages": [search] + [r.to_dict() for r in reports],
-                           "hyper": dict(hyper),
-                           "problem_options": dict(problem_options or {}),
-                           "evals_to_best": int(res.evals_to_best),
-                           "evals_to_feasible": problem.evals_to_feasible,
-                           "iter_to_best": int(res.iter_to_best), "n_iter": int(res.n_iter),
-                           "stop_reason": res.stop_reason, "best_cost": float(res.f),
-                           "optimizer_samples": int(problem.u.size),
-                           "certificate_samples": int(cert.u.size),
-                           "sampled_length_m": cert.length_m})
+        log.info(
+            "path3d: the best path is NOT feasible: clearance %.3f m < d_s = %.3f m (or not provable)",
+            cert.min_clearance_m,
+            problem.d_s,
+        )
+    return PathPlan(
+        world=world,
+        control_points=ctrl,
+        knots=spline.knots.copy(),
+        degree=DEGREE,
+        length_m=float(spline.arc_length(ctrl, 16)),
+        min_clearance_m=cert.min_clearance_m,
+        clearance_lower_bound_m=cert.lower_bound_m,
+        feasible=cert.feasible,
+        optimizer=res.optimizer or str(optimizer),
+        seed=seed,
+        n_evals=res.n_evals,
+        wall_time_s=wall,
+        history=res.history,
+        terms=dict(res.terms),
+        extra={
+            "n_ctrl": ctrl.shape[0] - 2,
+            "search_n_ctrl": problem.n_ctrl,
+            "stages": [search] + [r.to_dict() for r in reports],
+            "hyper": dict(hyper),
+            "problem_options": dict(problem_options or {}),
+            "evals_to_best": int(res.evals_to_best),
+            "evals_to_feasible": problem.evals_to_feasible,
+            "iter_to_best": int(res.iter_to_best),
+            "n_iter": int(res.n_iter),
+            "stop_reason": res.stop_reason,
+            "best_cost": float(res.f),
+            "optimizer_samples": int(problem.u.size),
+            "certificate_samples": int(cert.u.size),
+            "sampled_length_m": cert.length_m,
+        },
+    )
 
 
 def write_plan(plan: PathPlan, out_dir) -> Path:

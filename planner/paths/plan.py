@@ -25,6 +25,7 @@ File rules (``schema_version`` :data:`SCHEMA_VERSION`)
     knot repeated more than ``degree`` times; control
     points and waypoints finite and within :data:`MAX_COORD_M` of the origin.
 """
+
 from __future__ import annotations
 
 import math
@@ -38,14 +39,34 @@ from kernel.files import InputError, atomic_write_json, read_json
 from planner.core.result import History
 from worlds.model import World2D, World3D
 
-__all__ = ["SCHEMA_VERSION", "KINDS", "MAX_COORD_M", "Plan", "BSplinePlan", "WaypointPlan",
-           "plan_from_dict", "load_plan", "knot_problem"]
+__all__ = [
+    "SCHEMA_VERSION",
+    "KINDS",
+    "MAX_COORD_M",
+    "Plan",
+    "BSplinePlan",
+    "WaypointPlan",
+    "plan_from_dict",
+    "load_plan",
+    "knot_problem",
+]
 
 SCHEMA_VERSION = 1
 #: coordinates beyond this (m) are not a plan of any world (and overflow the geometry)
 MAX_COORD_M = 1e9
-_CORE = ("schema_version", "kind", "world", "length_m", "min_clearance_m", "feasible",
-         "optimizer", "seed", "n_evals", "wall_time_s", "history")
+_CORE = (
+    "schema_version",
+    "kind",
+    "world",
+    "length_m",
+    "min_clearance_m",
+    "feasible",
+    "optimizer",
+    "seed",
+    "n_evals",
+    "wall_time_s",
+    "history",
+)
 
 
 def knot_problem(knots: np.ndarray, n_ctrl: int, degree: int) -> str | None:
@@ -63,11 +84,11 @@ def knot_problem(knots: np.ndarray, n_ctrl: int, degree: int) -> str | None:
         return "must be finite"
     if np.any(np.diff(knots) < 0):
         return "must be non-decreasing"
-    if np.ptp(knots[:degree + 1]) != 0 or np.ptp(knots[-degree - 1:]) != 0:
+    if np.ptp(knots[: degree + 1]) != 0 or np.ptp(knots[-degree - 1 :]) != 0:
         return f"must be clamped (the first and the last {degree + 1} values equal)"
     if not knots[-1] > knots[0]:
         return "must span a positive range"
-    inner = knots[degree + 1:-degree - 1]
+    inner = knots[degree + 1 : -degree - 1]
     if inner.size:
         _, counts = np.unique(inner, return_counts=True)
         if counts.max() > degree:
@@ -119,8 +140,7 @@ class _Fields:
         except (TypeError, ValueError, OverflowError):
             self.fail(name, f"must be a list of [{', '.join('xyz'[:dim])}] numbers")
         if P.ndim != 2 or P.shape[1] != dim or P.shape[0] < at_least:
-            self.fail(name, f"must be a list of at least {at_least} "
-                            f"[{', '.join('xyz'[:dim])}] points")
+            self.fail(name, f"must be a list of at least {at_least} [{', '.join('xyz'[:dim])}] points")
         if not np.all(np.isfinite(P)):
             self.fail(name, "must be finite")
         if np.abs(P).max() > MAX_COORD_M:
@@ -172,16 +192,20 @@ class Plan:
         """The ``plan.json`` content (JSON types only)."""
         from worlds.io import to_dict as world_to_dict
 
-        out: dict[str, Any] = {"schema_version": SCHEMA_VERSION, "kind": self.kind,
-                               "world": world_to_dict(self.world), **self._geometry_dict(),
-                               "length_m": float(self.length_m),
-                               "min_clearance_m": float(self.min_clearance_m),
-                               "feasible": bool(self.feasible), "optimizer": self.optimizer,
-                               "seed": self.seed,
-                               "n_evals": None if self.n_evals is None else int(self.n_evals),
-                               "wall_time_s": (None if self.wall_time_s is None
-                                               else float(self.wall_time_s)),
-                               "history": None if self.history is None else self.history.to_dict()}
+        out: dict[str, Any] = {
+            "schema_version": SCHEMA_VERSION,
+            "kind": self.kind,
+            "world": world_to_dict(self.world),
+            **self._geometry_dict(),
+            "length_m": float(self.length_m),
+            "min_clearance_m": float(self.min_clearance_m),
+            "feasible": bool(self.feasible),
+            "optimizer": self.optimizer,
+            "seed": self.seed,
+            "n_evals": None if self.n_evals is None else int(self.n_evals),
+            "wall_time_s": (None if self.wall_time_s is None else float(self.wall_time_s)),
+            "history": None if self.history is None else self.history.to_dict(),
+        }
         for k, v in self.info.items():
             out.setdefault(k, v)
         return out
@@ -241,12 +265,16 @@ class BSplinePlan(Plan):
         object.__setattr__(self, "control_points", ctrl)
         object.__setattr__(self, "knots", knots)
         if ctrl.ndim != 2 or ctrl.shape[1] != 3 or ctrl.shape[0] < self.degree + 1:
-            raise ValueError(f"BSplinePlan: control_points must have shape (n >= "
-                             f"{self.degree + 1}, 3), got {ctrl.shape}")
+            raise ValueError(
+                f"BSplinePlan: control_points must have shape (n >= {self.degree + 1}, 3), got {ctrl.shape}"
+            )
 
     def _geometry_dict(self) -> dict[str, Any]:
-        out = {"degree": int(self.degree), "knots": self.knots.tolist(),
-               "control_points": self.control_points.tolist()}
+        out = {
+            "degree": int(self.degree),
+            "knots": self.knots.tolist(),
+            "control_points": self.control_points.tolist(),
+        }
         if self.clearance_lower_bound_m is not None:
             out["clearance_lower_bound_m"] = float(self.clearance_lower_bound_m)
         return out
@@ -266,8 +294,14 @@ class BSplinePlan(Plan):
         problem = knot_problem(knots, ctrl.shape[0], degree)
         if problem:
             f.fail("knots", problem)
-        return cls(world=world, control_points=ctrl, knots=knots, degree=degree,
-                   clearance_lower_bound_m=f.number("clearance_lower_bound_m"), **common)
+        return cls(
+            world=world,
+            control_points=ctrl,
+            knots=knots,
+            degree=degree,
+            clearance_lower_bound_m=f.number("clearance_lower_bound_m"),
+            **common,
+        )
 
     def knot_problem(self) -> str | None:
         """What is wrong with this plan's knots (None: valid); see :func:`knot_problem`."""
@@ -293,7 +327,7 @@ class BSplinePlan(Plan):
         largest derivative control point ``p (P_{i+1} - P_i) / (t_{i+p+1} - t_{i+1})`` (the
         hodograph's convex hull), times the knot range."""
         p, t, P = int(self.degree), self.knots, self.control_points
-        den = t[p + 1:-1] - t[1:-p - 1]
+        den = t[p + 1 : -1] - t[1 : -p - 1]
         steps = np.linalg.norm(np.diff(P, axis=0), axis=1)
         with np.errstate(divide="ignore", invalid="ignore"):
             q = np.where(den > 0, p * steps / np.where(den > 0, den, 1.0), 0.0)
@@ -350,12 +384,13 @@ def _read_world(d: dict, source: str, cls: type[Plan]):
     if "world" not in d:
         raise InputError(f"{source}: field 'world': missing")
     if not isinstance(d["world"], dict):
-        raise InputError(f"{source}: field 'world': must be a world object, got "
-                         f"{type(d['world']).__name__}")
+        raise InputError(f"{source}: field 'world': must be a world object, got {type(d['world']).__name__}")
     world = world_from_dict(d["world"], source=f"{source}: world")
     if not isinstance(world, cls.world_type):
-        raise InputError(f"{source}: field 'world': a {cls.kind} plan needs a "
-                         f"{cls.world_type.__name__}, got a {world.kind} world")
+        raise InputError(
+            f"{source}: field 'world': a {cls.kind} plan needs a "
+            f"{cls.world_type.__name__}, got a {world.kind} world"
+        )
     return world
 
 
@@ -373,8 +408,7 @@ def plan_from_dict(d, source: str = "plan") -> Plan:
     f = _Fields(d, source)
     version = f.integer("schema_version", 1, 10**6)
     if version is not None and version != SCHEMA_VERSION:
-        f.fail("schema_version", f"unsupported version {version} (this reader knows "
-                                 f"{SCHEMA_VERSION})")
+        f.fail("schema_version", f"unsupported version {version} (this reader knows {SCHEMA_VERSION})")
     if "kind" not in d:
         f.fail("kind", f"missing (one of {', '.join(KINDS)})")
     cls = KINDS.get(d["kind"]) if isinstance(d["kind"], str) else None
@@ -393,14 +427,22 @@ def plan_from_dict(d, source: str = "plan") -> Plan:
             history = History.from_dict(d["history"])
         except (TypeError, ValueError, KeyError, OverflowError):
             f.fail("history", "must hold n_evals, best and mean lists")
-    common = {"length_m": f.number("length_m", default=float("nan")),
-              "min_clearance_m": f.number("min_clearance_m", default=float("nan")),
-              "feasible": feasible, "optimizer": optimizer, "seed": f.integer("seed"),
-              "n_evals": f.integer("n_evals", 0), "wall_time_s": f.number("wall_time_s"),
-              "history": history,
-              "info": {k: v for k, v in d.items()
-                       if k not in _CORE and k not in ("degree", "knots", "control_points",
-                                                       "clearance_lower_bound_m", "waypoints")}}
+    common = {
+        "length_m": f.number("length_m", default=float("nan")),
+        "min_clearance_m": f.number("min_clearance_m", default=float("nan")),
+        "feasible": feasible,
+        "optimizer": optimizer,
+        "seed": f.integer("seed"),
+        "n_evals": f.integer("n_evals", 0),
+        "wall_time_s": f.number("wall_time_s"),
+        "history": history,
+        "info": {
+            k: v
+            for k, v in d.items()
+            if k not in _CORE
+            and k not in ("degree", "knots", "control_points", "clearance_lower_bound_m", "waypoints")
+        },
+    }
     return cls._read(f, world, common)
 
 

@@ -33,6 +33,7 @@ Method
     grid search having picked the best homotopy class (also tried: several grid spacings,
     the shortest is kept).
 """
+
 from __future__ import annotations
 
 import logging
@@ -43,8 +44,7 @@ import numpy as np
 from kernel.files import InputError
 from worlds.model import World3D
 
-__all__ = ["Reference", "reference_length", "elastic_band", "polyline_feasible",
-           "proven_lower_bound"]
+__all__ = ["Reference", "reference_length", "elastic_band", "polyline_feasible", "proven_lower_bound"]
 
 log = logging.getLogger(__name__)
 TOL_M = 1e-3
@@ -80,10 +80,16 @@ class Reference:
     start: str = ""
 
     def to_dict(self) -> dict:
-        return {"length_m": self.length_m, "lower_m": self.lower_m,
-                "bracket_width_m": self.length_m - self.lower_m,
-                "grid_length_m": self.grid_length_m, "grid_spacing_m": self.grid_spacing_m,
-                "n_vertices": self.n_vertices, "start": self.start, "points": self.points.tolist()}
+        return {
+            "length_m": self.length_m,
+            "lower_m": self.lower_m,
+            "bracket_width_m": self.length_m - self.lower_m,
+            "grid_length_m": self.grid_length_m,
+            "grid_spacing_m": self.grid_spacing_m,
+            "n_vertices": self.n_vertices,
+            "start": self.start,
+            "points": self.points.tolist(),
+        }
 
 
 def _length(p: np.ndarray) -> float:
@@ -133,9 +139,15 @@ def polyline_feasible(world: World3D, p: np.ndarray, max_levels: int = 30) -> tu
     return False, float(lb.min())
 
 
-def elastic_band(world: World3D, route: np.ndarray, n_vertices: int = 400,
-                 margin_m: float | None = None, n_iter: int = 400,
-                 rel_tol: float = 1e-6, field=None) -> np.ndarray:
+def elastic_band(
+    world: World3D,
+    route: np.ndarray,
+    n_vertices: int = 400,
+    margin_m: float | None = None,
+    n_iter: int = 400,
+    rel_tol: float = 1e-6,
+    field=None,
+) -> np.ndarray:
     """Pull a route taut under the clearance constraint (see the module text).
 
     Coarse to fine: the band is solved with 25, 50, 100, ... vertices up to ``n_vertices``,
@@ -177,8 +189,9 @@ def elastic_band(world: World3D, route: np.ndarray, n_vertices: int = 400,
     return p
 
 
-def _band_level(world: World3D, p: np.ndarray, margin_m: float | None, n_iter: int,
-                rel_tol: float, field=None) -> np.ndarray:
+def _band_level(
+    world: World3D, p: np.ndarray, margin_m: float | None, n_iter: int, rel_tol: float, field=None
+) -> np.ndarray:
     from worlds.geometry import clearance, clearance_details
 
     lo, hi = np.asarray(world.bounds_min, float), np.asarray(world.bounds_max, float)
@@ -188,7 +201,7 @@ def _band_level(world: World3D, p: np.ndarray, margin_m: float | None, n_iter: i
         if it % 25 == 0 and it:
             now = _length(p)
             if last - now < rel_tol * now:
-                break                     # (before re-spacing: the projected band is kept)
+                break  # (before re-spacing: the projected band is kept)
             last = now
             p = _respace(p, p.shape[0])
         p[1:-1] += 0.5 * ((p[:-2] + p[2:]) / 2 - p[1:-1])
@@ -205,8 +218,9 @@ def _band_level(world: World3D, p: np.ndarray, margin_m: float | None, n_iter: i
                     break
                 g = grad[low]
                 gn = np.linalg.norm(g, axis=1)
-                g = np.where(gn[:, None] > 1e-12, g / np.maximum(gn, 1e-12)[:, None],
-                             np.array([0.0, 0.0, 1.0]))
+                g = np.where(
+                    gn[:, None] > 1e-12, g / np.maximum(gn, 1e-12)[:, None], np.array([0.0, 0.0, 1.0])
+                )
                 step = (tau - d[low])[:, None] * 1.02 + TOL_M
                 inner[low] = np.clip(inner[low] + g * step, lo, hi)
                 continue
@@ -218,17 +232,24 @@ def _band_level(world: World3D, p: np.ndarray, margin_m: float | None, n_iter: i
             normal = inner[low] - c.nearest_point
             norm = np.linalg.norm(normal, axis=1)
             ok = np.isfinite(norm) & (norm > 1e-12)
-            normal = np.where(ok[:, None], normal / np.where(ok, norm, 1.0)[:, None],
-                              np.array([0.0, 0.0, 1.0]))        # inside terrain: straight up
+            normal = np.where(
+                ok[:, None], normal / np.where(ok, norm, 1.0)[:, None], np.array([0.0, 0.0, 1.0])
+            )  # inside terrain: straight up
             sign = np.where(c.distance < 0, -1.0, 1.0)[:, None]
             step = (tau - c.distance)[:, None] * 1.02 + TOL_M
             inner[low] = np.clip(inner[low] + sign * normal * step, lo, hi)
     return p
 
 
-def reference_length(world: World3D, grid_spacings=(10.0,), n_vertices: int = 400,
-                     n_iter: int = 400, extra_routes=(), relaxed: bool = True,
-                     field=None) -> Reference:
+def reference_length(
+    world: World3D,
+    grid_spacings=(10.0,),
+    n_vertices: int = 400,
+    n_iter: int = 400,
+    extra_routes=(),
+    relaxed: bool = True,
+    field=None,
+) -> Reference:
     """The reference optimum of ``world`` (see the module text).
 
     The band starts from the grid route at each spacing and from every polyline in
@@ -271,16 +292,26 @@ def reference_length(world: World3D, grid_spacings=(10.0,), n_vertices: int = 40
             log.info("reference3d: %s: band not certified, skipped", label)
             continue
         if relaxed:
-            lo_pts = elastic_band(world, up, n_vertices, margin_m=0.0, n_iter=n_iter,
-                                  field=field)
+            lo_pts = elastic_band(world, up, n_vertices, margin_m=0.0, n_iter=n_iter, field=field)
             lower = min(_length(lo_pts), _length(up))
         else:
             lower = float("nan")
-        ref = Reference(length_m=_length(up), lower_m=lower,
-                        grid_length_m=route_len, points=up, grid_spacing_m=h,
-                        n_vertices=len(up), start=label)
-        log.info("reference3d: %s: route %.2f m -> band [%.2f, %.2f] m", label, route_len,
-                 ref.lower_m, ref.length_m)
+        ref = Reference(
+            length_m=_length(up),
+            lower_m=lower,
+            grid_length_m=route_len,
+            points=up,
+            grid_spacing_m=h,
+            n_vertices=len(up),
+            start=label,
+        )
+        log.info(
+            "reference3d: %s: route %.2f m -> band [%.2f, %.2f] m",
+            label,
+            route_len,
+            ref.lower_m,
+            ref.length_m,
+        )
         if best is None or ref.length_m < best.length_m:
             best = ref
     if best is None:
@@ -310,8 +341,7 @@ def proven_lower_bound(world: World3D) -> tuple[float, str]:
     s, g = np.asarray(world.start, float), np.asarray(world.goal, float)
     straight = float(np.linalg.norm(g - s))
     zlo, zhi = float(world.bounds_min[2]), float(world.bounds_max[2])
-    full = [t for t in world.threats if isinstance(t, Cylinder)
-            and t.z_min <= zlo and t.z_max >= zhi]
+    full = [t for t in world.threats if isinstance(t, Cylinder) and t.z_min <= zlo and t.z_max >= zhi]
     if not full:
         return straight, "straight line"
     C = np.array([[t.x, t.y] for t in full], float)

@@ -30,6 +30,7 @@ Stages (:func:`run_stages`)
     improve a feasible plan, and the exact rule runs about once per plan.  Each stage's CPU and wall
     time, length and verdict go into the plan (``stages``).
 """
+
 from __future__ import annotations
 
 import logging
@@ -41,8 +42,16 @@ import numpy as np
 
 from planner.paths.bspline import ClampedBSpline
 
-__all__ = ["polish", "refit", "check_stages", "StageReport", "run_stages", "STAGES", "DEFAULT_STAGES",
-           "DEFAULT_LEVELS"]
+__all__ = [
+    "polish",
+    "refit",
+    "check_stages",
+    "StageReport",
+    "run_stages",
+    "STAGES",
+    "DEFAULT_STAGES",
+    "DEFAULT_LEVELS",
+]
 
 log = logging.getLogger(__name__)
 
@@ -69,10 +78,15 @@ class StageReport:
     detail: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
-        return {"name": self.name, "accepted": bool(self.accepted),
-                "length_m": float(self.length_m), "n_ctrl": int(self.n_ctrl),
-                "wall_time_s": float(self.wall_time_s), "cpu_time_s": float(self.cpu_time_s),
-                **self.detail}
+        return {
+            "name": self.name,
+            "accepted": bool(self.accepted),
+            "length_m": float(self.length_m),
+            "n_ctrl": int(self.n_ctrl),
+            "wall_time_s": float(self.wall_time_s),
+            "cpu_time_s": float(self.cpu_time_s),
+            **self.detail,
+        }
 
 
 def _samples(spline: ClampedBSpline, ctrl: np.ndarray, spacing_m: float) -> np.ndarray:
@@ -102,14 +116,23 @@ def _clearance_and_normal(world, pts: np.ndarray, cap: float):
     n[ok] = v[ok] / norm[ok, None]
     inside = (d < 0) & (c.nearest < 0)
     n[inside & ~ok] = (0.0, 0.0, 1.0)
-    n[ok & (d < 0)] *= -1.0                       # inside: away from the surface point
+    n[ok & (d < 0)] *= -1.0  # inside: away from the surface point
     n[d >= cap] = 0.0
     return d, n
 
 
-def polish(world, ctrl, spacing_m: float = 4.0, margin_m: float = 0.2, max_iter: int = 200,
-           max_outer: int = 8, mu0: float = 20.0, tol_m: float = 0.02, ftol: float = 1e-9,
-           field=None) -> tuple[np.ndarray, dict]:
+def polish(
+    world,
+    ctrl,
+    spacing_m: float = 4.0,
+    margin_m: float = 0.2,
+    max_iter: int = 200,
+    max_outer: int = 8,
+    mu0: float = 20.0,
+    tol_m: float = 0.02,
+    ftol: float = 1e-9,
+    field=None,
+) -> tuple[np.ndarray, dict]:
     """Shorten a control polygon under sampled clearance constraints (module text).
 
     Parameters
@@ -144,7 +167,7 @@ def polish(world, ctrl, spacing_m: float = 4.0, margin_m: float = 0.2, max_iter:
     k = ctrl.shape[0]
     spline = ClampedBSpline(k, DEGREE)
     u = _samples(spline, ctrl, spacing_m)
-    B = spline.design(u)                                        # (m, k)
+    B = spline.design(u)  # (m, k)
     Bi = B[:, 1:-1]
     fixed = np.outer(B[:, 0], ctrl[0]) + np.outer(B[:, -1], ctrl[-1])
     lo = np.tile(np.asarray(world.bounds_min, float), k - 2)
@@ -217,7 +240,7 @@ def polish(world, ctrl, spacing_m: float = 4.0, margin_m: float = 0.2, max_iter:
         grad = gL - (Bi.T @ (a[:, None] * n)).ravel()
         return val, grad
 
-    for n_outer in range(1, int(max_outer) + 1):
+    for n_outer in range(1, int(max_outer) + 1):  # noqa: B007 (its last value is reported)
         x, nit = _lbfgs(phi, x, lo, hi, int(max_iter), float(ftol))
         n_iter += nit
         d, _ = clear(x)
@@ -228,8 +251,13 @@ def polish(world, ctrl, spacing_m: float = 4.0, margin_m: float = 0.2, max_iter:
         mu *= 4.0
     out = ctrl.copy()
     out[1:-1] = x.reshape(-1, 3)
-    return out, {"n_iter": n_iter, "n_outer": n_outer, "n_clearance": count["points"],
-                 "max_violation_m": viol, "n_samples": int(m)}
+    return out, {
+        "n_iter": n_iter,
+        "n_outer": n_outer,
+        "n_clearance": count["points"],
+        "max_violation_m": viol,
+        "n_samples": int(m),
+    }
 
 
 def _lbfgs(fg, x, lo, hi, max_iter: int, ftol: float, memory: int = 8):
@@ -241,7 +269,7 @@ def _lbfgs(fg, x, lo, hi, max_iter: int, ftol: float, memory: int = 8):
     S: list[np.ndarray] = []
     Y: list[np.ndarray] = []
     it = 0
-    for it in range(1, max_iter + 1):
+    for it in range(1, max_iter + 1):  # noqa: B007 (its last value is returned)
         q = g.copy()
         alpha = []
         for s_, y_ in zip(reversed(S), reversed(Y)):
@@ -253,7 +281,7 @@ def _lbfgs(fg, x, lo, hi, max_iter: int, ftol: float, memory: int = 8):
         for (s_, y_), a in zip(zip(S, Y), reversed(alpha)):
             q += (a - (y_ @ q) / (y_ @ s_)) * s_
         d = -q
-        if d @ g >= 0:                      # not a descent direction: restart
+        if d @ g >= 0:  # not a descent direction: restart
             S, Y, d = [], [], -g
         step, accepted = 1.0, False
         for _ in range(30):
@@ -317,9 +345,17 @@ def _try(world, name, start_ctrl, make, reports, certify):
         sampled_ok = viol <= SAMPLED_TOL_M
     ok = bool(sampled_ok and L_new <= L_old + 1e-9)
     detail = {**detail, "length_before_m": L_old, "length_after_m": L_new}
-    reports.append(StageReport(name, ok, L_new if ok else L_old,
-                               ctrl.shape[0] - 2 if ok else start_ctrl.shape[0] - 2,
-                               time.perf_counter() - t0, time.process_time() - c0, detail))
+    reports.append(
+        StageReport(
+            name,
+            ok,
+            L_new if ok else L_old,
+            ctrl.shape[0] - 2 if ok else start_ctrl.shape[0] - 2,
+            time.perf_counter() - t0,
+            time.process_time() - c0,
+            detail,
+        )
+    )
     return ctrl if ok else start_ctrl
 
 
@@ -362,14 +398,21 @@ def check_stages(stages) -> tuple:
     stages = tuple(stages)
     unknown = sorted(set(stages) - set(STAGES))
     if unknown:
-        raise InputError(f"path3d: unknown stage(s) {', '.join(unknown)}; known: "
-                         f"{', '.join(STAGES)}")
+        raise InputError(f"path3d: unknown stage(s) {', '.join(unknown)}; known: {', '.join(STAGES)}")
     return stages
 
 
-def run_stages(world, ctrl, certify, stages=DEFAULT_STAGES, candidates=(),
-               levels=DEFAULT_LEVELS, spacing_m: float = 4.0, margin_m: float = 0.2,
-               field=None) -> tuple[np.ndarray, list, Any]:
+def run_stages(
+    world,
+    ctrl,
+    certify,
+    stages=DEFAULT_STAGES,
+    candidates=(),
+    levels=DEFAULT_LEVELS,
+    spacing_m: float = 4.0,
+    margin_m: float = 0.2,
+    field=None,
+) -> tuple[np.ndarray, list, Any]:
     """Run the named stages after the global search (see the module text).
 
     Parameters
@@ -413,9 +456,16 @@ def run_stages(world, ctrl, certify, stages=DEFAULT_STAGES, candidates=(),
         return new
 
     if "polish" in stages:
-        ctrl = kept(_try(world, "polish", ctrl,
-                    lambda c: polish(world, c, spacing_m=spacing_m, margin_m=margin_m,
-                                     field=field), reports, certify))
+        ctrl = kept(
+            _try(
+                world,
+                "polish",
+                ctrl,
+                lambda c: polish(world, c, spacing_m=spacing_m, margin_m=margin_m, field=field),
+                reports,
+                certify,
+            )
+        )
     if "multistart" in stages and len(candidates):
         level = max(levels[0] if levels else ctrl.shape[0] - 2, ctrl.shape[0] - 2)
 
@@ -426,16 +476,26 @@ def run_stages(world, ctrl, certify, stages=DEFAULT_STAGES, candidates=(),
             lens, quick = [], []
             for q in starts:
                 q = refit(q, level) if q.shape[0] - 2 != level else q
-                out, info = polish(world, q, spacing_m=2 * spacing_m, margin_m=2 * margin_m,
-                                   max_iter=60, max_outer=2, field=field)
+                out, info = polish(
+                    world,
+                    q,
+                    spacing_m=2 * spacing_m,
+                    margin_m=2 * margin_m,
+                    max_iter=60,
+                    max_outer=2,
+                    field=field,
+                )
                 quick.append(out)
                 lens.append(_arc_length(out) if info["max_violation_m"] < 0.1 else np.inf)
             k = int(np.argmin(lens))
-            out, info = polish(world, quick[k], spacing_m=spacing_m, margin_m=margin_m,
-                               field=field)
-            return out, {**info, "level": level, "n_starts": len(starts), "chosen": k,
-                         "screen_lengths_m": [round(v, 2) if np.isfinite(v) else None
-                                              for v in lens]}
+            out, info = polish(world, quick[k], spacing_m=spacing_m, margin_m=margin_m, field=field)
+            return out, {
+                **info,
+                "level": level,
+                "n_starts": len(starts),
+                "chosen": k,
+                "screen_lengths_m": [round(v, 2) if np.isfinite(v) else None for v in lens],
+            }
 
         ctrl = kept(_try(world, "multistart", ctrl, do_multi, reports, certify))
     if "refine" in stages:
@@ -444,8 +504,7 @@ def run_stages(world, ctrl, certify, stages=DEFAULT_STAGES, candidates=(),
                 continue
 
             def do_level(c, n=n):
-                out, info = polish(world, refit(c, n), spacing_m=spacing_m, margin_m=margin_m,
-                                   field=field)
+                out, info = polish(world, refit(c, n), spacing_m=spacing_m, margin_m=margin_m, field=field)
                 return out, {**info, "level": n}
 
             ctrl = kept(_try(world, f"refine-{n}", ctrl, do_level, reports, certify))
@@ -457,9 +516,17 @@ def run_stages(world, ctrl, certify, stages=DEFAULT_STAGES, candidates=(),
         t0, c0 = time.perf_counter(), time.process_time()
         fixed, info = polish(world, chain[-1][0], spacing_m=spacing_m / 2, margin_m=2.5 * margin_m)
         fcert = certify(world, fixed)
-        reports.append(StageReport("repair", bool(fcert.feasible), _arc_length(
-            fixed if fcert.feasible else ctrl), fixed.shape[0] - 2, time.perf_counter() - t0,
-            time.process_time() - c0, {**info, "certified": bool(fcert.feasible)}))
+        reports.append(
+            StageReport(
+                "repair",
+                bool(fcert.feasible),
+                _arc_length(fixed if fcert.feasible else ctrl),
+                fixed.shape[0] - 2,
+                time.perf_counter() - t0,
+                time.process_time() - c0,
+                {**info, "certified": bool(fcert.feasible)},
+            )
+        )
         if fcert.feasible:
             ctrl, cert = fixed, fcert
     return ctrl, reports, cert

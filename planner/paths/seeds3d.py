@@ -20,6 +20,7 @@ Corridor signature
     :meth:`CorridorMixin.distinct_candidates` returns the best evaluated curve of each of the
     ``k`` best signatures, for a multi-start local polish.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable
@@ -27,8 +28,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["interfering_obstacles", "corridor_seeds", "slice_routes", "fit_route",
-           "CorridorMixin"]
+__all__ = ["interfering_obstacles", "corridor_seeds", "slice_routes", "fit_route", "CorridorMixin"]
 
 
 def _line(world):
@@ -56,8 +56,9 @@ def interfering_obstacles(world, reach_m: float = 60.0) -> list[dict]:
         top = th.z_max if th.type == "cylinder" else th.z + th.r
         low = th.z_min if th.type == "cylinder" else th.z - th.r
         if dist < th.r + ds + reach_m and low - ds < base[2] < top + ds + reach_m:
-            out.append({"kind": "threat", "index": i, "xy": c, "radius_m": th.r + ds,
-                        "top_m": float(top), "t": t})
+            out.append(
+                {"kind": "threat", "index": i, "xy": c, "radius_m": th.r + ds, "top_m": float(top), "t": t}
+            )
     for i, pk in enumerate(world.peaks):
         c = np.array([pk.x, pk.y])
         t = float(np.clip((c - s[:2]) @ seg / L2, 0.0, 1.0))
@@ -68,8 +69,9 @@ def interfering_obstacles(world, reach_m: float = 60.0) -> list[dict]:
         sig = max(pk.sx / np.sqrt(world.k1), pk.sy / np.sqrt(world.k2))
         foot = sig * np.sqrt(np.log(pk.h / level))
         if float(np.linalg.norm(c - base[:2])) < foot + reach_m:
-            out.append({"kind": "peak", "index": i, "xy": c, "radius_m": float(foot),
-                        "top_m": float(pk.h), "t": t})
+            out.append(
+                {"kind": "peak", "index": i, "xy": c, "radius_m": float(foot), "top_m": float(pk.h), "t": t}
+            )
     return out
 
 
@@ -105,8 +107,9 @@ def corridor_seeds(world, n_ctrl: int, clearance_m: float = 15.0) -> tuple[np.nd
             v = base + 1.3 * (v - base)
             a, b = np.linalg.norm(v - s), np.linalg.norm(g - v)
             f = a / (a + b)
-            pts = np.array([s + (q / f) * (v - s) if q <= f else v + ((q - f) / (1 - f)) * (g - v)
-                            for q in frac])
+            pts = np.array(
+                [s + (q / f) * (v - s) if q <= f else v + ((q - f) / (1 - f)) * (g - v) for q in frac]
+            )
             pts = np.clip(pts, lo, hi)
             ground = terrain_height(world, pts[:, :2])
             pts[:, 2] = np.clip(np.maximum(pts[:, 2], ground + 2.0 * ds), lo[2], hi[2])
@@ -169,16 +172,15 @@ class CorridorMixin:
         ctrl, labels = corridor_seeds(self.world, self.n_ctrl)
         routes = self.routes()
         if routes:
-            ctrl = np.concatenate([ctrl, np.array([fit_route(self.world, r, self.n_ctrl)
-                                                   for r in routes])])
+            ctrl = np.concatenate([ctrl, np.array([fit_route(self.world, r, self.n_ctrl) for r in routes])])
             labels = labels + [f"slice {i}" for i in range(len(routes))]
         if not labels:
             return X
         S = self.encode(ctrl)
-        F = self._terms(S)["cost"]         # counted by the problem, reported as seed evaluations
+        F = self._terms(S)["cost"]  # counted by the problem, reported as seed evaluations
         self.n_seed_evals += S.shape[0]
         keep = np.argsort(F, kind="stable")[: max(1, n // 2)]
-        X[n - keep.size:] = S[keep]
+        X[n - keep.size :] = S[keep]
         self.seed_labels = [labels[i] for i in keep]
         return X
 
@@ -194,7 +196,7 @@ class CorridorMixin:
         X = np.atleast_2d(np.asarray(X, float))
         if not self.obstacles:
             return np.zeros((X.shape[0], 0), int)
-        pts = (self.B @ self.decode(X))[..., :2]                      # (S, m, 2)
+        pts = (self.B @ self.decode(X))[..., :2]  # (S, m, 2)
         _, _, dh, side = _line(self.world)
         out = np.empty((X.shape[0], len(self.obstacles)), int)
         for j, ob in enumerate(self.obstacles):
@@ -259,8 +261,7 @@ def slice_routes(world, lifts_m=(0.0, 40.0, 80.0, 140.0), spacing_m: float = 10.
             top = th.z_max if th.type == "cylinder" else th.z + th.r
             low = th.z_min if th.type == "cylinder" else th.z - th.r
             if low - ds <= z <= top + ds:
-                rr = th.r if th.type == "cylinder" else np.sqrt(max(th.r ** 2 - (z - th.z) ** 2,
-                                                                    0.0))
+                rr = th.r if th.type == "cylinder" else np.sqrt(max(th.r**2 - (z - th.z) ** 2, 0.0))
                 cs.append(c)
                 rs.append(rr + ds)
         for pk in world.peaks:
@@ -285,8 +286,9 @@ def slice_routes(world, lifts_m=(0.0, 40.0, 80.0, 140.0), spacing_m: float = 10.
         t = arc / max(arc[-1], 1e-12)
         z = s[2] + t * (g[2] - s[2]) + lift * np.minimum(1.0, np.minimum(4 * t, 4 * (1 - t)))
         route = np.column_stack([xy, np.clip(z, lo[2], hi[2])])
-        key = tuple(np.round(route[len(route) // 4:: max(1, len(route) // 4), :2] / 20.0)
-                    .astype(int).ravel())
+        key = tuple(
+            np.round(route[len(route) // 4 :: max(1, len(route) // 4), :2] / 20.0).astype(int).ravel()
+        )
         if key in seen:
             continue
         seen.add(key)
@@ -311,6 +313,5 @@ def fit_route(world, route: np.ndarray, n_ctrl: int, n_samples: int = 200) -> np
     lo, hi = np.asarray(world.bounds_min, float), np.asarray(world.bounds_max, float)
     inner = np.clip(inner, lo, hi)
     ground = terrain_height(world, inner[:, :2])
-    inner[:, 2] = np.clip(np.maximum(inner[:, 2], ground + 2.0 * float(world.safe_distance_m)),
-                          lo[2], hi[2])
+    inner[:, 2] = np.clip(np.maximum(inner[:, 2], ground + 2.0 * float(world.safe_distance_m)), lo[2], hi[2])
     return np.vstack([route[:1], inner, route[-1:]])

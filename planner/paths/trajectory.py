@@ -20,6 +20,7 @@ tangential acceleration is constant and ``s(t)`` is an exact quadratic.  Positio
 It lives in the planner because a timed trajectory is a plan (missions deconflict vehicles in
 time with it); :mod:`sim.trajectory` re-exports it and the simulator flies it.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -70,14 +71,15 @@ class _Pieces:
 def _spline(knots: np.ndarray, ctrl: np.ndarray, degree: int):
     """``BSpline(knots, ctrl, degree)``, or :class:`_Pieces` when interior knots repeat
     ``degree`` times or more."""
-    inner = knots[degree + 1:-degree - 1]
+    inner = knots[degree + 1 : -degree - 1]
     values, counts = np.unique(inner, return_counts=True)
     cuts = values[counts >= degree]
     if cuts.size == 0:
         return BSpline(knots, ctrl, degree, extrapolate=False)
     if np.any(counts > degree):
-        raise ValueError("plan: interior knots may repeat at most degree times (the curve "
-                         "would be discontinuous)")
+        raise ValueError(
+            "plan: interior knots may repeat at most degree times (the curve would be discontinuous)"
+        )
     pieces, breaks, c0, start = [], [float(knots[degree])], 0, 0
     pre: list[float] = []
     for u in [*cuts, None]:
@@ -85,10 +87,10 @@ def _spline(knots: np.ndarray, ctrl: np.ndarray, degree: int):
             t = np.concatenate([pre, knots[start:]])
         else:
             idx = np.flatnonzero(knots == u)
-            t = np.concatenate([pre, knots[start:idx[-1] + 1], [u]])
+            t = np.concatenate([pre, knots[start : idx[-1] + 1], [u]])
         n = len(t) - degree - 1
-        pieces.append(BSpline(t, ctrl[c0:c0 + n], degree, extrapolate=False))
-        if u is not None:   # the next piece starts at the shared control point
+        pieces.append(BSpline(t, ctrl[c0 : c0 + n], degree, extrapolate=False))
+        if u is not None:  # the next piece starts at the shared control point
             breaks.append(float(u))
             c0, start, pre = c0 + n - 1, int(idx[0]), [u]
     return _Pieces(pieces, breaks)
@@ -110,11 +112,12 @@ class SplinePath:
         knots = np.asarray(knots, dtype=float)
         ctrl = np.asarray(control_points, dtype=float)
         if ctrl.ndim != 2 or ctrl.shape[0] < degree + 1:
-            raise InputError(f"plan: control_points must have shape (n >= {degree + 1}, D), "
-                             f"got {ctrl.shape}")
+            raise InputError(f"plan: control_points must have shape (n >= {degree + 1}, D), got {ctrl.shape}")
         if knots.shape != (ctrl.shape[0] + degree + 1,):
-            raise InputError(f"plan: knots must have {ctrl.shape[0] + degree + 1} entries for "
-                             f"{ctrl.shape[0]} control points of degree {degree}, got {knots.size}")
+            raise InputError(
+                f"plan: knots must have {ctrl.shape[0] + degree + 1} entries for "
+                f"{ctrl.shape[0]} control points of degree {degree}, got {knots.size}"
+            )
         if not (np.all(np.isfinite(knots)) and np.all(np.isfinite(ctrl))):
             raise InputError("plan: knots and control_points must be finite")
         if np.any(np.diff(knots) < 0):
@@ -181,8 +184,14 @@ class Trajectory:
         Grid spacing of the speed profile (refined so element breakpoints are grid nodes).
     """
 
-    def __init__(self, path, speed_mps: float = 10.0, accel_mps2: float = 3.0,
-                 lateral_accel_mps2: float | None = 4.0, ds_m: float = 0.25):
+    def __init__(
+        self,
+        path,
+        speed_mps: float = 10.0,
+        accel_mps2: float = 3.0,
+        lateral_accel_mps2: float | None = 4.0,
+        ds_m: float = 0.25,
+    ):
         for name, value in (("speed_mps", speed_mps), ("accel_mps2", accel_mps2)):
             if not (np.isfinite(value) and value > 0):
                 raise InputError(f"{name} must be a positive number, got {value}")

@@ -4,6 +4,7 @@ The inputs are plain arrays read back from result files (history columns
 ``n_evals`` and ``best`` of each run, final bests), never live optimizers.
 matplotlib is imported inside the plotting functions (Agg backend).
 """
+
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
@@ -78,8 +79,12 @@ def _figure(ax):
     return plt.subplots(figsize=(6.4, 4.2))
 
 
-def plot_convergence(curves: Mapping[str, Sequence[tuple[np.ndarray, np.ndarray]]],
-                     title: str = "", ax=None, log_x: bool = False):
+def plot_convergence(
+    curves: Mapping[str, Sequence[tuple[np.ndarray, np.ndarray]]],
+    title: str = "",
+    ax=None,
+    log_x: bool = False,
+):
     """Median best-so-far against evaluations with an IQR band, one line per optimizer.
 
     Parameters
@@ -104,10 +109,22 @@ def plot_convergence(curves: Mapping[str, Sequence[tuple[np.ndarray, np.ndarray]
         if not runs:
             continue
         grid, med, q25, q75 = curve_band(runs)
-        line, = ax.plot(grid, np.maximum(med, LOG_FLOOR), label=label, lw=1.4,
-                        color=colors[(2 * i) % 20 + (i // 10) % 2], ls=styles[i % len(styles)])
-        ax.fill_between(grid, np.maximum(q25, LOG_FLOOR), np.maximum(q75, LOG_FLOOR),
-                        color=line.get_color(), alpha=0.18, lw=0)
+        (line,) = ax.plot(
+            grid,
+            np.maximum(med, LOG_FLOOR),
+            label=label,
+            lw=1.4,
+            color=colors[(2 * i) % 20 + (i // 10) % 2],
+            ls=styles[i % len(styles)],
+        )
+        ax.fill_between(
+            grid,
+            np.maximum(q25, LOG_FLOOR),
+            np.maximum(q75, LOG_FLOOR),
+            color=line.get_color(),
+            alpha=0.18,
+            lw=0,
+        )
     ax.set_yscale("log")
     if log_x:
         ax.set_xscale("log")

@@ -5,6 +5,7 @@ the 3D view, and an animation of a flown fleet (GIF, headless).
 matplotlib is imported inside the functions (Agg backend); each returns a Figure (the animation
 writes its file).
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -13,8 +14,16 @@ import numpy as np
 
 __all__ = ["plot_mission_top", "plot_mission_3d", "save_mission_figures", "animate_fleet"]
 
-COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:pink",
-          "tab:cyan", "tab:olive")
+COLORS = (
+    "tab:blue",
+    "tab:orange",
+    "tab:green",
+    "tab:purple",
+    "tab:brown",
+    "tab:pink",
+    "tab:cyan",
+    "tab:olive",
+)
 
 
 def _world(plan: dict):
@@ -30,9 +39,11 @@ def _targets(plan: dict) -> np.ndarray:
 
 
 def _title(plan: dict) -> str:
-    return (f"{plan['mission']['name']}: {len(plan['vehicles'])} vehicles, "
-            f"{len(plan['mission']['targets'])} targets, {plan['objective']}: total "
-            f"{plan['total_length_m']:.0f} m, longest {plan['longest_m']:.0f} m")
+    return (
+        f"{plan['mission']['name']}: {len(plan['vehicles'])} vehicles, "
+        f"{len(plan['mission']['targets'])} targets, {plan['objective']}: total "
+        f"{plan['total_length_m']:.0f} m, longest {plan['longest_m']:.0f} m"
+    )
 
 
 def plot_mission_top(plan: dict, ax=None):
@@ -43,19 +54,23 @@ def plot_mission_top(plan: dict, ax=None):
     ax = fig.axes[0] if ax is None else ax
     for v, veh in enumerate(plan["vehicles"]):
         C = _curve(veh["path"])
-        ax.plot(C[:, 0], C[:, 1], lw=1.6, color=COLORS[v % len(COLORS)],
-                label=f"vehicle {v}: {veh['length_m']:.0f} m, take-off {veh['takeoff_s']:.1f} s")
+        ax.plot(
+            C[:, 0],
+            C[:, 1],
+            lw=1.6,
+            color=COLORS[v % len(COLORS)],
+            label=f"vehicle {v}: {veh['length_m']:.0f} m, take-off {veh['takeoff_s']:.1f} s",
+        )
     T = _targets(plan)
     ax.plot(T[:, 0], T[:, 1], "kx", ms=6, label="targets")
     for t in plan["mission"]["targets"]:
-        ax.annotate(t["name"], t["position"][:2], fontsize=6, xytext=(3, 3),
-                    textcoords="offset points")
+        ax.annotate(t["name"], t["position"][:2], fontsize=6, xytext=(3, 3), textcoords="offset points")
     d = plan["mission"]["depot"]
     ax.plot(d[0], d[1], "ks", ms=8, label="depot")
-    handles = [h for h in ax.get_legend_handles_labels()[0]
-               if not h.get_label().startswith(("start", "goal"))]  # start = goal = the depot
-    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2,
-              fontsize=6)
+    handles = [
+        h for h in ax.get_legend_handles_labels()[0] if not h.get_label().startswith(("start", "goal"))
+    ]  # start = goal = the depot
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2, fontsize=6)
     fig.subplots_adjust(bottom=0.22)
     ax.set_title(_title(plan), fontsize=8)
     return fig
@@ -72,8 +87,9 @@ def plot_mission_3d(plan: dict, ax=None):
         coll.set_alpha(0.5)
     for v, veh in enumerate(plan["vehicles"]):
         C = _curve(veh["path"])
-        ax.plot(C[:, 0], C[:, 1], C[:, 2], lw=1.6, color=COLORS[v % len(COLORS)],
-                label=f"vehicle {v}", zorder=10)
+        ax.plot(
+            C[:, 0], C[:, 1], C[:, 2], lw=1.6, color=COLORS[v % len(COLORS)], label=f"vehicle {v}", zorder=10
+        )
     T = _targets(plan)
     ax.scatter(T[:, 0], T[:, 1], T[:, 2], c="k", marker="x", s=18, zorder=11)
     ax.legend(loc="upper left", fontsize=7)
@@ -96,8 +112,15 @@ def save_mission_figures(plan: dict, out_dir) -> list[Path]:
     return out
 
 
-def animate_fleet(plan: dict, t: np.ndarray, position: np.ndarray, path, fps: int = 10,
-                  speedup: float = 10.0, max_frames: int = 400) -> Path:
+def animate_fleet(
+    plan: dict,
+    t: np.ndarray,
+    position: np.ndarray,
+    path,
+    fps: int = 10,
+    speedup: float = 10.0,
+    max_frames: int = 400,
+) -> Path:
     """A GIF of a flown fleet over the top-down map: each vehicle a dot with a fading trail.
 
     Parameters
@@ -120,12 +143,11 @@ def animate_fleet(plan: dict, t: np.ndarray, position: np.ndarray, path, fps: in
     n_frames = int(min(max_frames, max(2, t[-1] * fps / speedup)))
     idx = np.linspace(0, len(t) - 1, n_frames).astype(int)
     M = position.shape[1]
-    dots = [ax.plot([], [], "o", color=COLORS[v % len(COLORS)], ms=6, mec="k")[0]
-            for v in range(M)]
-    trails = [ax.plot([], [], "-", color=COLORS[v % len(COLORS)], lw=3, alpha=0.6)[0]
-              for v in range(M)]
-    clock = ax.text(0.02, 0.97, "", transform=ax.transAxes, fontsize=8, va="top",
-                    bbox=dict(fc="w", alpha=0.7))
+    dots = [ax.plot([], [], "o", color=COLORS[v % len(COLORS)], ms=6, mec="k")[0] for v in range(M)]
+    trails = [ax.plot([], [], "-", color=COLORS[v % len(COLORS)], lw=3, alpha=0.6)[0] for v in range(M)]
+    clock = ax.text(
+        0.02, 0.97, "", transform=ax.transAxes, fontsize=8, va="top", bbox=dict(fc="w", alpha=0.7)
+    )
 
     def draw(f):
         k = idx[f]
@@ -133,7 +155,7 @@ def animate_fleet(plan: dict, t: np.ndarray, position: np.ndarray, path, fps: in
         for v in range(M):
             p = position[k, v]
             dots[v].set_data([p[0]], [p[1]]) if np.isfinite(p[0]) else dots[v].set_data([], [])
-            tr = position[lo:k + 1, v]
+            tr = position[lo : k + 1, v]
             tr = tr[np.isfinite(tr[:, 0])]
             trails[v].set_data(tr[:, 0], tr[:, 1])
         clock.set_text(f"t = {t[k]:6.1f} s")

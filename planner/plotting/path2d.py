@@ -6,6 +6,7 @@
 * :func:`plot_convergence2d` - best cost against evaluations, with the two references;
 * :func:`save_plan_figures` - both as PNG files, written atomically.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable
@@ -20,6 +21,7 @@ __all__ = ["plot_plan2d", "plot_convergence2d", "save_plan_figures"]
 
 def _figure(ax, size):
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -58,8 +60,7 @@ def plot_plan2d(plan, ax=None, show_lines: bool = True, show_plan: bool = True):
     for o in world.obstacles:
         ax.add_patch(CirclePatch((o.x, o.y), o.r, facecolor="0.55", edgecolor="0.3", lw=0.8))
         if ds > 0:
-            ax.add_patch(CirclePatch((o.x, o.y), o.r + ds, fill=False, edgecolor="0.45", lw=0.6,
-                                     ls="--"))
+            ax.add_patch(CirclePatch((o.x, o.y), o.r + ds, fill=False, edgecolor="0.45", lw=0.6, ls="--"))
     model = info.get("model") or {}
     W = plan.waypoints
     if show_lines:
@@ -71,13 +72,25 @@ def plot_plan2d(plan, ax=None, show_lines: bool = True, show_plan: bool = True):
     opt = info.get("optimum_path")
     if opt and opt.get("polyline"):
         P = np.asarray(opt["polyline"])
-        ax.plot(P[:, 0], P[:, 1], color="tab:green", lw=2.2, alpha=0.8,
-                label=f"exact optimum {opt['length_m']:.2f} m")
+        ax.plot(
+            P[:, 0],
+            P[:, 1],
+            color="tab:green",
+            lw=2.2,
+            alpha=0.8,
+            label=f"exact optimum {opt['length_m']:.2f} m",
+        )
     enc = info.get("encoding_optimum_waypoints")
     if enc:
         P = np.asarray(enc)
-        ax.plot(P[:, 0], P[:, 1], color="tab:purple", lw=1.0, ls=":",
-                label=f"encoding optimum {info['encoding_optimum_m']:.2f} m")
+        ax.plot(
+            P[:, 0],
+            P[:, 1],
+            color="tab:purple",
+            lw=1.0,
+            ls=":",
+            label=f"encoding optimum {info['encoding_optimum_m']:.2f} m",
+        )
     gap = info.get("gap_percent")
     label = f"{plan.optimizer or 'plan'} {plan.length_m:.2f} m"
     if gap is not None:
@@ -115,8 +128,7 @@ def plot_convergence2d(plan, ax=None):
     if info.get("optimum_length_m") is not None:
         ax.axhline(info["optimum_length_m"], color="tab:green", ls="--", label="exact optimum")
     if info.get("encoding_optimum_m") is not None:
-        ax.axhline(info["encoding_optimum_m"], color="tab:purple", ls=":",
-                   label="encoding optimum")
+        ax.axhline(info["encoding_optimum_m"], color="tab:purple", ls=":", label="encoding optimum")
     finite = best[np.isfinite(best)]
     if finite.size:
         ref = info.get("optimum_length_m") or finite[-1]
@@ -132,6 +144,7 @@ def plot_convergence2d(plan, ax=None):
 def save_plan_figures(plan, out_dir) -> list[Path]:
     """Write ``path2d.png`` and ``convergence.png`` into ``out_dir``; returns the paths."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 

@@ -4,6 +4,7 @@ and convergence against evaluations.
 
 matplotlib is imported inside the functions (Agg backend); each returns a Figure.
 """
+
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
@@ -12,8 +13,14 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["plot_plan_3d", "plot_plan_top", "plot_plan_convergence", "plot_routes_top", "plot_length_boxes",
-           "save_plan_figures"]
+__all__ = [
+    "plot_plan_3d",
+    "plot_plan_top",
+    "plot_plan_convergence",
+    "plot_routes_top",
+    "plot_length_boxes",
+    "save_plan_figures",
+]
 
 
 def _curve(plan, n: int = 400) -> np.ndarray:
@@ -22,8 +29,10 @@ def _curve(plan, n: int = 400) -> np.ndarray:
 
 def _label(plan) -> str:
     ok = "feasible" if plan.feasible else "INFEASIBLE"
-    return (f"{plan.optimizer or '?'} seed {plan.seed}: {plan.length_m:.1f} m, "
-            f"d_min {plan.min_clearance_m:.2f} m ({ok})")
+    return (
+        f"{plan.optimizer or '?'} seed {plan.seed}: {plan.length_m:.1f} m, "
+        f"d_min {plan.min_clearance_m:.2f} m ({ok})"
+    )
 
 
 def _axes(ax):
@@ -46,7 +55,7 @@ def plot_plan_3d(plan, ax=None):
     ax = fig.axes[0] if ax is None else ax
     C = _curve(plan)
     P = plan.control_points
-    ax.computed_zorder = False           # draw the path over the terrain, not hidden behind it
+    ax.computed_zorder = False  # draw the path over the terrain, not hidden behind it
     for coll in ax.collections:
         coll.set_alpha(0.55)
     ax.plot(C[:, 0], C[:, 1], C[:, 2], color="b", lw=2, label="path", zorder=10)
@@ -58,8 +67,7 @@ def plot_plan_3d(plan, ax=None):
 
 def plot_plan_top(plan, ax=None):
     """Top-down route over the terrain contours with threats, start and goal."""
-    return plot_routes_top(plan.world, {_label(plan): _curve(plan)}, ax=ax,
-                           ctrl=plan.control_points)
+    return plot_routes_top(plan.world, {_label(plan): _curve(plan)}, ax=ax, ctrl=plan.control_points)
 
 
 def plot_routes_top(world, routes: Mapping[str, np.ndarray], ax=None, ctrl=None):
@@ -112,8 +120,11 @@ def save_plan_figures(plan, out_dir) -> list[Path]:
     for name, draw in draws:
         fig = draw(plan)
         # zlib level 1: a third of the encoding time of the default 6 for ~15 % larger files
-        written.append(atomic_write(out_dir / name, partial(fig.savefig, format="png", dpi=110,
-                                                            pil_kwargs={"compress_level": 1})))
+        written.append(
+            atomic_write(
+                out_dir / name, partial(fig.savefig, format="png", dpi=110, pil_kwargs={"compress_level": 1})
+            )
+        )
     return written
 
 

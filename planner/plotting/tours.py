@@ -1,4 +1,5 @@
 """PNG of a TSP tour or MTSP routes (matplotlib imported inside the functions, Agg backend)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -18,7 +19,7 @@ def layout(inst) -> np.ndarray:
     W = inst.weights.astype(float)
     n = len(W)
     J = np.eye(n) - 1.0 / n
-    B = -0.5 * J @ (W ** 2) @ J
+    B = -0.5 * J @ (W**2) @ J
     vals, vecs = np.linalg.eigh(B)
     top = np.argsort(vals)[::-1][:2]
     return vecs[:, top] * np.sqrt(np.maximum(vals[top], 0.0))
@@ -52,8 +53,14 @@ def plot_routes(inst, routes, depot: int = 0, ax=None, title: str | None = None)
     colours = plt.get_cmap("tab10")
     for k, r in enumerate(routes):
         seq = np.r_[depot, np.asarray(r, dtype=int), depot]
-        ax.plot(xy[seq, 0], xy[seq, 1], "-", lw=1.2, color=colours(k % 10),
-                label=f"route {k + 1}" if len(routes) > 1 else None)
+        ax.plot(
+            xy[seq, 0],
+            xy[seq, 1],
+            "-",
+            lw=1.2,
+            color=colours(k % 10),
+            label=f"route {k + 1}" if len(routes) > 1 else None,
+        )
     ax.plot(xy[:, 0], xy[:, 1], "o", ms=3, color="black")
     ax.plot(xy[depot, 0], xy[depot, 1], "s", ms=8, color="red", label="depot")
     ax.set_aspect("equal", adjustable="datalim")

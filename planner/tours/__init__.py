@@ -11,6 +11,7 @@ the command is :mod:`planner.commands.tour`.
     from planner.tours import read_tsp, solve
     res = solve(read_tsp("eil51.tsp"), "ibso", salesmen=5, objective="minmax", rng=1, time_limit_s=5)
 """
+
 from __future__ import annotations
 
 from planner.tours.problem import TourProblem, TourResult
@@ -18,6 +19,19 @@ from planner.tours.solve import solve
 from planner.tours.tsplib import Instance, TsplibError, read_tour, read_tsp, write_tour, write_tsp
 from planner.tours.validate import Validation, known_value, read_solution, validate_routes, validate_tour
 
-__all__ = ["solve", "TourProblem", "TourResult", "Instance", "TsplibError", "read_tsp", "read_tour", "write_tsp",
-           "write_tour", "Validation", "validate_routes", "validate_tour", "read_solution",
-           "known_value"]
+__all__ = [
+    "solve",
+    "TourProblem",
+    "TourResult",
+    "Instance",
+    "TsplibError",
+    "read_tsp",
+    "read_tour",
+    "write_tsp",
+    "write_tour",
+    "Validation",
+    "validate_routes",
+    "validate_tour",
+    "read_solution",
+    "known_value",
+]

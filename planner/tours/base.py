@@ -15,6 +15,7 @@ re-optimized tour, for PSO and ACO one tour of the population).  An evaluation b
 exactly and a seed reproduces the run bit for bit; under a time limit the count of evaluations
 depends on the machine.
 """
+
 from __future__ import annotations
 
 import time
@@ -36,8 +37,13 @@ class TourSolver:
     #: registry name, set by :func:`planner.tours.registry.register`
     name: str = "tour-solver"
 
-    def run(self, problem: TourProblem, termination, rng=None,
-            callback: Callable[[TourSolver], object] | None = None) -> TourResult:
+    def run(
+        self,
+        problem: TourProblem,
+        termination,
+        rng=None,
+        callback: Callable[[TourSolver], object] | None = None,
+    ) -> TourResult:
         """Solve ``problem`` until ``termination`` (an ``int`` is an exact evaluation budget).
 
         ``callback(self)`` runs after every iteration; a true return value stops the run.
@@ -47,8 +53,8 @@ class TourSolver:
         self.rng, self.seed = normalize_rng(rng)
         self.callback = callback
         self.n_evals = self.n_iter = 0
-        self.best = None          # the best solution, in the solver's own form
-        self.best_key = None      # its comparison key (a number, or a tuple for min-max)
+        self.best = None  # the best solution, in the solver's own form
+        self.best_key = None  # its comparison key (a number, or a tuple for min-max)
         self.best_f = np.inf
         self.evals_to_best = self.iter_to_best = 0
         self.time_to_best_s = 0.0
@@ -65,7 +71,8 @@ class TourSolver:
         """Whether the run must stop now (checked after every evaluation)."""
         if self._stop_reason is None:
             self._stop_reason = self.termination.reason(
-                self.n_evals, self.n_iter, self.elapsed(), self._stall, self.best_f)
+                self.n_evals, self.n_iter, self.elapsed(), self._stall, self.best_f
+            )
         return self._stop_reason is not None
 
     def elapsed(self) -> float:
@@ -92,8 +99,7 @@ class TourSolver:
         self.n_evals += 1
         return self._offer(key, value, make_solution, self.n_evals)
 
-    def evaluate_population(self, cost: Callable[[np.ndarray], np.ndarray],
-                            P: np.ndarray) -> np.ndarray:
+    def evaluate_population(self, cost: Callable[[np.ndarray], np.ndarray], P: np.ndarray) -> np.ndarray:
         """Costs of as many rows of ``P`` as the budget allows (the rest +inf), counted and offered."""
         left = self.remaining()
         k = len(P) if left is None else min(len(P), left)
@@ -135,6 +141,7 @@ class TourSolver:
 
     def _result(self, routes) -> TourResult:
         from planner.tours.solve import repair_routes  # the baselines' best may leave a route empty
+
         p = self.problem
         if any(not r for r in routes):
             routes = repair_routes(p.D, routes, p.depot)
@@ -149,15 +156,32 @@ class TourSolver:
         self.done  # noqa: B018 - settle the stop reason
         value = length if p.objective == "minsum" else longest
         return TourResult(
-            x=giant_x(routes, p.n, p.depot), f=float(value), n_evals=self.n_evals,
-            n_iter=self.n_iter, wall_time_s=self.elapsed(), seed=self.seed,
+            x=giant_x(routes, p.n, p.depot),
+            f=float(value),
+            n_evals=self.n_evals,
+            n_iter=self.n_iter,
+            wall_time_s=self.elapsed(),
+            seed=self.seed,
             stop_reason=self._stop_reason or "running",
-            history=History(np.asarray(h_evals, dtype=int), np.asarray(h_best, dtype=float),
-                            np.asarray(h_mean, dtype=float)),
-            optimizer=self.name, problem=p.name, evals_to_best=self.evals_to_best,
-            iter_to_best=self.iter_to_best, routes=routes, route_lengths=lens, length=length,
-            longest=longest, salesmen=p.salesmen, objective=p.objective, depot=p.depot,
-            time_to_best_s=self.time_to_best_s, options=self.options())
+            history=History(
+                np.asarray(h_evals, dtype=int),
+                np.asarray(h_best, dtype=float),
+                np.asarray(h_mean, dtype=float),
+            ),
+            optimizer=self.name,
+            problem=p.name,
+            evals_to_best=self.evals_to_best,
+            iter_to_best=self.iter_to_best,
+            routes=routes,
+            route_lengths=lens,
+            length=length,
+            longest=longest,
+            salesmen=p.salesmen,
+            objective=p.objective,
+            depot=p.depot,
+            time_to_best_s=self.time_to_best_s,
+            options=self.options(),
+        )
 
     def options(self) -> dict:
         """The hyper-parameters (public attributes set in ``__init__``)."""
@@ -167,5 +191,18 @@ class TourSolver:
         return f"{type(self).__name__}({', '.join(f'{k}={v!r}' for k, v in self.options().items())})"
 
 
-_RUN_STATE = {"problem", "termination", "rng", "seed", "callback", "n_evals", "n_iter", "best",
-              "best_key", "best_f", "evals_to_best", "iter_to_best", "time_to_best_s"}
+_RUN_STATE = {
+    "problem",
+    "termination",
+    "rng",
+    "seed",
+    "callback",
+    "n_evals",
+    "n_iter",
+    "best",
+    "best_key",
+    "best_f",
+    "evals_to_best",
+    "iter_to_best",
+    "time_to_best_s",
+}

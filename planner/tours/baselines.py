@@ -16,6 +16,7 @@ of the transformed graph (:func:`planner.tours.mtsp.transform`) with the vectori
 :func:`planner.tours.mtsp.giant_costs`, so the same code serves TSP and MTSP.  Registered as
 ``pso`` and ``aco`` in :mod:`planner.tours.registry`.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable
@@ -55,8 +56,10 @@ def _cost_and_graph(problem) -> tuple[Callable[[np.ndarray], np.ndarray], np.nda
     D, n, m = problem.D, problem.n, problem.salesmen
     if m == 1:
         return (lambda P: tour_lengths(D, P)), D
-    return ((lambda P: giant_costs(D, P, n, m, problem.objective, problem.depot)),
-            transform(D, m, problem.depot))
+    return (
+        (lambda P: giant_costs(D, P, n, m, problem.objective, problem.depot)),
+        transform(D, m, problem.depot),
+    )
 
 
 def _mean(F: np.ndarray) -> float:
@@ -68,8 +71,9 @@ def _mean(F: np.ndarray) -> float:
 class SwapPSO(TourSolver):
     """Swap-sequence PSO over permutations (Wang et al. 2003)."""
 
-    def __init__(self, pop_size: int = 50, w: float = 0.5, c1: float = 1.0, c2: float = 1.0,
-                 v_max: int | None = None):
+    def __init__(
+        self, pop_size: int = 50, w: float = 0.5, c1: float = 1.0, c2: float = 1.0, v_max: int | None = None
+    ):
         self.pop_size, self.w, self.c1, self.c2, self.v_max = int(pop_size), w, c1, c2, v_max
 
     def _search(self, problem, rng):
@@ -103,8 +107,15 @@ class SwapPSO(TourSolver):
 class MaxMinACO(TourSolver):
     """MAX-MIN ant system (Stuetzle & Hoos 2000) on the transformed graph, heuristic ``1/d``."""
 
-    def __init__(self, n_ants: int | None = None, alpha: float = 1.0, beta: float = 3.0,
-                 rho: float = 0.02, p_best: float = 0.05, gb_every: int = 5):
+    def __init__(
+        self,
+        n_ants: int | None = None,
+        alpha: float = 1.0,
+        beta: float = 3.0,
+        rho: float = 0.02,
+        p_best: float = 0.05,
+        gb_every: int = 5,
+    ):
         self.n_ants, self.alpha, self.beta, self.rho = n_ants, alpha, beta, rho
         self.p_best, self.gb_every = p_best, int(gb_every)
 
@@ -116,7 +127,7 @@ class MaxMinACO(TourSolver):
         Df = D.astype(float)
         eta = 1.0 / np.where(Df > 0, Df, np.inf)
         np.fill_diagonal(eta, 0.0)
-        heur = eta ** self.beta
+        heur = eta**self.beta
         tau = np.ones((N, N))
         rows = np.arange(n_ants)
         best_tour, best_cost = None, np.inf
@@ -127,7 +138,7 @@ class MaxMinACO(TourSolver):
             T[:, 0] = cur
             free = np.ones((n_ants, N), dtype=bool)
             free[rows, cur] = False
-            weight = tau ** alpha * heur
+            weight = tau**alpha * heur
             for k in range(1, N):
                 W = weight[cur] * free
                 cum = np.cumsum(W, axis=1)
@@ -144,8 +155,7 @@ class MaxMinACO(TourSolver):
             i = int(np.argmin(F))
             if F[i] < best_cost:
                 best_tour, best_cost = T[i].copy(), F[i]
-            dep_tour, dep_cost = ((best_tour, best_cost) if it % gb_every == gb_every - 1
-                                  else (T[i], F[i]))
+            dep_tour, dep_cost = (best_tour, best_cost) if it % gb_every == gb_every - 1 else (T[i], F[i])
             tau_max = 1.0 / (rho * best_cost)
             pdec = p_best ** (1.0 / N)
             tau_min = tau_max * (1 - pdec) / ((N / 2 - 1) * pdec)

@@ -31,6 +31,7 @@ iteration (the continuous ``onlooker`` is a whole phase of ``N``), ``accept0``, 
 ``max_kicks`` and ``scout_kicks`` have no continuous counterpart.  The search runs over a *space* (:class:`TourSpace` for
 TSP and min-sum MTSP on the transformed graph, :class:`MinMaxSpace` for min-max MTSP route sets).
 """
+
 from __future__ import annotations
 
 import math
@@ -49,12 +50,27 @@ __all__ = ["TourIBSO", "TourSpace", "MinMaxSpace", "IBSO_DEFAULTS", "make_space"
 
 #: the discrete IBSO's defaults; ``step0``/``step_min`` None: 50/8 segment cities for tours (at
 #: most n/4), 8/2 re-inserted cities for min-max route sets
-IBSO_DEFAULTS = dict(pop_size=2, onlookers=1, step0=None, step_min=None, beta=1.5,
-                     levy_scale=0.5, max_kicks=8, accept0=0.0, omega=2.0, limit=60,
-                     scout_kicks=6, levy=True, disturbance=True, bee_search=True, scout=True)
+IBSO_DEFAULTS = dict(
+    pop_size=2,
+    onlookers=1,
+    step0=None,
+    step_min=None,
+    beta=1.5,
+    levy_scale=0.5,
+    max_kicks=8,
+    accept0=0.0,
+    omega=2.0,
+    limit=60,
+    scout_kicks=6,
+    levy=True,
+    disturbance=True,
+    bee_search=True,
+    scout=True,
+)
 #: options of the local search / the spaces
-SPACE_DEFAULTS = dict(k_2opt=8, k_or=6, max_segment=3, p_ruin=1.0, p_route=0.5,
-                      p_longest=1.0, routes=False, balance=True)
+SPACE_DEFAULTS = dict(
+    k_2opt=8, k_or=6, max_segment=3, p_ruin=1.0, p_route=0.5, p_longest=1.0, routes=False, balance=True
+)
 TOUR_STEP = (50, 8)
 MINMAX_STEP = (8, 2)
 
@@ -117,9 +133,18 @@ class MinMaxSpace:
     (moves priced in O(1), changed routes re-optimized from their changed edges).
     """
 
-    def __init__(self, D: np.ndarray, m: int, depot: int = 0, p_ruin: float = 1.0,
-                 p_route: float = 0.5, p_longest: float = 1.0, objective: str = "minmax",
-                 balance: bool = True, **ls_options):
+    def __init__(
+        self,
+        D: np.ndarray,
+        m: int,
+        depot: int = 0,
+        p_ruin: float = 1.0,
+        p_route: float = 0.5,
+        p_longest: float = 1.0,
+        objective: str = "minmax",
+        balance: bool = True,
+        **ls_options,
+    ):
         self.p_ruin, self.p_route, self.p_longest = p_ruin, p_route, p_longest
         self.minsum = objective == "minsum"
         self.Dnp = np.asarray(D)
@@ -153,7 +178,7 @@ class MinMaxSpace:
         pos = self.tsp.make_pos(t)
         self.tsp.improve(t, pos)
         k = pos[self.depot]
-        order = t[k + 1:] + t[:k]
+        order = t[k + 1 :] + t[:k]
         if rng.random() < 0.5:
             order.reverse()
         return self._finish(split_minmax(self.Dnp, order, self.m, self.depot))
@@ -161,13 +186,15 @@ class MinMaxSpace:
     def neighbour(self, s, rng, n_kicks: int, step: float):
         changed: set = set()
         if rng.random() < self.p_route:
-            R = (int(np.argmax(s[1])) if rng.random() < self.p_longest and not self.minsum
-                 else int(rng.integers(len(s[1]))))
+            R = (
+                int(np.argmax(s[1]))
+                if rng.random() < self.p_longest and not self.minsum
+                else int(rng.integers(len(s[1])))
+            )
             routes, dirty = self.rs.kick_route(s[0], R, rng, n_kicks, max(2, int(step)))
             return self._finish(routes, {R}, dirty)
         if rng.random() < self.p_ruin:
-            routes = self.mm.ruin_recreate(s[0], rng, 1 + int(step) * n_kicks, changed,
-                                           minsum=self.minsum)
+            routes = self.mm.ruin_recreate(s[0], rng, 1 + int(step) * n_kicks, changed, minsum=self.minsum)
         else:
             routes = self.mm.perturb(s[0], rng, n_kicks + 1, changed)
         return self._finish(routes, changed)
@@ -199,8 +226,7 @@ def make_space(problem, **space_options):
     opts = {**SPACE_DEFAULTS, **space_options}
     on_routes = opts.pop("routes")
     if problem.objective == "minmax" or (on_routes and problem.salesmen > 1):
-        return MinMaxSpace(problem.D, problem.salesmen, problem.depot,
-                           objective=problem.objective, **opts)
+        return MinMaxSpace(problem.D, problem.salesmen, problem.depot, objective=problem.objective, **opts)
     opts.pop("p_ruin")
     opts.pop("p_route")
     opts.pop("p_longest")
@@ -216,8 +242,10 @@ class TourIBSO(TourSolver):
     def __init__(self, **hyper):
         unknown = set(hyper) - set(IBSO_DEFAULTS) - set(SPACE_DEFAULTS)
         if unknown:
-            raise InputError(f"unknown IBSO option(s): {', '.join(sorted(unknown))}; known: "
-                             f"{', '.join(list(IBSO_DEFAULTS) + list(SPACE_DEFAULTS))}")
+            raise InputError(
+                f"unknown IBSO option(s): {', '.join(sorted(unknown))}; known: "
+                f"{', '.join(list(IBSO_DEFAULTS) + list(SPACE_DEFAULTS))}"
+            )
         p = {**IBSO_DEFAULTS, **SPACE_DEFAULTS, **hyper}
         if int(p["pop_size"]) < 1:
             raise InputError(f"IBSO pop_size must be >= 1, got {p['pop_size']}")
@@ -237,8 +265,7 @@ class TourIBSO(TourSolver):
             step0 = MINMAX_STEP[0] if self.step0 is None else self.step0
             step_min = MINMAX_STEP[1] if self.step_min is None else self.step_min
         else:
-            step0 = min(TOUR_STEP[0] if self.step0 is None else self.step0,
-                        max(2, space.n // 4))
+            step0 = min(TOUR_STEP[0] if self.step0 is None else self.step0, max(2, space.n // 4))
             step_min = TOUR_STEP[1] if self.step_min is None else self.step_min
         best = self._swarm(space, rng, float(step0), max(1.0, min(float(step_min), step0)))
         if on_routes:
@@ -261,25 +288,34 @@ class TourIBSO(TourSolver):
         while not self.done:
             prog = self.progress()
             step = step0 * (step_min / step0) ** prog
-            amp = (self.accept0 * math.sin(0.5 * math.pi * (1.0 - prog)) ** self.omega
-                   if self.disturbance and self.accept0 > 0 else 0.0)
+            amp = (
+                self.accept0 * math.sin(0.5 * math.pi * (1.0 - prog)) ** self.omega
+                if self.disturbance and self.accept0 > 0
+                else 0.0
+            )
             for i in range(len(beetles)):
                 if self.done:
                     break
-                kicks = (1 + np.minimum(self.max_kicks - 1, np.floor(self.levy_scale * np.abs(
-                    levy(rng, 2, self.beta)))).astype(int) if self.levy else np.ones(2, int))
+                kicks = (
+                    1
+                    + np.minimum(
+                        self.max_kicks - 1, np.floor(self.levy_scale * np.abs(levy(rng, 2, self.beta)))
+                    ).astype(int)
+                    if self.levy
+                    else np.ones(2, int)
+                )
                 cands = []
                 for antenna in range(2):
                     if self.done:
                         break
-                    cands.append(self._eval(space, space.neighbour(beetles[i], rng,
-                                                                   int(kicks[antenna]), step)))
+                    cands.append(
+                        self._eval(space, space.neighbour(beetles[i], rng, int(kicks[antenna]), step))
+                    )
                 if not cands:  # the run stopped (time) between the two checks
                     break
                 c = min(cands, key=space.key)
                 cur = beetles[i]
-                threshold = (space.value(cur) * (1.0 + amp * abs(rng.standard_normal()))
-                             if amp else None)
+                threshold = space.value(cur) * (1.0 + amp * abs(rng.standard_normal())) if amp else None
                 if space.key(c) < space.key(cur):
                     beetles[i], stall[i] = c, 0
                 elif space.value(c) <= (space.value(cur) if threshold is None else threshold):
@@ -292,8 +328,9 @@ class TourIBSO(TourSolver):
             if self.scout:
                 for i in range(len(beetles)):
                     if stall[i] > self.limit and not self.done:
-                        beetles[i] = self._eval(space, space.neighbour(self.best, rng,
-                                                                       self.scout_kicks, step0))
+                        beetles[i] = self._eval(
+                            space, space.neighbour(self.best, rng, self.scout_kicks, step0)
+                        )
                         stall[i] = 0
             self.end_iteration(space.mean(beetles))
         return self.best

@@ -20,6 +20,7 @@ list-of-lists matrix (numpy scalar indexing is slower there); the search is per 
 call it once per candidate tour, and their populations are measured with vectorized
 :func:`planner.tours.validate.tour_lengths`.
 """
+
 from __future__ import annotations
 
 from collections import deque
@@ -106,7 +107,7 @@ class LocalSearch:
         if 2 * length > n:
             i, j, length = (j + 1) % n, (i - 1) % n, n - length
         if length > 8 and i <= j:  # no wrap: reverse by slicing (C speed), then positions
-            t[i:j + 1] = t[j:i - 1 if i else None:-1]
+            t[i : j + 1] = t[j : i - 1 if i else None : -1]
             for k in range(i, j + 1):
                 pos[t[k]] = k
             return
@@ -173,7 +174,7 @@ class LocalSearch:
         D, n, NO = self.D, len(t), self.neigh_or
         ia = pos[a]
         for length in range(1, self.max_segment + 1):
-            for first in ((ia,) if length == 1 else (ia, (ia - length + 1) % n)):
+            for first in (ia,) if length == 1 else (ia, (ia - length + 1) % n):
                 s1 = t[first]
                 last = (first + length - 1) % n
                 s2 = t[last]
@@ -260,15 +261,21 @@ class LocalSearch:
         i = int(rng.integers(n))
         first = (i + 1) % n
         x = t[(first + l1 + l2 - 1) % n]  # last city of C
-        a, b1, b2, c1, d = (t[i], t[first], t[(first + l1 - 1) % n], t[(first + l1) % n],
-                            t[(first + l1 + l2) % n])
+        a, b1, b2, c1, d = (
+            t[i],
+            t[first],
+            t[(first + l1 - 1) % n],
+            t[(first + l1) % n],
+            t[(first + l1 + l2) % n],
+        )
         D = self.D
         delta = D[a][c1] + D[x][b1] + D[b2][d] - D[a][b1] - D[b2][c1] - D[x][d]
         self._move_segment(t, pos, first, l1, x, False)
         return (a, b1, b2, c1, x, d), delta
 
-    def kick(self, t: list, pos: list, rng: np.random.Generator, n_kicks: int,
-             max_len: int) -> tuple[list, float]:
+    def kick(
+        self, t: list, pos: list, rng: np.random.Generator, n_kicks: int, max_len: int
+    ) -> tuple[list, float]:
         """``n_kicks`` segment swaps; returns the cities to re-examine and the length change."""
         dirty, total = [], 0
         for _ in range(n_kicks):

@@ -13,6 +13,7 @@ Two objectives: *min-sum* (total length) and *min-max* (the longest route).
   breaking optimization results using the ruin and recreate principle", J. Comput. Phys. 159
   (2000)) of a city and its nearest neighbours, or random relocations.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -20,8 +21,15 @@ import numpy as np
 from kernel.files import InputError
 from planner.tours.validate import route_lengths, split_at_depots
 
-__all__ = ["transform", "big_value", "giant_to_routes", "routes_to_giant", "split_minmax",
-           "MinMaxSearch", "giant_costs"]
+__all__ = [
+    "transform",
+    "big_value",
+    "giant_to_routes",
+    "routes_to_giant",
+    "split_minmax",
+    "MinMaxSearch",
+    "giant_costs",
+]
 
 
 def big_value(D: np.ndarray) -> int:
@@ -71,8 +79,7 @@ def routes_to_giant(routes, n: int, depot: int = 0) -> list[int]:
     return out
 
 
-def giant_costs(D: np.ndarray, P: np.ndarray, n: int, m: int, objective: str,
-                depot: int = 0) -> np.ndarray:
+def giant_costs(D: np.ndarray, P: np.ndarray, n: int, m: int, objective: str, depot: int = 0) -> np.ndarray:
     """Objective of a population of transformed-graph tours, vectorized.
 
     Parameters
@@ -138,9 +145,9 @@ def split_minmax(D: np.ndarray, order, m: int, depot: int = 0) -> list[list[int]
     routes, end = [], k - 1
     for s in range(m - 1, 0, -1):
         i0 = int(choice[s, end])
-        routes.append(order[i0:end + 1].tolist())
+        routes.append(order[i0 : end + 1].tolist())
         end = i0 - 1
-    routes.append(order[:end + 1].tolist())
+    routes.append(order[: end + 1].tolist())
     return routes[::-1]
 
 
@@ -187,8 +194,9 @@ class MinMaxSearch:
             prev = nxt
         return best, where
 
-    def perturb(self, routes: list, rng: np.random.Generator, n_moves: int,
-                changed: set | None = None) -> list:
+    def perturb(
+        self, routes: list, rng: np.random.Generator, n_moves: int, changed: set | None = None
+    ) -> list:
         """``n_moves`` random relocations of a city next to one of its neighbours' routes.
 
         The indices of the routes that changed are added to ``changed`` when given.
@@ -216,8 +224,9 @@ class MinMaxSearch:
             changed.update((R, S))
         return routes
 
-    def ruin_recreate(self, routes: list, rng: np.random.Generator, k: int,
-                      changed: set | None = None, minsum: bool = False) -> list:
+    def ruin_recreate(
+        self, routes: list, rng: np.random.Generator, k: int, changed: set | None = None, minsum: bool = False
+    ) -> list:
         """Remove a random city and its ``k - 1`` nearest neighbours, re-insert them greedily.
 
         Cities go back farthest from the depot first, each at its cheapest position in the route
@@ -231,7 +240,7 @@ class MinMaxSearch:
         owner = {c: q for q, r in enumerate(routes) for c in r}
         u = list(owner)[int(rng.integers(len(owner)))]
         removed = []
-        for c in [u] + [c for c in self.neigh[u] if c in owner][:max(0, k - 1)]:
+        for c in [u] + [c for c in self.neigh[u] if c in owner][: max(0, k - 1)]:
             R = owner[c]
             if len(routes[R]) > 1:
                 routes[R].remove(c)
@@ -258,4 +267,3 @@ class MinMaxSearch:
 
     def lengths(self, routes) -> np.ndarray:
         return route_lengths(self.Dnp, routes, self.depot)
-

@@ -5,6 +5,7 @@ Or-opt local optimum (for min-max MTSP that tour split optimally into routes and
 min-max route search), exactly the starts the IBSO's beetles get.  It shows what the swarm's
 moves add on top of its local search.  Registered as ``local-search``.
 """
+
 from __future__ import annotations
 
 from kernel.files import InputError
@@ -23,8 +24,10 @@ class MultiStartLocalSearch(TourSolver):
     def __init__(self, **space_options):
         unknown = set(space_options) - set(SPACE_DEFAULTS)
         if unknown:
-            raise InputError(f"unknown local-search option(s): {', '.join(sorted(unknown))}; "
-                             f"known: {', '.join(SPACE_DEFAULTS)}")
+            raise InputError(
+                f"unknown local-search option(s): {', '.join(sorted(unknown))}; "
+                f"known: {', '.join(SPACE_DEFAULTS)}"
+            )
         self.space_options = {**SPACE_DEFAULTS, **space_options}
 
     def _search(self, problem, rng):

@@ -7,6 +7,7 @@ cost ``f``, evaluations, iterations, stop reason in the core's vocabulary, a
 is the best solution as a transformed-graph tour (0-based, starting at the depot; ids
 ``n .. n+m-2`` are the depot copies that open routes 2..m, :func:`planner.tours.mtsp.routes_to_giant`).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -39,8 +40,7 @@ class TourProblem:
     name : str
     """
 
-    def __init__(self, D, salesmen: int = 1, objective: str = "minsum", depot: int = 0,
-                 name: str = "tour"):
+    def __init__(self, D, salesmen: int = 1, objective: str = "minsum", depot: int = 0, name: str = "tour"):
         D = np.asarray(D)
         n = len(D)
         if D.ndim != 2 or D.shape != (n, n) or n < 2:
@@ -59,13 +59,13 @@ class TourProblem:
         self.name = name
 
     @classmethod
-    def from_instance(cls, inst, salesmen: int = 1, objective: str = "minsum",
-                      depot: int = 0) -> TourProblem:
+    def from_instance(cls, inst, salesmen: int = 1, objective: str = "minsum", depot: int = 0) -> TourProblem:
         """From a TSPLIB :class:`~planner.tours.tsplib.Instance`."""
         return cls(inst.weights, salesmen, objective, depot, name=inst.name)
 
     def route_lengths(self, routes) -> np.ndarray:
         from planner.tours.validate import route_lengths
+
         return route_lengths(self.D, routes, self.depot)
 
     def value(self, routes) -> int:
@@ -120,10 +120,19 @@ class TourResult(Result):
     def to_dict(self) -> dict[str, Any]:
         d = super().to_dict()
         d["x"] = [int(v) for v in self.x]
-        d.update(routes=self.routes, routes_1based=[[c + 1 for c in r] for r in self.routes],
-                 route_lengths=self.route_lengths, length=self.length, longest=self.longest,
-                 value=self.value, salesmen=self.salesmen, objective=self.objective,
-                 depot=self.depot, time_to_best_s=self.time_to_best_s, options=self.options)
+        d.update(
+            routes=self.routes,
+            routes_1based=[[c + 1 for c in r] for r in self.routes],
+            route_lengths=self.route_lengths,
+            length=self.length,
+            longest=self.longest,
+            value=self.value,
+            salesmen=self.salesmen,
+            objective=self.objective,
+            depot=self.depot,
+            time_to_best_s=self.time_to_best_s,
+            options=self.options,
+        )
         return d
 
 

@@ -1,5 +1,6 @@
 """Name -> tour solver class (the permutation counterpart of :mod:`planner.optimizers.registry`,
 built on the same :class:`~planner.optimizers.registry.Registry`)."""
+
 from __future__ import annotations
 
 from planner.optimizers.registry import Registry

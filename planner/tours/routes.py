@@ -23,6 +23,7 @@ any two routes, accepted when they shorten the total, driven by a queue of dirty
 :class:`~planner.tours.local_search.LocalSearch` on the route's cycle, started from the cities
 whose edges changed, with neighbour lists filtered to the route).
 """
+
 from __future__ import annotations
 
 from collections import deque
@@ -45,7 +46,7 @@ class _InRoute(dict):
 
     def __missing__(self, c):
         own, R, dep = self.owner, self.R, self.depot
-        v = [x for x in self.full[c] if x == dep or own[x] == R][:self.k]
+        v = [x for x in self.full[c] if x == dep or own[x] == R][: self.k]
         self[c] = v
         return v
 
@@ -68,8 +69,17 @@ class RouteSearch:
         Min-max: after lowering the longest route, shorten the total below it (phase 2).
     """
 
-    def __init__(self, D: np.ndarray, depot: int = 0, objective: str = "minmax", k: int = 8,
-                 max_segment: int = 3, k_2opt: int = 8, k_or: int = 6, balance: bool = True):
+    def __init__(
+        self,
+        D: np.ndarray,
+        depot: int = 0,
+        objective: str = "minmax",
+        k: int = 8,
+        max_segment: int = 3,
+        k_2opt: int = 8,
+        k_or: int = 6,
+        balance: bool = True,
+    ):
         if objective not in ("minmax", "minsum"):
             raise ValueError(f"objective must be minmax or minsum, got {objective!r}")
         self.Dnp = np.asarray(D)
@@ -77,8 +87,7 @@ class RouteSearch:
         self.n = len(self.D)
         self.depot, self.objective, self.balance = depot, objective, balance
         self.max_segment = max(1, int(max_segment))
-        self.neigh = [[c for c in row if c != depot]
-                      for row in neighbour_lists(self.Dnp, k + 1).tolist()]
+        self.neigh = [[c for c in row if c != depot] for row in neighbour_lists(self.Dnp, k + 1).tolist()]
         self.neigh = [row[:k] for row in self.neigh]
         self.rneigh: list[list[int]] = [[] for _ in range(self.n)]  # c: cities with c in their list
         for c, row in enumerate(self.neigh):
@@ -152,8 +161,15 @@ class RouteSearch:
             newR += D[left][right]
         return newR, newS
 
-    def scan(self, u: int, prune: float, record: list | None = None, bound=None,
-             minmax: bool | None = None, cap: float = float("inf")):
+    def scan(
+        self,
+        u: int,
+        prune: float,
+        record: list | None = None,
+        bound=None,
+        minmax: bool | None = None,
+        cap: float = float("inf"),
+    ):
         """The best exchange that puts city ``u`` next to a neighbour ``v`` in another route.
 
         Every move is priced in O(1) from the prefix lengths.  The key is ``max(newR, newS)``
@@ -178,7 +194,7 @@ class RouteSearch:
         Du = D[u]
         p = r[i - 1] if i else dep
         nx = r[i + 1] if i + 1 < nr else dep
-        head_u = PR[i + 1]              # depot -> u along R
+        head_u = PR[i + 1]  # depot -> u along R
         tail_nx = LR - head_u - Du[nx]  # nx -> depot along R (0 when nx is the depot)
         # segments with u at one end, taken out of R: (i1, i2, far end, inner length, new R)
         segs = []
@@ -192,9 +208,16 @@ class RouteSearch:
                     right = r[b] if b < nr else dep
                     inA = PR[b] - PR[a + 1]
                     a0, a1 = r[a], r[b - 1]
-                    segs.append((a, b, r[far_idx], inA,
-                                 LR - D[left][a0] - inA - D[a1][right] + D[left][right],
-                                 far_idx == a))
+                    segs.append(
+                        (
+                            a,
+                            b,
+                            r[far_idx],
+                            inA,
+                            LR - D[left][a0] - inA - D[a1][right] + D[left][right],
+                            far_idx == a,
+                        )
+                    )
         # cross-exchange: A = r[i+1 : i+1+l1] leaves R, a segment of S comes in after u
         cross = []
         for l1 in range(1, L + 1):
@@ -226,8 +249,11 @@ class RouteSearch:
                     continue
                 Df = D[far]
                 nS = LS - Dv[sn] + duv + inA + Df[sn]
-                key = (((nR if nR > nS else nS) * K + nR + nS - LS) if minmax
-                       else (nR + nS - LS if nS < cap else bk))
+                key = (
+                    ((nR if nR > nS else nS) * K + nR + nS - LS)
+                    if minmax
+                    else (nR + nS - LS if nS < cap else bk)
+                )
                 if key < bk or rec is not None:
                     mv = (S, a, b, j + 1, j + 1, far_is_first, False)
                     if rec is not None:
@@ -235,8 +261,11 @@ class RouteSearch:
                     if key < bk:
                         bk, best = key, mv
                 nS = LS - D[sp][v] + D[sp][far] + inA + duv
-                key = (((nR if nR > nS else nS) * K + nR + nS - LS) if minmax
-                       else (nR + nS - LS if nS < cap else bk))
+                key = (
+                    ((nR if nR > nS else nS) * K + nR + nS - LS)
+                    if minmax
+                    else (nR + nS - LS if nS < cap else bk)
+                )
                 if key < bk or rec is not None:
                     mv = (S, a, b, j, j, not far_is_first, False)
                     if rec is not None:
@@ -247,8 +276,7 @@ class RouteSearch:
             # swap u and v
             nR = LR - Du[p] - Du[nx] + Dv[p] + Dv[nx]
             if nR < prune:
-                cands.append((nR, LS - Dv[sp] - Dv[sn] + Du[sp] + Du[sn], i, i + 1, j, j + 1,
-                              False, False))
+                cands.append((nR, LS - Dv[sp] - Dv[sn] + Du[sp] + Du[sn], i, i + 1, j, j + 1, False, False))
             # cross-exchange
             for b, a0, a1, inA, right, base in cross:
                 Da0, Da1 = D[a0], D[a1]
@@ -262,8 +290,11 @@ class RouteSearch:
                             rest = LS - D[sp][v] - inB - D[e][after] + inA
                             f, g = Da0[sp] + Da1[after], Da1[sp] + Da0[after]
                             nS = rest + (g if g < f else f)
-                            key = (((nR if nR > nS else nS) * K + nR + nS - LS) if minmax
-                                   else (nR + nS - LS if nS < cap else bk))
+                            key = (
+                                ((nR if nR > nS else nS) * K + nR + nS - LS)
+                                if minmax
+                                else (nR + nS - LS if nS < cap else bk)
+                            )
                             if key < bk or rec is not None:
                                 mv = (S, i + 1, b, j, j + l2, g < f, False)
                                 if rec is not None:
@@ -279,8 +310,11 @@ class RouteSearch:
                             rest = LS - D[before][e] - inB - Dv[sn] + inA
                             f, g = Da0[before] + Da1[sn], Da1[before] + Da0[sn]
                             nS = rest + (g if g < f else f)
-                            key = (((nR if nR > nS else nS) * K + nR + nS - LS) if minmax
-                                   else (nR + nS - LS if nS < cap else bk))
+                            key = (
+                                ((nR if nR > nS else nS) * K + nR + nS - LS)
+                                if minmax
+                                else (nR + nS - LS if nS < cap else bk)
+                            )
                             if key < bk or rec is not None:
                                 mv = (S, i + 1, b, j - l2 + 1, j + 1, g < f, True)
                                 if rec is not None:
@@ -289,22 +323,38 @@ class RouteSearch:
                                     bk, best = key, mv
             # 2-opt*: tails (u then v..), heads (..v then u), both orientations
             if j or i + 1 < nr:
-                cands.append((head_u + duv + (LS - head_v), PS[j] + D[sp][nx] + tail_nx,
-                              i + 1, nr, j, ns, False, False))
+                cands.append(
+                    (
+                        head_u + duv + (LS - head_v),
+                        PS[j] + D[sp][nx] + tail_nx,
+                        i + 1,
+                        nr,
+                        j,
+                        ns,
+                        False,
+                        False,
+                    )
+                )
             if i + 1 < nr or j + 1 < ns:
-                cands.append((head_u + duv + head_v, tail_nx + D[nx][sn] + tail_sn,
-                              i + 1, nr, 0, j + 1, True, True))
+                cands.append(
+                    (head_u + duv + head_v, tail_nx + D[nx][sn] + tail_sn, i + 1, nr, 0, j + 1, True, True)
+                )
             if i or j + 1 < ns:
-                cands.append((head_v + duv + (LR - head_u), PR[i] + D[p][sn] + tail_sn,
-                              0, i, 0, j + 1, False, False))
+                cands.append(
+                    (head_v + duv + (LR - head_u), PR[i] + D[p][sn] + tail_sn, 0, i, 0, j + 1, False, False)
+                )
             if i or j:
-                cands.append(((LS - head_v) + duv + (LR - head_u), PS[j] + D[sp][p] + PR[i],
-                              0, i, j, ns, True, True))
+                cands.append(
+                    ((LS - head_v) + duv + (LR - head_u), PS[j] + D[sp][p] + PR[i], 0, i, j, ns, True, True)
+                )
             for nR, nS, i1, i2, j1, j2, ra, rb in cands:
                 if nR >= prune and rec is None:
                     continue
-                key = (((nR if nR > nS else nS) * K + nR + nS - LS) if minmax
-                       else (nR + nS - LS if nS < cap else bk))
+                key = (
+                    ((nR if nR > nS else nS) * K + nR + nS - LS)
+                    if minmax
+                    else (nR + nS - LS if nS < cap else bk)
+                )
                 if key < bk or rec is not None:
                     mv = (S, i1, i2, j1, j2, ra, rb)
                     if rec is not None:
@@ -323,10 +373,16 @@ class RouteSearch:
         """Carry out an exchange; returns the cities (per route) whose edges changed."""
         r, s = self.routes[R], self.routes[S]
         A, B = r[i1:i2], s[j1:j2]
-        dirty_r = [c for c in (r[i1 - 1] if i1 else None, r[i2] if i2 < len(r) else None)
-                   if c is not None] + B[:1] + B[-1:]
-        dirty_s = [c for c in (s[j1 - 1] if j1 else None, s[j2] if j2 < len(s) else None)
-                   if c is not None] + A[:1] + A[-1:]
+        dirty_r = (
+            [c for c in (r[i1 - 1] if i1 else None, r[i2] if i2 < len(r) else None) if c is not None]
+            + B[:1]
+            + B[-1:]
+        )
+        dirty_s = (
+            [c for c in (s[j1 - 1] if j1 else None, s[j2] if j2 < len(s) else None) if c is not None]
+            + A[:1]
+            + A[-1:]
+        )
         self.routes[R] = r[:i1] + (B[::-1] if revB else B) + r[i2:]
         self.routes[S] = s[:j1] + (A[::-1] if revA else A) + s[j2:]
         self._refresh(R)
@@ -342,8 +398,10 @@ class RouteSearch:
         if k <= 3:
             if k == 3:
                 D = self.D
-                best = min((r, [r[1], r[0], r[2]], [r[0], r[2], r[1]]),
-                           key=lambda x: D[dep][x[0]] + D[x[0]][x[1]] + D[x[1]][x[2]] + D[x[2]][dep])
+                best = min(
+                    (r, [r[1], r[0], r[2]], [r[0], r[2], r[1]]),
+                    key=lambda x: D[dep][x[0]] + D[x[0]][x[1]] + D[x[1]][x[2]] + D[x[2]][dep],
+                )
                 if best is not r:
                     self.routes[R] = list(best)
                     self._refresh(R)
@@ -353,20 +411,22 @@ class RouteSearch:
         for q, c in enumerate(cyc):
             pos[c] = q
         Dd = self.D[dep]
-        dep_list = sorted(r, key=Dd.__getitem__)[:max(self.k_2opt, self.k_or)]
+        dep_list = sorted(r, key=Dd.__getitem__)[: max(self.k_2opt, self.k_or)]
         ls = self.ls
         ls.neigh2 = _InRoute(self.long, self.owner, R, dep, self.k_2opt, dep_list)
         ls.neigh_or = _InRoute(self.long, self.owner, R, dep, self.k_or, dep_list)
         ls.max_segment = max(0, min(self._ls_segment, len(cyc) - 4))
-        gain = ls.improve(cyc, pos, None if dirty is None else
-                          [c for c in dirty if c == dep or self.owner[c] == R])
+        gain = ls.improve(
+            cyc, pos, None if dirty is None else [c for c in dirty if c == dep or self.owner[c] == R]
+        )
         if gain:
             z = pos[dep]
-            self.routes[R] = cyc[z + 1:] + cyc[:z]
+            self.routes[R] = cyc[z + 1 :] + cyc[:z]
             self._refresh(R)
 
-    def kick_route(self, routes, R: int, rng: np.random.Generator, n_kicks: int,
-                   max_len: int) -> tuple[list, list]:
+    def kick_route(
+        self, routes, R: int, rng: np.random.Generator, n_kicks: int, max_len: int
+    ) -> tuple[list, list]:
         """``n_kicks`` local double bridges (segment swaps) inside route ``R``.
 
         Returns the new routes and the cities whose edges changed (for :meth:`improve`).
@@ -384,7 +444,7 @@ class RouteSearch:
             touched, _ = self.ls.segment_swap(cyc, pos, rng, max_len)
             dirty.extend(touched)
         z = pos[dep]
-        routes[R] = cyc[z + 1:] + cyc[:z]
+        routes[R] = cyc[z + 1 :] + cyc[:z]
         return routes, dirty
 
     # ------------------------------------------------------------------ drivers
@@ -406,7 +466,7 @@ class RouteSearch:
         """
         self._start(routes)
         dirty = None if dirty is None else list(dirty)
-        for R in (range(len(self.routes)) if changed is None else sorted(set(changed))):
+        for R in range(len(self.routes)) if changed is None else sorted(set(changed)):
             self.reoptimize(R, dirty)
         if self.objective == "minmax":
             self._minmax(dirty if changed is not None else None)
@@ -476,8 +536,11 @@ class RouteSearch:
 
         Driven by a queue of cities (don't-look bits), started from ``dirty`` (None: all).
         """
-        queue = deque(c for r in self.routes for c in r) if dirty is None else deque(
-            c for c in dict.fromkeys(dirty) if c != self.depot and self.owner[c] >= 0)
+        queue = (
+            deque(c for r in self.routes for c in r)
+            if dirty is None
+            else deque(c for c in dict.fromkeys(dirty) if c != self.depot and self.owner[c] >= 0)
+        )
         inq = bytearray(self.n)
         for c in queue:
             inq[c] = 1

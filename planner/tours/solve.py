@@ -9,6 +9,7 @@
 the TSP; min-sum MTSP runs on the transformed graph of :func:`planner.tours.mtsp.transform`;
 min-max MTSP with IBSO on route sets.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -47,10 +48,19 @@ def repair_routes(D: np.ndarray, routes: list, depot: int = 0) -> list:
     return routes
 
 
-def solve(inst: Instance, optimizer: str = "ibso", salesmen: int = 1, objective: str = "minsum",
-          rng=None, time_limit_s: float | None = None, evals: int | None = None,
-          depot: int = 0, termination: Termination | None = None, callback=None,
-          **hyper) -> TourResult:
+def solve(
+    inst: Instance,
+    optimizer: str = "ibso",
+    salesmen: int = 1,
+    objective: str = "minsum",
+    rng=None,
+    time_limit_s: float | None = None,
+    evals: int | None = None,
+    depot: int = 0,
+    termination: Termination | None = None,
+    callback=None,
+    **hyper,
+) -> TourResult:
     """Solve a TSP (``salesmen = 1``) or a single-depot MTSP.
 
     Parameters
@@ -91,7 +101,8 @@ def solve(inst: Instance, optimizer: str = "ibso", salesmen: int = 1, objective:
     if termination is None:
         termination = Termination(
             max_evals=DEFAULT_EVALS if evals is None and time_limit_s is None else evals,
-            max_time_s=time_limit_s)
+            max_time_s=time_limit_s,
+        )
     elif evals is not None or time_limit_s is not None:
         raise InputError("give termination or evals/time_limit_s, not both")
     return create(optimizer, **hyper).run(problem, termination, rng, callback)

@@ -15,6 +15,7 @@ Malformed files raise :class:`TsplibError` (an :class:`~kernel.files.InputError`
 message is ``<file>:<line>: <what>``.  ``EOF`` is required at the end of a TSP file; a TOUR file whose
 ``TOUR_SECTION`` ends with ``-1`` may omit it (TSPLIB 95's own ``ulysses22.opt.tour`` does).
 """
+
 from __future__ import annotations
 
 import math
@@ -27,16 +28,47 @@ import numpy as np
 from kernel.files import InputError, atomic_write_text
 from kernel.limits import MAX_TSP_VALUE, MAX_VALIDATE_CITIES
 
-__all__ = ["Instance", "TsplibError", "read_tsp", "read_tour", "write_tsp", "write_tour",
-           "parse_tsp", "parse_tour", "distance_matrix", "EDGE_WEIGHT_TYPES", "EDGE_WEIGHT_FORMATS"]
+__all__ = [
+    "Instance",
+    "TsplibError",
+    "read_tsp",
+    "read_tour",
+    "write_tsp",
+    "write_tour",
+    "parse_tsp",
+    "parse_tour",
+    "distance_matrix",
+    "EDGE_WEIGHT_TYPES",
+    "EDGE_WEIGHT_FORMATS",
+]
 
 EDGE_WEIGHT_TYPES = ("EUC_2D", "CEIL_2D", "GEO", "ATT", "EXPLICIT")
-EDGE_WEIGHT_FORMATS = ("FUNCTION", "FULL_MATRIX", "UPPER_ROW", "LOWER_ROW", "UPPER_DIAG_ROW",
-                       "LOWER_DIAG_ROW")
-_HEADER_KEYS = {"NAME", "TYPE", "COMMENT", "DIMENSION", "EDGE_WEIGHT_TYPE", "EDGE_WEIGHT_FORMAT",
-                "DISPLAY_DATA_TYPE", "NODE_COORD_TYPE", "CAPACITY"}
-_SECTIONS = {"NODE_COORD_SECTION", "EDGE_WEIGHT_SECTION", "DISPLAY_DATA_SECTION", "TOUR_SECTION",
-             "FIXED_EDGES_SECTION"}
+EDGE_WEIGHT_FORMATS = (
+    "FUNCTION",
+    "FULL_MATRIX",
+    "UPPER_ROW",
+    "LOWER_ROW",
+    "UPPER_DIAG_ROW",
+    "LOWER_DIAG_ROW",
+)
+_HEADER_KEYS = {
+    "NAME",
+    "TYPE",
+    "COMMENT",
+    "DIMENSION",
+    "EDGE_WEIGHT_TYPE",
+    "EDGE_WEIGHT_FORMAT",
+    "DISPLAY_DATA_TYPE",
+    "NODE_COORD_TYPE",
+    "CAPACITY",
+}
+_SECTIONS = {
+    "NODE_COORD_SECTION",
+    "EDGE_WEIGHT_SECTION",
+    "DISPLAY_DATA_SECTION",
+    "TOUR_SECTION",
+    "FIXED_EDGES_SECTION",
+}
 _GEO_PI = 3.141592
 _GEO_RRR = 6378.388
 
@@ -86,18 +118,27 @@ class Instance:
         return self.dimension
 
     @classmethod
-    def from_coords(cls, coords, edge_weight_type: str = "EUC_2D", name: str = "instance",
-                    comment: str = "") -> Instance:
+    def from_coords(
+        cls, coords, edge_weight_type: str = "EUC_2D", name: str = "instance", comment: str = ""
+    ) -> Instance:
         """Build an instance from ``(n, 2)`` coordinates and a TSPLIB distance function."""
         coords = np.asarray(coords, dtype=float)
         if coords.ndim != 2 or coords.shape[1] != 2 or len(coords) < 2:
             raise InputError(f"{name}: coords must have shape (n >= 2, 2), got {coords.shape}")
-        return cls(name, len(coords), edge_weight_type, None, coords,
-                   distance_matrix(coords, edge_weight_type), comment)
+        return cls(
+            name,
+            len(coords),
+            edge_weight_type,
+            None,
+            coords,
+            distance_matrix(coords, edge_weight_type),
+            comment,
+        )
 
     @classmethod
-    def from_matrix(cls, weights, name: str = "instance", fmt: str = "FULL_MATRIX",
-                    comment: str = "", coords=None) -> Instance:
+    def from_matrix(
+        cls, weights, name: str = "instance", fmt: str = "FULL_MATRIX", comment: str = "", coords=None
+    ) -> Instance:
         """Build an ``EXPLICIT`` instance from a symmetric ``(n, n)`` integer matrix."""
         W = np.asarray(weights)
         if W.ndim != 2 or W.shape[0] != W.shape[1] or len(W) < 2:
@@ -106,11 +147,13 @@ class Instance:
             raise InputError(f"{name}: weights must be symmetric")
         W = W.astype(np.int64)
         np.fill_diagonal(W, 0)
-        return cls(name, len(W), "EXPLICIT", fmt,
-                   None if coords is None else np.asarray(coords, float), W, comment)
+        return cls(
+            name, len(W), "EXPLICIT", fmt, None if coords is None else np.asarray(coords, float), W, comment
+        )
 
 
 # ---------------------------------------------------------------------------------- distances
+
 
 def _nint(x: np.ndarray) -> np.ndarray:
     return np.floor(x + 0.5).astype(np.int64)
@@ -151,16 +194,23 @@ def distance_matrix(coords: np.ndarray, edge_weight_type: str) -> np.ndarray:
             t = _nint(r)
             D = np.where(t < r, t + 1, t)
         else:
-            raise InputError(f"EDGE_WEIGHT_TYPE {edge_weight_type!r} is not a coordinate distance; "
-                             f"choose from EUC_2D, CEIL_2D, GEO, ATT")
+            raise InputError(
+                f"EDGE_WEIGHT_TYPE {edge_weight_type!r} is not a coordinate distance; "
+                f"choose from EUC_2D, CEIL_2D, GEO, ATT"
+            )
     D = np.minimum(D, D.T)  # exact symmetry against rounding of (i, j) vs (j, i)
     np.fill_diagonal(D, 0)
     return D
 
 
 def _explicit_count(n: int, fmt: str) -> int:
-    return {"FULL_MATRIX": n * n, "UPPER_ROW": n * (n - 1) // 2, "LOWER_ROW": n * (n - 1) // 2,
-            "UPPER_DIAG_ROW": n * (n + 1) // 2, "LOWER_DIAG_ROW": n * (n + 1) // 2}[fmt]
+    return {
+        "FULL_MATRIX": n * n,
+        "UPPER_ROW": n * (n - 1) // 2,
+        "LOWER_ROW": n * (n - 1) // 2,
+        "UPPER_DIAG_ROW": n * (n + 1) // 2,
+        "LOWER_DIAG_ROW": n * (n + 1) // 2,
+    }[fmt]
 
 
 def _explicit_index(n: int, fmt: str) -> tuple[np.ndarray, np.ndarray]:
@@ -192,6 +242,7 @@ def matrix_to_values(W: np.ndarray, fmt: str) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------------- parsing
+
 
 class _Lines:
     """Non-blank lines with their 1-based numbers."""
@@ -228,8 +279,7 @@ def _is_keyword(line: str) -> bool:
     return key in _HEADER_KEYS or key in _SECTIONS or key == "EOF"
 
 
-def _number_tokens(lines: _Lines, count: int | None, what: str, kind=float,
-                   stop_at: int | None = None):
+def _number_tokens(lines: _Lines, count: int | None, what: str, kind=float, stop_at: int | None = None):
     """Read numeric tokens up to the next keyword: ``count`` of them, or up to ``stop_at``.
 
     Returns the values and the line number of each.
@@ -258,8 +308,11 @@ def _number_tokens(lines: _Lines, count: int | None, what: str, kind=float,
             if kind is float and not math.isfinite(v):
                 raise lines.error(lineno, f"{what}: {tok!r} is not a finite number")
             if abs(v) > MAX_TSP_VALUE:  # sums of such values stay exact in int64 and float
-                raise lines.error(lineno, f"{what}: {tok[:30]!r} is above the limit of "
-                                          f"{MAX_TSP_VALUE:g} in magnitude (kernel.limits)")
+                raise lines.error(
+                    lineno,
+                    f"{what}: {tok[:30]!r} is above the limit of "
+                    f"{MAX_TSP_VALUE:g} in magnitude (kernel.limits)",
+                )
             vals.append(v)
             where.append(lineno)
         lines.next()
@@ -298,8 +351,7 @@ def _dimension(lines: _Lines, header: dict, required: bool) -> int | None: ...
 def _dimension(lines: _Lines, header: dict, required: bool = True) -> int | None:
     if "DIMENSION" not in header:
         if required:
-            raise lines.error(lines.peek()[0] if lines.peek() else lines.last_line,
-                              "missing DIMENSION")
+            raise lines.error(lines.peek()[0] if lines.peek() else lines.last_line, "missing DIMENSION")
         return None
     value, lineno = header["DIMENSION"]
     try:
@@ -309,8 +361,9 @@ def _dimension(lines: _Lines, header: dict, required: bool = True) -> int | None
     if n < 2:
         raise lines.error(lineno, f"DIMENSION must be >= 2, got {n}")
     if n > MAX_VALIDATE_CITIES:
-        raise lines.error(lineno, f"DIMENSION {n:,} is above the limit of "
-                                  f"{MAX_VALIDATE_CITIES:,} cities (kernel.limits)")
+        raise lines.error(
+            lineno, f"DIMENSION {n:,} is above the limit of {MAX_VALIDATE_CITIES:,} cities (kernel.limits)"
+        )
     return n
 
 
@@ -329,8 +382,9 @@ def _read_nodes(lines: _Lines, n: int, section: str, start_line: int) -> np.ndar
     order = ids.astype(int) - 1
     if len(np.unique(order)) != n:
         dup = int(np.bincount(order, minlength=n).argmax()) + 1
-        raise lines.error(where[3 * int(np.flatnonzero(order == dup - 1)[1])],
-                          f"{section}: node {dup} given twice")
+        raise lines.error(
+            where[3 * int(np.flatnonzero(order == dup - 1)[1])], f"{section}: node {dup} given twice"
+        )
     coords = np.empty((n, 2))
     coords[order] = arr[:, 1:]
     return coords
@@ -359,20 +413,21 @@ def parse_tsp(text: str, source: str = "<text>") -> Instance:
         raise lines.error(tline, f"unsupported TYPE {typ!r} (only TSP)")
     n = _dimension(lines, header)
     if "EDGE_WEIGHT_TYPE" not in header:
-        raise lines.error(lines.peek()[0] if lines.peek() else lines.last_line,
-                          "missing EDGE_WEIGHT_TYPE")
+        raise lines.error(lines.peek()[0] if lines.peek() else lines.last_line, "missing EDGE_WEIGHT_TYPE")
     ewt, eline = header["EDGE_WEIGHT_TYPE"]
     ewt = ewt.upper()
     if ewt not in EDGE_WEIGHT_TYPES:
-        raise lines.error(eline, f"unknown EDGE_WEIGHT_TYPE {ewt!r} "
-                                 f"(supported: {', '.join(EDGE_WEIGHT_TYPES)})")
+        raise lines.error(
+            eline, f"unknown EDGE_WEIGHT_TYPE {ewt!r} (supported: {', '.join(EDGE_WEIGHT_TYPES)})"
+        )
     fmt = None
     if "EDGE_WEIGHT_FORMAT" in header:
         fmt, fline = header["EDGE_WEIGHT_FORMAT"]
         fmt = fmt.upper()
         if fmt not in EDGE_WEIGHT_FORMATS:
-            raise lines.error(fline, f"unknown EDGE_WEIGHT_FORMAT {fmt!r} "
-                                     f"(supported: {', '.join(EDGE_WEIGHT_FORMATS)})")
+            raise lines.error(
+                fline, f"unknown EDGE_WEIGHT_FORMAT {fmt!r} (supported: {', '.join(EDGE_WEIGHT_FORMATS)})"
+            )
         if ewt == "EXPLICIT" and fmt == "FUNCTION":
             raise lines.error(fline, "EDGE_WEIGHT_FORMAT FUNCTION needs a coordinate EDGE_WEIGHT_TYPE")
     explicit_fmt = ""  # the matrix layout, set (and used) only for EXPLICIT
@@ -402,9 +457,10 @@ def parse_tsp(text: str, source: str = "<text>") -> Instance:
             want = _explicit_count(n, explicit_fmt)
             vals, where = _number_tokens(lines, want, key, kind=int)
             if len(vals) < want:
-                raise lines.error(where[-1] if where else lineno,
-                                  f"EDGE_WEIGHT_SECTION has {len(vals)} values, {fmt} with "
-                                  f"DIMENSION {n} needs {want}")
+                raise lines.error(
+                    where[-1] if where else lineno,
+                    f"EDGE_WEIGHT_SECTION has {len(vals)} values, {fmt} with DIMENSION {n} needs {want}",
+                )
             values = np.asarray(vals, dtype=np.int64)
         elif key == "FIXED_EDGES_SECTION":
             _number_tokens(lines, None, key, kind=int, stop_at=-1)
@@ -412,27 +468,31 @@ def parse_tsp(text: str, source: str = "<text>") -> Instance:
             raise lines.error(lineno, f"{key} in a TSP file")
     if ewt == "EXPLICIT":
         if values is None:
-            raise lines.error(lines.peek()[0] if lines.peek() else lines.last_line,
-                              "missing EDGE_WEIGHT_SECTION")
+            raise lines.error(
+                lines.peek()[0] if lines.peek() else lines.last_line, "missing EDGE_WEIGHT_SECTION"
+            )
         W = matrix_from_values(values, n, explicit_fmt)
         if fmt == "FULL_MATRIX" and not np.array_equal(W, W.T):
             i, j = np.argwhere(W != W.T)[0]
-            raise lines.error(header["EDGE_WEIGHT_FORMAT"][1],
-                              f"FULL_MATRIX is not symmetric at ({i + 1}, {j + 1})")
+            raise lines.error(
+                header["EDGE_WEIGHT_FORMAT"][1], f"FULL_MATRIX is not symmetric at ({i + 1}, {j + 1})"
+            )
         np.fill_diagonal(W, 0)
         xy = coords if coords is not None else display
     else:
         if coords is None:
-            raise lines.error(lines.peek()[0] if lines.peek() else lines.last_line,
-                              "missing NODE_COORD_SECTION")
+            raise lines.error(
+                lines.peek()[0] if lines.peek() else lines.last_line, "missing NODE_COORD_SECTION"
+            )
         W = distance_matrix(coords, ewt)
         xy = coords
     _expect_eof(lines)
     name = header.get("NAME", (Path(source).stem, 0))[0]
     if name.endswith(".tsp"):
         name = name[:-4]
-    return Instance(name, n, ewt, fmt if ewt == "EXPLICIT" else None, xy, W,
-                    header.get("COMMENT", ""), source)
+    return Instance(
+        name, n, ewt, fmt if ewt == "EXPLICIT" else None, xy, W, header.get("COMMENT", ""), source
+    )
 
 
 def read_tsp(path) -> Instance:
@@ -455,8 +515,9 @@ def read_tsp(path) -> Instance:
     return parse_tsp(path.read_text(encoding="utf-8", errors="replace"), str(path))
 
 
-def parse_tour(text: str, source: str = "<text>", dimension: int | None = None,
-               strict: bool = True) -> list[np.ndarray]:
+def parse_tour(
+    text: str, source: str = "<text>", dimension: int | None = None, strict: bool = True
+) -> list[np.ndarray]:
     """Parse a TSPLIB ``TYPE : TOUR`` file (see :func:`read_tour`).  ``strict=False`` leaves
     the node count and range to the caller (a tour validator reports them as an invalid tour,
     not as an unreadable file)."""
@@ -482,15 +543,13 @@ def parse_tour(text: str, source: str = "<text>", dimension: int | None = None,
             raise lines.error(where[-1], f"tour has {len(tour)} nodes but DIMENSION is {n}")
         if strict and n is not None and tour.size and (tour.min() < 1 or tour.max() > n):
             bad = int(tour[(tour < 1) | (tour > n)][0])
-            raise lines.error(where[int(np.flatnonzero(tour == bad)[0])],
-                              f"node {bad} outside 1..{n}")
+            raise lines.error(where[int(np.flatnonzero(tour == bad)[0])], f"node {bad} outside 1..{n}")
         tours.append(tour)
         item = lines.peek()
         if item is None or _is_keyword(item[1]):
             break
     if not tours:
-        raise lines.error(lines.peek()[0] if lines.peek() else lines.last_line,
-                          "TOUR_SECTION is empty")
+        raise lines.error(lines.peek()[0] if lines.peek() else lines.last_line, "TOUR_SECTION is empty")
     _expect_eof(lines)
     return tours
 
@@ -516,6 +575,7 @@ def read_tour(path, dimension: int | None = None) -> list[np.ndarray]:
 
 # ---------------------------------------------------------------------------------- writing
 
+
 def format_tsp(inst: Instance) -> str:
     """The TSPLIB text of ``inst`` (coordinates, or the explicit matrix in its own layout)."""
     out = [f"NAME : {inst.name}"]
@@ -526,7 +586,7 @@ def format_tsp(inst: Instance) -> str:
         fmt = inst.edge_weight_format or "FULL_MATRIX"
         out += [f"EDGE_WEIGHT_FORMAT : {fmt}", "EDGE_WEIGHT_SECTION"]
         vals = matrix_to_values(inst.weights, fmt)
-        out += [" ".join(str(int(v)) for v in vals[k:k + 16]) for k in range(0, len(vals), 16)]
+        out += [" ".join(str(int(v)) for v in vals[k : k + 16]) for k in range(0, len(vals), 16)]
         if inst.coords is not None:
             out.append("DISPLAY_DATA_SECTION")
             out += [f"{k + 1} {x!r} {y!r}" for k, (x, y) in enumerate(inst.coords.tolist())]
@@ -546,8 +606,10 @@ def write_tsp(inst: Instance, path) -> Path:
 
 def format_tour(tours, name: str = "tour", comment: str = "") -> str:
     """TSPLIB TOUR text of one or more 1-based tours (``-1`` terminated, then ``EOF``)."""
-    tours = [np.asarray(t, dtype=np.int64) for t in (tours if isinstance(tours, (list, tuple))
-                                                     and np.ndim(tours[0]) == 1 else [tours])]
+    tours = [
+        np.asarray(t, dtype=np.int64)
+        for t in (tours if isinstance(tours, (list, tuple)) and np.ndim(tours[0]) == 1 else [tours])
+    ]
     out = [f"NAME : {name}"]
     if comment:
         out.append(f"COMMENT : {comment}")

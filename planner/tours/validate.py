@@ -13,6 +13,7 @@ Known values: the published TSPLIB 95 optima (Reinelt) and the LKH-3 best-known 
 (Helsgaun; TSPLIB integer distances, depot = node 1, every salesman visits >= 1 city) for the
 instances of ``../shared``; they are heuristic best-known values for MTSP, not proven optima.
 """
+
 from __future__ import annotations
 
 import json
@@ -26,16 +27,49 @@ import numpy as np
 from kernel.files import InputError
 from planner.tours.tsplib import Instance, parse_tour
 
-__all__ = ["Validation", "validate_routes", "validate_tour", "read_solution", "route_lengths",
-           "tour_length", "tour_lengths", "known_value", "gap_percent", "split_at_depots",
-           "TSP_OPTIMA", "MTSP_BEST_KNOWN"]
+__all__ = [
+    "Validation",
+    "validate_routes",
+    "validate_tour",
+    "read_solution",
+    "route_lengths",
+    "tour_length",
+    "tour_lengths",
+    "known_value",
+    "gap_percent",
+    "split_at_depots",
+    "TSP_OPTIMA",
+    "MTSP_BEST_KNOWN",
+]
 
-TSP_OPTIMA = {"burma14": 3323, "ulysses16": 6859, "ulysses22": 7013, "bayg29": 1610,
-              "bays29": 2020, "dantzig42": 699, "att48": 10628, "eil51": 426, "berlin52": 7542,
-              "st70": 675, "eil76": 538, "pr76": 108159, "rat99": 1211, "kroA100": 21282,
-              "eil101": 629, "lin105": 14379, "ch130": 6110, "ch150": 6528, "kroA200": 29368,
-              "a280": 2579, "pcb442": 50778, "pr1002": 259045, "vm1084": 239297,
-              "rl1304": 252948, "pr2392": 378032, "pcb3038": 137694}
+TSP_OPTIMA = {
+    "burma14": 3323,
+    "ulysses16": 6859,
+    "ulysses22": 7013,
+    "bayg29": 1610,
+    "bays29": 2020,
+    "dantzig42": 699,
+    "att48": 10628,
+    "eil51": 426,
+    "berlin52": 7542,
+    "st70": 675,
+    "eil76": 538,
+    "pr76": 108159,
+    "rat99": 1211,
+    "kroA100": 21282,
+    "eil101": 629,
+    "lin105": 14379,
+    "ch130": 6110,
+    "ch150": 6528,
+    "kroA200": 29368,
+    "a280": 2579,
+    "pcb442": 50778,
+    "pr1002": 259045,
+    "vm1084": 239297,
+    "rl1304": 252948,
+    "pr2392": 378032,
+    "pcb3038": 137694,
+}
 
 # LKH-3 best-known values, (minsum m=3, 5, 10, 20), (minmax m=3, 5, 10, 20); None = not given.
 _LKH3 = {
@@ -62,10 +96,13 @@ _LKH3 = {
     "pcb442": ((50966, 51373, 53351, 61079), (17418, 11564, 8815, 8808)),
 }
 _M_COLUMNS = (3, 5, 10, 20)
-MTSP_BEST_KNOWN = {(name, m, obj): vals[o][k]
-                   for name, vals in _LKH3.items()
-                   for o, obj in enumerate(("minsum", "minmax"))
-                   for k, m in enumerate(_M_COLUMNS) if vals[o][k] is not None}
+MTSP_BEST_KNOWN = {
+    (name, m, obj): vals[o][k]
+    for name, vals in _LKH3.items()
+    for o, obj in enumerate(("minsum", "minmax"))
+    for k, m in enumerate(_M_COLUMNS)
+    if vals[o][k] is not None
+}
 
 OBJECTIVES = ("minsum", "minmax")
 
@@ -122,7 +159,7 @@ def split_at_depots(seq, is_depot) -> list[list[int]]:
     starts = [k for k, v in enumerate(seq) if is_depot(v)]
     if not starts:
         return [seq]
-    rot = seq[starts[0]:] + seq[:starts[0]]
+    rot = seq[starts[0] :] + seq[: starts[0]]
     routes, cur = [], None
     for v in rot:
         if is_depot(v):
@@ -165,9 +202,16 @@ def _ranges(ids) -> str:
     return shown + (f", ... ({len(ids)} in all)" if len(ids) > 20 else "")
 
 
-def validate_routes(inst: Instance, routes, salesmen: int | None = None, depot: int = 1,
-                    objective: str = "minsum", min_size: int | None = None,
-                    max_size: int | None = None, optimum: float | None = None) -> Validation:
+def validate_routes(
+    inst: Instance,
+    routes,
+    salesmen: int | None = None,
+    depot: int = 1,
+    objective: str = "minsum",
+    min_size: int | None = None,
+    max_size: int | None = None,
+    optimum: float | None = None,
+) -> Validation:
     """Check a route set against ``inst`` and measure it.
 
     Parameters
@@ -210,7 +254,7 @@ def validate_routes(inst: Instance, routes, salesmen: int | None = None, depot: 
         if depot in r:
             if len(routes) == 1 and r.count(depot) == 1:  # a TSP tour starting elsewhere
                 i = r.index(depot)
-                r = r[i + 1:] + r[:i]
+                r = r[i + 1 :] + r[:i]
             else:
                 errors.append(f"route {k} visits the depot {depot} inside the route")
                 r = [v for v in r if v != depot]
@@ -225,8 +269,11 @@ def validate_routes(inst: Instance, routes, salesmen: int | None = None, depot: 
     counts = np.bincount([v for v in flat if 1 <= v <= n], minlength=n + 1)
     dups = [int(v) for v in np.flatnonzero(counts > 1) if v != depot]
     if dups:
-        errors.append("cities visited more than once: " + ", ".join(
-            f"{v} ({counts[v]}x)" for v in dups[:20]) + (" ..." if len(dups) > 20 else ""))
+        errors.append(
+            "cities visited more than once: "
+            + ", ".join(f"{v} ({counts[v]}x)" for v in dups[:20])
+            + (" ..." if len(dups) > 20 else "")
+        )
     missing = [int(v) for v in np.flatnonzero(counts[1:] == 0) + 1 if v != depot]
     if missing:
         errors.append(f"cities never visited: {_ranges(missing)}")
@@ -240,8 +287,7 @@ def validate_routes(inst: Instance, routes, salesmen: int | None = None, depot: 
     lengths: list[int] = []
     length = longest = None
     if not out_of_range:
-        lens = route_lengths(inst.weights, [np.asarray(r, dtype=np.intp) - 1 for r in clean],
-                             depot - 1)
+        lens = route_lengths(inst.weights, [np.asarray(r, dtype=np.intp) - 1 for r in clean], depot - 1)
         lengths = [int(v) for v in lens]
         length = int(sum(lengths))
         longest = int(max(lengths)) if lengths else 0
@@ -249,8 +295,20 @@ def validate_routes(inst: Instance, routes, salesmen: int | None = None, depot: 
         optimum = known_value(inst.name, salesmen if salesmen is not None else m, objective)
     value = length if objective == "minsum" else longest
     gap = gap_percent(value, optimum) if value is not None else None
-    return Validation(not errors, errors, clean, lengths, length, longest, objective,
-                      salesmen if salesmen is not None else m, depot, optimum, gap, inst.name)
+    return Validation(
+        not errors,
+        errors,
+        clean,
+        lengths,
+        length,
+        longest,
+        objective,
+        salesmen if salesmen is not None else m,
+        depot,
+        optimum,
+        gap,
+        inst.name,
+    )
 
 
 def validate_tour(inst: Instance, tour, optimum: float | None = None) -> Validation:
@@ -264,8 +322,7 @@ def solution_problems(path, inst: Instance) -> list[str]:
     path = Path(path)
     if path.suffix.lower() == ".json":
         return []
-    m = re.search(r"^\s*NAME\s*:?\s*(\S+)", path.read_text(encoding="utf-8", errors="replace"),
-                  re.M)
+    m = re.search(r"^\s*NAME\s*:?\s*(\S+)", path.read_text(encoding="utf-8", errors="replace"), re.M)
     if m:
         a, b = m.group(1).split(".")[0].lower(), inst.name.split(".")[0].lower()
         if not (a.startswith(b) or b.startswith(a)):  # m4.tour fits m4_upper_row
@@ -273,8 +330,7 @@ def solution_problems(path, inst: Instance) -> list[str]:
     return []
 
 
-def read_solution(path, inst: Instance, salesmen: int | None = None,
-                  depot: int = 1) -> list[list[int]]:
+def read_solution(path, inst: Instance, salesmen: int | None = None, depot: int = 1) -> list[list[int]]:
     """Read a tour or route set for ``inst`` as 1-based routes (depot stripped or kept).
 
     Parameters
@@ -317,8 +373,11 @@ def read_solution(path, inst: Instance, salesmen: int | None = None,
             raise InputError(f"{path}: 'routes' must be a list of lists of city ids")
         for k, r in enumerate(routes, 1):
             for v in r:
-                if isinstance(v, bool) or not isinstance(v, (int, float)) or (
-                        isinstance(v, float) and not (math.isfinite(v) and v == int(v))):
+                if (
+                    isinstance(v, bool)
+                    or not isinstance(v, (int, float))
+                    or (isinstance(v, float) and not (math.isfinite(v) and v == int(v)))
+                ):
                     raise InputError(f"{path}: routes[{k - 1}] holds a non-integer id {v!r}")
         return [[int(v) for v in r] for r in routes]
     tours = parse_tour(text, str(path), strict=False)
