@@ -21,7 +21,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from kernel.cli import ArgumentParser, count, guarded, run_folder, setup_logging, write_manifest
+from kernel.cli import ArgumentParser, count, finite, guarded, run_folder, setup_logging, write_manifest
 from kernel.files import InputError, atomic_write, atomic_write_json
 from kernel.limits import MAX_EVALS
 
@@ -79,12 +79,12 @@ def _summary_line(report) -> str:
 
 
 def _add_flight_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--speed", type=float, default=10.0, help="cruise speed (m/s), default 10")
-    p.add_argument("--accel", type=float, default=3.0, help="acceleration limit (m/s^2), default 3")
-    p.add_argument("--spacing", type=float, default=None, help="terrain mesh spacing (m), default 2")
+    p.add_argument("--speed", type=finite(), default=10.0, help="cruise speed (m/s), default 10")
+    p.add_argument("--accel", type=finite(), default=3.0, help="acceleration limit (m/s^2), default 3")
+    p.add_argument("--spacing", type=finite(), default=None, help="terrain mesh spacing (m), default 2")
     p.add_argument(
         "--accuracy",
-        type=float,
+        type=finite(),
         default=None,
         help="instead of --spacing: the global mesh height error bound to reach (m)",
     )
@@ -101,10 +101,6 @@ def _flight_kwargs(args) -> dict:
     }
     if args.accuracy is not None:
         kw["accuracy_m"] = args.accuracy
-    for name in ("speed", "accel", "spacing", "accuracy"):
-        value = getattr(args, name)
-        if value is not None and not value > 0:
-            raise InputError(f"--{name} must be positive, got {value}")
     return kw
 
 
@@ -309,10 +305,10 @@ def build_mission_verify_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--out", type=Path, default=None, help="folder for report.json (and with --animate, fleet.gif)"
     )
-    p.add_argument("--spacing", type=float, default=None, help="terrain mesh spacing (m), default 2")
+    p.add_argument("--spacing", type=finite(), default=None, help="terrain mesh spacing (m), default 2")
     p.add_argument(
         "--tolerance",
-        type=float,
+        type=finite(),
         default=TARGET_TOLERANCE_M,
         help=f"target reach tolerance (m), default {TARGET_TOLERANCE_M:g}",
     )
@@ -328,10 +324,6 @@ def mission_verify_main(argv=None) -> int:
 
     args = build_mission_verify_parser().parse_args(argv)
     setup_logging(args.quiet)
-    for name in ("spacing", "tolerance"):
-        value = getattr(args, name)
-        if value is not None and not value > 0:
-            raise InputError(f"--{name} must be positive, got {value}")
     if args.animate and args.out is None:
         raise InputError("--animate: needs --out (the folder for fleet.gif)")
     plan = load_mission_plan(args.plan)

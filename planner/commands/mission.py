@@ -19,7 +19,7 @@ import logging
 import sys
 from pathlib import Path
 
-from kernel.cli import guarded, setup_logging, write_manifest
+from kernel.cli import finite, guarded, setup_logging, write_manifest
 from kernel.files import InputError, atomic_write_text
 from planner.commands.path3d import positive_int
 
@@ -134,8 +134,8 @@ def build_generate_parser() -> argparse.ArgumentParser:
     p.add_argument("--vehicles", required=True, type=positive_int, help="number of vehicles")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--objective", choices=("minsum", "minmax"), default="minsum")
-    p.add_argument("--separation", type=float, default=5.0, help="separation (m), default 5")
-    p.add_argument("--speed", type=float, default=10.0, help="cruise speed (m/s), default 10")
+    p.add_argument("--separation", type=finite(strict=False), default=5.0, help="separation (m), default 5")
+    p.add_argument("--speed", type=finite(), default=10.0, help="cruise speed (m/s), default 10")
     p.add_argument(
         "--altitude",
         default="15,80",
@@ -156,10 +156,6 @@ def generate_main(argv=None) -> int:
     _check_seed(args.seed)
     if args.out.is_dir():
         raise InputError(f"--out: {args.out} is a folder; give a file name")
-    for name in ("separation", "speed"):
-        value = getattr(args, name)
-        if not (value >= 0 if name == "separation" else value > 0):
-            raise InputError(f"--{name}: must be {'>= 0' if name == 'separation' else '> 0'}, got {value}")
     try:
         lo, hi = (float(v) for v in args.altitude.split(","))
     except ValueError:
