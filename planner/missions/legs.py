@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
@@ -42,6 +43,7 @@ __all__ = [
     "plan_leg",
     "reverse_leg",
     "run_tasks",
+    "shared_field",
     "DEFAULT_LEG_EVALS",
 ]
 
@@ -85,7 +87,12 @@ class LegProblem(Path3DProblem):
         warm=None,
         **kw,
     ):
+        shared = kw.get("clearance", "field") == "field" and not kw.get("field_options")
+        if shared:  # the world's one field, not one per leg (see shared_field)
+            kw["clearance"] = "exact"
         super().__init__(world, **kw)
+        if shared:
+            self.clearance, self.field = "field", shared_field(world)
         chord = float(np.linalg.norm(self.goal - self.start))
         lead = min(LEAD_CHORD * chord, LEAD_DS * self.d_s) if lead_m is None else float(lead_m)
         self.head = (
@@ -132,6 +139,22 @@ class LegProblem(Path3DProblem):
         if self.warm is not None and n:
             X[0] = np.clip(self.warm, self.lo, self.hi).reshape(-1)
         return X
+
+
+def field_key(world: World3D) -> World3D:
+    """The world with its start and goal dropped: what a clearance field depends on."""
+    lo = xyz(world.bounds_min)
+    return dataclasses.replace(world, name="", start=lo, goal=lo)
+
+
+def shared_field(world: World3D):
+    """The :class:`worlds.field.ClearanceField` of ``world``'s terrain and threats, built once
+    per process for every leg (:func:`worlds.field.field_for` caches per world, and a leg world
+    differs from the mission world by its start and goal only).  Built in the parent before the
+    leg workers fork, it is inherited by them."""
+    from worlds.field import field_for
+
+    return field_for(field_key(world))
 
 
 def _unit(v) -> np.ndarray:
@@ -215,7 +238,9 @@ def run_tasks(tasks: list[dict], jobs: int = 1, scheduler: str | None = None) ->
         return _run_dask(tasks, scheduler)
     if jobs <= 1 or len(tasks) <= 1:
         return [_task(t) for t in tasks]
-    with ProcessPoolExecutor(max_workers=min(jobs, len(tasks))) as pool:
+    # fork where the platform has it: the workers inherit the parent's clearance field
+    ctx = multiprocessing.get_context("fork") if "fork" in multiprocessing.get_all_start_methods() else None
+    with ProcessPoolExecutor(max_workers=min(jobs, len(tasks)), mp_context=ctx) as pool:
         return list(pool.map(_task, tasks, chunksize=1))
 
 

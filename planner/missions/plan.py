@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planner.missions.legs import DEFAULT_LEG_EVALS, reverse_leg, run_tasks
+from planner.missions.legs import DEFAULT_LEG_EVALS, reverse_leg, run_tasks, shared_field
 from planner.missions.mission import Mission
 from planner.missions.mission import to_dict as mission_to_dict
 from planner.missions.routes import join_legs, route_edges, solve_routes, target_tangents
@@ -154,6 +154,9 @@ def plan_mission(
     free: dict[tuple[int, int], BSplinePlan] = {}
     m, objective = mission.vehicles, mission.objective
     lower_routes = solve_routes(D, m, objective, seed, tour_evals)
+    t_field = time.perf_counter()
+    shared_field(world)  # once, before any worker forks (they inherit it)
+    field_s = time.perf_counter() - t_field
     penalty = INFEASIBLE_FACTOR * float(D.max())
 
     def plan_batch(edges) -> int:
@@ -212,6 +215,7 @@ def plan_mission(
         "optimizer": optimizer,
         "jobs": jobs,
         "leg_cost_time_s": leg_time,
+        "field_build_s": field_s,
         "cpu_time_s_main": time.process_time() - cpu0,
     }
     wall = time.perf_counter() - t0

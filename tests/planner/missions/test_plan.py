@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import worlds
-from planner.missions.legs import plan_leg, run_tasks, straight_leg
+from planner.missions.legs import LegProblem, field_key, leg_world, plan_leg, run_tasks, straight_leg
 from planner.missions.plan import check_mission_plan
 from planner.missions.routes import join_legs
 from planner.missions.schedule import deconflict, min_separation
@@ -46,6 +46,18 @@ def test_take_off_delays_separate_two_vehicles_crossing_at_the_same_time():
     s = deconflict([t1, t2], separation_m=5.0, speed_mps=10.0)
     assert s.min_separation_m >= s.required_m >= 5.0
     assert sorted(s.takeoff_s)[0] == 0.0 and max(s.takeoff_s) > 0.0
+
+
+def test_every_leg_of_a_world_uses_the_one_clearance_field(case2):
+    from worlds.field import ClearanceField
+
+    ab = leg_world(case2, (50.0, 50.0, 200.0), (150.0, 200.0, 250.0))
+    cd = leg_world(case2, (300.0, 60.0, 400.0), (420.0, 60.0, 400.0))
+    assert LegProblem(ab).field is LegProblem(cd).field is not None
+    assert field_key(ab) == field_key(cd) == field_key(case2)
+    # what makes sharing right: the field does not depend on the start and the goal
+    f, g = ClearanceField(ab, spacing_m=8.0), ClearanceField(cd, spacing_m=8.0)
+    assert np.array_equal(f.values, g.values)
 
 
 def test_leg_tasks_do_not_depend_on_the_number_of_processes(case2):
