@@ -22,7 +22,7 @@ from kernel.files import InputError, atomic_write_json, read_json
 from kernel.limits import MAX_COORD_M, MAX_OBSTACLES, MAX_PEAKS, MAX_THREATS
 from worlds.model import Circle, Cylinder, Peak, Sphere, World2D, World3D
 
-__all__ = ["SCHEMA_VERSION", "KINDS", "to_dict", "from_dict", "load", "save"]
+__all__ = ["SCHEMA_VERSION", "KINDS", "to_dict", "from_dict", "load", "save", "Reader"]
 
 SCHEMA_VERSION = 1
 KINDS = ("peaks3d", "circles2d")
@@ -94,8 +94,13 @@ def to_dict(world: World3D | World2D) -> dict:
 
 
 # ----------------------------------------------------------------------------- validation
-class _Reader:
-    """Typed access to a JSON object with error messages ``source: field.path: problem``."""
+class Reader:
+    """Typed access to a JSON object with error messages ``source: field.path: problem``.
+
+    Public: other file formats built on worlds (mission files) validate with it, so that
+    every input error has the same one-line form.  ``fail(path, message)`` raises
+    :class:`kernel.files.InputError`; ``obj``, ``num``, ``vec``, ``lst`` and ``choice`` check
+    one value and return it."""
 
     def __init__(self, source: str):
         self.source = source
@@ -170,7 +175,7 @@ def _fmt(x: float) -> str:
     return str(int(x)) if float(x).is_integer() and abs(x) < 1e15 else repr(float(x))
 
 
-def _read_bounds(r: _Reader, d: dict, dim: int) -> tuple[tuple, tuple]:
+def _read_bounds(r: Reader, d: dict, dim: int) -> tuple[tuple, tuple]:
     b = r.obj(d["bounds"], "bounds", {"min", "max"})
     lo, hi = r.vec(b["min"], "bounds.min", dim), r.vec(b["max"], "bounds.max", dim)
     for i in range(dim):
@@ -179,7 +184,7 @@ def _read_bounds(r: _Reader, d: dict, dim: int) -> tuple[tuple, tuple]:
     return lo, hi
 
 
-def _read_generator(r: _Reader, d: dict) -> dict:
+def _read_generator(r: Reader, d: dict) -> dict:
     if "generator" not in d:
         return {"seed": None, "params": {}}
     g = r.obj(d["generator"], "generator", set(), {"seed", "params"})
@@ -192,7 +197,7 @@ def _read_generator(r: _Reader, d: dict) -> dict:
     return {"seed": seed, "params": params}
 
 
-def _read_endpoints(r: _Reader, d: dict, lo, hi, dim: int):
+def _read_endpoints(r: Reader, d: dict, lo, hi, dim: int):
     points = {}
     for key in ("start", "goal"):
         p = r.vec(d[key], key, dim)
@@ -206,7 +211,7 @@ def _read_endpoints(r: _Reader, d: dict, lo, hi, dim: int):
     return points["start"], points["goal"]
 
 
-def _check_endpoints_clear(r: _Reader, world) -> None:
+def _check_endpoints_clear(r: Reader, world) -> None:
     """Start and goal must be at least d_s clear of every obstacle (terrain and threats)."""
     from worlds import geometry
 
@@ -229,7 +234,7 @@ def _check_endpoints_clear(r: _Reader, world) -> None:
 
 def from_dict(d: Any, source: str = "<dict>") -> World3D | World2D:
     """Validate a JSON object and build the world; raises ``InputError`` naming ``source`` and the field."""
-    r = _Reader(source)
+    r = Reader(source)
     if not isinstance(d, dict):
         r.fail("", f"the top level must be an object, got {_type(d)}")
     if "schema_version" not in d:
@@ -278,7 +283,7 @@ def from_dict(d: Any, source: str = "<dict>") -> World3D | World2D:
     return world
 
 
-def _read_terrain(r: _Reader, d: dict) -> dict:
+def _read_terrain(r: Reader, d: dict) -> dict:
     t = r.obj(d["terrain"], "terrain", {"combine", "k1", "k2", "peaks"})
     combine = r.choice(t["combine"], "terrain.combine", ("max", "sum"))
     k1 = r.num(t["k1"], "terrain.k1", gt=0)
@@ -292,7 +297,7 @@ def _read_terrain(r: _Reader, d: dict) -> dict:
     return {"combine": combine, "k1": k1, "k2": k2, "peaks": tuple(peaks)}
 
 
-def _read_threats(r: _Reader, d: dict) -> tuple:
+def _read_threats(r: Reader, d: dict) -> tuple:
     threats: list[Cylinder | Sphere] = []
     for i, t in enumerate(r.lst(d["threats"], "threats", MAX_THREATS)):
         path = f"threats[{i}]"
@@ -313,7 +318,7 @@ def _read_threats(r: _Reader, d: dict) -> tuple:
     return tuple(threats)
 
 
-def _read_circles(r: _Reader, d: dict) -> tuple:
+def _read_circles(r: Reader, d: dict) -> tuple:
     circles = []
     for i, c in enumerate(r.lst(d["obstacles"], "obstacles", MAX_OBSTACLES)):
         path = f"obstacles[{i}]"

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from kernel.files import InputError, atomic_write_json, read_json
-from worlds.io import _Reader
+from worlds.io import Reader
 from worlds.model import World3D
 
 __all__ = [
@@ -141,7 +141,7 @@ def resolve_world(spec, source: str = "mission", base_dir: Path | None = None) -
     return world
 
 
-def _check_point(r: _Reader, world: World3D, p, path: str, label: str) -> None:
+def _check_point(r: Reader, world: World3D, p, path: str, label: str) -> None:
     """Inside the box (strictly) and at least d_s from terrain and threats, or fail naming it."""
     from worlds import geometry
 
@@ -170,25 +170,14 @@ def _check_point(r: _Reader, world: World3D, p, path: str, label: str) -> None:
         )
 
 
-def from_dict(d: Any, source: str = "<dict>", base_dir: Path | None = None) -> Mission:
-    """Validate a mission object and build the :class:`Mission` (InputError naming the field)."""
-    r = _Reader(source)
-    if not isinstance(d, dict):
-        r.fail("", "a mission must be a JSON object")
-    r.obj(d, "", _REQUIRED, _OPTIONAL)
-    sv = d["schema_version"]
-    if isinstance(sv, bool) or sv != SCHEMA_VERSION:
-        r.fail("schema_version", f"must be {SCHEMA_VERSION}, got {sv!r}")
-    name = d.get("name", Path(source).stem if source != "<dict>" else "mission")
-    if not isinstance(name, str) or not name:
-        r.fail("name", "must be a non-empty string")
-    world = resolve_world(d["world"], source, base_dir)
-    depot = r.vec(d["depot"], "depot", 3)
-    _check_point(r, world, depot, "depot", "the depot")
-    raw = r.lst(d["targets"], "targets")
+def _read_targets(r: Reader, world: World3D, raw) -> list[Target]:
+    """``targets``: bare ``[x, y, z]`` (named ``T1, T2, ...``) or ``{"name", "position"}``,
+    names unique, every point checked by :func:`_check_point`."""
+    raw = r.lst(raw, "targets")
     if not raw:
         r.fail("targets", "must hold at least one target")
-    targets, names = [], set()
+    targets: list[Target] = []
+    names: set[str] = set()
     for i, t in enumerate(raw):
         path = f"targets[{i}]"
         if isinstance(t, dict):
@@ -204,6 +193,11 @@ def from_dict(d: Any, source: str = "<dict>", base_dir: Path | None = None) -> M
         names.add(tname)
         _check_point(r, world, pos, path, f"target {tname!r} at")
         targets.append(Target(tname, xyz(pos)))
+    return targets
+
+
+def _check_gaps(r: Reader, depot, targets: list[Target]) -> None:
+    """Targets at least ``MIN_GAP_M`` apart and from the depot (the closest pair is named)."""
     pts = np.array([depot] + [t.position for t in targets])
     gap = np.linalg.norm(pts[:, None] - pts[None], axis=2) + np.eye(len(pts)) * 1e9
     a, b = sorted(int(k) for k in np.unravel_index(int(np.argmin(gap)), gap.shape))
@@ -214,6 +208,25 @@ def from_dict(d: Any, source: str = "<dict>", base_dir: Path | None = None) -> M
             f"target {targets[b - 1].name!r} is {gap[a, b]:.3f} m from "
             f"{first}; targets must be at least {MIN_GAP_M:g} m apart and from the depot",
         )
+
+
+def from_dict(d: Any, source: str = "<dict>", base_dir: Path | None = None) -> Mission:
+    """Validate a mission object and build the :class:`Mission` (InputError naming the field)."""
+    r = Reader(source)
+    if not isinstance(d, dict):
+        r.fail("", "a mission must be a JSON object")
+    r.obj(d, "", _REQUIRED, _OPTIONAL)
+    sv = d["schema_version"]
+    if isinstance(sv, bool) or sv != SCHEMA_VERSION:
+        r.fail("schema_version", f"must be {SCHEMA_VERSION}, got {sv!r}")
+    name = d.get("name", Path(source).stem if source != "<dict>" else "mission")
+    if not isinstance(name, str) or not name:
+        r.fail("name", "must be a non-empty string")
+    world = resolve_world(d["world"], source, base_dir)
+    depot = r.vec(d["depot"], "depot", 3)
+    _check_point(r, world, depot, "depot", "the depot")
+    targets = _read_targets(r, world, d["targets"])
+    _check_gaps(r, depot, targets)
     m = d["vehicles"]
     if isinstance(m, bool) or not isinstance(m, int) or m < 1:
         r.fail("vehicles", f"must be an integer >= 1, got {m!r}")
@@ -273,6 +286,44 @@ def save_mission(mission: Mission, path, embed_world: bool = False) -> Path:
     return atomic_write_json(path, to_dict(mission, embed_world))
 
 
+def _check_generate_args(n_targets, vehicles, objective) -> None:
+    if isinstance(n_targets, bool) or not isinstance(n_targets, int) or n_targets < 1:
+        raise InputError(f"--targets must be a positive integer, got {n_targets!r}")
+    if isinstance(vehicles, bool) or not isinstance(vehicles, int) or not 1 <= vehicles <= n_targets:
+        raise InputError(f"--vehicles must be an integer in 1..{n_targets}, got {vehicles!r}")
+    if objective not in OBJECTIVES:
+        raise InputError(f"--objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
+
+
+def _draw_points(world: World3D, n: int, gen, altitude_m, min_gap_m: float, max_tries: int) -> list:
+    """``n`` points at ``altitude_m`` above the terrain, ``d_s + 2`` m clear of everything and
+    ``min_gap_m`` apart horizontally; a draw that fails is redrawn from the same stream."""
+    from worlds import geometry
+
+    lo, hi = np.asarray(world.bounds_min, float), np.asarray(world.bounds_max, float)
+    pad = float(world.safe_distance_m) + 2.0
+    pts: list[np.ndarray] = []
+    tries = 0
+    while len(pts) < n:
+        tries += 1
+        if tries > max_tries:
+            raise InputError(
+                f"mission generate: could not place {n - 1} targets "
+                f"{min_gap_m:g} m apart in world {world.name!r} after {max_tries} "
+                "draws; ask for fewer targets"
+            )
+        xy = lo[:2] + pad + gen.random(2) * (hi[:2] - lo[:2] - 2 * pad)
+        ground = float(geometry.terrain_height(world, xy[None])[0])
+        z = max(ground, lo[2]) + gen.uniform(*altitude_m)
+        p = np.array([xy[0], xy[1], z])
+        if z >= hi[2] - pad or float(geometry.clearance(world, p[None])[0]) < pad:
+            continue
+        if pts and min(math.dist(p[:2], q[:2]) for q in pts) < min_gap_m:
+            continue
+        pts.append(np.round(p, 2))
+    return pts
+
+
 def generate_mission(
     world: World3D,
     n_targets: int,
@@ -294,37 +345,10 @@ def generate_mission(
     same stream, so the same seed gives the same mission.
     """
     from planner.optimizers.base import normalize_rng
-    from worlds import geometry
 
-    if isinstance(n_targets, bool) or not isinstance(n_targets, int) or n_targets < 1:
-        raise InputError(f"--targets must be a positive integer, got {n_targets!r}")
-    if isinstance(vehicles, bool) or not isinstance(vehicles, int) or not 1 <= vehicles <= n_targets:
-        raise InputError(f"--vehicles must be an integer in 1..{n_targets}, got {vehicles!r}")
-    if objective not in OBJECTIVES:
-        raise InputError(f"--objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
+    _check_generate_args(n_targets, vehicles, objective)
     gen, _ = normalize_rng(rng)
-    lo, hi = np.asarray(world.bounds_min, float), np.asarray(world.bounds_max, float)
-    d_s = float(world.safe_distance_m)
-    pad = d_s + 2.0
-    pts: list[np.ndarray] = []
-    tries = 0
-    while len(pts) < n_targets + 1:
-        tries += 1
-        if tries > max_tries:
-            raise InputError(
-                f"mission generate: could not place {n_targets} targets "
-                f"{min_gap_m:g} m apart in world {world.name!r} after {max_tries} "
-                "draws; ask for fewer targets"
-            )
-        xy = lo[:2] + pad + gen.random(2) * (hi[:2] - lo[:2] - 2 * pad)
-        ground = float(geometry.terrain_height(world, xy[None])[0])
-        z = max(ground, lo[2]) + gen.uniform(*altitude_m)
-        p = np.array([xy[0], xy[1], z])
-        if z >= hi[2] - pad or float(geometry.clearance(world, p[None])[0]) < pad:
-            continue
-        if pts and min(math.dist(p[:2], q[:2]) for q in pts) < min_gap_m:
-            continue
-        pts.append(np.round(p, 2))
+    pts = _draw_points(world, n_targets + 1, gen, altitude_m, min_gap_m, max_tries)
     targets = tuple(Target(f"T{i + 1}", xyz(p)) for i, p in enumerate(pts[1:]))
     return Mission(
         world=world,
