@@ -319,7 +319,7 @@ def build_mission_verify_parser() -> argparse.ArgumentParser:
 
 @guarded
 def mission_verify_main(argv=None) -> int:
-    from planner.missions.plan import load_mission_plan
+    from planner.missions.planfile import load_mission_plan
     from sim.mission import verify_mission
 
     args = build_mission_verify_parser().parse_args(argv)

@@ -1,7 +1,8 @@
 """Fly a planned mission: every vehicle in one PyBullet scene at the same time.
 
-:func:`verify_mission` takes a ``mission.json`` dict of :mod:`planner.missions.plan` (checked by
-:func:`planner.missions.plan.check_mission_plan`, paths as plan objects) and
+:func:`verify_mission` takes a :class:`planner.missions.planfile.MissionPlan` (what
+``plan_mission`` returns, or :func:`planner.missions.planfile.load_mission_plan` reads from a
+``mission.json``; a dict is checked into one) and
 
 * **flies the fleet together** (:func:`fly_fleet`): one :class:`sim.scene.Simulation` with the
   world's collision scene; each vehicle (a follower of :mod:`sim.followers`) enters the scene at
@@ -80,66 +81,56 @@ class FleetLog:
         return best
 
 
+@dataclass
+class _Fleet:
+    """What the step loop of :func:`fly_fleet` needs of each vehicle (references and steps)."""
+
+    refs: list  # per vehicle: the sampled trajectory (position, velocity, acceleration)
+    probe: list  # per vehicle: probe range (m)
+    first: list  # per vehicle: global step of the take-off
+    n_own: list  # per vehicle: airborne steps (flight and hold)
+    n_steps: int
+
+
+def _fleet_timing(plan, trajs, dt: float, hold: float) -> _Fleet:
+    from sim.fly import default_probe_range
+
+    first = [int(round(t / dt)) for t in plan.takeoff_s]
+    n_own = [int(math.ceil((tr.duration_s + hold) / dt)) + 1 for tr in trajs]
+    refs = [tr.sample(np.arange(n) * dt) for tr, n in zip(trajs, n_own)]
+    n_steps = max(f + n for f, n in zip(first, n_own)) + 1
+    probe = [default_probe_range(plan.mission.world, tr.path) for tr in trajs]
+    return _Fleet(refs, probe, first, n_own, n_steps)
+
+
 def fly_fleet(
-    world,
-    plan: dict,
+    plan,
     follower: str = "pointmass",
     radius_m: float | None = None,
     spacing_m: float | None = None,
     hold_s: float | None = None,
     measure_hz: float = 60.0,
 ) -> FleetLog:
-    """Fly every vehicle of a (checked) mission plan in one scene (see the module text).
+    """Fly every vehicle of a mission plan (a :class:`planner.missions.planfile.MissionPlan`)
+    in one scene of its world (see the module text).
 
     Each airborne vehicle is recorded by a :class:`sim.fly.Recorder` (contacts, clearance
     probes at ``measure_hz``, positions) exactly as :func:`sim.fly.fly` records one vehicle;
     one physics step moves them all.
     """
     from planner.missions.schedule import HOLD_S, timed_route
-    from sim.fly import Recorder, default_probe_range, flight_log, resolve_follower
+    from sim.fly import flight_log, resolve_follower
 
+    world = plan.mission.world
     follower, r = resolve_follower(world, follower, radius_m)
-    hold = HOLD_S if hold_s is None else float(hold_s)
-    speed = float(plan["speed_mps"])
-    trajs = [
-        timed_route(v["path"], speed, float(plan["accel_mps2"]), float(plan["lateral_accel_mps2"]))
-        for v in plan["vehicles"]
-    ]
-    probe = [default_probe_range(world, tr.path) for tr in trajs]
-    M = len(trajs)
+    speed = float(plan.mission.speed_mps)
+    trajs = [timed_route(c, speed, plan.accel_mps2, plan.lateral_accel_mps2) for c in plan.curves]
     with Simulation() as sim:
         scene = sim.add_world(world, spacing_m=spacing_m)
-        dt = sim.dt_s
-        every = max(1, int(round(1.0 / (dt * measure_hz))))
-        first = [int(round(float(v["takeoff_s"]) / dt)) for v in plan["vehicles"]]
-        n_own = [int(math.ceil((tr.duration_s + hold) / dt)) + 1 for tr in trajs]
-        refs = [tr.sample(np.arange(n) * dt) for tr, n in zip(trajs, n_own)]
-        n_steps = max(f + n for f, n in zip(first, n_own)) + 1
-        vehicles = [make_follower(follower, r) for _ in range(M)]
-        rec: list = [None] * M
-        done: list = [None] * M
-        pos = np.full((n_steps, M, 3), np.nan)
-        active: list[int] = []
+        fleet = _fleet_timing(plan, trajs, sim.dt_s, HOLD_S if hold_s is None else float(hold_s))
+        every = max(1, int(round(1.0 / (sim.dt_s * measure_hz))))
         wall0, cpu0 = time.perf_counter(), time.process_time()
-        for k in range(n_steps):
-            for v in range(M):
-                if k == first[v]:
-                    vehicles[v].spawn(sim, refs[v].position[0])
-                    ref = (refs[v].position, refs[v].velocity, refs[v].acceleration)
-                    rec[v] = Recorder(
-                        sim, vehicles[v], scene.obstacle_bodies, ref, every, max(probe[v] - r, 1e-3)
-                    )
-                    active.append(v)
-                elif v in active and k == first[v] + n_own[v]:  # landed: leaves the scene
-                    done[v] = rec[v].finish()
-                    pb.removeBody(vehicles[v].body, physicsClientId=sim.cid)
-                    active.remove(v)
-            for v in active:
-                rec[v].step(k - first[v])
-                pos[k, v] = rec[v].rec.positions[k - first[v]]
-            sim.step()
-            for v in active:
-                vehicles[v]._t += dt  # the follower's clock (Follower.advance steps the scene)
+        pos, done = _step_fleet(sim, scene, fleet, follower, r, every)
         wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
         logs = [
             flight_log(
@@ -150,35 +141,73 @@ def fly_fleet(
                 follower,
                 speed,
                 r,
-                refs[v].position,
+                fleet.refs[v].position,
                 done[v],
-                probe[v],
+                fleet.probe[v],
                 trajs[v].path.length_m,
                 wall,
                 cpu,
             )
-            for v in range(M)
+            for v in range(len(trajs))
         ]
-    return FleetLog(np.arange(n_steps) * dt, pos, logs, first, wall, cpu)
+    return FleetLog(np.arange(fleet.n_steps) * sim.dt_s, pos, logs, fleet.first, wall, cpu)
 
 
-def _targets_reached(plan: dict, flog: FleetLog, tolerance_m: float) -> list[dict]:
-    targets = plan["mission"]["targets"]
+def _step_fleet(sim, scene, fleet: _Fleet, follower: str, r: float, every: int) -> tuple:
+    """The step loop: each vehicle enters at its take-off step, is recorded while airborne and
+    leaves the scene after its hold; returns positions ``(n_steps, M, 3)`` (NaN on the ground)
+    and each vehicle's record."""
+    from sim.fly import Recorder
+
+    M, dt = len(fleet.refs), sim.dt_s
+    vehicles = [make_follower(follower, r) for _ in range(M)]
+    rec: list = [None] * M
+    done: list = [None] * M
+    pos = np.full((fleet.n_steps, M, 3), np.nan)
+    active: list[int] = []
+    for k in range(fleet.n_steps):
+        for v in range(M):
+            ref = fleet.refs[v]
+            if k == fleet.first[v]:
+                vehicles[v].spawn(sim, ref.position[0])
+                rec[v] = Recorder(
+                    sim,
+                    vehicles[v],
+                    scene.obstacle_bodies,
+                    (ref.position, ref.velocity, ref.acceleration),
+                    every,
+                    max(fleet.probe[v] - r, 1e-3),
+                )
+                active.append(v)
+            elif v in active and k == fleet.first[v] + fleet.n_own[v]:  # landed: leaves the scene
+                done[v] = rec[v].finish()
+                pb.removeBody(vehicles[v].body, physicsClientId=sim.cid)
+                active.remove(v)
+        for v in active:
+            rec[v].step(k - fleet.first[v])
+            pos[k, v] = rec[v].rec.positions[k - fleet.first[v]]
+        sim.step()
+        for v in active:
+            vehicles[v]._t += dt  # the follower's clock (Follower.advance steps the scene)
+    return pos, done
+
+
+def _targets_reached(plan, flog: FleetLog, tolerance_m: float) -> list[dict]:
+    targets = plan.mission.targets
     out = []
-    for v, veh in enumerate(plan["vehicles"]):
+    for v, route in enumerate(plan.routes):
         P = flog.position[:, v]
         ok = ~np.isnan(P[:, 0])
         Q, T = P[ok], flog.t[ok]
-        for t in veh["route"]:
-            q = np.asarray(targets[t]["position"], float)
-            d = np.linalg.norm(Q - q, axis=1)
+        for t in route:
+            d = np.linalg.norm(Q - np.asarray(targets[t].position, float), axis=1)
             i = int(np.argmin(d))
             a, b = max(i - 1, 0), min(i + 1, len(Q) - 1)
             speed = float(np.linalg.norm(Q[b] - Q[a]) / max(T[b] - T[a], 1e-12))
             out.append(
                 {
                     "target": int(t),
-                    "name": targets[t]["name"],
+                    "name": targets[t].name,
                     "vehicle": v,
                     "distance_m": float(d[i]),
                     "t": float(T[i]),
@@ -190,7 +219,7 @@ def _targets_reached(plan: dict, flog: FleetLog, tolerance_m: float) -> list[dic
 
 
 def verify_mission(
-    plan: dict,
+    plan,
     follower: str = "pointmass",
     spacing_m: float | None = None,
     target_tolerance_m: float = TARGET_TOLERANCE_M,
@@ -200,75 +229,85 @@ def verify_mission(
 ):
     """Fly and judge a mission plan; returns ``(report dict, FleetLog, vehicle reports)``.
 
-    ``judge_vehicles=False`` skips the per-vehicle ``ibso verify`` judgement (the fleet rules
-    only: separation and targets); such a report never passes.
+    ``plan`` is a :class:`planner.missions.planfile.MissionPlan` (a ``mission.json`` dict is
+    checked into one by :meth:`MissionPlan.from_dict`, errors naming ``source``; the loader is
+    :func:`planner.missions.planfile.load_mission_plan`).  ``judge_vehicles=False`` skips the
+    per-vehicle ``ibso verify`` judgement (the fleet rules only: separation and targets); such
+    a report never passes.
     """
-    from planner.missions.mission import from_dict as mission_from_dict
-    from planner.missions.plan import check_mission_plan
+    from planner.missions.planfile import MissionPlan
     from sim.judge import judge
 
-    plan = check_mission_plan(plan, source)
-    mission = mission_from_dict(plan["mission"], source=f"{source}: mission")
-    world = mission.world
+    plan = MissionPlan.from_dict(plan, source)
+    mission = plan.mission
     t0 = time.perf_counter()
-    flog = fly_fleet(world, plan, follower, radius_m, spacing_m)
-    sep = flog.separation()
-    k = int(np.argmin(sep))
-    min_sep = float(sep[k])
+    flog = fly_fleet(plan, follower, radius_m, spacing_m)
     targets = _targets_reached(plan, flog, target_tolerance_m)
-    K = len(plan["mission"]["targets"])
-    visited = sorted(e["target"] for e in targets)
+    depot = (mission.depot, mission.depot)
     reports = (
-        [
-            judge(world, veh["path"], lg, endpoints=(mission.depot, mission.depot))
-            for veh, lg in zip(plan["vehicles"], flog.vehicles)
-        ]
+        [judge(mission.world, c, lg, endpoints=depot) for c, lg in zip(plan.curves, flog.vehicles)]
         if judge_vehicles
         else []
     )
+    sep = flog.separation()
+    closest = (int(np.argmin(sep)), float(sep.min()))  # step and distance of the closest approach
+    reasons = _fleet_reasons(plan, flog, closest, targets, reports, judge_vehicles, target_tolerance_m)
+    report = _report(plan, flog, closest, targets, reports, reasons, follower, target_tolerance_m)
+    report["wall_time_s"] = time.perf_counter() - t0
+    log.info("mission verify: %s: %s", "PASS" if report["passed"] else "FAIL", report["reason"])
+    return report, flog, reports
+
+
+def _fleet_reasons(plan, flog, closest, targets, reports, judged: bool, tolerance_m: float) -> list[str]:
+    """Why the mission fails (empty when it passes)."""
+    K = plan.mission.n_targets
     reasons = [f"vehicle {v}: {rep.reason}" for v, rep in enumerate(reports) if not rep.passed]
-    if not judge_vehicles:
+    if not judged:
         reasons.append("the vehicles were not judged one by one (judge_vehicles=False)")
     missed = [e["name"] for e in targets if not e["reached"]]
     if missed:
-        reasons.append(f"targets not reached within {target_tolerance_m:g} m: {', '.join(missed)}")
+        reasons.append(f"targets not reached within {tolerance_m:g} m: {', '.join(missed)}")
+    visited = sorted(e["target"] for e in targets)
     if visited != list(range(K)):
         reasons.append(f"the routes visit targets {visited}, not each of 0..{K - 1} once")
-    if not min_sep >= mission.separation_m:
+    (k, min_sep), sep_m = closest, plan.mission.separation_m
+    if not min_sep >= sep_m:
         near = [v for v in range(flog.position.shape[1]) if not np.isnan(flog.position[k, v, 0])]
         reasons.append(
-            f"separation {min_sep:.3f} m < {mission.separation_m:g} m at t = "
-            f"{flog.t[k]:.2f} s (airborne vehicles {near})"
+            f"separation {min_sep:.3f} m < {sep_m:g} m at t = {flog.t[k]:.2f} s (airborne vehicles {near})"
         )
-    passed = not reasons
+    return reasons
+
+
+def _report(plan, flog, closest, targets, reports, reasons, follower: str, tolerance_m: float) -> dict:
+    K, sep_m = plan.mission.n_targets, float(plan.mission.separation_m)
+    k, min_sep = closest
     reason = (
         "; ".join(reasons)
         if reasons
         else (
-            f"{len(reports)} vehicles pass; {K} targets reached within {target_tolerance_m:g} m; "
-            f"separation {min_sep:.2f} m >= {mission.separation_m:g} m"
+            f"{len(reports)} vehicles pass; {K} targets reached within {tolerance_m:g} m; "
+            f"separation {min_sep:.2f} m >= {sep_m:g} m"
         )
     )
     fleet_s = float(flog.t[-1])
-    report = {
-        "passed": passed,
+    speeds = [e["speed_mps"] for e in targets]
+    return {
+        "passed": not reasons,
         "reason": reason,
         "follower": follower,
         "vehicles": [r.to_dict() for r in reports],
         "targets_reached": targets,
         "n_targets": K,
         "n_reached": int(sum(e["reached"] for e in targets)),
-        "target_pass_speed_min_mps": min(e["speed_mps"] for e in targets),
-        "target_pass_speed_median_mps": float(np.median([e["speed_mps"] for e in targets])),
-        "target_tolerance_m": float(target_tolerance_m),
+        "target_pass_speed_min_mps": min(speeds),
+        "target_pass_speed_median_mps": float(np.median(speeds)),
+        "target_tolerance_m": float(tolerance_m),
         "min_separation_m": min_sep,
-        "separation_m": float(mission.separation_m),
+        "separation_m": sep_m,
         "min_separation_t": float(flog.t[k]) if math.isfinite(min_sep) else None,
         "fleet_duration_s": fleet_s,
         "fleet_wall_time_s": flog.wall_time_s,
         "fleet_cpu_time_s": flog.cpu_time_s,
         "fleet_real_time_factor": fleet_s / flog.wall_time_s if flog.wall_time_s else None,
-        "wall_time_s": time.perf_counter() - t0,
     }
-    log.info("mission verify: %s: %s", "PASS" if passed else "FAIL", reason)
-    return report, flog, reports

@@ -54,26 +54,50 @@ def build_plan_parser() -> argparse.ArgumentParser:
         default=DEFAULT_LEG_EVALS,
         help=f"evaluation budget per planned leg (default {DEFAULT_LEG_EVALS})",
     )
+    p.add_argument(
+        "--no-polish",
+        action="store_true",
+        help="free legs without the polish stage after the search (faster, longer legs)",
+    )
     p.add_argument("--no-plots", action="store_true", help="no PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return p
 
 
-def write_plan_outputs(d: dict, out: Path, plots: bool = True) -> list[Path]:
-    """``mission.json``, the figures and one QGroundControl plan per vehicle."""
+def write_plan_outputs(plan, out: Path, plots: bool = True) -> list[Path]:
+    """``mission.json``, the figures and one QGroundControl plan per vehicle of a
+    :class:`planner.missions.planfile.MissionPlan`; the file written is read back and checked
+    (:meth:`MissionPlan.from_dict`) before anything is drawn from it."""
     from kernel.files import atomic_write_json
-    from planner.missions.plan import check_mission_plan, vehicle_qgc_plan
+    from planner.missions.planfile import MissionPlan, vehicle_qgc_plan
 
-    written = [atomic_write_json(out / "mission.json", d)]
-    d = check_mission_plan(d, str(out / "mission.json"))  # plan objects, and a self-check
-    for v, veh in enumerate(d["vehicles"]):
-        qgc = vehicle_qgc_plan(veh, cruise_speed_mps=d["speed_mps"])
+    written = [atomic_write_json(out / "mission.json", plan.to_dict())]
+    plan = MissionPlan.from_dict(json.loads(written[0].read_text()), str(written[0]))  # a self-check
+    for v, legs in enumerate(plan.vehicle_legs):
+        qgc = vehicle_qgc_plan(legs, cruise_speed_mps=plan.mission.speed_mps)
         written.append(atomic_write_text(out / f"vehicle-{v}.plan", json.dumps(qgc, indent=1) + "\n"))
     if plots:
         from planner.plotting.missions import save_mission_figures
 
-        written += save_mission_figures(d, out)
+        written += save_mission_figures(plan, out)
     return written
+
+
+def _report(plan, out: Path) -> None:
+    d = plan.to_dict()
+    for veh in d["vehicles"]:
+        print(
+            f"vehicle {veh['vehicle']}: {len(veh['route'])} targets "
+            f"{' '.join(veh['route_names'])}: {veh['length_m']:.1f} m, take-off "
+            f"{veh['takeoff_s']:.1f} s, {'certified' if veh['feasible'] else 'NOT CERTIFIED'}"
+        )
+    gap = 100 * (d["total_length_m"] / d["lower_bound_total_m"] - 1)
+    print(
+        f"mission {plan.mission.name}: total {d['total_length_m']:.1f} m (straight-line MTSP bound "
+        f"{d['lower_bound_total_m']:.1f} m, +{gap:.1f} %), longest {d['longest_m']:.1f} m, "
+        f"{d['legs_planned']}/{d['legs_total']} legs planned, planned in "
+        f"{d['wall_time_s']:.1f} s -> {out / 'mission.json'}"
+    )
 
 
 @guarded
@@ -95,31 +119,23 @@ def plan_main(argv=None) -> int:
         mission.objective,
     )
     plan = plan_mission(
-        mission, seed=args.seed, jobs=args.jobs, leg_evals=args.leg_evals, scheduler=args.scheduler
+        mission,
+        seed=args.seed,
+        jobs=args.jobs,
+        leg_evals=args.leg_evals,
+        scheduler=args.scheduler,
+        polish=not args.no_polish,
     )
-    d = plan.to_dict()
-    files = write_plan_outputs(d, args.out, plots=not args.no_plots)
+    files = write_plan_outputs(plan, args.out, plots=not args.no_plots)
     write_manifest(
         args.out,
         "ibso mission plan",
         vars(args),
         seed=args.seed,
-        extra={"outputs": sorted(p.name for p in files), "feasible": d["feasible"]},
+        extra={"outputs": sorted(p.name for p in files), "feasible": plan.feasible},
     )
-    for veh in d["vehicles"]:
-        print(
-            f"vehicle {veh['vehicle']}: {len(veh['route'])} targets "
-            f"{' '.join(veh['route_names'])}: {veh['length_m']:.1f} m, take-off "
-            f"{veh['takeoff_s']:.1f} s, {'certified' if veh['feasible'] else 'NOT CERTIFIED'}"
-        )
-    gap = 100 * (d["total_length_m"] / d["lower_bound_total_m"] - 1)
-    print(
-        f"mission {mission.name}: total {d['total_length_m']:.1f} m (straight-line MTSP bound "
-        f"{d['lower_bound_total_m']:.1f} m, +{gap:.1f} %), longest {d['longest_m']:.1f} m, "
-        f"{d['legs_planned']}/{d['legs_total']} legs planned, planned in "
-        f"{d['wall_time_s']:.1f} s -> {args.out / 'mission.json'}"
-    )
-    if not d["feasible"]:
+    _report(plan, args.out)
+    if not plan.feasible:
         print("ibso: warning: a route is NOT certified (feasible: false)", file=sys.stderr)
         return EXIT_INFEASIBLE
     return 0

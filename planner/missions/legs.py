@@ -198,11 +198,15 @@ def plan_leg(
     warm=None,
     lead_m: float | None = None,
     try_straight: bool = True,
+    polish: bool = False,
 ) -> BSplinePlan:
     """One leg ``a -> b`` as a plan, straight when that is clear.
 
     With pinned tangents the straight segment is used only when both tangents point along it.
-    A leg the planner could not certify is returned with ``feasible: false``.
+    ``polish`` runs the ``polish`` stage of :mod:`planner.paths.refine3d` after the search on a
+    leg with free ends (it would move pinned control points): the local optimum around the
+    search's curve, kept when it is certified and no longer.  A leg the planner could not
+    certify is returned with ``feasible: false``.
     """
     a, b = np.asarray(a, float), np.asarray(b, float)
     d = _unit(b - a)
@@ -213,7 +217,35 @@ def plan_leg(
             return plan
     w = leg_world(world, a, b)
     problem = LegProblem(w, tangent_start=tangent_start, tangent_goal=tangent_goal, warm=warm, lead_m=lead_m)
-    return plan_path(w, optimizer, evals=int(evals), rng=int(seed), problem=problem).to_plan()
+    plan = plan_path(w, optimizer, evals=int(evals), rng=int(seed), problem=problem).to_plan()
+    if polish and tangent_start is None and tangent_goal is None:
+        plan = _polished(plan)
+    return plan
+
+
+def _polished(plan: BSplinePlan) -> BSplinePlan:
+    """``plan`` after the ``polish`` stage (the same control point count; a curve nothing
+    certified may come back repaired), or ``plan`` unchanged."""
+    from planner.paths import refine3d
+
+    w = plan.world
+    ctrl, reports, cert = refine3d.run_stages(
+        w, plan.control_points, certify, ("polish",), field=shared_field(w)
+    )
+    if not cert.feasible or np.array_equal(ctrl, plan.control_points):
+        return plan  # nothing certified, or the search's own curve
+    spline = ClampedBSpline(ctrl.shape[0], DEGREE)
+    info = dict(plan.info, stages=list(plan.info.get("stages", [])) + [r.to_dict() for r in reports])
+    return dataclasses.replace(
+        plan,
+        control_points=ctrl,
+        knots=spline.knots,
+        length_m=float(spline.arc_length(ctrl, 16)),
+        min_clearance_m=cert.min_clearance_m,
+        clearance_lower_bound_m=cert.lower_bound_m,
+        feasible=True,
+        info=info,
+    )
 
 
 def reverse_leg(plan: BSplinePlan) -> BSplinePlan:

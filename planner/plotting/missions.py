@@ -1,6 +1,6 @@
-"""Figures of missions, drawn from checked ``mission.json`` dicts (vehicles' paths as plan objects,
-:func:`planner.missions.plan.load_mission_plan`): the top-down map with every route,
-the 3D view, and an animation of a flown fleet (GIF, headless).
+"""Figures of missions, drawn from :class:`planner.missions.planfile.MissionPlan` objects (what
+``plan_mission`` returns and :func:`planner.missions.planfile.load_mission_plan` reads): the
+top-down map with every route, the 3D view, and an animation of a flown fleet (GIF, headless).
 
 matplotlib is imported inside the functions (Agg backend); each returns a Figure (the animation
 writes its file).
@@ -26,46 +26,46 @@ COLORS = (
 )
 
 
-def _world(plan: dict):
-    return plan["vehicles"][0]["path"].world
+def _world(plan):
+    return plan.mission.world
 
 
 def _curve(path, n: int = 1500) -> np.ndarray:
     return path.curve(np.linspace(0.0, 1.0, n))
 
 
-def _targets(plan: dict) -> np.ndarray:
-    return np.array([t["position"] for t in plan["mission"]["targets"]], float)
+def _targets(plan) -> np.ndarray:
+    return np.array([t.position for t in plan.mission.targets], float)
 
 
-def _title(plan: dict) -> str:
+def _title(plan) -> str:
+    m, lengths = plan.mission, plan.lengths_m
     return (
-        f"{plan['mission']['name']}: {len(plan['vehicles'])} vehicles, "
-        f"{len(plan['mission']['targets'])} targets, {plan['objective']}: total "
-        f"{plan['total_length_m']:.0f} m, longest {plan['longest_m']:.0f} m"
+        f"{m.name}: {plan.n_vehicles} vehicles, {m.n_targets} targets, {m.objective}: total "
+        f"{sum(lengths):.0f} m, longest {max(lengths):.0f} m"
     )
 
 
-def plot_mission_top(plan: dict, ax=None):
+def plot_mission_top(plan, ax=None):
     """Every vehicle's route over the terrain contours, with the depot and the targets."""
     from worlds.plotting import plot_world_top
 
     fig = plot_world_top(_world(plan), ax=ax)
     ax = fig.axes[0] if ax is None else ax
-    for v, veh in enumerate(plan["vehicles"]):
-        C = _curve(veh["path"])
+    for v, (curve, takeoff) in enumerate(zip(plan.curves, plan.takeoff_s)):
+        C = _curve(curve)
         ax.plot(
             C[:, 0],
             C[:, 1],
             lw=1.6,
             color=COLORS[v % len(COLORS)],
-            label=f"vehicle {v}: {veh['length_m']:.0f} m, take-off {veh['takeoff_s']:.1f} s",
+            label=f"vehicle {v}: {curve.length_m:.0f} m, take-off {takeoff:.1f} s",
         )
     T = _targets(plan)
     ax.plot(T[:, 0], T[:, 1], "kx", ms=6, label="targets")
-    for t in plan["mission"]["targets"]:
-        ax.annotate(t["name"], t["position"][:2], fontsize=6, xytext=(3, 3), textcoords="offset points")
-    d = plan["mission"]["depot"]
+    for t in plan.mission.targets:
+        ax.annotate(t.name, t.position[:2], fontsize=6, xytext=(3, 3), textcoords="offset points")
+    d = plan.mission.depot
     ax.plot(d[0], d[1], "ks", ms=8, label="depot")
     handles = [
         h for h in ax.get_legend_handles_labels()[0] if not h.get_label().startswith(("start", "goal"))
@@ -76,7 +76,7 @@ def plot_mission_top(plan: dict, ax=None):
     return fig
 
 
-def plot_mission_3d(plan: dict, ax=None):
+def plot_mission_3d(plan, ax=None):
     """The world in 3D with every route, the depot and the targets."""
     from worlds.plotting import plot_world_3d
 
@@ -85,8 +85,8 @@ def plot_mission_3d(plan: dict, ax=None):
     ax.computed_zorder = False
     for coll in ax.collections:
         coll.set_alpha(0.5)
-    for v, veh in enumerate(plan["vehicles"]):
-        C = _curve(veh["path"])
+    for v, curve in enumerate(plan.curves):
+        C = _curve(curve)
         ax.plot(
             C[:, 0], C[:, 1], C[:, 2], lw=1.6, color=COLORS[v % len(COLORS)], label=f"vehicle {v}", zorder=10
         )
@@ -97,7 +97,7 @@ def plot_mission_3d(plan: dict, ax=None):
     return fig
 
 
-def save_mission_figures(plan: dict, out_dir) -> list[Path]:
+def save_mission_figures(plan, out_dir) -> list[Path]:
     """``top.png`` and ``view3d.png`` into ``out_dir`` (atomically)."""
     from kernel.files import atomic_write
 
@@ -112,8 +112,33 @@ def save_mission_figures(plan: dict, out_dir) -> list[Path]:
     return out
 
 
+def _fleet_frames(ax, t: np.ndarray, position: np.ndarray, idx: np.ndarray):
+    """The frame function of :func:`animate_fleet`: frame ``f`` shows step ``idx[f]``, each
+    vehicle a dot with a trail over the last 8 frames, and the clock."""
+    M = position.shape[1]
+    dots = [ax.plot([], [], "o", color=COLORS[v % len(COLORS)], ms=6, mec="k")[0] for v in range(M)]
+    trails = [ax.plot([], [], "-", color=COLORS[v % len(COLORS)], lw=3, alpha=0.6)[0] for v in range(M)]
+    clock = ax.text(
+        0.02, 0.97, "", transform=ax.transAxes, fontsize=8, va="top", bbox=dict(fc="w", alpha=0.7)
+    )
+
+    def draw(f):
+        k = idx[f]
+        lo = idx[max(0, f - 8)]
+        for v in range(M):
+            p = position[k, v]
+            dots[v].set_data([p[0]], [p[1]]) if np.isfinite(p[0]) else dots[v].set_data([], [])
+            tr = position[lo : k + 1, v]
+            tr = tr[np.isfinite(tr[:, 0])]
+            trails[v].set_data(tr[:, 0], tr[:, 1])
+        clock.set_text(f"t = {t[k]:6.1f} s")
+        return dots + trails + [clock]
+
+    return draw
+
+
 def animate_fleet(
-    plan: dict,
+    plan,
     t: np.ndarray,
     position: np.ndarray,
     path,
@@ -139,28 +164,8 @@ def animate_fleet(
     from kernel.files import atomic_write
 
     fig = plot_mission_top(plan)
-    ax = fig.axes[0]
     n_frames = int(min(max_frames, max(2, t[-1] * fps / speedup)))
-    idx = np.linspace(0, len(t) - 1, n_frames).astype(int)
-    M = position.shape[1]
-    dots = [ax.plot([], [], "o", color=COLORS[v % len(COLORS)], ms=6, mec="k")[0] for v in range(M)]
-    trails = [ax.plot([], [], "-", color=COLORS[v % len(COLORS)], lw=3, alpha=0.6)[0] for v in range(M)]
-    clock = ax.text(
-        0.02, 0.97, "", transform=ax.transAxes, fontsize=8, va="top", bbox=dict(fc="w", alpha=0.7)
-    )
-
-    def draw(f):
-        k = idx[f]
-        lo = idx[max(0, f - 8)]
-        for v in range(M):
-            p = position[k, v]
-            dots[v].set_data([p[0]], [p[1]]) if np.isfinite(p[0]) else dots[v].set_data([], [])
-            tr = position[lo : k + 1, v]
-            tr = tr[np.isfinite(tr[:, 0])]
-            trails[v].set_data(tr[:, 0], tr[:, 1])
-        clock.set_text(f"t = {t[k]:6.1f} s")
-        return dots + trails + [clock]
-
+    draw = _fleet_frames(fig.axes[0], t, position, np.linspace(0, len(t) - 1, n_frames).astype(int))
     anim = FuncAnimation(fig, draw, frames=n_frames, blit=False)
 
     def write(tmp: Path) -> None:  # Pillow picks the format from the suffix

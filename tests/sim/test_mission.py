@@ -14,12 +14,12 @@ def mission_plan(small_mission):
 
 
 def test_a_four_target_two_vehicle_mission_verifies(mission_plan, tmp_path):
-    from planner.missions.plan import check_mission_plan
+    from planner.missions import MissionPlan
     from planner.plotting.missions import animate_fleet
     from sim.mission import verify_mission
 
     report, flog, _ = verify_mission(mission_plan, "pointmass", spacing_m=5.0)
-    gif = animate_fleet(check_mission_plan(mission_plan), flog.t, flog.position,
+    gif = animate_fleet(MissionPlan.from_dict(mission_plan), flog.t, flog.position,
                         tmp_path / "fleet.gif", max_frames=4)
     assert gif.read_bytes()[:4] == b"GIF8"
     assert report["passed"], report["reason"]

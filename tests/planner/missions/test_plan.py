@@ -1,12 +1,14 @@
 """Mission planning: joined routes, deconfliction, and a small mission planned end to end."""
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
 import worlds
 from planner.missions.legs import LegProblem, field_key, leg_world, plan_leg, run_tasks, straight_leg
-from planner.missions.plan import check_mission_plan
+from planner.missions.planfile import MissionPlan
 from planner.missions.routes import join_legs
 from planner.missions.schedule import deconflict, min_separation
 from planner.paths.bspline import basis_matrix
@@ -69,15 +71,14 @@ def test_leg_tasks_do_not_depend_on_the_number_of_processes(case2):
 
 def test_a_small_mission_visits_every_target_once_on_smooth_certified_routes(small_mission):
     mission, raw = small_mission
-    d = check_mission_plan(raw)
-    visited = sorted(t for v in d["vehicles"] for t in v["route"])
+    plan = MissionPlan.from_dict(raw)
+    visited = sorted(t for r in plan.routes for t in r)
     assert visited == [0, 1, 2, 3]
-    assert all(v["route"] for v in d["vehicles"])
-    assert d["feasible"] and d["total_length_m"] >= d["lower_bound_total_m"] - 1e-6
-    for v in d["vehicles"]:
-        path = v["path"]
-        n = len(v["legs"])
-        nodes = [mission.depot] + [mission.targets[t].position for t in v["route"]] + [mission.depot]
+    assert all(plan.routes)
+    assert plan.feasible and sum(plan.lengths_m) >= plan.stats["lower_bound_total_m"] - 1e-6
+    for route, path, legs in zip(plan.routes, plan.curves, plan.vehicle_legs):
+        n = len(legs)
+        nodes = [mission.depot] + [mission.targets[t].position for t in route] + [mission.depot]
         assert np.allclose(path.curve(np.arange(n + 1) / n), nodes, atol=1e-6)
         knots, ctrl = path.knots, path.control_points
         for k in range(1, n):   # the tangent direction is continuous at every target
@@ -86,4 +87,20 @@ def test_a_small_mission_visits_every_target_once_on_smooth_certified_routes(sma
             right = basis_matrix([k / n + eps], knots, 3, 1) @ ctrl
             cos = float(left[0] @ right[0] / np.linalg.norm(left) / np.linalg.norm(right))
             assert cos > 1 - 1e-6
-    assert d["deconfliction"]["min_separation_planned_m"] >= mission.separation_m
+    assert plan.schedule["min_separation_planned_m"] >= mission.separation_m
+
+
+def test_a_mission_plan_file_round_trips_and_names_a_bad_field(small_mission):
+    from kernel.files import InputError
+
+    raw = json.loads(json.dumps(small_mission[1]))
+    plan = MissionPlan.from_dict(raw)
+    assert json.loads(json.dumps(plan.to_dict())) == raw
+    assert plan.takeoff_s == [v["takeoff_s"] for v in raw["vehicles"]]
+    bad = dict(raw, speed_mps=raw["speed_mps"] + 1)
+    with pytest.raises(InputError, match=r"^m\.json: speed_mps: .* differs from mission\.speed_mps"):
+        MissionPlan.from_dict(bad, "m.json")
+    bad = json.loads(json.dumps(raw))
+    bad["vehicles"][1]["route"] = [0, 9]
+    with pytest.raises(InputError, match=r"^m\.json: vehicles\[1\]\.route: "):
+        MissionPlan.from_dict(bad, "m.json")
