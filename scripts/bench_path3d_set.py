@@ -41,12 +41,13 @@ from kernel.files import atomic_write_json, atomic_write_text
 
 log = logging.getLogger("bench_path3d_set")
 
-ALL = ("seeds", "polish", "multistart", "refine")
-CONFIGS = {"ibso": ("ibso", ALL), "ibso-no-seeds": ("ibso", ("polish", "multistart", "refine")),
-           "ibso-no-polish": ("ibso", ("seeds", "multistart", "refine")),
-           "ibso-no-multistart": ("ibso", ("seeds", "polish", "refine")),
-           "ibso-no-refine": ("ibso", ("seeds", "polish", "multistart")),
-           "ibso-search-only": ("ibso", ()), "pso": ("pso", ALL)}
+# the default stages (seeds, multistart, refine; polish is off by default) and each switched
+DEFAULT = ("seeds", "multistart", "refine")
+CONFIGS = {"ibso": ("ibso", DEFAULT), "ibso-no-seeds": ("ibso", ("multistart", "refine")),
+           "ibso-with-polish": ("ibso", ("seeds", "polish", "multistart", "refine")),
+           "ibso-no-multistart": ("ibso", ("seeds", "refine")),
+           "ibso-no-refine": ("ibso", ("seeds", "multistart")),
+           "ibso-search-only": ("ibso", ()), "pso": ("pso", DEFAULT)}
 
 
 def run_one(seed: int, world_file: str, config: str, evals: int | None = None,

@@ -101,7 +101,7 @@ class ClearanceField:
     ----------
     world : World3D
     spacing_m : float or None
-        Grid spacing ``h``; default ``clip(d_s / 5, 1, 4)`` m, coarsened to fit ``max_nodes``.
+        Grid spacing ``h``; default ``clip(d_s / 4, 1, 4)`` m, coarsened to fit ``max_nodes``.
     cap_m : float or None
         Terrain distances above it are stored as ``cap_m`` (default ``d_s + 5`` m).  Values a
         planner needs exactly (the violation test) must lie below it.
@@ -169,7 +169,10 @@ class ClearanceField:
         h, cap, below = self.h, self.cap_m, self.below_m
         z0 = self.origin[2]
         lo_xy = self.origin[:2]
-        top = _top_peaks(self.world, Zp.shape, lo_xy - W * h, h)
+        if self.world.combine == "sum":  # Z and its derivatives at every column, all peaks
+            top = _column_jets(self.world, Zp.shape, lo_xy - W * h, h)
+        else:  # the highest peaks per column
+            top = _top_peaks(self.world, Zp.shape, lo_xy - W * h, h)
         # band of each column: the clipped distance is cap above zhi and -below under zlo.  A
         # point is >= cap from the sampled surface when it lies above every sample's dome
         # Z(q) + sqrt(cap^2 - r^2) (a grey dilation); 2 h covers the surface between samples.
@@ -229,26 +232,34 @@ class ClearanceField:
             live = (d < cap + h) & (zk >= zc) & (top is not None)
             if live.any():
                 foot = np.column_stack([p[live, 0] + h * fx[live], p[live, 1] + h * fy[live]])
-                ci = np.clip(np.rint((foot[:, 0] - lo_xy[0]) / h) + W, 0, Zp.shape[0] - 1)
-                cj = np.clip(np.rint((foot[:, 1] - lo_xy[1]) / h) + W, 0, Zp.shape[1] - 1)
-                near = top[ci.astype(np.int64), cj.astype(np.int64)]
-                if self.world.combine == "max":  # the highest peaks, one at a time
-                    pl = p[live]
-                    dn = _newton_distance(self.world, pl, foot, near[:, :1], h)
-                    for c in range(1, near.shape[1]):
-                        s2 = np.flatnonzero(near[:, c] >= 0)  # near a crease only
-                        if s2.size:
-                            dn[s2] = np.minimum(
-                                dn[s2], _newton_distance(self.world, pl[s2], foot[s2], near[s2, c : c + 1], h)
-                            )
-                else:
-                    dn = _newton_distance(self.world, p[live], foot, near, h)
-                d[live] = np.minimum(d[live], dn)
+                d[live] = np.minimum(d[live], self._polished_distance(p[live], foot, top, Zp.shape, W))
             sign = np.where(zk < zc, -1.0, 1.0)
             out_flat[((i0 + il) * ny + jj) * nz + k] = np.clip(sign * d, -below, cap)
             n_band += il.size
         self.n_band = n_band
         return out
+
+    def _polished_distance(
+        self, p: np.ndarray, foot: np.ndarray, top: np.ndarray, shape, W: int
+    ) -> np.ndarray:
+        """Distance from ``p (K, 3)`` to the surface point that Newton steps on the exact
+        terrain reach from the foot estimates ``foot (K, 2)``: on the columns' Taylor jets for
+        ``sum`` (``top`` from :func:`_column_jets`), on the highest peaks one at a time for
+        ``max`` (``top`` from :func:`_top_peaks`: the second only near a crease)."""
+        h, lo_xy = self.h, self.origin[:2]
+        if self.world.combine == "sum":
+            return _newton_distance_jets(self.world, p, foot, top, lo_xy - W * h, h)
+        ci = np.clip(np.rint((foot[:, 0] - lo_xy[0]) / h) + W, 0, shape[0] - 1)
+        cj = np.clip(np.rint((foot[:, 1] - lo_xy[1]) / h) + W, 0, shape[1] - 1)
+        near = top[ci.astype(np.int64), cj.astype(np.int64)]
+        dn = _newton_distance(self.world, p, foot, near[:, :1], h)
+        for c in range(1, near.shape[1]):
+            s2 = np.flatnonzero(near[:, c] >= 0)  # near a crease only
+            if s2.size:
+                dn[s2] = np.minimum(
+                    dn[s2], _newton_distance(self.world, p[s2], foot[s2], near[s2, c : c + 1], h)
+                )
+        return dn
 
     # ------------------------------------------------------------------------------ query
     def terrain(self, points) -> np.ndarray:
@@ -305,40 +316,49 @@ class ClearanceField:
         return self._threat_dist(_as_points(points))[0]
 
     def _threat_dist(self, p: np.ndarray, grad: bool = False):
+        """Exact distance to the nearest threat ``(N,)`` and, with ``grad``, its gradient
+        ``(N, 3)``: every threat at once as ``(N, M)`` arrays (cylinders first, then spheres;
+        the first of equal distances wins)."""
         n = p.shape[0]
-        best = np.full(n, np.inf)
-        g = np.zeros((n, 3)) if grad else None
         T = self._threats
-        for x, y, r, z_min, z_max in T.cyl:
-            dx, dy = p[:, 0] - x, p[:, 1] - y
-            rho = np.sqrt(dx * dx + dy * dy)
-            dr = rho - r
-            dz = np.maximum(z_min - p[:, 2], p[:, 2] - z_max)
-            pr, pz = np.maximum(dr, 0.0), np.maximum(dz, 0.0)
-            out_d = np.sqrt(pr * pr + pz * pz)
-            d = np.where((dr > 0) | (dz > 0), out_d, np.maximum(dr, dz))
-            if grad:
-                closer = d < best
-                if closer.any():
-                    # gradient of the exact distance: radial and vertical parts
-                    inside = (dr <= 0) & (dz <= 0)
-                    wr = np.where(inside, (dr >= dz).astype(float), pr / np.maximum(out_d, 1e-12))
-                    wz = np.where(inside, (dz > dr).astype(float), pz / np.maximum(out_d, 1e-12))
-                    sz = np.where(p[:, 2] > (z_min + z_max) / 2, 1.0, -1.0)
-                    rr = np.maximum(rho, 1e-12)
-                    gc = np.column_stack([wr * dx / rr, wr * dy / rr, wz * sz])
-                    assert g is not None  # allocated above when grad
-                    g[closer] = gc[closer]
-            best = np.minimum(best, d)
-        for x, y, z, r in T.sph:
-            dv = p - (x, y, z)
-            rho = np.sqrt(np.einsum("ij,ij->i", dv, dv))
-            d = rho - r
-            if grad:
-                closer = d < best
-                assert g is not None  # allocated above when grad
-                g[closer] = dv[closer] / np.maximum(rho[closer, None], 1e-12)
-            best = np.minimum(best, d)
+        g = np.zeros((n, 3)) if grad else None
+        if T.cyl.shape[0] + T.sph.shape[0] == 0:
+            return np.full(n, np.inf), g
+        x, y, z = p[:, 0, None], p[:, 1, None], p[:, 2, None]
+        c = T.cyl
+        dx, dy = x - c[:, 0], y - c[:, 1]
+        rho = np.sqrt(dx * dx + dy * dy)
+        dr = rho - c[:, 2]
+        dz = np.maximum(c[:, 3] - z, z - c[:, 4])
+        pr, pz = np.maximum(dr, 0.0), np.maximum(dz, 0.0)
+        out_d = np.sqrt(pr * pr + pz * pz)
+        dc = np.where((dr > 0) | (dz > 0), out_d, np.maximum(dr, dz))  # (N, Mc)
+        s = T.sph
+        sv = p[:, None, :] - s[None, :, :3]  # (N, Ms, 3)
+        srho = np.sqrt(np.einsum("ijk,ijk->ij", sv, sv))
+        D = np.concatenate([dc, srho - s[:, 3]], axis=1)  # (N, M)
+        j = D.argmin(axis=1)
+        rows = np.arange(n)
+        best = D[rows, j]
+        if grad:
+            assert g is not None
+            mc = c.shape[0]
+            ic = np.flatnonzero(j < mc)
+            if ic.size:  # gradient of a cylinder's distance: radial and vertical parts
+                jc = j[ic]
+                a = (ic, jc)
+                inside = (dr[a] <= 0) & (dz[a] <= 0)
+                od = np.maximum(out_d[a], 1e-12)
+                wr = np.where(inside, (dr[a] >= dz[a]).astype(float), pr[a] / od)
+                wz = np.where(inside, (dz[a] > dr[a]).astype(float), pz[a] / od)
+                up = np.where(p[ic, 2] > (c[jc, 3] + c[jc, 4]) / 2, 1.0, -1.0)
+                rr = np.maximum(rho[a], 1e-12)
+                g[ic] = np.column_stack([wr * dx[a] / rr, wr * dy[a] / rr, wz * up])
+            isp = np.flatnonzero(j >= mc)
+            if isp.size:
+                js = j[isp] - mc
+                b = (isp, js)
+                g[isp] = sv[b] / np.maximum(srho[b], 1e-12)[:, None]
         return best, g
 
     def clearance(self, points) -> np.ndarray:
@@ -456,7 +476,7 @@ def grid_shape(
     hi = np.asarray(world.bounds_max, float)
     heights = [p.h for p in world.peaks]
     z_peak = float(sum(heights) if world.combine == "sum" else max(heights, default=0.0))
-    h = float(spacing_m) if spacing_m else float(np.clip(d_s / 5.0, 1.0, 4.0))
+    h = float(spacing_m) if spacing_m else float(np.clip(d_s / 4.0, 1.0, 4.0))
     while True:
         nx, ny = (int(v) + 1 for v in np.ceil((hi[:2] - lo[:2]) / h))
         top = min(hi[2], z_peak + cap + 2 * h)
@@ -509,22 +529,9 @@ def _newton_distance(
         zxx = red(w * (4 * a_du * a_du - 2 * ax))
         zyy = red(w * (4 * b_dv * b_dv - 2 * by))
         zxy = red(w * 4 * a_du * b_dv)
-        e = red(w) - p[:, 2]
-        gx = (ux - p[:, 0]) + e * zx
-        gy = (uy - p[:, 1]) + e * zy
-        hxx, hyy, hxy = 1 + zx * zx + e * zxx, 1 + zy * zy + e * zyy, zx * zy + e * zxy
-        det = hxx * hyy - hxy * hxy
-        ok = (det > 1e-9) & (hxx > 0)
-        # Gauss-Newton (always a descent direction) where the Hessian is not positive
-        hxx = np.where(ok, hxx, 1 + zx * zx)
-        hyy = np.where(ok, hyy, 1 + zy * zy)
-        hxy = np.where(ok, hxy, zx * zy)
-        det = hxx * hyy - hxy * hxy
-        sx = (hyy * gx - hxy * gy) / det
-        sy = (hxx * gy - hxy * gx) / det
-        scale = np.minimum(1.0, h / np.maximum(np.sqrt(sx * sx + sy * sy), 1e-300))
-        ux = ux - scale * sx
-        uy = uy - scale * sy
+        sx, sy = _foot_step(p, ux, uy, red(w) - p[:, 2], zx, zy, zxx, zyy, zxy, h)
+        ux = ux - sx
+        uy = uy - sy
     u = np.column_stack([ux, uy])
     if world.combine == "sum":  # the surface point itself (all peaks)
         from worlds.geometry import terrain_height
@@ -533,6 +540,79 @@ def _newton_distance(
     else:
         Z = red(heights(ux, uy)[2])
     return np.sqrt((u[:, 0] - p[:, 0]) ** 2 + (u[:, 1] - p[:, 1]) ** 2 + (Z - p[:, 2]) ** 2)
+
+
+def _foot_step(p, ux, uy, e, zx, zy, zxx, zyy, zxy, h: float):
+    """The damped Newton move on ``|(u, Z(u)) - p|^2`` at ``u = (ux, uy)`` from the terrain's
+    height error ``e = Z(u) - p_z`` and derivatives (Gauss-Newton where the Hessian is not
+    positive, which is always a descent direction); at most ``h`` long.  To be subtracted."""
+    gx = (ux - p[:, 0]) + e * zx
+    gy = (uy - p[:, 1]) + e * zy
+    hxx, hyy, hxy = 1 + zx * zx + e * zxx, 1 + zy * zy + e * zyy, zx * zy + e * zxy
+    det = hxx * hyy - hxy * hxy
+    ok = (det > 1e-9) & (hxx > 0)
+    hxx = np.where(ok, hxx, 1 + zx * zx)
+    hyy = np.where(ok, hyy, 1 + zy * zy)
+    hxy = np.where(ok, hxy, zx * zy)
+    det = hxx * hyy - hxy * hxy
+    sx = (hyy * gx - hxy * gy) / det
+    sy = (hxx * gy - hxy * gx) / det
+    scale = np.minimum(1.0, h / np.maximum(np.sqrt(sx * sx + sy * sy), 1e-300))
+    return scale * sx, scale * sy
+
+
+def _column_jets(world: World3D, shape, origin, h: float, chunk: int = 4096):
+    """Per grid column ``(shape[0], shape[1], 6)``: ``Z, Z_x, Z_y, Z_xx, Z_yy, Z_xy`` of the
+    summed terrain (every peak, exact); ``None`` without peaks."""
+    from worlds.geometry import _peaks
+
+    pk = _peaks(world)
+    if pk.h.size == 0:
+        return None
+    gx = origin[0] + h * np.arange(shape[0])
+    gy = origin[1] + h * np.arange(shape[1])
+    X, Y = (a.ravel() for a in np.meshgrid(gx, gy, indexing="ij"))
+    out = np.empty((X.size, 6))
+    for a in range(0, X.size, chunk):
+        du = X[a : a + chunk, None] - pk.x
+        dv = Y[a : a + chunk, None] - pk.y
+        w = pk.h * np.exp(-pk.alpha * du * du - pk.beta * dv * dv)
+        a_du, b_dv = pk.alpha * du, pk.beta * dv
+        out[a : a + chunk, 0] = w.sum(1)
+        out[a : a + chunk, 1] = (-2 * a_du * w).sum(1)
+        out[a : a + chunk, 2] = (-2 * b_dv * w).sum(1)
+        out[a : a + chunk, 3] = (w * (4 * a_du * a_du - 2 * pk.alpha)).sum(1)
+        out[a : a + chunk, 4] = (w * (4 * b_dv * b_dv - 2 * pk.beta)).sum(1)
+        out[a : a + chunk, 5] = (w * 4 * a_du * b_dv).sum(1)
+    return out.reshape(shape[0], shape[1], 6)
+
+
+def _newton_distance_jets(
+    world: World3D, p: np.ndarray, foot: np.ndarray, jets: np.ndarray, origin, h: float, n_iter: int = 3
+) -> np.ndarray:
+    """:func:`_newton_distance` for ``combine="sum"``, the terrain near the iterate taken from
+    the second-order Taylor expansion at the nearest column (``jets`` of :func:`_column_jets`,
+    at most ``h / sqrt 2`` away: off by the third derivative times ``h^3``, a few mm) instead
+    of every peak.  The result is the distance to ``(u, Z(u))`` with the exact ``Z`` (a surface
+    point, so never below the true distance)."""
+    from worlds.geometry import terrain_height
+
+    nxp, nyp = jets.shape[:2]
+    ux, uy = foot[:, 0].copy(), foot[:, 1].copy()
+    for _ in range(n_iter):
+        ci = np.clip(np.rint((ux - origin[0]) / h), 0, nxp - 1).astype(np.intp)
+        cj = np.clip(np.rint((uy - origin[1]) / h), 0, nyp - 1).astype(np.intp)
+        J = jets[ci, cj]
+        dx, dy = ux - (origin[0] + h * ci), uy - (origin[1] + h * cj)
+        zxx, zyy, zxy = J[:, 3], J[:, 4], J[:, 5]
+        zx = J[:, 1] + zxx * dx + zxy * dy
+        zy = J[:, 2] + zxy * dx + zyy * dy
+        Z = J[:, 0] + J[:, 1] * dx + J[:, 2] * dy + 0.5 * (zxx * dx * dx + zyy * dy * dy) + zxy * dx * dy
+        sx, sy = _foot_step(p, ux, uy, Z - p[:, 2], zx, zy, zxx, zyy, zxy, h)
+        ux -= sx
+        uy -= sy
+    Z = terrain_height(world, np.column_stack([ux, uy]))
+    return np.sqrt((ux - p[:, 0]) ** 2 + (uy - p[:, 1]) ** 2 + (Z - p[:, 2]) ** 2)
 
 
 def _top_peaks(world: World3D, shape, origin, h: float, m_max: int = 2, m_sum: int = 12):

@@ -105,11 +105,17 @@ def _as_points(points, dim: int, name: str = "points") -> np.ndarray:
     return p
 
 
-def _peak_heights(pk: _Peaks, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """(N, P) heights of every peak at every (x, y)."""
-    du = x[:, None] - pk.x
-    dv = y[:, None] - pk.y
-    return pk.h * np.exp(-pk.alpha * du * du - pk.beta * dv * dv)
+def _peak_heights(pk: _Peaks, x: np.ndarray, y: np.ndarray, chunk: int = 2048) -> np.ndarray:
+    """(N, P) heights of every peak at every (x, y) (in row blocks: the temporaries stay in
+    the CPU cache, same values)."""
+    if x.shape[0] <= chunk:
+        du = x[:, None] - pk.x
+        dv = y[:, None] - pk.y
+        return pk.h * np.exp(-pk.alpha * du * du - pk.beta * dv * dv)
+    out = np.empty((x.shape[0], pk.h.size))
+    for a in range(0, x.shape[0], chunk):
+        out[a : a + chunk] = _peak_heights(pk, x[a : a + chunk], y[a : a + chunk], chunk)
+    return out
 
 
 def _combine(world: World3D, Zi: np.ndarray) -> np.ndarray:
@@ -376,30 +382,44 @@ def _terrain_max(world: World3D, p: np.ndarray, Zi: np.ndarray, cutoff: np.ndarr
 def _newton_foot(
     pk: _Peaks, q: np.ndarray, x: np.ndarray, y: np.ndarray, max_step: np.ndarray, n_iter: int = 12
 ):
-    """Damped Newton iterations on ``|(x, y, Z_sum(x, y)) - q|^2`` from (x, y), all (K,)."""
+    """Damped Newton iterations on ``|(x, y, Z_sum(x, y)) - q|^2`` from (x, y), all (K,).
+
+    An iterate whose step fell below 1e-9 m has converged and is not iterated further (the
+    remaining steps would move it by less than that)."""
+    x, y = np.array(x, float), np.array(y, float)
+    act = np.arange(x.size)
     for _ in range(n_iter):
-        du = x[:, None] - pk.x
-        dv = y[:, None] - pk.y
-        Zi = pk.h * np.exp(-pk.alpha * du * du - pk.beta * dv * dv)
-        zx = (-2 * pk.alpha * du * Zi).sum(1)
-        zy = (-2 * pk.beta * dv * Zi).sum(1)
-        zxx = (Zi * (4 * pk.alpha**2 * du * du - 2 * pk.alpha)).sum(1)
-        zyy = (Zi * (4 * pk.beta**2 * dv * dv - 2 * pk.beta)).sum(1)
-        zxy = (Zi * 4 * pk.alpha * pk.beta * du * dv).sum(1)
-        e = Zi.sum(1) - q[:, 2]
-        gxv = (x - q[:, 0]) + e * zx
-        gyv = (y - q[:, 1]) + e * zy
-        hxx = 1 + zx * zx + e * zxx
-        hyy = 1 + zy * zy + e * zyy
-        hxy = zx * zy + e * zxy
-        det = hxx * hyy - hxy * hxy
-        ok = (det > 1e-12) & (hxx > 0)
-        sx = np.where(ok, (hyy * gxv - hxy * gyv) / np.where(ok, det, 1), gxv)
-        sy = np.where(ok, (hxx * gyv - hxy * gxv) / np.where(ok, det, 1), gyv)
-        scale = np.minimum(1.0, max_step / np.maximum(np.hypot(sx, sy), 1e-300))
-        x = x - scale * sx
-        y = y - scale * sy
+        if act.size == 0:
+            break
+        sx, sy = _newton_step(pk, q[act], x[act], y[act], max_step[act])
+        x[act] -= sx
+        y[act] -= sy
+        act = act[sx * sx + sy * sy > 1e-18]
     return x, y
+
+
+def _newton_step(pk: _Peaks, q: np.ndarray, x: np.ndarray, y: np.ndarray, max_step: np.ndarray):
+    """One damped Newton step of :func:`_newton_foot` (the move, to be subtracted)."""
+    du = x[:, None] - pk.x
+    dv = y[:, None] - pk.y
+    Zi = pk.h * np.exp(-pk.alpha * du * du - pk.beta * dv * dv)
+    zx = (-2 * pk.alpha * du * Zi).sum(1)
+    zy = (-2 * pk.beta * dv * Zi).sum(1)
+    zxx = (Zi * (4 * pk.alpha**2 * du * du - 2 * pk.alpha)).sum(1)
+    zyy = (Zi * (4 * pk.beta**2 * dv * dv - 2 * pk.beta)).sum(1)
+    zxy = (Zi * 4 * pk.alpha * pk.beta * du * dv).sum(1)
+    e = Zi.sum(1) - q[:, 2]
+    gxv = (x - q[:, 0]) + e * zx
+    gyv = (y - q[:, 1]) + e * zy
+    hxx = 1 + zx * zx + e * zxx
+    hyy = 1 + zy * zy + e * zyy
+    hxy = zx * zy + e * zxy
+    det = hxx * hyy - hxy * hxy
+    ok = (det > 1e-12) & (hxx > 0)
+    sx = np.where(ok, (hyy * gxv - hxy * gyv) / np.where(ok, det, 1), gxv)
+    sy = np.where(ok, (hxx * gyv - hxy * gxv) / np.where(ok, det, 1), gyv)
+    scale = np.minimum(1.0, max_step / np.maximum(np.hypot(sx, sy), 1e-300))
+    return scale * sx, scale * sy
 
 
 def _terrain_sum(world: World3D, p: np.ndarray, dz: np.ndarray, cutoff: np.ndarray):

@@ -77,7 +77,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--stages",
         default=None,
         help="stages around the search, comma-separated (seeds, polish, "
-        "multistart, refine; default all; 'none' for the search alone)",
+        "multistart, refine; default seeds,multistart,refine; 'none' for the search alone)",
     )
     parser.add_argument("--no-plots", action="store_true", help="write plan.json only")
     parser.add_argument("--out", required=True, type=Path, help="output folder")

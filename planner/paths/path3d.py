@@ -27,7 +27,10 @@ Feasibility (what may be reported as feasible: the paper's "infinite when d_min 
     sample ``j + 1`` has clearance ``>= max(d_j - a, d_{j+1} - (ell - a)) >= (d_j + d_{j+1} - ell)
     / 2``.  The arc length ``ell`` of the piece between parameters ``u_j`` and ``u_{j+1}`` is
     bounded by ``(u_{j+1} - u_j) max |Q_i|`` over the derivative control points ``Q_i`` active on
-    that knot span (convex hull of the derivative curve).  Intervals whose bound is below ``d_s``
+    that knot span (convex hull of the derivative curve), and by the length of the piece's
+    Bezier control polygon ``C(u_j), C(u_j) + du C'(u_j) / 3, C(u_{j+1}) - du C'(u_{j+1}) / 3,
+    C(u_{j+1})`` (a cubic piece is never longer than its control polygon); the smaller bound is
+    used, and samples are placed per knot span by its own speed bound.  Intervals whose bound is below ``d_s``
     are bisected until proven, or until a sample below ``d_s`` disproves feasibility (or a depth
     limit is hit: then the path is *not* reported feasible).
 """
@@ -300,6 +303,23 @@ class CorridorProblem(CorridorMixin, Path3DProblem):
 
 
 # --------------------------------------------------------------------------- certification
+def _piece_arc_bound(u: np.ndarray, pts: np.ndarray, dp: np.ndarray, speed: np.ndarray, m: int) -> np.ndarray:
+    """Upper bound of the arc length between consecutive samples (each pair within one knot
+    span): the smaller of the span's speed bound times ``du`` and the length of the piece's
+    Bezier control polygon (from the end points and end derivatives)."""
+    du = np.diff(u)
+    span = np.minimum(((u[:-1] + u[1:]) * (m / 2.0)).astype(int), m - 1)  # midpoints: inside
+    third = (du / 3.0)[:, None]
+    b1 = pts[:-1] + third * dp[:-1]
+    b2 = pts[1:] - third * dp[1:]
+    poly = (
+        np.linalg.norm(b1 - pts[:-1], axis=1)
+        + np.linalg.norm(b2 - b1, axis=1)
+        + np.linalg.norm(pts[1:] - b2, axis=1)
+    )
+    return np.minimum(du * speed[span], poly * (1.0 + 1e-9))
+
+
 @dataclass(frozen=True)
 class Certificate:
     """Dense clearance check of one curve.
@@ -316,6 +336,8 @@ class Certificate:
         Final parameters (sorted).
     points : ndarray, shape (m, 3)
     clearance : ndarray, shape (m,)
+        Exact where below ``d_s + 2 spacing_m + 1 m``; above it a lower bound (at least that
+        value), unless every sample is that far (then all exact).
     length_m : float
         Length of the final sampled curve.
     n_refine : int
@@ -357,26 +379,33 @@ def certify(
     spline = ClampedBSpline(ctrl.shape[0], DEGREE)
     d_s = float(world.safe_distance_m)
     speed = spline.speed_bound_per_span(ctrl)  # (n_spans,)
-    per_span = max(1, int(np.ceil(speed.max() / spline.n_spans / spacing_m)))
-    u = spline.params(per_span)
-    d = _clearance(world, spline.evaluate(ctrl, u))
+    m = spline.n_spans
+    # each knot span gets as many equal steps as its own speed bound needs (knots included)
+    per = np.maximum(1, np.ceil(speed / m / spacing_m)).astype(int)
+    u = np.concatenate([np.linspace(j / m, (j + 1) / m, per[j] + 1)[:-1] for j in range(m)] + [np.ones(1)])
+    # exact below ``cap``, a lower bound >= cap above: an interval with one end >= cap and the
+    # other >= d_s keeps (cap + d_s - arc) / 2 >= d_s, so far samples need no exact value
+    cap = d_s + 2.0 * spacing_m + 1.0 + tol_m
+    pts, dp = spline.evaluate(ctrl, u), spline.evaluate(ctrl, u, deriv=1)
+    d = _clearance(world, pts, max_distance=cap)
     level = 0
     while True:
-        du = np.diff(u)
-        span = np.minimum((u[:-1] * spline.n_spans).astype(int), spline.n_spans - 1)
-        arc = du * speed[span]
-        lb = (d[:-1] + d[1:] - arc) / 2 - tol_m
+        lb = (d[:-1] + d[1:] - _piece_arc_bound(u, pts, dp, speed, m)) / 2 - tol_m
         bad = lb < d_s
         if not bad.any() or d.min() < d_s or level >= max_levels:
             break
         mid = (u[:-1][bad] + u[1:][bad]) / 2
-        d_mid = _clearance(world, spline.evaluate(ctrl, mid))
+        p_mid = spline.evaluate(ctrl, mid)
+        d_mid = _clearance(world, p_mid, max_distance=cap)
         u = np.concatenate([u, mid])
-        d = np.concatenate([d, d_mid])
         order = np.argsort(u, kind="stable")
-        u, d = u[order], d[order]
+        u = u[order]
+        d = np.concatenate([d, d_mid])[order]
+        pts = np.concatenate([pts, p_mid])[order]
+        dp = np.concatenate([dp, spline.evaluate(ctrl, mid, deriv=1)])[order]
         level += 1
-    pts = spline.evaluate(ctrl, u)
+    if d.min() >= cap:  # every sample far from everything: the smallest value exactly
+        d = _clearance(world, pts)
     feasible = bool(d.min() >= d_s and not bad.any())
     return Certificate(
         feasible=feasible,

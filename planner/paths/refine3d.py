@@ -58,7 +58,9 @@ log = logging.getLogger(__name__)
 DEGREE = 3
 #: stages that :func:`run_stages` knows (in the order they run)
 STAGES = ("seeds", "polish", "multistart", "refine")
-DEFAULT_STAGES = STAGES
+#: stages run by default: ``polish`` is off (on the world set it shortened nothing measurable
+#: once ``multistart`` and ``refine`` run and cost 0.1-0.4 s; ``results/path3d/set``)
+DEFAULT_STAGES = ("seeds", "multistart", "refine")
 #: how many distinct corridors ``multistart`` polishes (the search's best included)
 N_CORRIDORS = 3
 #: interior control points of the coarse-to-fine levels after the global search

@@ -94,8 +94,9 @@ def test_path_threading_a_gap_is_feasible():
     world = gap_world()
     cert = certify(world, straight(world))
     assert cert.feasible
-    # clearance of the gap line: 120 is 20 m from both cylinder surfaces
-    assert cert.min_clearance_m == pytest.approx(20.0, abs=1e-6)
+    # clearance of the gap line: 120 is 20 m from both cylinder surfaces; the nearest sample
+    # is within 1 m (spacing <= 2 m) of the gap's centre, where the clearance is < 20.01 m
+    assert 20.0 - 1e-6 <= cert.min_clearance_m < 20.01
     assert cert.lower_bound_m >= world.safe_distance_m
 
 

@@ -97,13 +97,15 @@ def test_points_above_the_grid_read_the_cap(fields):
 
 
 @pytest.mark.parametrize("combine", ["max", "sum"])
-def test_a_500_m_box_fits_the_memory_budget_at_2_m(combine):
+def test_a_500_m_box_fits_the_memory_budget_at_the_default_spacing(combine):
     w = dataclasses.replace(generate_peaks3d(24, 4, 7), combine=combine)   # shape only
     h, shape = grid_shape(w)
-    assert h == 2.0 and 4 * np.prod(shape) <= 200e6
+    assert h == w.safe_distance_m / 4 and 4 * np.prod(shape) <= 200e6
+    h2, shape2 = grid_shape(w, spacing_m=2.0)                  # and at 2 m
+    assert h2 == 2.0 and 4 * np.prod(shape2) <= 200e6
     # a 2 km box keeps the budget by coarsening
     big = dataclasses.replace(w, bounds_max=(2000.0, 2000.0, 500.0))
-    h, shape = grid_shape(big)
+    h, shape = grid_shape(big, spacing_m=2.0)
     assert h > 2.0 and 4 * np.prod(shape) <= 200e6
 
 
