@@ -7,6 +7,8 @@ Sections (``--sections``, default ``set,growth``):
              each, at the default budget: IBSO with every stage, IBSO with each stage off, IBSO
              alone (no stage), PSO with every stage at the same evaluations.  Gap = length /
              certified reference - 1; also the gap to the proven lower bound.
+* ``holdout`` the default configuration on a second set (``--holdout DIR``), ``--runs`` seeds.
+* ``figures`` CPU time of the PNGs per plan, the first in a fresh process and the ones after.
 * ``growth`` plan time and gap against peaks (4 threats), threats (12 peaks; threat radii
              12-25 m so that 32 fit), box size (everything scaled with the box
              but ``d_s``) and budget, IBSO with every stage; ``max`` worlds (the exact reference of
@@ -16,8 +18,9 @@ Sections (``--sections``, default ``set,growth``):
 
 Each run is a task of ``scripts/batchrun.py`` (resumable, one JSON per run under ``runs/``).
 Times: wall and CPU (``time.process_time``) per plan, everything but PNGs and the world's
-clearance field, which is built once per world and cached (its build time is the ``field`` row);
-the machine is shared, so CPU time is the steadier figure.
+clearance field, which is built once per world and cached (its build time is the ``field`` row;
+the ``cpu_field_*`` columns add it to each plan: what one ``ibso plan path3d`` pays); the machine
+is shared, so CPU time is the steadier figure.
 
     nice .venv/bin/python scripts/bench_path3d_set.py --out results/path3d/set
     python scripts/make_docs.py          # docs/path3d.md's tables from the files written here
@@ -48,6 +51,29 @@ CONFIGS = {"ibso": ("ibso", DEFAULT), "ibso-no-seeds": ("ibso", ("multistart", "
            "ibso-no-multistart": ("ibso", ("seeds", "refine")),
            "ibso-no-refine": ("ibso", ("seeds", "multistart")),
            "ibso-search-only": ("ibso", ()), "pso": ("pso", DEFAULT)}
+
+
+def run_figures(seed: int, world_file: str, label: str = "", plans: int = 3) -> dict:
+    """CPU time of ``save_plan_figures`` for ``plans`` plans of one world in a *fresh* Python
+    process (so the first includes importing matplotlib, as a one-plan command does)."""
+    import subprocess
+
+    code = ("import json, sys, tempfile, time\n"
+            "import worlds\n"
+            "from planner.paths.path3d import plan_path\n"
+            f"w = worlds.load({world_file!r})\n"
+            "out = []\n"
+            f"for k in range({int(plans)}):\n"
+            f"    plan = plan_path(w, 'ibso', rng={int(seed)} + k).to_plan()\n"
+            "    c0 = time.process_time()\n"
+            "    from planner.plotting.path3d import save_plan_figures\n"
+            "    save_plan_figures(plan, tempfile.mkdtemp())\n"
+            "    out.append(time.process_time() - c0)\n"
+            "print(json.dumps(out))\n")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         env={**__import__("os").environ, "MPLBACKEND": "Agg"})
+    cpu = json.loads(res.stdout.strip().splitlines()[-1])
+    return {"world": label, "seed": seed, "figures_cpu_s": cpu}
 
 
 def run_one(seed: int, world_file: str, config: str, evals: int | None = None,
@@ -82,12 +108,12 @@ def set_references(worldset: Path) -> dict:
     from worlds.benchset import benchmark_specs, spec_label
 
     man = worldset / "manifest.json"
-    n, seed = 38, 2026
+    n, seed, cases = 38, 2026, ("case1", "case2")
     if man.exists():
         m = json.loads(man.read_text())
-        n, seed = m.get("n_generated", n), m.get("seed", seed)
+        n, seed, cases = m.get("n_generated", n), m.get("seed", seed), tuple(m.get("cases", cases))
     out = {}
-    for spec in benchmark_specs(n, seed):
+    for spec in benchmark_specs(n, seed, cases=cases):
         label = spec_label(spec)
         ref, wfile = worldset / "refs" / f"{label}.json", worldset / "worlds" / f"{label}.json"
         if not (ref.exists() and wfile.exists()):
@@ -151,7 +177,20 @@ def _pct(x):
     return "-" if x is None or not np.isfinite(x) else f"{x:.2f}"
 
 
+def field_builds(recs: list[dict]) -> dict:
+    """``{world: CPU s}`` of each world's clearance field build (the run that built it; the
+    median where several processes did)."""
+    per: dict[str, list] = {}
+    for r in recs:
+        if r.get("field_cpu_s", 0.0) > 0.05:
+            per.setdefault(r["world"], []).append(r["field_cpu_s"])
+    return {w: float(np.median(v)) for w, v in per.items()}
+
+
 def gap_rows(recs: list[dict], refs: dict, keys: tuple) -> list[dict]:
+    """Gap and time figures per group of ``keys``; CPU with the field = the plan's CPU plus
+    its world's field build (:func:`field_builds` over ``recs``)."""
+    field_cpu = field_builds(recs)
     groups: dict[tuple, list] = {}
     for r in recs:
         groups.setdefault(tuple(r[k] for k in keys), []).append(r)
@@ -164,6 +203,8 @@ def gap_rows(recs: list[dict], refs: dict, keys: tuple) -> list[dict]:
                          for r in feas])
         cpu = np.array([r["cpu_time_s"] for r in rs])
         wall = np.array([r["wall_time_s"] for r in rs])
+        # what one `ibso plan path3d` pays: the plan and its world's field build
+        with_field = cpu + np.array([field_cpu.get(r["world"], 0.0) for r in rs])
         rows.append({**dict(zip(keys, g)), "runs": len(rs), "feasible": len(feas),
                      "gap_median_pct": float(np.median(gaps)) if gaps.size else None,
                      "gap_p95_pct": float(np.percentile(gaps, 95)) if gaps.size else None,
@@ -171,7 +212,11 @@ def gap_rows(recs: list[dict], refs: dict, keys: tuple) -> list[dict]:
                      "gap_best_pct": float(gaps.min()) if gaps.size else None,
                      "over_lower_median_pct": float(np.median(lgap)) if lgap.size else None,
                      "cpu_median_s": float(np.median(cpu)), "cpu_p95_s": float(np.percentile(cpu, 95)),
-                     "cpu_worst_s": float(cpu.max()), "wall_median_s": float(np.median(wall))})
+                     "cpu_worst_s": float(cpu.max()),
+                     "cpu_field_median_s": float(np.median(with_field)),
+                     "cpu_field_p95_s": float(np.percentile(with_field, 95)),
+                     "cpu_field_worst_s": float(with_field.max()),
+                     "wall_median_s": float(np.median(wall))})
     return rows
 
 
@@ -251,6 +296,23 @@ def _run(tasks, out: Path, args) -> list[dict]:
     return run_batch(tasks, out / "runs", jobs=args.jobs, scheduler=args.scheduler)
 
 
+def holdout_section(args, out: Path) -> str:
+    """The default configuration on the holdout set (``--holdout``), ``--runs`` seeds."""
+    refs = set_references(args.holdout)
+    specs = [(f"holdout-{w['label']}-ibso-r{r}", run_one,
+              {"world_file": str(args.holdout / w["file"]), "config": "ibso", "label": w["label"]}, r)
+             for r in range(args.runs) for w in refs.values()]
+    recs = [t["result"] for t in _run(make_tasks(specs, seed=args.seed + 2), out, args)]
+    for r in recs:
+        r["combine"] = refs[r["world"]]["combine"]
+    text = write_rows(gap_rows(recs, refs, ("config", "combine")), out, "holdout",
+                      "Holdout: default configuration",
+                      f"{len(refs)} worlds of {args.holdout} (another seed, never used to choose "
+                      f"anything), {args.runs} seeds each.")
+    write_rows(gap_rows(recs, refs, ("world",)), out, "holdout_worlds", "Holdout: per world")
+    return text
+
+
 # -------------------------------------------------------------------------------- main
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -273,7 +335,14 @@ def main(argv=None) -> int:
                    help="compute a certified reference per growth world (slow); without it the "
                         "growth tables give time and the excess over the proven lower bound")
     p.add_argument("--budget-worlds", type=int, default=6,
-                   help="max worlds of the set used for the budget sweep")
+                   help="worlds of the set used for the budget sweep (both rules, in the "
+                        "set's order)")
+    p.add_argument("--holdout", type=Path, default=None,
+                   help="a second world set nobody tuned on (scripts/worldset_path3d.py "
+                        "--no-cases with another --seed): section 'holdout' runs the default "
+                        "configuration there, --runs seeds per world")
+    p.add_argument("--figure-worlds", type=int, default=6,
+                   help="section 'figures': worlds of the set, one fresh process each")
     p.add_argument("--seed", type=int, default=2026)
     p.add_argument("--report-only", action="store_true",
                    help="no new runs: tables from the runs already stored")
@@ -373,7 +442,7 @@ def main(argv=None) -> int:
                 specs.append((f"growth-{label}-r{r}", run_one,
                               {"world_file": str(path), "config": "ibso", "label": label}, r))
         budgets = [int(b) for b in args.budgets.split(",") if b]
-        for w in [w for w in wrows if w["combine"] == "max"][:args.budget_worlds]:
+        for w in wrows[:args.budget_worlds]:
             for b in budgets:
                 for r in range(args.growth_runs):
                     specs.append((f"budget-{w['label']}-{b}-r{r}", run_one,
@@ -395,8 +464,25 @@ def main(argv=None) -> int:
             r["budget"] = r["n_evals"]
         md.append(write_rows(gap_rows(bud, allrefs, ("budget",)), out, "growth_budget",
                              "Growth: budget",
-                             f"{args.budget_worlds} max worlds of the set, {args.growth_runs} "
-                             "seeds, IBSO with every stage."))
+                             f"The first {args.budget_worlds} worlds of the set (both rules), "
+                             f"{args.growth_runs} seeds, IBSO with the default stages."))
+    if "holdout" in sections and args.holdout is not None:
+        md.append(holdout_section(args, out))
+    if "figures" in sections:
+        specs = [(f"figures-{w['label']}", run_figures,
+                  {"world_file": str(args.worldset / w["file"]), "label": w["label"]}, 0)
+                 for w in wrows[:args.figure_worlds]]
+        recs = [t["result"] for t in _run(make_tasks(specs, seed=args.seed + 3), out, args)]
+        first = np.array([r["figures_cpu_s"][0] for r in recs])
+        later = np.array([c for r in recs for c in r["figures_cpu_s"][1:]])
+        md.append(write_rows([{"processes": len(recs), "first_median_s": float(np.median(first)),
+                               "first_worst_s": float(first.max()),
+                               "later_median_s": float(np.median(later)) if later.size else None,
+                               "later_worst_s": float(later.max()) if later.size else None}],
+                             out, "figures", "Figures per plan",
+                             "CPU time of the three PNGs of one plan (`save_plan_figures`): the "
+                             "first plan of a fresh process (matplotlib's import included) and "
+                             "the plans after it."))
     text = "\n".join(md)
     atomic_write_text(out / f"summary_{'_'.join(sections)}.md", text)
     write_manifest(out, "scripts/bench_path3d_set.py", vars(args), seed=args.seed)

@@ -13,6 +13,7 @@ shortest routes a benchmark found; a reference only ever gets shorter and stays 
 Per-world references are cached under ``refs/`` (an interrupted run resumes).
 
     nice .venv/bin/python scripts/worldset_path3d.py --out results/path3d/worldset
+    nice .venv/bin/python scripts/worldset_path3d.py --out results/path3d/holdout --n 12 --seed 3031 --no-cases
 """
 from __future__ import annotations
 
@@ -60,6 +61,8 @@ def main(argv=None) -> int:
     p.add_argument("--out", type=Path, default=Path("results/path3d/worldset"))
     p.add_argument("--n", type=int, default=38, help="generated worlds (plus case1, case2)")
     p.add_argument("--seed", type=int, default=2026)
+    p.add_argument("--no-cases", action="store_true",
+                   help="generated worlds only (e.g. a holdout batch with another --seed)")
     p.add_argument("--extra-routes", type=Path, default=None)
     p.add_argument("--only", default=None, help="comma-separated labels to (re)compute")
     p.add_argument("--recompute", action="store_true",
@@ -79,7 +82,8 @@ def main(argv=None) -> int:
     case_refs_path = Path("results/path3d/reference.json")
     case_refs = json.loads(case_refs_path.read_text()) if case_refs_path.exists() else {}
     rows = []
-    for spec in benchmark_specs(args.n, args.seed):
+    cases = () if args.no_cases else ("case1", "case2")
+    for spec in benchmark_specs(args.n, args.seed, cases=cases):
         label = spec_label(spec)
         w = benchmark_world(spec)
         worlds.save(w, out / "worlds" / f"{label}.json")
@@ -128,7 +132,7 @@ def main(argv=None) -> int:
                   f"{r['proven_lower_kind']} |")
     atomic_write_text(out / "worldset.md", "\n".join(md) + "\n")
     write_manifest(out, "scripts/worldset_path3d.py", vars(args), seed=args.seed,
-                   extra={"n_generated": args.n, "worlds": rows})
+                   extra={"n_generated": args.n, "cases": list(cases), "worlds": rows})
     print("\n".join(md))
     return 0
 

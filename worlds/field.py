@@ -164,8 +164,6 @@ class ClearanceField:
 
     # ------------------------------------------------------------------------------ build
     def _build(self, Zp: np.ndarray, nx: int, ny: int, nz: int, W: int) -> np.ndarray:
-        from scipy import ndimage
-
         h, cap, below = self.h, self.cap_m, self.below_m
         z0 = self.origin[2]
         lo_xy = self.origin[:2]
@@ -176,19 +174,14 @@ class ClearanceField:
         # band of each column: the clipped distance is cap above zhi and -below under zlo.  A
         # point is >= cap from the sampled surface when it lies above every sample's dome
         # Z(q) + sqrt(cap^2 - r^2) (a grey dilation); 2 h covers the surface between samples.
-        size = 2 * W + 1
         zhi = _dome(Zp, h, cap, W, +1)[W:-W, W:-W] + 2 * h
         wb = int(np.ceil(below / h)) + 1
         zlo = _dome(Zp, h, below, wb, -1)[W:-W, W:-W] - 2 * h
         khi = np.clip(np.ceil((zhi - z0) / h), -1, nz - 1).astype(np.int64)  # (nx, ny)
         klo = np.clip(np.floor((zlo - z0) / h), 0, nz).astype(np.int64)
         kk = np.arange(nz)
-        khi1 = ndimage.maximum_filter1d(
-            np.pad(khi, ((0, 0), (W, W)), constant_values=-1), size, axis=1, mode="constant", cval=-1
-        )
-        klo1 = ndimage.minimum_filter1d(
-            np.pad(klo, ((0, 0), (W, W)), constant_values=nz), size, axis=1, mode="constant", cval=nz
-        )
+        khi1 = _sliding(np.pad(khi, ((0, 0), (W, W)), constant_values=-1), W, np.maximum, -1)
+        klo1 = _sliding(np.pad(klo, ((0, 0), (W, W)), constant_values=nz), W, np.minimum, nz)
         out = np.where(kk[None, None, :] > khi[:, :, None], np.float32(cap), np.float32(-below))
         # pass-1 band: rows y' within W of a band column need g there
         nyp = ny + 2 * W
@@ -646,16 +639,33 @@ def _top_peaks(world: World3D, shape, origin, h: float, m_max: int = 2, m_sum: i
 
 def _dome(Z: np.ndarray, h: float, radius: float, w: int, sign: int) -> np.ndarray:
     """``max_q Z(q) + sqrt(radius^2 - |q - p|^2)`` over grid columns ``q`` within ``radius``
-    (``sign = +1``), or ``min_q Z(q) - sqrt(...)`` (``sign = -1``)."""
-    from scipy import ndimage
+    (``sign = +1``), or ``min_q Z(q) - sqrt(...)`` (``sign = -1``); beyond the edge the edge
+    columns repeat (a grey dilation / erosion, in numpy: one shifted maximum per offset)."""
+    nx, ny = Z.shape
+    Zp = np.pad(Z, w, mode="edge")
+    out = np.full(Z.shape, -np.inf if sign > 0 else np.inf)
+    for a in range(-w, w + 1):
+        for b in range(-w, w + 1):
+            r2 = (a * h) ** 2 + (b * h) ** 2
+            if r2 > radius**2:
+                continue
+            sl = Zp[w + a : w + a + nx, w + b : w + b + ny]
+            c = float(np.sqrt(radius**2 - r2))
+            if sign > 0:
+                np.maximum(out, sl + c, out=out)
+            else:
+                np.minimum(out, sl - c, out=out)
+    return out
 
-    o = np.arange(-w, w + 1) * h
-    r2 = o[:, None] ** 2 + o[None, :] ** 2
-    foot = r2 <= radius**2
-    cap = np.sqrt(np.maximum(radius**2 - r2, 0.0))
-    if sign > 0:
-        return ndimage.grey_dilation(Z, footprint=foot, structure=np.where(foot, cap, 0.0), mode="nearest")
-    return ndimage.grey_erosion(Z, footprint=foot, structure=np.where(foot, cap, 0.0), mode="nearest")
+
+def _sliding(a: np.ndarray, w: int, op, fill) -> np.ndarray:
+    """``op`` (``np.maximum`` / ``np.minimum``) over the window ``[j - w, j + w]`` along axis 1,
+    ``fill`` beyond the ends."""
+    out = a.copy()
+    for o in range(1, w + 1):
+        op(out[:, :-o], a[:, o:], out=out[:, :-o])
+        op(out[:, o:], a[:, :-o], out=out[:, o:])
+    return out
 
 
 def _band_nodes(klo: np.ndarray, khi: np.ndarray, nz: int):
