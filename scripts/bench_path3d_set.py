@@ -328,6 +328,7 @@ def main(argv=None) -> int:
                    help="run only the first N tasks of the set section (0: all)")
     p.add_argument("--growth-runs", type=int, default=2)
     p.add_argument("--budgets", default="1000,3000,10000")
+    p.add_argument("--budget-runs", type=int, default=1, help="seeds per world of the budget sweep")
     p.add_argument("--peaks", default="6,12,24,48,96")
     p.add_argument("--threats", default="0,4,8,16,32")
     p.add_argument("--boxes", default="500,1000,2000")
@@ -444,7 +445,7 @@ def main(argv=None) -> int:
         budgets = [int(b) for b in args.budgets.split(",") if b]
         for w in wrows[:args.budget_worlds]:
             for b in budgets:
-                for r in range(args.growth_runs):
+                for r in range(args.budget_runs):
                     specs.append((f"budget-{w['label']}-{b}-r{r}", run_one,
                                   {"world_file": str(args.worldset / w["file"]),
                                    "config": "ibso", "label": w["label"], "evals": b}, r))
@@ -465,7 +466,7 @@ def main(argv=None) -> int:
         md.append(write_rows(gap_rows(bud, allrefs, ("budget",)), out, "growth_budget",
                              "Growth: budget",
                              f"The first {args.budget_worlds} worlds of the set (both rules), "
-                             f"{args.growth_runs} seeds, IBSO with the default stages."))
+                             f"{args.budget_runs} seed(s) each, IBSO with the default stages."))
     if "holdout" in sections and args.holdout is not None:
         md.append(holdout_section(args, out))
     if "figures" in sections:
