@@ -165,26 +165,14 @@ class ClearanceField:
     # ------------------------------------------------------------------------------ build
     def _build(self, Zp: np.ndarray, nx: int, ny: int, nz: int, W: int) -> np.ndarray:
         h, cap, below = self.h, self.cap_m, self.below_m
-        z0 = self.origin[2]
         lo_xy = self.origin[:2]
         if self.world.combine == "sum":  # Z and its derivatives at every column, all peaks
             top = _column_jets(self.world, Zp.shape, lo_xy - W * h, h)
         else:  # the highest peaks per column
             top = _top_peaks(self.world, Zp.shape, lo_xy - W * h, h)
-        # band of each column: the clipped distance is cap above zhi and -below under zlo.  A
-        # point is >= cap from the sampled surface when it lies above every sample's dome
-        # Z(q) + sqrt(cap^2 - r^2) (a grey dilation); 2 h covers the surface between samples.
-        zhi = _dome(Zp, h, cap, W, +1)[W:-W, W:-W] + 2 * h
-        wb = int(np.ceil(below / h)) + 1
-        zlo = _dome(Zp, h, below, wb, -1)[W:-W, W:-W] - 2 * h
-        khi = np.clip(np.ceil((zhi - z0) / h), -1, nz - 1).astype(np.int64)  # (nx, ny)
-        klo = np.clip(np.floor((zlo - z0) / h), 0, nz).astype(np.int64)
+        klo, khi, klo1, khi1 = self._band(Zp, nz, W)
         kk = np.arange(nz)
-        khi1 = _sliding(np.pad(khi, ((0, 0), (W, W)), constant_values=-1), W, np.maximum, -1)
-        klo1 = _sliding(np.pad(klo, ((0, 0), (W, W)), constant_values=nz), W, np.minimum, nz)
         out = np.where(kk[None, None, :] > khi[:, :, None], np.float32(cap), np.float32(-below))
-        # pass-1 band: rows y' within W of a band column need g there
-        nyp = ny + 2 * W
         Zf = Zp.astype(np.float32).reshape(-1)
         out_flat = out.reshape(-1)
         n_band = 0
@@ -194,43 +182,72 @@ class ClearanceField:
             il, jj, k = _band_nodes(klo[i0:i1], khi[i0:i1], nz)
             if il.size == 0:
                 continue
-            # the foot of a band node is at most min(cap, |vertical clearance|) away, which
-            # bounds its window in y (pass 2) and, row by row, the windows it needs in x
-            zc = Zp[W + i0 + il, W + jj]
-            zk = z0 + h * k
-            win = np.minimum(W, np.ceil(np.minimum(np.abs(zk - zc), cap) / h).astype(np.int64) + 1)
-            tgt = (il * nyp + jj + W) * nz + k
-            # ---- pass 1 (along x): G[i, j', k] = min_o (o h)^2 + (z_k - Z[i + o, j'])^2 on
-            # the rows within W of the band (full window)
-            G = np.full((i1 - i0, nyp, nz), np.inf, dtype=np.float32)
-            GX = np.zeros((i1 - i0, nyp, nz), dtype=np.float32)  # foot x offset (cells)
-            il1, jj1, k1 = _band_nodes(klo1[i0:i1], khi1[i0:i1], nz)
-            f1 = (il1 * nyp + jj1) * nz + k1
-            w1 = np.full(f1.size, W)
-            z = (z0 + h * k1).astype(np.float32)
-            zb = (W + i0 + il1) * nyp + jj1  # flat index of Z[W + i, j']
-            g, _, fx = _min_plus(Zf, zb, nyp, h, W, w1, z)
-            G.reshape(-1)[f1] = g
-            GX.reshape(-1)[f1] = fx
-            # ---- pass 2 (along y): d^2 = min_o (o h)^2 + G[i, j + W + o, k] on the band
-            order = np.argsort(-win, kind="stable")
-            il, jj, k, zc, zk, win = il[order], jj[order], k[order], zc[order], zk[order], win[order]
-            tgt = tgt[order]
-            d2, ay, fy = _min_plus(G.reshape(-1), tgt, nz, h, W, win)
-            fx = GX.reshape(-1)[tgt + ay * nz].astype(np.float64)
-            d = np.sqrt(np.maximum(d2, 0.0))
-            # polish the foot with Newton steps on the exact terrain (the sampled surface is
-            # coarse on steep walls); keep the nearer of the two true surface points
-            p = np.column_stack([lo_xy[0] + h * (i0 + il), lo_xy[1] + h * jj, zk])
-            live = (d < cap + h) & (zk >= zc) & (top is not None)
-            if live.any():
-                foot = np.column_stack([p[live, 0] + h * fx[live], p[live, 1] + h * fy[live]])
-                d[live] = np.minimum(d[live], self._polished_distance(p[live], foot, top, Zp.shape, W))
+            G, GX = self._pass_x(Zf, klo1[i0:i1], khi1[i0:i1], i0, ny + 2 * W, nz, W)
+            d, zc, zk = self._pass_y(Zp, G, GX, top, il, jj, k, i0, nz, W)
             sign = np.where(zk < zc, -1.0, 1.0)
             out_flat[((i0 + il) * ny + jj) * nz + k] = np.clip(sign * d, -below, cap)
             n_band += il.size
         self.n_band = n_band
         return out
+
+    def _band(self, Zp: np.ndarray, nz: int, W: int):
+        """Per column the band of nodes to compute, ``klo <= k <= khi`` ``(nx, ny)``, and the
+        band of pass 1 (``klo1``, ``khi1``: the extremes over the rows within ``W``, ``(nx, ny +
+        2 W)``).  The clipped distance is ``cap`` above ``zhi`` and ``-below`` under ``zlo``: a
+        point is ``>= cap`` from the sampled surface when it lies above every sample's dome
+        ``Z(q) + sqrt(cap^2 - r^2)`` (a grey dilation); ``2 h`` covers the surface between
+        samples."""
+        h, z0 = self.h, self.origin[2]
+        zhi = _dome(Zp, h, self.cap_m, W, +1)[W:-W, W:-W] + 2 * h
+        wb = int(np.ceil(self.below_m / h)) + 1
+        zlo = _dome(Zp, h, self.below_m, wb, -1)[W:-W, W:-W] - 2 * h
+        khi = np.clip(np.ceil((zhi - z0) / h), -1, nz - 1).astype(np.int64)
+        klo = np.clip(np.floor((zlo - z0) / h), 0, nz).astype(np.int64)
+        khi1 = _sliding(np.pad(khi, ((0, 0), (W, W)), constant_values=-1), W, np.maximum, -1)
+        klo1 = _sliding(np.pad(klo, ((0, 0), (W, W)), constant_values=nz), W, np.minimum, nz)
+        return klo, khi, klo1, khi1
+
+    def _pass_x(self, Zf: np.ndarray, klo1, khi1, i0: int, nyp: int, nz: int, W: int):
+        """Pass 1 (along x) on the slab of columns ``i0 ..``: ``G[i, j', k] = min_o (o h)^2 +
+        (z_k - Z[i + o, j'])^2`` on the rows within ``W`` of the band (full window) and the
+        foot's x offset ``GX`` (cells); ``inf`` elsewhere."""
+        h, z0 = self.h, self.origin[2]
+        G = np.full((klo1.shape[0], nyp, nz), np.inf, dtype=np.float32)
+        GX = np.zeros((klo1.shape[0], nyp, nz), dtype=np.float32)
+        il1, jj1, k1 = _band_nodes(klo1, khi1, nz)
+        f1 = (il1 * nyp + jj1) * nz + k1
+        z = (z0 + h * k1).astype(np.float32)
+        zb = (W + i0 + il1) * nyp + jj1  # flat index of Z[W + i, j']
+        g, _, fx = _min_plus(Zf, zb, nyp, h, W, np.full(f1.size, W), z)
+        G.reshape(-1)[f1] = g
+        GX.reshape(-1)[f1] = fx
+        return G, GX
+
+    def _pass_y(self, Zp, G, GX, top, il, jj, k, i0: int, nz: int, W: int):
+        """Pass 2 (along y), ``d^2 = min_o (o h)^2 + G[i, j + W + o, k]``, on the band nodes
+        ``(il, jj, k)`` of the slab, then the Newton polish of the foot (the sampled surface is
+        coarse on steep walls).  Returns ``d`` (unsigned), the column heights and node heights."""
+        h, cap, lo_xy = self.h, self.cap_m, self.origin[:2]
+        nyp = G.shape[1]
+        # the foot of a band node is at most min(cap, |vertical clearance|) away, which bounds
+        # its window in y
+        zc = Zp[W + i0 + il, W + jj]
+        zk = self.origin[2] + h * k
+        win = np.minimum(W, np.ceil(np.minimum(np.abs(zk - zc), cap) / h).astype(np.int64) + 1)
+        tgt = (il * nyp + jj + W) * nz + k
+        order = np.argsort(-win, kind="stable")
+        inv = np.empty_like(order)
+        inv[order] = np.arange(order.size)
+        d2, ay, fy = _min_plus(G.reshape(-1), tgt[order], nz, h, W, win[order])
+        d2, ay, fy = d2[inv], ay[inv], fy[inv]
+        fx = GX.reshape(-1)[tgt + ay * nz].astype(np.float64)
+        d = np.sqrt(np.maximum(d2, 0.0))
+        p = np.column_stack([lo_xy[0] + h * (i0 + il), lo_xy[1] + h * jj, zk])
+        live = (d < cap + h) & (zk >= zc) & (top is not None)
+        if live.any():
+            foot = np.column_stack([p[live, 0] + h * fx[live], p[live, 1] + h * fy[live]])
+            d[live] = np.minimum(d[live], self._polished_distance(p[live], foot, top, Zp.shape, W))
+        return d, zc, zk
 
     def _polished_distance(
         self, p: np.ndarray, foot: np.ndarray, top: np.ndarray, shape, W: int

@@ -547,29 +547,12 @@ def plan_path(
     PathPlan
     """
     from planner import minimize
-    from planner.core.termination import Termination
     from planner.optimizers.base import normalize_rng
-
-    evals = DEFAULT_EVALS if evals is None else evals
-    if isinstance(evals, Termination):
-        budget = evals
-    elif isinstance(evals, bool) or not isinstance(evals, (int, np.integer)) or evals < 1:
-        raise InputError(f"path3d: evals must be a positive integer, got {evals!r}")
-    else:
-        budget = int(evals)
-    t0 = time.perf_counter()
     from planner.paths import refine3d
 
-    if problem is None:
-        stages = refine3d.check_stages(refine3d.DEFAULT_STAGES if stages is None else stages)
-        problem = CorridorProblem(world, n_ctrl=n_ctrl, seeds="seeds" in stages, **(problem_options or {}))
-    elif stages:
-        raise InputError(
-            "path3d: stages cannot be combined with a given problem (they would "
-            "not keep its own pinned control points)"
-        )
-    else:
-        stages = ()
+    budget = _budget(evals)
+    t0 = time.perf_counter()
+    problem, stages = _search_problem(world, n_ctrl, problem_options, problem, stages)
     gen, seed = normalize_rng(rng)
     c0 = time.process_time()
     res = minimize(problem, optimizer, budget, rng=gen, **hyper)
@@ -590,16 +573,53 @@ def plan_path(
     ctrl, reports, cert = refine3d.run_stages(
         world, problem.decode(res.x), certify, stages, others, field=getattr(problem, "field", None)
     )
-    spline = (
-        problem.spline if ctrl.shape[0] == problem.n_ctrl + 2 else type(problem.spline)(ctrl.shape[0], DEGREE)
-    )
-    wall = time.perf_counter() - t0
     if not cert.feasible:
         log.info(
             "path3d: the best path is NOT feasible: clearance %.3f m < d_s = %.3f m (or not provable)",
             cert.min_clearance_m,
             problem.d_s,
         )
+    stage_dicts = [search] + [r.to_dict() for r in reports]
+    extra = {"hyper": dict(hyper), "problem_options": dict(problem_options or {})}
+    return _path_plan(
+        world, problem, res, ctrl, cert, optimizer, seed, time.perf_counter() - t0, stage_dicts, extra
+    )
+
+
+def _budget(evals):
+    """The search's termination: :data:`DEFAULT_EVALS`, a positive evaluation count or any
+    :class:`~planner.core.termination.Termination`."""
+    from planner.core.termination import Termination
+
+    evals = DEFAULT_EVALS if evals is None else evals
+    if isinstance(evals, Termination):
+        return evals
+    if isinstance(evals, bool) or not isinstance(evals, (int, np.integer)) or evals < 1:
+        raise InputError(f"path3d: evals must be a positive integer, got {evals!r}")
+    return int(evals)
+
+
+def _search_problem(world, n_ctrl, problem_options, problem, stages) -> tuple[Path3DProblem, tuple]:
+    """The problem the search runs on and the stages around it (see :func:`plan_path`)."""
+    from planner.paths import refine3d
+
+    if problem is None:
+        stages = refine3d.check_stages(refine3d.DEFAULT_STAGES if stages is None else stages)
+        problem = CorridorProblem(world, n_ctrl=n_ctrl, seeds="seeds" in stages, **(problem_options or {}))
+        return problem, stages
+    if stages:
+        raise InputError(
+            "path3d: stages cannot be combined with a given problem (they would "
+            "not keep its own pinned control points)"
+        )
+    return problem, ()
+
+
+def _path_plan(world, problem, res, ctrl, cert, optimizer, seed, wall, stages, extra) -> PathPlan:
+    """The :class:`PathPlan` of the final control polygon ``ctrl`` and its certificate."""
+    spline = (
+        problem.spline if ctrl.shape[0] == problem.n_ctrl + 2 else type(problem.spline)(ctrl.shape[0], DEGREE)
+    )
     return PathPlan(
         world=world,
         control_points=ctrl,
@@ -618,9 +638,8 @@ def plan_path(
         extra={
             "n_ctrl": ctrl.shape[0] - 2,
             "search_n_ctrl": problem.n_ctrl,
-            "stages": [search] + [r.to_dict() for r in reports],
-            "hyper": dict(hyper),
-            "problem_options": dict(problem_options or {}),
+            "stages": stages,
+            **extra,
             "evals_to_best": int(res.evals_to_best),
             "evals_to_feasible": problem.evals_to_feasible,
             "iter_to_best": int(res.iter_to_best),

@@ -169,60 +169,12 @@ def polish(
     k = ctrl.shape[0]
     spline = ClampedBSpline(k, DEGREE)
     u = _samples(spline, ctrl, spacing_m)
-    B = spline.design(u)  # (m, k)
-    Bi = B[:, 1:-1]
-    fixed = np.outer(B[:, 0], ctrl[0]) + np.outer(B[:, -1], ctrl[-1])
     lo = np.tile(np.asarray(world.bounds_min, float), k - 2)
     hi = np.tile(np.asarray(world.bounds_max, float), k - 2)
     need = float(world.safe_distance_m) + float(margin_m)
     if field is not None:
         need += float(field.optimistic_bound_at(need))
-    cap = need + 2.0 * spacing_m + 1.0
-    cache: dict = {"x": None}
-    count = {"points": 0}
-
-    def points(x):
-        return fixed + Bi @ x.reshape(-1, 3)
-
-    known = {"p": None}
-
-    def clear(x):
-        # lazy: clearance is 1-Lipschitz, so a sample that was >= cap + its move away from
-        # every obstacle keeps the lower bound d_old - move >= cap (zero gradient), unevaluated
-        if cache["x"] is None or not np.array_equal(cache["x"], x):
-            p = points(x)
-            if field is not None:
-                d, n = field.clearance_and_gradient(p)
-                count["points"] += p.shape[0]
-                cache.update(x=x.copy(), d=np.asarray(d, float), n=np.asarray(n, float))
-                return cache["d"], cache["n"]
-            if known["p"] is None:
-                todo = np.ones(p.shape[0], bool)
-                d, n = np.empty(p.shape[0]), np.zeros_like(p)
-            else:
-                d = known["d"] - np.linalg.norm(p - known["p"], axis=1)
-                n = np.zeros_like(p)
-                todo = d < cap
-            if todo.any():
-                d[todo], n[todo] = _clearance_and_normal(world, p[todo], cap)
-                count["points"] += int(todo.sum())
-            # the reference points move only where evaluated (bounds stay valid from there)
-            if known["p"] is None:
-                known.update(p=p.copy(), d=d.copy())
-            else:
-                known["p"][todo], known["d"][todo] = p[todo], d[todo]
-            cache.update(x=x.copy(), d=d, n=n)
-        return cache["d"], cache["n"]
-
-    def length(x):
-        seg = np.diff(points(x), axis=0)
-        ell = np.linalg.norm(seg, axis=1)
-        t = seg / np.maximum(ell, 1e-12)[:, None]
-        g = np.zeros((seg.shape[0] + 1, 3))
-        g[:-1] -= t
-        g[1:] += t
-        return float(ell.sum()), (Bi.T @ g).ravel()
-
+    prob = _PolishProblem(world, ctrl, spline.design(u), need + 2.0 * spacing_m + 1.0, field)
     # augmented Lagrangian (Powell-Hestenes-Rockafellar) for g_j = need - d_j <= 0, each
     # subproblem by a small projected L-BFGS in numpy (scipy's SLSQP and L-BFGS-B were measured
     # at 15-20 ms per iteration on this 2-core machine under load: multithreaded OpenBLAS calls
@@ -234,18 +186,18 @@ def polish(
     n_iter, n_outer = 0, 0
 
     def phi(x):
-        L, gL = length(x)
-        d, n = clear(x)
+        L, gL = prob.length(x)
+        d, n = prob.clear(x)
         a = np.maximum(0.0, lam + mu * (need - d))
         val = L + float((a * a - lam * lam).sum()) / (2.0 * mu)
         # d(need - d)/dP = -n_j B_j
-        grad = gL - (Bi.T @ (a[:, None] * n)).ravel()
+        grad = gL - (prob.Bi.T @ (a[:, None] * n)).ravel()
         return val, grad
 
     for n_outer in range(1, int(max_outer) + 1):  # noqa: B007 (its last value is reported)
         x, nit = _lbfgs(phi, x, lo, hi, int(max_iter), float(ftol))
         n_iter += nit
-        d, _ = clear(x)
+        d, _ = prob.clear(x)
         viol = float(np.maximum(0.0, need - d).max())
         lam = np.maximum(0.0, lam + mu * (need - d))
         if viol < tol_m:
@@ -256,10 +208,73 @@ def polish(
     return out, {
         "n_iter": n_iter,
         "n_outer": n_outer,
-        "n_clearance": count["points"],
+        "n_clearance": prob.n_points,
         "max_violation_m": viol,
         "n_samples": int(m),
     }
+
+
+class _PolishProblem:
+    """The samples of one polish: curve points, their clearance and gradient (cached for the
+    last ``x``; lazy with the exact clearance), and the sampled length with its gradient.
+
+    ``x`` is the flattened interior control points; ``B`` the design matrix of the samples."""
+
+    def __init__(self, world, ctrl: np.ndarray, B: np.ndarray, cap: float, field=None):
+        self.world, self.cap, self.field = world, float(cap), field
+        self.Bi = B[:, 1:-1]
+        self.fixed = np.outer(B[:, 0], ctrl[0]) + np.outer(B[:, -1], ctrl[-1])
+        self.n_points = 0
+        self._x: np.ndarray | None = None
+        self._d = self._n = None
+        self._known_p: np.ndarray | None = None  # where each sample was last evaluated (exact)
+        self._known_d: np.ndarray | None = None
+
+    def points(self, x: np.ndarray) -> np.ndarray:
+        return self.fixed + self.Bi @ x.reshape(-1, 3)
+
+    def clear(self, x: np.ndarray):
+        """Clearance ``(m,)`` and its gradient ``(m, 3)`` at the samples of ``x``."""
+        if self._x is None or not np.array_equal(self._x, x):
+            p = self.points(x)
+            if self.field is not None:
+                d, n = self.field.clearance_and_gradient(p)
+                self.n_points += p.shape[0]
+                self._d, self._n = np.asarray(d, float), np.asarray(n, float)
+            else:
+                self._d, self._n = self._exact(p)
+            self._x = x.copy()
+        return self._d, self._n
+
+    def _exact(self, p: np.ndarray):
+        # lazy: clearance is 1-Lipschitz, so a sample that was >= cap + its move away from
+        # every obstacle keeps the lower bound d_old - move >= cap (zero gradient), unevaluated
+        if self._known_p is None or self._known_d is None:
+            todo = np.ones(p.shape[0], bool)
+            d, n = np.empty(p.shape[0]), np.zeros_like(p)
+        else:
+            d = self._known_d - np.linalg.norm(p - self._known_p, axis=1)
+            n = np.zeros_like(p)
+            todo = d < self.cap
+        if todo.any():
+            d[todo], n[todo] = _clearance_and_normal(self.world, p[todo], self.cap)
+            self.n_points += int(todo.sum())
+        # the reference points move only where evaluated (bounds stay valid from there)
+        if self._known_p is None or self._known_d is None:
+            self._known_p, self._known_d = p.copy(), d.copy()
+        else:
+            self._known_p[todo], self._known_d[todo] = p[todo], d[todo]
+        return d, n
+
+    def length(self, x: np.ndarray):
+        """Length of the sampled polyline and its gradient in ``x``."""
+        seg = np.diff(self.points(x), axis=0)
+        ell = np.linalg.norm(seg, axis=1)
+        t = seg / np.maximum(ell, 1e-12)[:, None]
+        g = np.zeros((seg.shape[0] + 1, 3))
+        g[:-1] -= t
+        g[1:] += t
+        return float(ell.sum()), (self.Bi.T @ g).ravel()
 
 
 def _lbfgs(fg, x, lo, hi, max_iter: int, ftol: float, memory: int = 8):
@@ -451,6 +466,7 @@ def run_stages(
     ctrl = np.asarray(ctrl, float)
     reports: list[StageReport] = []
     chain = [(ctrl, None)]
+    opts = {"spacing_m": spacing_m, "margin_m": margin_m, "field": field}
 
     def kept(new):
         if new is not chain[-1][0]:
@@ -458,46 +474,12 @@ def run_stages(
         return new
 
     if "polish" in stages:
-        ctrl = kept(
-            _try(
-                world,
-                "polish",
-                ctrl,
-                lambda c: polish(world, c, spacing_m=spacing_m, margin_m=margin_m, field=field),
-                reports,
-                certify,
-            )
-        )
+        ctrl = kept(_try(world, "polish", ctrl, lambda c: polish(world, c, **opts), reports, certify))
     if "multistart" in stages and len(candidates):
         level = max(levels[0] if levels else ctrl.shape[0] - 2, ctrl.shape[0] - 2)
 
         def do_multi(c):
-            # screen every start with a quick, coarse polish at the first level; finish the
-            # shortest with a full one (certified in _try)
-            starts = [c] + [np.asarray(q, float) for q in candidates]
-            lens, quick = [], []
-            for q in starts:
-                q = refit(q, level) if q.shape[0] - 2 != level else q
-                out, info = polish(
-                    world,
-                    q,
-                    spacing_m=2 * spacing_m,
-                    margin_m=2 * margin_m,
-                    max_iter=60,
-                    max_outer=2,
-                    field=field,
-                )
-                quick.append(out)
-                lens.append(_arc_length(out) if info["max_violation_m"] < 0.1 else np.inf)
-            k = int(np.argmin(lens))
-            out, info = polish(world, quick[k], spacing_m=spacing_m, margin_m=margin_m, field=field)
-            return out, {
-                **info,
-                "level": level,
-                "n_starts": len(starts),
-                "chosen": k,
-                "screen_lengths_m": [round(v, 2) if np.isfinite(v) else None for v in lens],
-            }
+            return _multistart(world, [c] + [np.asarray(q, float) for q in candidates], level, opts)
 
         ctrl = kept(_try(world, "multistart", ctrl, do_multi, reports, certify))
     if "refine" in stages:
@@ -506,29 +488,61 @@ def run_stages(
                 continue
 
             def do_level(c, n=n):
-                out, info = polish(world, refit(c, n), spacing_m=spacing_m, margin_m=margin_m, field=field)
+                out, info = polish(world, refit(c, n), **opts)
                 return out, {**info, "level": n}
 
             ctrl = kept(_try(world, f"refine-{n}", ctrl, do_level, reports, certify))
     ctrl, cert = _certified_chain(world, chain, reports, certify)
     if not cert.feasible and stages:
-        # nothing certified (the search's curve and every kept stage rely on sampled checks,
-        # with the field: its error): repair the last kept curve with the exact clearance and a
-        # wider margin; kept only when certified
-        t0, c0 = time.perf_counter(), time.process_time()
-        fixed, info = polish(world, chain[-1][0], spacing_m=spacing_m / 2, margin_m=2.5 * margin_m)
-        fcert = certify(world, fixed)
-        reports.append(
-            StageReport(
-                "repair",
-                bool(fcert.feasible),
-                _arc_length(fixed if fcert.feasible else ctrl),
-                fixed.shape[0] - 2,
-                time.perf_counter() - t0,
-                time.process_time() - c0,
-                {**info, "certified": bool(fcert.feasible)},
-            )
-        )
-        if fcert.feasible:
-            ctrl, cert = fixed, fcert
+        ctrl, cert = _repair(world, chain[-1][0], ctrl, cert, reports, certify, spacing_m, margin_m)
     return ctrl, reports, cert
+
+
+def _multistart(world, starts: list, level: int, opts: dict):
+    """Screen every start with a quick, coarse polish at ``level`` interior control points;
+    finish the shortest with a full one (certified by the caller, :func:`_try`)."""
+    spacing_m, margin_m = opts["spacing_m"], opts["margin_m"]
+    lens, quick = [], []
+    for q in starts:
+        q = refit(q, level) if q.shape[0] - 2 != level else q
+        out, info = polish(
+            world,
+            q,
+            spacing_m=2 * spacing_m,
+            margin_m=2 * margin_m,
+            max_iter=60,
+            max_outer=2,
+            field=opts["field"],
+        )
+        quick.append(out)
+        lens.append(_arc_length(out) if info["max_violation_m"] < 0.1 else np.inf)
+    k = int(np.argmin(lens))
+    out, info = polish(world, quick[k], **opts)
+    return out, {
+        **info,
+        "level": level,
+        "n_starts": len(starts),
+        "chosen": k,
+        "screen_lengths_m": [round(v, 2) if np.isfinite(v) else None for v in lens],
+    }
+
+
+def _repair(world, last, ctrl, cert, reports: list, certify, spacing_m: float, margin_m: float):
+    """Nothing was certified (the search's curve and every kept stage rely on sampled checks,
+    with the field: its error): polish the last kept curve ``last`` with the exact clearance and
+    a wider margin; kept (as ``(ctrl, cert)``) only when certified."""
+    t0, c0 = time.perf_counter(), time.process_time()
+    fixed, info = polish(world, last, spacing_m=spacing_m / 2, margin_m=2.5 * margin_m)
+    fcert = certify(world, fixed)
+    reports.append(
+        StageReport(
+            "repair",
+            bool(fcert.feasible),
+            _arc_length(fixed if fcert.feasible else ctrl),
+            fixed.shape[0] - 2,
+            time.perf_counter() - t0,
+            time.process_time() - c0,
+            {**info, "certified": bool(fcert.feasible)},
+        )
+    )
+    return (fixed, fcert) if fcert.feasible else (ctrl, cert)
