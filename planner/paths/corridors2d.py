@@ -442,91 +442,119 @@ def corridor_search(
     rng : numpy.random.Generator, int or None
     settings : CorridorSettings, optional
     """
-    from planner import minimize
     from planner.optimizers.base import normalize_rng
 
     s = settings or CorridorSettings()
     gen, _ = normalize_rng(rng)
     t_start = time.perf_counter()
-    sig = SideSignature(problem)
-    stages = {name: {"on": bool(getattr(s, name)), "evals": 0, "time_s": 0.0} for name in STAGES}
-    used = 0
-    pool = np.empty((0, problem.n_var))
+    run = _Search(problem, s, evals)
     if s.graph_seeds:
         t0 = time.perf_counter()
-        pool, via = corridor_candidates(problem, s.n_corridors)
-        stages["graph_seeds"].update(
-            time_s=time.perf_counter() - t0, corridors=len(pool), via_lengths_m=via.tolist()
+        run.pool, via = corridor_candidates(problem, s.n_corridors)
+        run.stages["graph_seeds"].update(
+            time_s=time.perf_counter() - t0, corridors=len(run.pool), via_lengths_m=via.tolist()
         )
-    polish_reserve = min(2 * s.polish_maxiter * s.n_keep, evals // 10) if s.polish else 0
-    results = []
-    best_x, best_key = None, (np.inf, np.inf)  # (feasible length, cost)
-
-    def consider(X):
-        nonlocal best_x, best_key
-        Lf, cost = _feasible_length(problem, X)
-        for x, lf, c in zip(np.atleast_2d(X), Lf, cost):
-            if (lf, c) < best_key:
-                best_x, best_key = x.copy(), (float(lf), float(c))
-
     n_rounds = s.rounds if (s.niching or s.rounds > 1) else 1
     for r in range(n_rounds):
-        if s.lamarck and len(pool):
-            t0 = time.perf_counter()
-            out = []
-            for x in pool[: s.n_keep]:
-                room = (evals - used - polish_reserve) // (n_rounds - r + 1)
-                xn, e = shorten(problem, x, s.lamarck_maxiter, max_evals=room)
-                used += e
-                stages["lamarck"]["evals"] += e
-                out.append(xn)
-            pool = np.vstack([np.array(out).reshape(-1, problem.n_var), pool[s.n_keep :]])
-            stages["lamarck"]["time_s"] += time.perf_counter() - t0
-        if len(pool):
-            consider(pool)
-        budget = (evals - used - polish_reserve) // (n_rounds - r)
+        if s.lamarck and len(run.pool):
+            run.lamarck(n_rounds - r + 1)
+        if len(run.pool):
+            run.consider(run.pool)
+        budget = (evals - run.used - run.polish_reserve) // (n_rounds - r)
         if budget < 1 or not s.swarm:
             break
-        rp = _Round(problem, pool, s.seed_share, s.jitter)
-        res = minimize(rp, optimizer, int(budget), rng=gen, **hyper)
-        results.append((used, res))
-        used += res.n_evals
-        carry = s.n_keep if s.niching else 1
-        Xc, _ = rp.best_per_corridor(sig, carry)
-        consider(Xc)
-        consider(res.x)
+        run.swarm_round(optimizer, int(budget), gen, hyper)
+    polish_evals = run.polish() if s.polish else 0
+    best_x = run.best_x
+    if best_x is None and run.results:  # nothing feasible anywhere: the optimizer's best cost
+        best_x = min((res for _, res in run.results), key=lambda r: r.f).x
+    elif best_x is None:
+        best_x = run.pool[0]
+    stages = run.stages
+    result = _merge(
+        run.results, problem, best_x, stages["lamarck"]["evals"], time.perf_counter() - t_start, optimizer
+    )
+    stages["swarm"].update(rounds=len(run.results), evals=int(sum(r.n_evals for _, r in run.results)))
+    return CorridorSearch(np.asarray(best_x, dtype=float), result, polish_evals, stages)
+
+
+class _Search:
+    """The state of one :func:`corridor_search`: the corridor pool, the best collision-free
+    answer so far (by feasible length, then cost), evaluations used and the stage reports."""
+
+    def __init__(self, problem, settings: CorridorSettings, evals: int):
+        s = settings
+        self.problem, self.s, self.evals = problem, s, int(evals)
+        self.sig = SideSignature(problem)
+        self.stages = {name: {"on": bool(getattr(s, name)), "evals": 0, "time_s": 0.0} for name in STAGES}
+        self.used = 0
+        self.pool = np.empty((0, problem.n_var))
+        self.polish_reserve = min(2 * s.polish_maxiter * s.n_keep, evals // 10) if s.polish else 0
+        self.results: list = []
+        self.best_x: np.ndarray | None = None
+        self.best_key = (np.inf, np.inf)  # (feasible length, cost)
+
+    def consider(self, X) -> None:
+        Lf, cost = _feasible_length(self.problem, X)
+        for x, lf, c in zip(np.atleast_2d(X), Lf, cost):
+            if (lf, c) < self.best_key:
+                self.best_x, self.best_key = x.copy(), (float(lf), float(c))
+
+    def lamarck(self, rounds_left: int) -> None:
+        """Shorten the first ``n_keep`` members of the pool (each within its share of what is
+        left of the budget)."""
+        t0 = time.perf_counter()
+        out = []
+        for x in self.pool[: self.s.n_keep]:
+            room = (self.evals - self.used - self.polish_reserve) // rounds_left
+            xn, e = shorten(self.problem, x, self.s.lamarck_maxiter, max_evals=room)
+            self.used += e
+            self.stages["lamarck"]["evals"] += e
+            out.append(xn)
+        self.pool = np.vstack([np.array(out).reshape(-1, self.problem.n_var), self.pool[self.s.n_keep :]])
+        self.stages["lamarck"]["time_s"] += time.perf_counter() - t0
+
+    def swarm_round(self, optimizer, budget: int, gen, hyper: dict) -> None:
+        """One optimizer round seeded with the pool; the next pool is the round's best per
+        corridor and the earlier pool's members of other corridors (niching), or the best."""
+        from planner import minimize
+
+        s, sig = self.s, self.sig
+        rp = _Round(self.problem, self.pool, s.seed_share, s.jitter)
+        res = minimize(rp, optimizer, budget, rng=gen, **hyper)
+        self.results.append((self.used, res))
+        self.used += res.n_evals
+        Xc, _ = rp.best_per_corridor(sig, s.n_keep if s.niching else 1)
+        self.consider(Xc)
+        self.consider(res.x)
         if s.niching:
             # the carried corridors: the round's best per corridor, then the earlier pool's
             # (already shortened) members of other corridors
             keys = {np.packbits(b).tobytes() for b in sig.of(Xc)}
-            rest = [x for x in pool if np.packbits(sig.of(x)[0]).tobytes() not in keys]
-            pool = np.vstack([Xc] + ([np.array(rest)] if rest else []))
+            rest = [x for x in self.pool if np.packbits(sig.of(x)[0]).tobytes() not in keys]
+            self.pool = np.vstack([Xc] + ([np.array(rest)] if rest else []))
         else:
-            pool = np.atleast_2d(best_x if best_x is not None else res.x)
-        stages["niching"]["corridors_seen"] = int(len(Xc))
-    polish_evals = 0
-    if s.polish:
+            self.pool = np.atleast_2d(self.best_x if self.best_x is not None else res.x)
+        self.stages["niching"]["corridors_seen"] = int(len(Xc))
+
+    def polish(self) -> int:
+        """Shorten the kept corridors (niching) or the best; returns the evaluations used."""
         t0 = time.perf_counter()
-        if s.niching:
-            cands = pool[: s.n_keep]
-        elif best_x is not None:
-            cands = np.atleast_2d(best_x)
+        if self.s.niching:
+            cands = self.pool[: self.s.n_keep]
+        elif self.best_x is not None:
+            cands = np.atleast_2d(self.best_x)
         else:  # nothing was evaluated (no seeds, no swarm): nothing to polish
-            cands = pool[:0]
+            cands = self.pool[:0]
+        polish_evals = 0
         for x in cands:
-            xn, e = shorten(problem, x, s.polish_maxiter, max_evals=evals - used - polish_evals)
+            xn, e = shorten(
+                self.problem, x, self.s.polish_maxiter, max_evals=self.evals - self.used - polish_evals
+            )
             polish_evals += e
-            consider(xn)
-        stages["polish"].update(evals=polish_evals, time_s=time.perf_counter() - t0)
-    if best_x is None and results:  # nothing feasible anywhere: the optimizer's best cost
-        best_x = min((res for _, res in results), key=lambda r: r.f).x
-    elif best_x is None:
-        best_x = pool[0]
-    result = _merge(
-        results, problem, best_x, stages["lamarck"]["evals"], time.perf_counter() - t_start, optimizer
-    )
-    stages["swarm"].update(rounds=len(results), evals=int(sum(r.n_evals for _, r in results)))
-    return CorridorSearch(np.asarray(best_x, dtype=float), result, polish_evals, stages)
+            self.consider(xn)
+        self.stages["polish"].update(evals=polish_evals, time_s=time.perf_counter() - t0)
+        return polish_evals
 
 
 def _merge(results, problem, x, lamarck_evals, wall_s, optimizer) -> Result:

@@ -226,7 +226,8 @@ class _PolishProblem:
         self.fixed = np.outer(B[:, 0], ctrl[0]) + np.outer(B[:, -1], ctrl[-1])
         self.n_points = 0
         self._x: np.ndarray | None = None
-        self._d = self._n = None
+        self._d: np.ndarray | None = None
+        self._n: np.ndarray | None = None
         self._known_p: np.ndarray | None = None  # where each sample was last evaluated (exact)
         self._known_d: np.ndarray | None = None
 
