@@ -423,7 +423,7 @@ def main(argv=None) -> int:
         grefs, specs = {}, []
         ints = lambda t: tuple(float(x) if "." in x else int(x) for x in t.split(",") if x)
         for g in growth_specs(args.seed, ints(args.peaks), ints(args.threats),
-                              tuple(float(x) for x in args.boxes.split(","))):
+                              tuple(float(x) for x in args.boxes.split(",") if x)):
             w = benchmark_world(g["spec"])
             label = spec_label(g["spec"])
             path = gdir / f"{label}.json"
