@@ -100,6 +100,25 @@ def test_path_threading_a_gap_is_feasible():
     assert cert.lower_bound_m >= world.safe_distance_m
 
 
+@given(arrays(float, (6, 3), elements=st.floats(-200.0, 200.0)), st.integers(0, 2),
+       st.floats(0.0, 1.0), st.floats(0.0, 1.0))
+def test_the_certificate_arc_bound_is_never_below_the_arc_length(ctrl, span, a, b):
+    """The bound certify uses between two samples of one knot span (speed bound or the
+    piece's Bezier control polygon) is at least the arc length (fine quadrature)."""
+    from planner.paths.bspline import ClampedBSpline
+    from planner.paths.path3d import _piece_arc_bound
+
+    spline = ClampedBSpline(6, 3)
+    m = spline.n_spans
+    lo, hi = sorted((a, b))
+    u = (span + np.array([lo, hi])) / m
+    fine = np.linspace(u[0], u[1], 2001)
+    arc = np.linalg.norm(np.diff(spline.evaluate(ctrl, fine), axis=0), axis=1).sum()
+    bound = _piece_arc_bound(u, spline.evaluate(ctrl, u), spline.evaluate(ctrl, u, deriv=1),
+                             spline.speed_bound_per_span(ctrl), m)
+    assert bound[0] >= arc - 1e-9 * max(1.0, arc)
+
+
 def test_dense_check_catches_a_violation_between_optimizer_samples():
     """A thin sphere placed between two optimizer samples: the samples see nothing, the
     certification does."""
