@@ -9,6 +9,8 @@ Sections (``--sections``, default ``set,growth``):
              certified reference - 1; also the gap to the proven lower bound.
 * ``holdout`` the default configuration on a second set (``--holdout DIR``), ``--runs`` seeds.
 * ``figures`` CPU time of the PNGs per plan, the first in a fresh process and the ones after.
+* ``headline`` (no runs) the page's opening table from every stored run: default configuration
+             on the set and the holdout set, field build, figures.
 * ``growth`` plan time and gap against peaks (4 threats), threats (12 peaks; threat radii
              12-25 m so that 32 fit), box size (everything scaled with the box
              but ``d_s``) and budget, IBSO with every stage; ``max`` worlds (the exact reference of
@@ -296,6 +298,78 @@ def _run(tasks, out: Path, args) -> list[dict]:
     return run_batch(tasks, out / "runs", jobs=args.jobs, scheduler=args.scheduler)
 
 
+def headline(args, out: Path) -> str:
+    """One table of the figures the docs page opens with, from every run stored under
+    ``out/runs`` (no new runs): the default configuration on the set and on the holdout set
+    (gap, feasibility, CPU per plan with and without its world's field build), the field
+    build and the figures."""
+    recs = load_records(out / "runs")
+    res = [r["result"] for r in recs]
+    rows = []
+    for name, prefix, wdir in (("set", "set-", args.worldset), ("holdout", "holdout-", args.holdout)):
+        if wdir is None:
+            continue
+        refs = set_references(wdir)
+        rs = [t["result"] for t in recs if t["key"].startswith(prefix) and t["result"].get("config") == "ibso"]
+        rs = [r for r in rs if r["world"] in refs]
+        if not rs:
+            continue
+        g = gap_rows(rs, refs, ())[0]
+        builds = np.array(list(field_builds(rs).values()))
+        rows.append({"set": name, "worlds": len({r["world"] for r in rs}), "runs": g["runs"],
+                     "feasible": g["feasible"], "gap_median_pct": g["gap_median_pct"],
+                     "gap_p95_pct": g["gap_p95_pct"], "gap_worst_pct": g["gap_worst_pct"],
+                     "cpu_median_s": g["cpu_median_s"], "cpu_p95_s": g["cpu_p95_s"],
+                     "cpu_field_median_s": g["cpu_field_median_s"],
+                     "cpu_field_p95_s": g["cpu_field_p95_s"], "cpu_field_worst_s": g["cpu_field_worst_s"],
+                     "field_median_s": float(np.median(builds)) if builds.size else None,
+                     "field_p95_s": float(np.percentile(builds, 95)) if builds.size else None,
+                     "field_worst_s": float(builds.max()) if builds.size else None})
+    figs = [r for r in res if "figures_cpu_s" in r]
+    note = "Default configuration (IBSO, seeds + multistart + refine, 3000 evaluations)."
+    if figs:
+        first = np.array([r["figures_cpu_s"][0] for r in figs])
+        later = np.array([c for r in figs for c in r["figures_cpu_s"][1:]])
+        note += (f" Figures (three PNGs per plan, {len(figs)} fresh processes): first plan of a "
+                 f"process median {np.median(first):.2f} s, worst {first.max():.2f} s; later plans "
+                 f"median {np.median(later):.2f} s CPU.")
+    text = write_rows(rows, out, "headline", "Headline", note)
+    tg = targets(rows, figs)
+    if tg:
+        text += "\n" + write_rows(tg, out, "targets", "Targets (issue 11)",
+                                  "Met or missed as measured in the runs above (CPU seconds).")
+        atomic_write_text(out / "headline.md", text)
+    return text
+
+
+def targets(rows: list[dict], figs: list[dict]) -> list[dict]:
+    """Issue 11's targets against the headline rows: measured value and met / missed."""
+    out = []
+
+    def add(what, measured, ok):
+        out.append({"target": what, "measured": measured, "met": "met" if ok else "**missed**"})
+
+    for r in rows:
+        n = r["set"]
+        add(f"{n}: feasible (exact rule) in every run", f"{r['feasible']}/{r['runs']}",
+            r["feasible"] == r["runs"])
+        add(f"{n}: median gap <= 0.3 %", f"{r['gap_median_pct']:.2f} %", r["gap_median_pct"] <= 0.3)
+        add(f"{n}: p95 gap <= 1 %", f"{r['gap_p95_pct']:.2f} %", r["gap_p95_pct"] <= 1.0)
+        add(f"{n}: one plan incl. its field build <= 2 s (p95)",
+            f"median {r['cpu_field_median_s']:.2f} s, p95 {r['cpu_field_p95_s']:.2f} s, "
+            f"worst {r['cpu_field_worst_s']:.2f} s", r["cpu_field_p95_s"] <= 2.0)
+        if r["field_worst_s"] is not None:
+            add(f"{n}: field build <= 1 s (500 m box)",
+                f"median {r['field_median_s']:.2f} s, p95 {r['field_p95_s']:.2f} s, "
+                f"worst {r['field_worst_s']:.2f} s", r["field_p95_s"] <= 1.0)
+    if figs:
+        first = max(r["figures_cpu_s"][0] for r in figs)
+        later = max(c for r in figs for c in r["figures_cpu_s"][1:])
+        add("figures <= 0.5 s per plan, the first in a process included",
+            f"first {first:.2f} s, later {later:.2f} s (worst)", first <= 0.5 and later <= 0.5)
+    return out
+
+
 def holdout_section(args, out: Path) -> str:
     """The default configuration on the holdout set (``--holdout``), ``--runs`` seeds."""
     refs = set_references(args.holdout)
@@ -484,6 +558,8 @@ def main(argv=None) -> int:
                              "CPU time of the three PNGs of one plan (`save_plan_figures`): the "
                              "first plan of a fresh process (matplotlib's import included) and "
                              "the plans after it."))
+    if "headline" in sections:
+        md.append(headline(args, out))
     text = "\n".join(md)
     atomic_write_text(out / f"summary_{'_'.join(sections)}.md", text)
     write_manifest(out, "scripts/bench_path3d_set.py", vars(args), seed=args.seed)
