@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from kernel.cli import setup_logging, write_manifest
-from kernel.files import atomic_write_json, atomic_write_text
+from kernel.files import InputError, atomic_write_json, atomic_write_text
 
 log = logging.getLogger("worldset_path3d")
 
@@ -42,8 +42,15 @@ def world_reference(world, extra_routes=()) -> dict:
     # with the fast field (its optimistic error added to their targets), and the result is
     # certified with the exact clearance
     coarse = world.combine == "sum"
-    ref = reference_length(world, grid_spacings=(20.0,) if coarse else (10.0,),
-                           extra_routes=extra_routes, field=field_for(world))
+    try:
+        ref = reference_length(world, grid_spacings=(20.0,) if coarse else (10.0,),
+                               extra_routes=extra_routes, field=field_for(world))
+    except InputError:
+        if not coarse:
+            raise
+        # a 20 m lattice can miss a narrow free passage: the 10 m one
+        ref = reference_length(world, grid_spacings=(10.0,), extra_routes=extra_routes,
+                               field=field_for(world))
     lb, kind = proven_lower_bound(world)
     d = {k: (None if isinstance(v, float) and not np.isfinite(v) else v)
          for k, v in ref.to_dict().items()}
@@ -101,7 +108,11 @@ def main(argv=None) -> int:
         elif old is None or only or routes or args.recompute:
             if (routes or args.recompute) and old is not None:
                 routes.append(np.asarray(old["points"], float))
-            new = world_reference(w, routes)
+            try:
+                new = world_reference(w, routes)
+            except InputError as e:  # no route on either lattice: the world is left out
+                log.warning("%s: left out (%s)", label, e)
+                continue
             if old is not None and old["length_m"] <= new["length_m"]:
                 log.info("%s: kept %.2f m (new %.2f m)", label, old["length_m"], new["length_m"])
             else:
