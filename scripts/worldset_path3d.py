@@ -13,7 +13,7 @@ shortest routes a benchmark found; a reference only ever gets shorter and stays 
 Per-world references are cached under ``refs/`` (an interrupted run resumes).
 
     nice .venv/bin/python scripts/worldset_path3d.py --out results/path3d/worldset
-    nice .venv/bin/python scripts/worldset_path3d.py --out results/path3d/holdout --n 12 --seed 3031 --no-cases
+    nice .venv/bin/python scripts/worldset_path3d.py --out results/path3d/holdout --n 14 --seed 3031 --no-cases
 """
 from __future__ import annotations
 
