@@ -384,6 +384,7 @@ def holdout_section(args, out: Path) -> str:
                       f"{len(refs)} worlds of {args.holdout} (another seed, never used to choose "
                       f"anything), {args.runs} seeds each.")
     write_rows(gap_rows(recs, refs, ("world",)), out, "holdout_worlds", "Holdout: per world")
+    atomic_write_json(out / "holdout_routes_below_reference.json", routes_below_reference(recs, refs))
     return text
 
 
