@@ -165,10 +165,19 @@ def growth_reference(world, label: str, cache_path: Path) -> dict:
 
         # a 20 m grid route (scaled with the box), the band moved with the field, certified
         # exactly (the same method as the set's sum worlds)
-        ref = reference_length(world, grid_spacings=(20.0 * k,), n_vertices=400,
-                               field=field_for(world))
+        from kernel.files import InputError
+
+        ref = None
+        for spacing in (20.0 * k, 10.0 * k):  # a coarse lattice can miss a narrow passage
+            try:
+                ref = reference_length(world, grid_spacings=(spacing,), n_vertices=400,
+                                       field=field_for(world))
+                break
+            except InputError as e:
+                log.warning("%s: %s at %.0f m", label, e, spacing)
         lb, kind = proven_lower_bound(world)
-        cache[label] = {"length_m": ref.length_m, "lower_m": ref.lower_m, "proven_lower_m": lb,
+        cache[label] = {"length_m": None if ref is None else ref.length_m,
+                        "lower_m": None if ref is None else ref.lower_m, "proven_lower_m": lb,
                         "proven_lower_kind": kind, "cpu_s": time.process_time() - c0}
         atomic_write_json(cache_path, cache)
     return cache[label]
