@@ -485,12 +485,15 @@ def main(argv=None) -> int:
                      out / "routes_below_reference.json")
         builds = np.array([r["field_cpu_s"] for r in recs if r.get("field_cpu_s", 0) > 0.05])
         if builds.size:
-            md.append(write_rows([{"worlds": int(builds.size),
+            md.append(write_rows([{"builds": int(builds.size),
+                                   "worlds": len({r["world"] for r in recs if r.get("field_cpu_s", 0) > 0.05}),
                                    "cpu_median_s": float(np.median(builds)),
                                    "cpu_p95_s": float(np.percentile(builds, 95)),
                                    "cpu_worst_s": float(builds.max())}], out, "set_field",
                                  "Set: clearance field build",
-                                 "Once per world (cached), not in the plan times above."))
+                                 "CPU time of each build (a world is built again when the "
+                                 "cache of 4 fields has dropped it; the first run of a world in "
+                                 "its process pays it); not in cpu_*, added in cpu_field_*."))
         full = [r for r in recs if r["config"] == "ibso"]
         md.append(write_rows(stage_rows(full), out, "set_stages",
                              "Set: stages of the full IBSO configuration",
