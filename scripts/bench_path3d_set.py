@@ -544,9 +544,11 @@ def main(argv=None) -> int:
         md.append(write_rows(gap_rows(grow, allrefs, ("kind", "value")), out, "growth",
                              "Growth: peaks, threats, box",
                              "Peaks (4 threats), threats (12 peaks), box size (12 peaks, 4 "
-                             "threats, all lengths scaled with the box but d_s), IBSO with every "
-                             f"stage, default budget, one world per point, {args.growth_runs} "
-                             "seeds."))
+                             "threats, all lengths scaled with the box but d_s), IBSO with the "
+                             f"default stages and budget, one world per point, {args.growth_runs} "
+                             "seeds. References: a 20 m grid route (10 m where that has none; "
+                             "none: gap blank) pulled taut, not refined from the runs' routes, so "
+                             "a negative gap is a reference that is not tight."))
         bud = [r for r in recs if r["world"] not in grefs]
         for r in bud:
             r["budget"] = r["n_evals"]
