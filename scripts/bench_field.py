@@ -28,10 +28,12 @@ def worlds_list():
     import worlds
     from worlds.generate import generate_peaks3d
 
+    # sum worlds with the world set's peak heights (60 m to clip(3000 m / n, 120, 220)): the
+    # generator keeps the summed terrain under the box top, which taller peaks cannot
     out = [("case1", worlds.case("case1")), ("case2", worlds.case("case2")),
-           ("gen-sum-p12-s1", generate_peaks3d(12, 4, 1, combine="sum")),
+           ("gen-sum-p12-s1", generate_peaks3d(12, 4, 1, combine="sum", height_m=(60.0, 220.0))),
            ("gen-max-p24-s3", generate_peaks3d(24, 8, 3, combine="max")),
-           ("gen-sum-p24-s4", generate_peaks3d(24, 8, 4, combine="sum"))]
+           ("gen-sum-p24-s4", generate_peaks3d(24, 8, 4, combine="sum", height_m=(60.0, 125.0)))]
     return out
 
 
