@@ -58,8 +58,9 @@ log = logging.getLogger(__name__)
 DEGREE = 3
 #: stages that :func:`run_stages` knows (in the order they run)
 STAGES = ("seeds", "polish", "multistart", "refine")
-#: stages run by default: ``polish`` is off (on the world set it shortened nothing measurable
-#: once ``multistart`` and ``refine`` run and cost 0.1-0.4 s; ``results/path3d/set``)
+#: stages run by default: ``polish`` is off (on the 40-world set, once ``multistart`` and
+#: ``refine`` run, adding it changed no length measurably, paired by seed: worse on 4 worlds,
+#: better on 3, for 0.07 s more CPU median; ``results/path3d/set``, docs/path3d.md)
 DEFAULT_STAGES = ("seeds", "multistart", "refine")
 #: how many distinct corridors ``multistart`` polishes (the search's best included)
 N_CORRIDORS = 3
