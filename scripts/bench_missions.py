@@ -55,12 +55,22 @@ LARGE = [(50, 5)]
 LARGE_WORLDS = ("case2", "gen-rough")
 WORLDS = ("case1", "case2", "gen-rough", "gen-low")
 #: the leg budget / polish study (plan only): missions (world, K, m, objective, replicate) and
-#: configurations (evaluations per leg, polish), each mission planned with every configuration
+#: configurations (evaluations per leg in the cost phase, polish of free legs, evaluations per
+#: pinned leg in the smoothing), each mission planned with every configuration
 TUNE_MISSIONS = [(w, k, m, obj, r) for w in WORLDS for (k, m) in ((10, 2), (20, 3))
                  for obj, r in (("minsum", 0), ("minsum", 1), ("minmax", 0))]
-TUNE_CONFIGS = [(500, True), (1000, True), (1500, True), (3000, True), (1500, False)]
+TUNE_CONFIGS = [(500, True, 500), (1000, True, 1000), (1500, True, 1500), (3000, True, 3000),
+                (1500, False, 1500), (3000, False, 3000), (1500, False, 6000), (1500, True, 6000)]
 #: the configuration the tuning compares against (the defaults before it)
-TUNE_REFERENCE = (1500, False)
+TUNE_REFERENCE = (1500, False, 1500)
+
+
+def _tune_key(world, k, m, obj, r, config) -> str:
+    evals, polish, smooth = config
+    tail = "" if smooth == evals else f"_s{smooth}"
+    return f"tune_{world}_{k}_{m}_{obj}_{r}_e{evals}_{'pol' if polish else 'nopol'}{tail}"
+
+
 def make_world(name: str):
     import worlds
     from worlds.generate import generate_peaks3d
@@ -82,7 +92,8 @@ def _cpu() -> float:
 
 def run_mission(seed: int, world: str, targets: int, vehicles: int, objective: str,
                 jobs: int = 1, followers: tuple = ("pointmass",), altitude=None,
-                leg_evals: int | None = None, polish: bool | None = None, cli: bool = False) -> dict:
+                leg_evals: int | None = None, polish: bool | None = None, cli: bool = False,
+                smooth_evals: int | None = None) -> dict:
     """Generate, plan and fly one mission (``followers=()``: plan only); one record.
 
     In-process plans (``cli=False``) reuse the world's clearance field (built before the timer
@@ -97,21 +108,22 @@ def run_mission(seed: int, world: str, targets: int, vehicles: int, objective: s
     if cli:
         rec, checked = _plan_record_cli(mission, seed, jobs)
     else:
-        rec, checked = _plan_record(mission, seed, jobs, leg_evals, polish)
+        rec, checked = _plan_record(mission, seed, jobs, leg_evals, polish, smooth_evals)
     rec.update(world=world, targets=targets, vehicles=vehicles, objective=objective)
     for f in followers:
         rec.update(_verify_record(checked, f))
     return rec
 
 
-def _plan_record(mission, seed: int, jobs: int, leg_evals, polish) -> tuple[dict, dict]:
+def _plan_record(mission, seed: int, jobs: int, leg_evals, polish, smooth_evals=None) -> tuple[dict, dict]:
     from planner.missions import plan_mission
     from planner.missions.legs import shared_field
 
     t0 = time.process_time()
     shared_field(mission.world)
     field_cpu = time.process_time() - t0
-    opts = {k: v for k, v in (("leg_evals", leg_evals), ("polish", polish)) if v is not None}
+    opts = {k: v for k, v in (("leg_evals", leg_evals), ("polish", polish), ("smooth_evals", smooth_evals))
+            if v is not None}
     cpu0, t0 = _cpu(), time.perf_counter()
     d = plan_mission(mission, seed=seed, jobs=jobs, **opts).to_dict()
     rec, checked = _record_of(d, mission, jobs, time.perf_counter() - t0, _cpu() - cpu0)
@@ -155,6 +167,7 @@ def _record_of(d: dict, mission, jobs: int, plan_wall: float, plan_cpu: float) -
     straight = [planned[e] and abs(C[e] - np.linalg.norm(P[e[0]] - P[e[1]])) < 1e-6 for e in route_edges]
     rec = {"jobs": jobs, "plan_wall_s": plan_wall, "plan_cpu_s": plan_cpu,
            "leg_evals": d["leg_evals"], "leg_polish": d["leg_polish"],
+           "smooth_evals": d.get("smooth_evals", d["leg_evals"]),
            "field_build_s": d["field_build_s"], "leg_cost_time_s": d["leg_cost_time_s"],
            "smooth_time_s": d["smooth_time_s"],
            "route_legs_straight": int(sum(straight)), "route_legs": len(straight),
@@ -195,10 +208,14 @@ def specs(only: str | None):
                              altitude=[150.0, 250.0]), 200 + i))
     if only in (None, "tune"):  # plan only: the same missions at every leg budget / polish
         for i, (world, k, m, obj, r) in enumerate(TUNE_MISSIONS):
-            for evals, polish in TUNE_CONFIGS:
-                out.append((f"tune_{world}_{k}_{m}_{obj}_{r}_e{evals}_{'pol' if polish else 'nopol'}",
-                            run_mission, dict(world=world, targets=k, vehicles=m, objective=obj,
-                                              followers=[], leg_evals=evals, polish=polish), 300 + i))
+            for config in TUNE_CONFIGS:
+                evals, polish, smooth = config
+                opts = dict(leg_evals=evals, polish=polish)
+                if smooth != evals:
+                    opts["smooth_evals"] = smooth
+                out.append((_tune_key(world, k, m, obj, r, config), run_mission,
+                            dict(world=world, targets=k, vehicles=m, objective=obj, followers=[], **opts),
+                            300 + i))
     if only in (None, "target"):
         for r in range(5):
             out.append((f"target_case2_20_3_minsum_{r}", run_mission,
@@ -298,22 +315,26 @@ def _tune_table(tune: list[dict]) -> list[str]:
         return r["key"].rsplit("_e", 1)[0]
 
     def config_of(r):
-        return (int(r["leg_evals"]), bool(r["leg_polish"]))
+        return (int(r["leg_evals"]), bool(r["leg_polish"]), int(r.get("smooth_evals") or r["leg_evals"]))
 
     ref = {mission_of(r): r for r in tune if config_of(r) == TUNE_REFERENCE}
+    e, p, sm = TUNE_REFERENCE
     lines = ["## Leg budget and polish (plan only, median / p95 / worst)", "",
-             "| evaluations per leg | polish | missions | feasible | gap % | plan CPU s | "
-             f"length / length at {TUNE_REFERENCE[0]} without polish - 1, % |",
-             "|---|---|---|---|---|---|---|"]
-    for evals, polish in TUNE_CONFIGS:
-        sel = [r for r in tune if config_of(r) == (evals, polish)]
+             "| evaluations per leg (costs) | polish | evaluations per pinned leg (smoothing) | missions "
+             "| feasible | gap % | plan CPU s | length / length of the reference - 1, % |",
+             "|---|---|---|---|---|---|---|---|"]
+    for config in TUNE_CONFIGS:
+        sel = [r for r in tune if config_of(r) == config]
         if not sel:
             continue
         paired = [100 * (_value(r) / _value(ref[mission_of(r)]) - 1) for r in sel if mission_of(r) in ref]
-        lines.append(f"| {evals} | {'yes' if polish else 'no'} | {len(sel)} | "
+        lines.append(f"| {config[0]} | {'yes' if config[1] else 'no'} | {config[2]} | {len(sel)} | "
                      f"{sum(bool(r['feasible']) for r in sel)}/{len(sel)} | {_dist([_gap(r) for r in sel])} | "
                      f"{_dist([r['plan_cpu_s'] for r in sel])} | "
                      f"{_signed_dist(paired) if paired else '-'} |")
+    lines += ["", f"Reference: {e} evaluations per leg, {'with' if p else 'no'} polish, {sm} per pinned "
+              "leg (the defaults before the study). Length: total for min-sum, longest route for "
+              "min-max; paired per mission."]
     return lines
 
 

@@ -35,6 +35,7 @@ def _check_seed(seed: int) -> None:
 
 def build_plan_parser() -> argparse.ArgumentParser:
     from planner.missions.legs import DEFAULT_LEG_EVALS
+    from planner.missions.plan import SMOOTH_FACTOR
 
     p = argparse.ArgumentParser(
         prog="ibso mission plan", description="plan a multi-vehicle mission: routes, 3D legs, take-off times"
@@ -55,9 +56,15 @@ def build_plan_parser() -> argparse.ArgumentParser:
         help=f"evaluation budget per planned leg (default {DEFAULT_LEG_EVALS})",
     )
     p.add_argument(
-        "--no-polish",
+        "--smooth-evals",
+        type=positive_int,
+        default=None,
+        help=f"evaluation budget per pinned leg of the smooth routes (default {SMOOTH_FACTOR} x --leg-evals)",
+    )
+    p.add_argument(
+        "--polish",
         action="store_true",
-        help="free legs without the polish stage after the search (faster, longer legs)",
+        help="free legs get the 3D planner's polish stage after the search (more CPU)",
     )
     p.add_argument("--no-plots", action="store_true", help="no PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
@@ -124,7 +131,8 @@ def plan_main(argv=None) -> int:
         jobs=args.jobs,
         leg_evals=args.leg_evals,
         scheduler=args.scheduler,
-        polish=not args.no_polish,
+        polish=args.polish,
+        smooth_evals=args.smooth_evals,
     )
     files = write_plan_outputs(plan, args.out, plots=not args.no_plots)
     write_manifest(

@@ -49,8 +49,10 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-#: evaluation budget of one planned leg
-DEFAULT_LEG_EVALS = 1500
+#: evaluation budget of one planned leg (chosen on 24 generated missions by the tune part of
+#: scripts/bench_missions.py: 3000 without polish was as short as any configuration tried, at
+#: the least CPU among those; docs/missions.md)
+DEFAULT_LEG_EVALS = 3000
 #: a pinned control point sits min(LEAD_CHORD * chord, LEAD_DS * d_s) from its end
 LEAD_CHORD, LEAD_DS = 0.15, 1.0
 

@@ -13,7 +13,7 @@ Steps of :func:`plan_mission` (``K`` targets, node 0 the depot, node ``i`` targe
    uses is planned, until the tour uses planned legs only.  Each pass plans at least one new leg,
    so this ends; batches run in parallel with ``jobs``.  An uncertifiable leg costs
    ``INFEASIBLE_FACTOR`` times the largest straight distance, so tours avoid it where they can.
-   A planned leg is the search followed by the 3D planner's ``polish`` stage (``polish``), and
+   With ``polish`` a planned leg is the search followed by the 3D planner's ``polish`` stage;
    every leg uses the world's one clearance field, built before the leg workers fork
    (:func:`planner.missions.legs.shared_field`).
 3. **Routes** from the last tour.
@@ -46,8 +46,12 @@ __all__ = ["plan_mission", "MissionPlan", "leg_seed", "INFEASIBLE_FACTOR"]
 log = logging.getLogger(__name__)
 
 INFEASIBLE_FACTOR = 10.0
-#: free legs polished after the search (see plan_mission)
-DEFAULT_POLISH = True
+#: free legs polished after the search (see plan_mission); off: on the tune set it shortened
+#: missions by 0.0-0.1 % (median) for 30-60 % more CPU, less than a larger search budget
+DEFAULT_POLISH = False
+#: evaluations per pinned leg of the smooth routes (step 4; there are only K + m of them), as
+#: a multiple of the evaluations per free leg
+SMOOTH_FACTOR = 1
 
 
 def leg_seed(seed: int, i: int, j: int, attempt: int = 0) -> int:
@@ -154,10 +158,13 @@ def plan_mission(
     max_passes: int = 50,
     scheduler: str | None = None,
     polish: bool = DEFAULT_POLISH,
+    smooth_evals: int | None = None,
 ) -> MissionPlan:
     """Plan ``mission`` (see the module text); the same seed gives the same plan for any
     ``jobs`` (worker processes) or Dask ``scheduler`` address.  ``polish``: free legs get the
-    3D planner's ``polish`` stage after the search (:func:`planner.missions.legs.plan_leg`)."""
+    3D planner's ``polish`` stage after the search (:func:`planner.missions.legs.plan_leg`);
+    ``leg_evals`` is the budget of each free leg in step 2, ``smooth_evals`` that of each pinned
+    leg in step 4 (default :data:`SMOOTH_FACTOR` times ``leg_evals``)."""
     t0 = time.perf_counter()
     cpu0 = time.process_time()
     shared_field(mission.world)  # once, before any worker forks (they inherit it)
@@ -179,10 +186,12 @@ def plan_mission(
     log.info(
         "mission: %d legs planned in %d passes (%.1f s)", costs.n_planned, costs.passes, t_costs - t_field
     )
-    vehicle_legs = _smooth_routes(mission, costs.routes, costs.leg, seed, runner, leg_evals, optimizer)
+    smooth = SMOOTH_FACTOR * int(leg_evals) if smooth_evals is None else int(smooth_evals)
+    vehicle_legs = _smooth_routes(mission, costs.routes, costs.leg, seed, runner, smooth, optimizer)
     t_smooth = time.perf_counter()
     curves, sched = _join_and_schedule(mission, vehicle_legs)
     stats = _stats(costs, leg_evals, optimizer, jobs, polish)
+    stats["smooth_evals"] = smooth
     stats.update(
         field_build_s=t_field - t0,
         leg_cost_time_s=t_costs - t_field,

@@ -12,6 +12,7 @@ from planner.missions.planfile import MissionPlan
 from planner.missions.routes import join_legs
 from planner.missions.schedule import deconflict, min_separation
 from planner.paths.bspline import basis_matrix
+from planner.paths.path3d import certify
 from planner.paths.trajectory import SplinePath, Trajectory
 
 
@@ -60,6 +61,15 @@ def test_every_leg_of_a_world_uses_the_one_clearance_field(case2):
     # what makes sharing right: the field does not depend on the start and the goal
     f, g = ClearanceField(ab, spacing_m=8.0), ClearanceField(cd, spacing_m=8.0)
     assert np.array_equal(f.values, g.values)
+
+
+def test_a_polished_leg_is_certified_and_no_longer(case2):
+    a, b = (50.0, 50.0, 200.0), (150.0, 200.0, 250.0)
+    raw = plan_leg(case2, a, b, evals=200, seed=3, try_straight=False)
+    polished = plan_leg(case2, a, b, evals=200, seed=3, try_straight=False, polish=True)
+    assert polished.feasible and certify(polished.world, polished.control_points).feasible
+    assert polished.length_m <= raw.length_m + 1e-9
+    assert np.array_equal(polished.control_points[[0, -1]], raw.control_points[[0, -1]])
 
 
 def test_leg_tasks_do_not_depend_on_the_number_of_processes(case2):
