@@ -372,7 +372,8 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--out", type=Path, default=REPO / "results" / "missions")
     p.add_argument("--only", choices=("grid", "target", "open", "tune"), default=None)
-    p.add_argument("--match", default="*", help="only the task keys matching this glob (chunks of a part)")
+    p.add_argument("--match", default="*",
+                   help="only the task keys matching one of these comma-separated globs (chunks of a part)")
     p.add_argument("--seed", type=int, default=2026)
     p.add_argument("--summary-only", action="store_true", help="tables from the stored runs")
     args = p.parse_args(argv)
@@ -381,7 +382,8 @@ def main(argv=None) -> int:
     logging.getLogger("sim").setLevel(logging.WARNING)
     all_tasks = make_tasks(specs(None), seed=args.seed)
     if not args.summary_only:
-        chosen = {s[0] for s in specs(args.only) if fnmatch.fnmatchcase(s[0], args.match)}
+        globs = args.match.split(",")
+        chosen = {s[0] for s in specs(args.only) if any(fnmatch.fnmatchcase(s[0], g) for g in globs)}
         run_batch([t for t in all_tasks if t.key in chosen], args.out / "runs", progress_every=1)
     from batchrun import load_records
 
