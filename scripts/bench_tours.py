@@ -66,9 +66,13 @@ def _thin(hist, k: int = 150) -> dict:
     return {key: [hist[key][i] for i in idx] for key in hist}
 
 
-def task_solve(seed, shared, name, optimizer, salesmen, objective, time_limit_s, evals=None):
+def task_solve(seed, shared, name, optimizer, salesmen, objective, time_limit_s, evals=None, hyper=None):
+    from planner.tours import kernels
+
     inst = _instance(shared, name)
     trace: list = []
+    # numba compiles (or loads from its disk cache) before the clock starts: reported apart
+    compile_s = kernels.warm_up() if kernels.available() else None
 
     def record(solver):  # (wall s, CPU s, best) whenever the best improves
         if not trace or solver.best_f < trace[-1][2]:
@@ -77,7 +81,7 @@ def task_solve(seed, shared, name, optimizer, salesmen, objective, time_limit_s,
 
     cpu0 = time.process_time()
     r = solve(inst, optimizer, salesmen, objective, rng=seed, time_limit_s=time_limit_s,
-              evals=evals, callback=record)
+              evals=evals, callback=record, **(hyper or {}))
     cpu_s = time.process_time() - cpu0
     v = validate_routes(inst, [[c + 1 for c in x] for x in r.routes], salesmen=salesmen,
                         objective=objective)
@@ -85,6 +89,7 @@ def task_solve(seed, shared, name, optimizer, salesmen, objective, time_limit_s,
             "n_evals": r.n_evals, "n_iter": r.n_iter, "wall_time_s": r.wall_time_s, "cpu_s": cpu_s,
             "iter_to_best": r.iter_to_best, "time_to_best_s": r.time_to_best_s,
             "evals_to_best": r.evals_to_best, "history": _thin(r.history), "trace": trace,
+            "compile_s": compile_s,
             "routes": r.routes if name in ("pcb442", "eil51", "kroA100") else None}
 
 

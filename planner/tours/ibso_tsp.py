@@ -35,12 +35,15 @@ TSP and min-sum MTSP on the transformed graph, :class:`MinMaxSpace` for min-max 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
 from kernel.files import InputError
 from planner.optimizers.levy import levy
+from planner.tours import kernels
 from planner.tours.base import TourSolver
+from planner.tours.kernels import FastLocalSearch
 from planner.tours.local_search import LocalSearch, nearest_neighbour_tour
 from planner.tours.mtsp import MinMaxSearch, giant_to_routes, split_minmax, transform
 from planner.tours.registry import register
@@ -62,6 +65,7 @@ IBSO_DEFAULTS = dict(
     omega=2.0,
     limit=60,
     scout_kicks=6,
+    walk=None,
     levy=True,
     disturbance=True,
     bee_search=True,
@@ -69,17 +73,45 @@ IBSO_DEFAULTS = dict(
 )
 #: options of the local search / the spaces
 SPACE_DEFAULTS = dict(
-    k_2opt=8, k_or=6, max_segment=3, p_ruin=1.0, p_route=0.5, p_longest=1.0, routes=False, balance=True
+    k_2opt=8,
+    k_or=6,
+    max_segment=3,
+    p_ruin=1.0,
+    p_route=0.5,
+    p_longest=1.0,
+    routes=False,
+    balance=True,
+    accel="auto",
+    kick="swap",
+    slack=0.0,
 )
 TOUR_STEP = (50, 8)
 MINMAX_STEP = (8, 2)
 
 
 class TourSpace:
-    """Tours as (t, pos, length) with 2-opt + Or-opt local search over the matrix ``D``."""
+    """Tours as (t, pos, length) with 2-opt + Or-opt local search over the matrix ``D``.
 
-    def __init__(self, D: np.ndarray, **ls_options):
-        self.ls = LocalSearch(D, **ls_options)
+    ``accel``: ``"auto"`` (the compiled :class:`~planner.tours.kernels.FastLocalSearch` when
+    numba is installed, else the Python :class:`~planner.tours.local_search.LocalSearch`),
+    ``"numba"`` or ``"python"``.  Both make the same moves and give the same tours."""
+
+    def __init__(
+        self,
+        D: np.ndarray,
+        accel: str = "auto",
+        coords=None,
+        kick: str = "swap",
+        slack: float = 0.0,
+        **ls_options,
+    ):
+        if kick not in ("swap", "bridge"):
+            raise InputError(f"kick must be swap or bridge, got {kick!r}")
+        self.kick, self.slack = kick, float(slack)
+        self.fast = _use_numba(accel)
+        self.ls: Any = (
+            FastLocalSearch(D, coords=coords, **ls_options) if self.fast else LocalSearch(D, **ls_options)
+        )
         self.Dnp = np.asarray(D)
         self.n = len(D)
 
@@ -90,35 +122,120 @@ class TourSpace:
         return s[2]
 
     def initial(self, rng: np.random.Generator, index: int):
-        t = nearest_neighbour_tour(self.Dnp, int(rng.integers(self.n))).tolist()
+        t0 = nearest_neighbour_tour(self.Dnp, int(rng.integers(self.n)))
+        t = t0.astype(np.int64) if self.fast else t0.tolist()
         pos = self.ls.make_pos(t)
         self.ls.improve(t, pos)
         return (t, pos, self.ls.length(t))
 
+    def _copy(self, s):
+        return (s[0].copy(), s[1].copy()) if self.fast else (list(s[0]), list(s[1]))
+
     def neighbour(self, s, rng, n_kicks: int, step: float):
-        t, pos = list(s[0]), list(s[1])
+        t, pos = self._copy(s)
+        if self.fast:
+            return (t, pos, s[2] + self.ls.kick_improve(t, pos, rng, n_kicks, max(1, int(step))))
         dirty, delta = self.ls.kick(t, pos, rng, n_kicks, max(1, int(step)))
         return (t, pos, s[2] + delta - self.ls.improve(t, pos, dirty))
 
     def bee(self, s, partner, rng):
-        t, pos = list(s[0]), list(s[1])
+        t, pos = self._copy(s)
         n = self.n
         c = int(rng.integers(n))
         pt, pp = partner[0], partner[1]
-        d = pt[(pp[c] + (1 if rng.random() < 0.5 else -1)) % n]
-        c2 = t[(pos[c] + 1) % n]
+        d = int(pt[(pp[c] + (1 if rng.random() < 0.5 else -1)) % n])
+        c2 = int(t[(pos[c] + 1) % n])
         if d == c2 or d == t[pos[c] - 1]:
+            if self.fast:
+                return (t, pos, s[2] + self.ls.kick_improve(t, pos, rng, 1, n // 4 or 1))
             dirty, delta = self.ls.kick(t, pos, rng, 1, n // 4 or 1)
         else:  # 2-opt move that makes (c, d) a tour edge
-            d2 = t[(pos[d] + 1) % n]
+            d2 = int(t[(pos[d] + 1) % n])
             D = self.ls.D
-            delta = D[c][d] + D[c2][d2] - D[c][c2] - D[d][d2]
-            self.ls._reverse(t, pos, pos[c2], pos[d])
+            delta = int(D[c][d] + D[c2][d2] - D[c][c2] - D[d][d2])
+            if self.fast:
+                self.ls.reverse(t, pos, int(pos[c2]), int(pos[d]))
+            else:
+                self.ls._reverse(t, pos, pos[c2], pos[d])
             dirty = [c, c2, d, d2]
         return (t, pos, s[2] + delta - self.ls.improve(t, pos, dirty))
 
+    def draw_kicks(self, rng, counts, step: float) -> np.ndarray:
+        """Rows ``(i, l1, l2, l3)`` for ``sum(counts)`` kicks: segment swaps (``l3 = 0``), or with
+        ``kick = "bridge"`` double bridges, segments uniform in ``1 .. step``."""
+        n, k = self.n, int(np.sum(counts))
+        parts = 3 if self.kick == "bridge" else 2
+        cap = max(1, min(max(1, int(step)), (n - 2) // parts))
+        lens = rng.integers(1, cap + 1, size=(k, parts))
+        kicks = np.zeros((k, 4), np.int64)
+        kicks[:, 0] = rng.integers(n, size=k)
+        kicks[:, 1 : 1 + parts] = lens
+        return kicks
+
+    def walk(self, s, rng, counts, scale, step: float, max_evals: int, gbest: float):
+        """``len(scale)`` iterations of one beetle ``s``, at most ``max_evals`` candidates.
+
+        Each iteration makes two antennae (copies of the beetle kicked ``counts[2r]`` resp.
+        ``counts[2r + 1]`` times and re-optimized), takes the better (the first on ties) and keeps
+        it if it is shorter, no longer than ``scale[r]`` times the beetle, or within the slack
+        (``slack`` times the beetle's mean edge) of the best length seen (``gbest``, then the
+        candidates).  Returns the beetle, the candidates' lengths in order, the last iteration
+        that shortened it (-1: none) and the shortest candidate ``(t, pos, length)`` if one is
+        below ``gbest`` (else None)."""
+        kicks = self.draw_kicks(rng, counts, step)
+        slack = self.slack * s[2] / self.n
+        if self.fast:
+            counts = np.asarray(counts, np.int64)
+            return self.ls.walk(s, counts, kicks, np.asarray(scale, float), slack, max_evals, gbest)
+        return self._walk_python(s, counts, kicks.tolist(), scale, slack, max_evals, gbest)
+
+    def _kicked(self, t, pos, L, kicks):
+        """A kicked and re-optimized copy of ``(t, pos)`` (the Python path); its length."""
+        ct, cp, dirty, delta = list(t), list(pos), [], 0
+        for i, l1, l2, l3 in kicks:
+            if l3:
+                touched, d = self.ls.double_bridge_at(ct, cp, i, l1, l2, l3)
+            else:
+                touched, d = self.ls.segment_swap_at(ct, cp, i, l1, l2)
+            dirty.extend(touched)
+            delta += d
+        return ct, cp, L + delta - self.ls.improve(ct, cp, dirty)
+
+    def _walk_python(self, s, counts, kicks, scale, slack, max_evals, gbest):
+        t, pos, L = s
+        vals: list = []
+        last, found, k0 = -1, None, 0
+        for r in range(len(scale)):
+            cands = []
+            for a in range(2):
+                if len(vals) >= max_evals:
+                    break
+                k1 = k0 + int(counts[2 * r + a])
+                ct, cp, v = self._kicked(t, pos, L, kicks[k0:k1])
+                k0 = k1
+                vals.append(v)
+                if v < gbest:
+                    gbest, found = v, (list(ct), list(cp), v)
+                cands.append((v, ct, cp))
+            if not cands:
+                break
+            v, ct, cp = cands[1] if len(cands) == 2 and cands[1][0] < cands[0][0] else cands[0]
+            if v < L or v <= L * scale[r] or v <= gbest + slack:
+                if v < L:
+                    last = r
+                t, pos, L = ct, cp, v
+        return (t, pos, L), vals, last, found
+
     def mean(self, sols) -> float:
         return float(np.mean([s[2] for s in sols]))
+
+
+def _use_numba(accel: str) -> bool:
+    if accel not in ("auto", "numba", "python"):
+        raise InputError(f"accel must be auto, numba or python, got {accel!r}")
+    if accel == "numba" and not kernels.available():
+        raise InputError("accel='numba' needs numba (pip install 'ibso-planner[fast]')")
+    return accel == "numba" or (accel == "auto" and kernels.available())
 
 
 class MinMaxSpace:
@@ -143,8 +260,12 @@ class MinMaxSpace:
         p_longest: float = 1.0,
         objective: str = "minmax",
         balance: bool = True,
+        accel: str = "auto",
         **ls_options,
     ):
+        _use_numba(accel)  # checked; the route-set search has no compiled path yet
+        ls_options.pop("kick", None)
+        ls_options.pop("slack", None)
         self.p_ruin, self.p_route, self.p_longest = p_ruin, p_route, p_longest
         self.minsum = objective == "minsum"
         self.Dnp = np.asarray(D)
@@ -231,8 +352,9 @@ def make_space(problem, **space_options):
     opts.pop("p_route")
     opts.pop("p_longest")
     opts.pop("balance")
-    D = transform(problem.D, problem.salesmen, problem.depot) if problem.salesmen > 1 else problem.D
-    return TourSpace(D, **opts)
+    if problem.salesmen > 1:
+        return TourSpace(transform(problem.D, problem.salesmen, problem.depot), **opts)
+    return TourSpace(problem.D, coords=problem.euc2d_coords, **opts)
 
 
 @register("ibso")
@@ -254,6 +376,7 @@ class TourIBSO(TourSolver):
         self.beta, self.levy_scale, self.max_kicks = float(p["beta"]), p["levy_scale"], p["max_kicks"]
         self.accept0, self.omega = float(p["accept0"]), float(p["omega"])
         self.limit, self.scout_kicks = int(p["limit"]), int(p["scout_kicks"])
+        self.walk = None if p["walk"] is None else max(1, int(p["walk"]))
         self.levy, self.disturbance = bool(p["levy"]), bool(p["disturbance"])
         self.bee_search, self.scout = bool(p["bee_search"]), bool(p["scout"])
         self.space_options = {k: p[k] for k in SPACE_DEFAULTS}
@@ -296,6 +419,9 @@ class TourIBSO(TourSolver):
             for i in range(len(beetles)):
                 if self.done:
                     break
+                if isinstance(space, TourSpace):
+                    self._walk(space, rng, beetles, stall, i, step, amp)
+                    continue
                 kicks = (
                     1
                     + np.minimum(
@@ -334,6 +460,26 @@ class TourIBSO(TourSolver):
                         stall[i] = 0
             self.end_iteration(space.mean(beetles))
         return self.best
+
+    def _kick_counts(self, rng, size: int) -> np.ndarray:
+        if not self.levy:
+            return np.ones(size, int)
+        steps = np.floor(self.levy_scale * np.abs(levy(rng, size, self.beta)))
+        return 1 + np.minimum(self.max_kicks - 1, steps).astype(int)
+
+    def _walk(self, space, rng, beetles, stall, i, step, amp):
+        """``walk`` antenna iterations of beetle ``i`` in one call (compiled when numba is there)."""
+        w = self.walk if self.walk is not None else max(1, min(32, space.n // 64))
+        counts = self._kick_counts(rng, 2 * w)
+        scale = 1.0 + amp * np.abs(rng.standard_normal(w)) if amp else np.ones(w)
+        left = self.remaining()
+        cap = 2 * w if left is None else min(2 * w, left)
+        s, vals, last, found = space.walk(beetles[i], rng, counts, scale, step, cap, self.best_f)
+        for v in vals:
+            self.evaluated(v, v, lambda: found)
+        done_iters = (len(vals) + 1) // 2
+        beetles[i] = s
+        stall[i] = done_iters - 1 - last if last >= 0 else stall[i] + done_iters
 
     def _bees(self, space, rng, beetles, stall):
         """Onlooker employed-bee searches around beetles picked by rank; greedy."""

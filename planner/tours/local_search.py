@@ -258,7 +258,11 @@ class LocalSearch:
         n = len(t)
         cap = max(1, min(max_len, (n - 2) // 2))
         l1, l2 = (int(v) for v in rng.integers(1, cap + 1, size=2))
-        i = int(rng.integers(n))
+        return self.segment_swap_at(t, pos, int(rng.integers(n)), l1, l2)
+
+    def segment_swap_at(self, t: list, pos: list, i: int, l1: int, l2: int) -> tuple:
+        """The segment swap of :meth:`segment_swap` after position ``i``, lengths ``l1``, ``l2``."""
+        n = len(t)
         first = (i + 1) % n
         x = t[(first + l1 + l2 - 1) % n]  # last city of C
         a, b1, b2, c1, d = (
@@ -272,6 +276,26 @@ class LocalSearch:
         delta = D[a][c1] + D[x][b1] + D[b2][d] - D[a][b1] - D[b2][c1] - D[x][d]
         self._move_segment(t, pos, first, l1, x, False)
         return (a, b1, b2, c1, x, d), delta
+
+    def double_bridge_at(self, t: list, pos: list, i: int, l1: int, l2: int, l3: int) -> tuple:
+        """The double bridge ``A X Y Z B -> A Z Y X B`` of three segments (lengths ``l1, l2,
+        l3``) after position ``i``; the eight cities whose edges changed and the length change."""
+        n = len(t)
+        f = (i + 1) % n
+        idx = [(f + q) % n for q in range(l1 + l2 + l3)]
+        xs, ys, zs = (
+            [t[p] for p in idx[:l1]],
+            [t[p] for p in idx[l1 : l1 + l2]],
+            [t[p] for p in idx[l1 + l2 :]],
+        )
+        a, b = t[i], t[(f + l1 + l2 + l3) % n]
+        D = self.D
+        delta = D[a][zs[0]] + D[zs[-1]][ys[0]] + D[ys[-1]][xs[0]] + D[xs[-1]][b]
+        delta -= D[a][xs[0]] + D[xs[-1]][ys[0]] + D[ys[-1]][zs[0]] + D[zs[-1]][b]
+        for p, v in zip(idx, zs + ys + xs):
+            t[p] = v
+            pos[v] = p
+        return (a, xs[0], xs[-1], ys[0], ys[-1], zs[0], zs[-1], b), delta
 
     def kick(
         self, t: list, pos: list, rng: np.random.Generator, n_kicks: int, max_len: int

@@ -57,11 +57,17 @@ class TourProblem:
         self.objective = "minsum" if salesmen == 1 else objective
         self.depot = int(depot)
         self.name = name
+        #: EUC_2D coordinates whose TSPLIB distances are ``D`` (set by :meth:`from_instance`), or
+        #: None; the compiled local search computes distances from them
+        self.euc2d_coords: np.ndarray | None = None
 
     @classmethod
     def from_instance(cls, inst, salesmen: int = 1, objective: str = "minsum", depot: int = 0) -> TourProblem:
         """From a TSPLIB :class:`~planner.tours.tsplib.Instance`."""
-        return cls(inst.weights, salesmen, objective, depot, name=inst.name)
+        p = cls(inst.weights, salesmen, objective, depot, name=inst.name)
+        if inst.edge_weight_type == "EUC_2D" and inst.coords is not None:
+            p.euc2d_coords = np.asarray(inst.coords, dtype=float)
+        return p
 
     def route_lengths(self, routes) -> np.ndarray:
         from planner.tours.validate import route_lengths
