@@ -421,45 +421,44 @@ class TourIBSO(TourSolver):
                     break
                 if isinstance(space, TourSpace):
                     self._walk(space, rng, beetles, stall, i, step, amp)
-                    continue
-                kicks = (
-                    1
-                    + np.minimum(
-                        self.max_kicks - 1, np.floor(self.levy_scale * np.abs(levy(rng, 2, self.beta)))
-                    ).astype(int)
-                    if self.levy
-                    else np.ones(2, int)
-                )
-                cands = []
-                for antenna in range(2):
-                    if self.done:
-                        break
-                    cands.append(
-                        self._eval(space, space.neighbour(beetles[i], rng, int(kicks[antenna]), step))
-                    )
-                if not cands:  # the run stopped (time) between the two checks
-                    break
-                c = min(cands, key=space.key)
-                cur = beetles[i]
-                threshold = space.value(cur) * (1.0 + amp * abs(rng.standard_normal())) if amp else None
-                if space.key(c) < space.key(cur):
-                    beetles[i], stall[i] = c, 0
-                elif space.value(c) <= (space.value(cur) if threshold is None else threshold):
-                    beetles[i] = c
-                    stall[i] += 1
-                else:
-                    stall[i] += 1
+                elif not self._antennae(space, rng, beetles, stall, i, step, amp):
+                    break  # the run stopped (time) between the two checks
             if self.bee_search and len(beetles) > 1:
                 self._bees(space, rng, beetles, stall)
             if self.scout:
-                for i in range(len(beetles)):
-                    if stall[i] > self.limit and not self.done:
-                        beetles[i] = self._eval(
-                            space, space.neighbour(self.best, rng, self.scout_kicks, step0)
-                        )
-                        stall[i] = 0
+                self._scouts(space, rng, beetles, stall, step0)
             self.end_iteration(space.mean(beetles))
         return self.best
+
+    def _antennae(self, space, rng, beetles, stall, i, step, amp) -> bool:
+        """Beetle ``i`` smells two kicked candidates and moves to the better if not worse; False
+        if the run stopped before any candidate."""
+        kicks = self._kick_counts(rng, 2)
+        cands = []
+        for antenna in range(2):
+            if self.done:
+                break
+            cands.append(self._eval(space, space.neighbour(beetles[i], rng, int(kicks[antenna]), step)))
+        if not cands:
+            return False
+        c = min(cands, key=space.key)
+        cur = beetles[i]
+        threshold = space.value(cur) * (1.0 + amp * abs(rng.standard_normal())) if amp else None
+        if space.key(c) < space.key(cur):
+            beetles[i], stall[i] = c, 0
+        elif space.value(c) <= (space.value(cur) if threshold is None else threshold):
+            beetles[i] = c
+            stall[i] += 1
+        else:
+            stall[i] += 1
+        return True
+
+    def _scouts(self, space, rng, beetles, stall, step0) -> None:
+        """A beetle stalled for more than ``limit`` iterations restarts from the best, kicked."""
+        for i in range(len(beetles)):
+            if stall[i] > self.limit and not self.done:
+                beetles[i] = self._eval(space, space.neighbour(self.best, rng, self.scout_kicks, step0))
+                stall[i] = 0
 
     def _kick_counts(self, rng, size: int) -> np.ndarray:
         if not self.levy:

@@ -183,185 +183,152 @@ class RouteSearch:
             route), ``move = (S, i1, i2, j1, j2, revA, revB)`` for :meth:`apply`.  With
             ``record`` every priced move is appended as ``(move, newR, newS)`` (for tests).
         """
-        D, dep, L = self.D, self.depot, self.max_segment
-        owner, idx, routes, pref, lens = self.owner, self.idx, self.routes, self.pref, self.lens
-        R, i = owner[u], idx[u]
-        r, PR, LR = routes[R], pref[R], lens[R]
-        nr = len(r)
         if minmax is None:
             minmax = self.objective == "minmax"
-        K = self._K
-        Du = D[u]
-        p = r[i - 1] if i else dep
-        nx = r[i + 1] if i + 1 < nr else dep
-        head_u = PR[i + 1]  # depot -> u along R
-        tail_nx = LR - head_u - Du[nx]  # nx -> depot along R (0 when nx is the depot)
-        # segments with u at one end, taken out of R: (i1, i2, far end, inner length, new R)
-        segs = []
-        if nr > 1:
-            for ln in range(1, min(L, nr - 1) + 1):
-                for a, far_idx in ((i, i + ln - 1), (i - ln + 1, i - ln + 1)) if ln > 1 else ((i, i),):
-                    b = a + ln
-                    if a < 0 or b > nr:
-                        continue
-                    left = r[a - 1] if a else dep
-                    right = r[b] if b < nr else dep
-                    inA = PR[b] - PR[a + 1]
-                    a0, a1 = r[a], r[b - 1]
-                    segs.append(
-                        (
-                            a,
-                            b,
-                            r[far_idx],
-                            inA,
-                            LR - D[left][a0] - inA - D[a1][right] + D[left][right],
-                            far_idx == a,
-                        )
-                    )
-        # cross-exchange: A = r[i+1 : i+1+l1] leaves R, a segment of S comes in after u
-        cross = []
-        for l1 in range(1, L + 1):
-            b = i + 1 + l1
-            if b > nr:
-                break
-            right = r[b] if b < nr else dep
-            a0, a1 = r[i + 1], r[b - 1]
-            inA = PR[b] - PR[i + 2]
-            cross.append((b, a0, a1, inA, right, LR - Du[a0] - inA - D[a1][right]))
+        R = self.owner[u]
+        at = self._around(u)
         bk = self.threshold(R, minmax) if bound is None else bound  # keys must beat this
         best = None
-        rec = record
+        owner = self.owner
         for v in self.neigh[u]:
             S = owner[v]
             if S == R or S < 0:
                 continue
-            s, PS, LS = routes[S], pref[S], lens[S]
-            ns, j = len(s), idx[v]
-            Dv = D[v]
-            sp = s[j - 1] if j else dep
-            sn = s[j + 1] if j + 1 < ns else dep
-            duv = Du[v]
-            head_v = PS[j + 1]
-            tail_sn = LS - head_v - Dv[sn]
-            # relocation of a segment with u at one end: after v or before v
-            for a, b, far, inA, nR, far_is_first in segs:
-                if nR >= prune:
-                    continue
-                Df = D[far]
-                nS = LS - Dv[sn] + duv + inA + Df[sn]
-                key = (
-                    ((nR if nR > nS else nS) * K + nR + nS - LS)
-                    if minmax
-                    else (nR + nS - LS if nS < cap else bk)
-                )
-                if key < bk or rec is not None:
-                    mv = (S, a, b, j + 1, j + 1, far_is_first, False)
-                    if rec is not None:
-                        rec.append((mv, nR, nS))
-                    if key < bk:
-                        bk, best = key, mv
-                nS = LS - D[sp][v] + D[sp][far] + inA + duv
-                key = (
-                    ((nR if nR > nS else nS) * K + nR + nS - LS)
-                    if minmax
-                    else (nR + nS - LS if nS < cap else bk)
-                )
-                if key < bk or rec is not None:
-                    mv = (S, a, b, j, j, not far_is_first, False)
-                    if rec is not None:
-                        rec.append((mv, nR, nS))
-                    if key < bk:
-                        bk, best = key, mv
-            cands = []
-            # swap u and v
-            nR = LR - Du[p] - Du[nx] + Dv[p] + Dv[nx]
-            if nR < prune:
-                cands.append((nR, LS - Dv[sp] - Dv[sn] + Du[sp] + Du[sn], i, i + 1, j, j + 1, False, False))
-            # cross-exchange
-            for b, a0, a1, inA, right, base in cross:
-                Da0, Da1 = D[a0], D[a1]
-                for l2 in range(1, L + 1):
-                    if j + l2 <= ns:  # B = s[j : j+l2], v first after u
-                        e = s[j + l2 - 1]
-                        inB = PS[j + l2] - head_v
-                        nR = base + duv + inB + D[e][right]
-                        if nR < prune:
-                            after = s[j + l2] if j + l2 < ns else dep
-                            rest = LS - D[sp][v] - inB - D[e][after] + inA
-                            f, g = Da0[sp] + Da1[after], Da1[sp] + Da0[after]
-                            nS = rest + (g if g < f else f)
-                            key = (
-                                ((nR if nR > nS else nS) * K + nR + nS - LS)
-                                if minmax
-                                else (nR + nS - LS if nS < cap else bk)
-                            )
-                            if key < bk or rec is not None:
-                                mv = (S, i + 1, b, j, j + l2, g < f, False)
-                                if rec is not None:
-                                    rec.append((mv, nR, nS))
-                                if key < bk:
-                                    bk, best = key, mv
-                    if l2 > 1 and j - l2 + 1 >= 0:  # B = s[j-l2+1 : j+1] reversed, v first
-                        e = s[j - l2 + 1]
-                        inB = head_v - PS[j - l2 + 2]
-                        nR = base + duv + inB + D[e][right]
-                        if nR < prune:
-                            before = s[j - l2] if j - l2 >= 0 else dep
-                            rest = LS - D[before][e] - inB - Dv[sn] + inA
-                            f, g = Da0[before] + Da1[sn], Da1[before] + Da0[sn]
-                            nS = rest + (g if g < f else f)
-                            key = (
-                                ((nR if nR > nS else nS) * K + nR + nS - LS)
-                                if minmax
-                                else (nR + nS - LS if nS < cap else bk)
-                            )
-                            if key < bk or rec is not None:
-                                mv = (S, i + 1, b, j - l2 + 1, j + 1, g < f, True)
-                                if rec is not None:
-                                    rec.append((mv, nR, nS))
-                                if key < bk:
-                                    bk, best = key, mv
-            # 2-opt*: tails (u then v..), heads (..v then u), both orientations
-            if j or i + 1 < nr:
-                cands.append(
-                    (
-                        head_u + duv + (LS - head_v),
-                        PS[j] + D[sp][nx] + tail_nx,
-                        i + 1,
-                        nr,
-                        j,
-                        ns,
-                        False,
-                        False,
-                    )
-                )
-            if i + 1 < nr or j + 1 < ns:
-                cands.append(
-                    (head_u + duv + head_v, tail_nx + D[nx][sn] + tail_sn, i + 1, nr, 0, j + 1, True, True)
-                )
-            if i or j + 1 < ns:
-                cands.append(
-                    (head_v + duv + (LR - head_u), PR[i] + D[p][sn] + tail_sn, 0, i, 0, j + 1, False, False)
-                )
-            if i or j:
-                cands.append(
-                    ((LS - head_v) + duv + (LR - head_u), PS[j] + D[sp][p] + PR[i], 0, i, j, ns, True, True)
-                )
-            for nR, nS, i1, i2, j1, j2, ra, rb in cands:
-                if nR >= prune and rec is None:
-                    continue
-                key = (
-                    ((nR if nR > nS else nS) * K + nR + nS - LS)
-                    if minmax
-                    else (nR + nS - LS if nS < cap else bk)
-                )
-                if key < bk or rec is not None:
-                    mv = (S, i1, i2, j1, j2, ra, rb)
-                    if rec is not None:
-                        rec.append((mv, nR, nS))
-                    if key < bk and nR < prune:
-                        bk, best = key, mv
+            at_v = self._around_v(v, S)
+            moves: list = []
+            self._relocations(at, at_v, prune, moves)
+            self._cross_exchanges(at, at_v, prune, moves)
+            self._swap_and_2opt_star(u, v, at, at_v, prune, moves)
+            bk, best = self._pick(moves, S, self.lens[S], bk, best, prune, minmax, cap, record)
         return None if best is None else (bk, best)
+
+    def _around(self, u: int) -> tuple:
+        """What the moves at ``u`` need of its route: (i, r, PR, LR, p, nx, head_u, tail_nx,
+        segments with ``u`` at one end, cross-exchange pieces after ``u``)."""
+        D, dep, L = self.D, self.depot, self.max_segment
+        R, i = self.owner[u], self.idx[u]
+        r, PR, LR = self.routes[R], self.pref[R], self.lens[R]
+        nr = len(r)
+        p = r[i - 1] if i else dep
+        nx = r[i + 1] if i + 1 < nr else dep
+        head_u = PR[i + 1]  # depot -> u along R
+        tail_nx = LR - head_u - D[u][nx]  # nx -> depot along R (0 when nx is the depot)
+        # segments with u at one end, taken out of R: (i1, i2, far end, inner length, new R)
+        segs = []
+        for ln in range(1, min(L, nr - 1) + 1) if nr > 1 else ():
+            for a, far_idx in ((i, i + ln - 1), (i - ln + 1, i - ln + 1)) if ln > 1 else ((i, i),):
+                b = a + ln
+                if a < 0 or b > nr:
+                    continue
+                left = r[a - 1] if a else dep
+                right = r[b] if b < nr else dep
+                inA = PR[b] - PR[a + 1]
+                cut = LR - D[left][r[a]] - inA - D[r[b - 1]][right] + D[left][right]
+                segs.append((a, b, r[far_idx], inA, cut, far_idx == a))
+        # cross-exchange: A = r[i+1 : i+1+l1] leaves R, a segment of S comes in after u
+        cross = []
+        for b in range(i + 2, min(i + 1 + L, nr) + 1):
+            right = r[b] if b < nr else dep
+            a0, a1 = r[i + 1], r[b - 1]
+            inA = PR[b] - PR[i + 2]
+            cross.append((b, a0, a1, inA, right, LR - D[u][a0] - inA - D[a1][right]))
+        return i, r, PR, LR, p, nx, head_u, tail_nx, segs, cross
+
+    def _around_v(self, v: int, S: int) -> tuple:
+        """(j, s, PS, LS, sp, sn, head_v, tail_sn) of ``v`` in route ``S``."""
+        dep = self.depot
+        s, PS, LS = self.routes[S], self.pref[S], self.lens[S]
+        ns, j = len(s), self.idx[v]
+        sp = s[j - 1] if j else dep
+        sn = s[j + 1] if j + 1 < ns else dep
+        head_v = PS[j + 1]
+        return j, s, PS, LS, sp, sn, head_v, LS - head_v - self.D[v][sn]
+
+    def _relocations(self, at, at_v, prune, moves) -> None:
+        """A segment with ``u`` at one end moved next to ``v`` (after, then before it)."""
+        D = self.D
+        segs = at[8]
+        j, s, _, LS, sp, sn, _, _ = at_v
+        v = s[j]
+        Dv = D[v]
+        u = at[1][at[0]]
+        duv = Dv[u]
+        for a, b, far, inA, nR, far_is_first in segs:
+            if nR >= prune:
+                continue
+            Df = D[far]
+            moves.append((nR, LS - Dv[sn] + duv + inA + Df[sn], a, b, j + 1, j + 1, far_is_first, False))
+            moves.append((nR, LS - D[sp][v] + Df[sp] + inA + duv, a, b, j, j, not far_is_first, False))
+
+    def _cross_exchanges(self, at, at_v, prune, moves) -> None:
+        """``A`` after ``u`` traded for a segment ``B`` of ``S`` starting at ``v`` (either way)."""
+        D, dep, L = self.D, self.depot, self.max_segment
+        i, cross = at[0], at[9]
+        j, s, PS, LS, sp, sn, head_v, _ = at_v
+        ns, v = len(s), s[j]
+        duv = D[at[1][i]][v]
+        for b, a0, a1, inA, right, base in cross:
+            Da0, Da1 = D[a0], D[a1]
+            for l2 in range(1, L + 1):
+                if j + l2 <= ns:  # B = s[j : j+l2], v first after u
+                    e = s[j + l2 - 1]
+                    inB = PS[j + l2] - head_v
+                    nR = base + duv + inB + D[e][right]
+                    if nR < prune:
+                        after = s[j + l2] if j + l2 < ns else dep
+                        f, g = Da0[sp] + Da1[after], Da1[sp] + Da0[after]
+                        nS = LS - D[sp][v] - inB - D[e][after] + inA + (g if g < f else f)
+                        moves.append((nR, nS, i + 1, b, j, j + l2, g < f, False))
+                if l2 > 1 and j - l2 + 1 >= 0:  # B = s[j-l2+1 : j+1] reversed, v first
+                    e = s[j - l2 + 1]
+                    inB = head_v - PS[j - l2 + 2]
+                    nR = base + duv + inB + D[e][right]
+                    if nR < prune:
+                        before = s[j - l2] if j - l2 >= 0 else dep
+                        f, g = Da0[before] + Da1[sn], Da1[before] + Da0[sn]
+                        nS = LS - D[before][e] - inB - D[v][sn] + inA + (g if g < f else f)
+                        moves.append((nR, nS, i + 1, b, j - l2 + 1, j + 1, g < f, True))
+
+    def _swap_and_2opt_star(self, u, v, at, at_v, prune, moves) -> None:
+        """Swap ``u`` and ``v``; 2-opt*: tails (u then v..), heads (..v then u), both ways."""
+        D = self.D
+        Du, Dv = D[u], D[v]
+        i, r, PR, LR, p, nx, head_u, tail_nx = at[:8]
+        j, s, PS, LS, sp, sn, head_v, tail_sn = at_v
+        nr, ns, duv = len(r), len(s), Du[v]
+        nR = LR - Du[p] - Du[nx] + Dv[p] + Dv[nx]
+        if nR < prune:
+            moves.append((nR, LS - Dv[sp] - Dv[sn] + Du[sp] + Du[sn], i, i + 1, j, j + 1, False, False))
+        if j or i + 1 < nr:
+            moves.append(
+                (head_u + duv + LS - head_v, PS[j] + D[sp][nx] + tail_nx, i + 1, nr, j, ns, False, False)
+            )
+        if i + 1 < nr or j + 1 < ns:
+            moves.append(
+                (head_u + duv + head_v, tail_nx + D[nx][sn] + tail_sn, i + 1, nr, 0, j + 1, True, True)
+            )
+        if i or j + 1 < ns:
+            moves.append(
+                (head_v + duv + LR - head_u, PR[i] + D[p][sn] + tail_sn, 0, i, 0, j + 1, False, False)
+            )
+        if i or j:
+            moves.append((LS - head_v + duv + LR - head_u, PS[j] + D[sp][p] + PR[i], 0, i, j, ns, True, True))
+
+    def _pick(self, moves, S, LS, bk, best, prune, minmax, cap, rec):
+        """Keep the move of lowest key below ``bk`` (the first on ties); record all if asked."""
+        K = self._K
+        for nR, nS, i1, i2, j1, j2, ra, rb in moves:
+            if nR >= prune and rec is None:
+                continue
+            if minmax:
+                key = (nR if nR > nS else nS) * K + nR + nS - LS
+            else:
+                key = nR + nS - LS if nS < cap else bk
+            if rec is not None:
+                rec.append(((S, i1, i2, j1, j2, ra, rb), nR, nS))
+            if key < bk and nR < prune:
+                bk, best = key, (S, i1, i2, j1, j2, ra, rb)
+        return bk, best
 
     def threshold(self, R: int, minmax: bool | None = None) -> int:
         """Moves from route ``R`` with a key below this improve the objective."""
