@@ -9,8 +9,8 @@ arrays (correct, used by the tests, far too slow for work) and :func:`available`
 (``cache=True``); :func:`warm_up` compiles or loads it and reports how long that took, so that
 benchmarks can keep compile time out of their solve time.
 
-Arrays: ``t`` (int64, the tour), ``pos`` (int64, the position of each city), ``D`` (int32 or
-int64 distances), ``N2``/``NO`` (int64 neighbour lists for 2-opt / Or-opt), ``buf`` (int64
+Arrays: ``t`` (int64, the tour), ``pos`` (int64, the position of each city), ``D`` (int64
+distances; unused when coordinates ``X`` are given), ``N2``/``NO`` (int64 neighbour lists for 2-opt / Or-opt), ``buf`` (int64
 work space of length >= n), ``queue`` (int64, length >= 2 n + 8).
 """
 
@@ -468,8 +468,7 @@ class FastLocalSearch:
         #: EUC_2D coordinates: distances computed in the kernels instead of read from ``D``
         self.X = np.zeros((0, 2)) if coords is None else np.ascontiguousarray(coords, dtype=float)
         self.n = n = len(D)
-        small = D.size == 0 or int(np.abs(D).max()) < 2**28
-        self.D = np.ascontiguousarray(D, dtype=np.int32 if small else np.int64)
+        self.D = np.ascontiguousarray(D, dtype=np.int64)  # one dtype: one compilation
         k = max(k_2opt, k_or)
         nb = neighbour_lists(D, k).astype(np.int64)
         self.neigh2 = np.ascontiguousarray(nb[:, :k_2opt])
@@ -557,21 +556,13 @@ def warm_up() -> float:
     rng = np.random.default_rng(0)
     xy = rng.uniform(0, 100, (12, 2))
     D = np.rint(np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))).astype(np.int64)
-    for dtype in (np.int32, np.int64):
-        ls = FastLocalSearch(D, coords=xy if dtype is np.int64 else None)
-        ls.D = ls.D.astype(dtype)
+    for coords in (None, xy):
+        ls = FastLocalSearch(D, coords=coords)
         t = np.arange(12, dtype=np.int64)
         pos = ls.make_pos(t)
         ls.improve(t, pos)
         ls.kick_improve(t, pos, rng, 2, 3)
         ls.reverse(t, pos, 1, 4)
-        ls.walk(
-            (t, pos, ls.length(t)),
-            np.ones(4, np.int64),
-            np.array([[0, 1, 2, 0], [0, 1, 2, 3]] * 2),
-            np.ones(2),
-            0.0,
-            4,
-            1e18,
-        )
+        kicks = np.array([[0, 1, 2, 0], [0, 1, 2, 3]] * 2)
+        ls.walk((t, pos, ls.length(t)), np.ones(4, np.int64), kicks, np.ones(2), 0.0, 4, 1e18)
     return time.perf_counter() - t0
