@@ -126,7 +126,7 @@ def _specs(args, names, dims, sh) -> list:
     if "w" in parts:
         for name in names:
             if _available("fast_tsp"):
-                for t in LADDER:
+                for t in args.ladder:
                     specs.append((f"w_{name}_fasttsp_t{t:g}", task_fasttsp,
                                   dict(shared=sh, name=name, time_limit_s=t), 0))
             if _available("ortools"):
@@ -161,14 +161,18 @@ def _table_g(by_key, names, dims, args):
         gp = _dist([_gap(v, ref) for v in _vals(py)])
         gf = _dist([_gap(v, ref) for v in _vals(ft)])
         ev_nb = np.mean([r["result"]["n_evals"] / r["result"]["cpu_s"] for r in nb])
-        ev_py = np.mean([r["result"]["n_evals"] / r["result"]["cpu_s"] for r in py]) if py else None
+        # a rate needs more than the first local optimum (the fallback may not finish it in time)
+        ok_py = [r for r in py if r["result"]["n_evals"] >= 100]
+        ev_py = np.mean([r["result"]["n_evals"] / r["result"]["cpu_s"] for r in ok_py]) if ok_py else None
         rows.append({
             "instance": name, "n": dims[name], "optimum": ref, "runs": len(nb),
             "numba_median_gap_%": g["median"], "numba_worst_gap_%": g["worst"],
             "numba_evals_per_cpu_s": float(ev_nb),
             "numba_cpu_s": float(np.mean([r["result"]["cpu_s"] for r in nb])),
-            "compile_s": float(np.median([r["result"].get("compile_s") or 0.0 for r in nb])),
+            "compile_s": float(np.max([r["result"].get("compile_s") or 0.0 for r in nb])),
             "python_runs": len(py), "python_median_gap_%": gp["median"],
+            "python_evals": float(np.mean([r["result"]["n_evals"] for r in py])) if py else None,
+            "python_cpu_s": float(np.mean([r["result"]["cpu_s"] for r in py])) if py else None,
             "python_evals_per_cpu_s": None if ev_py is None else float(ev_py),
             "speed_up": None if not ev_py else float(ev_nb / ev_py),
             "fasttsp_runs": len(ft), "fasttsp_median_gap_%": gf["median"],
@@ -179,8 +183,9 @@ def _table_g(by_key, names, dims, args):
     cmp_ = [r for r in rows if r["numba<=fasttsp"] is not None]
     note = (f"IBSO {args.runs} runs x {T:g} s wall with numba, {args.python_runs} on the Python fallback; "
             f"fast-tsp {args.runs} runs x {T:g} s (1 thread); same invocation, machine shared (`*_cpu_s`: CPU "
-            f"a run got). `speed_up`: evaluations per CPU second, numba over Python. `compile_s`: loading the "
-            f"compiled kernels from numba's disk cache before the clock starts (a first run compiles: ~25 s).\n\n"
+            f"a run got). `speed_up`: evaluations per CPU second, numba over Python (none when the fallback did not get "
+            f"past its first local optimum). `compile_s`: the first `warm_up()` of the invocation, before the clock "
+            f"starts (loading numba's disk cache; a first compilation takes ~20-25 s).\n\n"
             f"Median <= 0.5 % on {ok}/{len(rows)}; no worse than fast-tsp (medians) on "
             f"{sum(r['numba<=fasttsp'] for r in cmp_)}/{len(cmp_)}.\n\n")
     return rows, f"## (g) TSP past 1,000 cities ({T:g} s)\n\n{note}{_md(rows)}"
@@ -260,7 +265,7 @@ def _growth(by_key, names, dims, args, out: Path):
         for pct in (1.0, 0.5):
             row = {"instance": name, "n": n, "m": 1, "objective": "tsp", "pct": pct,
                    "ibso_s": _median_time(ib, ref, pct) if ib else None}
-            ft = [(t, by_key.get(f"w_{name}_fasttsp_t{t:g}")) for t in LADDER]
+            ft = [(t, by_key.get(f"w_{name}_fasttsp_t{t:g}")) for t in args.ladder]
             hit = [t for t, rec in ft if rec and rec["result"]["value"] <= ref * (1 + pct / 100)]
             row["fasttsp_s"] = min(hit) if hit else None
             ort = by_key.get(f"w_{name}_ortools_t{T:g}")
@@ -279,6 +284,8 @@ def _growth(by_key, names, dims, args, out: Path):
                     rows.append({"instance": name, "n": n, "m": m, "objective": obj, "pct": pct,
                                  "ibso_s": None, "fasttsp_s": None, "ortools_s": None,
                                  "ibso_mtsp_s": _median_time(recs, refm, pct)})
+    rows = [r for r in rows if any(r[k] is not None for k in ("ibso_s", "fasttsp_s", "ortools_s", "ibso_mtsp_s"))
+            or (r["m"] == 1 and by_key.get(f"w_{r['instance']}_ortools_t{T:g}"))]
     _plot_growth(rows, out / "growth.png", T)
     return rows
 
@@ -333,7 +340,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--small-max-n", type=int, default=280)
     p.add_argument("--mtsp-max-n", type=int, default=442)
     p.add_argument("--m", default="2,3,5,10,20")
-    p.add_argument("--p-route", default="0.5,0.2", help="min-max p_route values (first: the default)")
+    p.add_argument("--p-route", default="0.2,0.5", help="min-max p_route values (first: the default)")
+    p.add_argument("--ladder", default=",".join(f"{t:g}" for t in LADDER),
+                   help="(w) fast-tsp time limits, comma list")
     p.add_argument("--instances", default=None)
     p.add_argument("--seed", type=int, default=2027)
     p.add_argument("--quiet", action="store_true")
@@ -343,6 +352,7 @@ def build_parser() -> argparse.ArgumentParser:
 @guarded
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    args.ladder = [float(v) for v in args.ladder.split(",")]
     setup_logging(args.quiet)
     shared = Path(args.shared)
     if not (shared / "tsplib").is_dir():
@@ -380,7 +390,7 @@ def main(argv=None) -> int:
     atomic_write_text(out / "growth.csv", _csv(w_rows))
     sections.append("## (w) Cost of growth\n\nWall seconds to 1 % / 0.5 % over the best known (`growth.png`); "
                     "IBSO: median over its runs of (g)/(h) (None if a run never got there); fast-tsp: the shortest "
-                    f"time limit of {', '.join(f'{t:g}' for t in LADDER)} s whose tour got there; OR-Tools: first "
+                    f"time limit of {', '.join(f'{t:g}' for t in args.ladder)} s whose tour got there; OR-Tools: first "
                     "solution-callback time within the gap, one run.\n\n"
                     + _md([{k: v for k, v in r.items() if k not in ("m", "objective", "ibso_mtsp_s")}
                            for r in w_rows if r["m"] == 1]))
