@@ -144,8 +144,10 @@ def _vals(recs):
 
 
 def _median_time(recs, ref, pct):
+    """Median over the runs of the wall time to ``pct`` % over ``ref``: inf when the median run never
+    got there, None without runs."""
     t = [_time_to(r["result"].get("trace"), ref, pct) for r in recs]
-    return None if not t or any(x is None for x in t) else float(np.median(t))
+    return float(np.median([np.inf if x is None else x for x in t])) if t else None
 
 
 def _table_g(by_key, names, dims, args):
@@ -267,9 +269,10 @@ def _growth(by_key, names, dims, args, out: Path):
                    "ibso_s": _median_time(ib, ref, pct) if ib else None}
             ft = [(t, by_key.get(f"w_{name}_fasttsp_t{t:g}")) for t in args.ladder]
             hit = [t for t, rec in ft if rec and rec["result"]["value"] <= ref * (1 + pct / 100)]
-            row["fasttsp_s"] = min(hit) if hit else None
+            row["fasttsp_s"] = min(hit) if hit else (np.inf if any(rec for _, rec in ft) else None)
             ort = by_key.get(f"w_{name}_ortools_t{T:g}")
-            row["ortools_s"] = _time_to(ort["result"]["trace"], ref, pct) if ort else None
+            t_ort = _time_to(ort["result"]["trace"], ref, pct) if ort else None
+            row["ortools_s"] = None if not ort else (np.inf if t_ort is None else t_ort)
             row["ibso_mtsp_s"] = None
             rows.append(row)
         for m in (int(v) for v in args.m.split(",")):
@@ -302,20 +305,21 @@ def _plot_growth(rows, path: Path, T: float) -> None:
     for ax, pct in zip(axes, (1.0, 0.5)):
         for col, (label, mk, c) in styles.items():
             pts = [(r["n"], r[col]) for r in rows if r["pct"] == pct and r["m"] == 1]
-            got = [(n, max(t, 1e-3)) for n, t in pts if t is not None]
-            miss = [n for n, t in pts if t is None]
+            got = [(n, max(t, 1e-3)) for n, t in pts if t is not None and np.isfinite(t)]
+            miss = [n for n, t in pts if t is not None and not np.isfinite(t)]
             if got:
                 ax.plot(*zip(*sorted(got)), mk + "-", color=c, label=label, ms=5, lw=1)
             if miss:
                 ax.plot(miss, [2 * T] * len(miss), mk, color=c, mfc="none", ms=6)
         for obj, mk in (("minsum", "v"), ("minmax", "D")):
             pts = [(r["n"], r["ibso_mtsp_s"]) for r in rows if r["pct"] == pct and r.get("objective") == obj]
-            got = [(n, max(t, 1e-3)) for n, t in pts if t is not None]
+            got = [(n, max(t, 1e-3)) for n, t in pts if t is not None and np.isfinite(t)]
             if got:
                 ax.plot(*zip(*got), mk, color="C3" if obj == "minsum" else "C4", ms=4, alpha=0.6,
                         label=f"IBSO MTSP {obj} (m = 2-20)")
         ax.set_xscale("log")
         ax.set_yscale("log")
+        ax.set_xlim(10, 4000)
         ax.axhline(2 * T, color="0.6", lw=0.6, ls=":")
         ax.set_xlabel("cities n")
         ax.set_title(f"time to {pct:g} % over the best known")
