@@ -153,7 +153,9 @@ class BenchmarkFunction:
 
     def __call__(self, X, rng: np.random.Generator | None = None) -> np.ndarray:
         """Vectorized value, ``X (S, D) -> (S,)`` (noise only for noisy functions given ``rng``)."""
-        X = np.atleast_2d(np.asarray(X, dtype=float))
+        X = np.asarray(X, dtype=float)
+        if X.ndim != 2:
+            X = np.atleast_2d(X)
         return self.func(X, rng) if self.noisy else self.func(X)
 
     def problem(self, dim: int, noise_seed: int | np.random.SeedSequence | None = 0) -> BenchmarkProblem:

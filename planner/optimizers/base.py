@@ -116,7 +116,9 @@ class Optimizer:
             raise RuntimeError(f"{self.name}: the run has stopped ({self._stop_reason})")
         X = next(self._gen) if not self._started else self._gen.send(self._last_F)
         self._started = True
-        X = np.atleast_2d(np.asarray(X, dtype=float))
+        X = np.asarray(X, dtype=float)
+        if X.ndim != 2:
+            X = np.atleast_2d(X)
         self._pending = X
         remaining = self._remaining_evals()
         self._n_asked = X.shape[0] if remaining is None else min(X.shape[0], remaining)
@@ -136,7 +138,7 @@ class Optimizer:
             F = np.where(np.isnan(F), np.inf, F)
         X = self._pending
         if F.size:
-            i = int(np.argmin(F))
+            i = int(F.argmin())
             if F[i] < self.best_f or self.best_x is None:  # all-infinite costs still give a best
                 self.best_f = float(F[i])
                 self.best_x = X[i].copy()
@@ -213,11 +215,17 @@ class Optimizer:
     def _end_iteration(self, F_pop) -> None:
         """Record one iteration: call once per iteration with the kept population's costs."""
         F_pop = np.asarray(F_pop, dtype=float)
-        finite = F_pop[np.isfinite(F_pop)]
+        total = F_pop.sum()  # the mean's own sum (np.mean is a slow wrapper at swarm sizes)
+        if not np.isfinite(total):
+            finite = F_pop[np.isfinite(F_pop)]
+            total = finite.sum() if finite.size else np.inf
+            size = max(finite.size, 1)
+        else:
+            size = F_pop.size
         self.n_iter += 1
         self._hist_evals.append(self.n_evals)
         self._hist_best.append(self.best_f)
-        self._hist_mean.append(float(finite.mean()) if finite.size else np.inf)
+        self._hist_mean.append(float(total / size))
         tol = self.termination.stall_tol if self.termination is not None else 0.0
         if self.best_f < self._best_at_last_iter - tol:
             self._stall = 0

@@ -43,7 +43,7 @@ import numpy as np
 
 from kernel.files import InputError
 from planner.optimizers.base import Optimizer, initial_population
-from planner.optimizers.levy import check_beta, levy
+from planner.optimizers.levy import check_beta, levy_sampler
 from planner.optimizers.registry import register
 
 __all__ = [
@@ -122,7 +122,7 @@ def toward_better(FL: np.ndarray, FR: np.ndarray) -> np.ndarray:
 
     Comparisons, not a subtraction, so two infinite costs give 0 (no information, no move).
     """
-    return ((FL < FR).astype(float) - (FL > FR))[:, None]
+    return np.subtract(FL < FR, FL > FR, dtype=float)[:, None]
 
 
 def bas_move(
@@ -208,19 +208,20 @@ def neighbour_search(
     ndarray, shape (M, D)
     """
     n, dim = X.shape
-    idx = np.arange(n) if idx is None else np.asarray(idx)
-    m = idx.size
+    m = n if idx is None else len(idx)
     R = rng.random((4, m))  # partner, coordinate, phi, psi: one draw
     k = (R[0] * (n - 1)).astype(np.intp)
-    k += k >= idx  # a partner different from the source itself
+    k += k >= (np.arange(n) if idx is None else idx)  # a partner different from the source itself
     j = (R[1] * dim).astype(np.intp)
-    rows = np.arange(m)
-    V = X[idx]
-    xij = V[rows, j]
-    vij = xij + (2.0 * R[2] - 1.0) * (xij - X[k, j])
+    V = X.copy() if idx is None else X[idx]
+    at = np.arange(0, m * dim, dim)  # flat index of (row, j) in V
+    at += j
+    Vf = V.reshape(-1)  # a view: V is a fresh contiguous copy
+    xij = Vf[at]
+    vij = xij + (2.0 * R[2] - 1.0) * (xij - X.reshape(-1)[k * dim + j])
     if best is not None:
         vij += (psi_max * R[3]) * (best[j] - xij)
-    V[rows, j] = vij
+    Vf[at] = vij
     return V
 
 
@@ -248,10 +249,12 @@ def best_of(*pairs):
     -------
     X, F : ndarrays, shapes (N, D) and (N,)
     """
-    Fs = np.stack(pairs[1::2])
-    k = np.argmin(Fs, axis=0)
-    rows = np.arange(k.size)
-    return np.stack(pairs[0::2])[k, rows], Fs[k, rows]
+    n = pairs[1].size
+    Fs = np.concatenate(pairs[1::2])
+    flat = Fs.reshape(-1, n).argmin(axis=0)
+    flat *= n
+    flat += np.arange(n)  # row i of candidate k sits at k n + i
+    return np.concatenate(pairs[0::2])[flat], Fs[flat]
 
 
 def repair(
@@ -286,8 +289,8 @@ def onlooker_sources(order: np.ndarray, cum_weights: np.ndarray, rng: np.random.
     cum_weights : ndarray, shape (N,)
         Cumulative rank weights (the last one 1).
     """
-    u = rng.random(order.size)
-    return order[np.minimum(np.searchsorted(cum_weights, u, side="right"), order.size - 1)]
+    pos = cum_weights.searchsorted(rng.random(order.size), side="right")
+    return order[np.minimum(pos, order.size - 1, out=pos)]
 
 
 def best_per_source(idx: np.ndarray, FV: np.ndarray, F: np.ndarray):
@@ -301,7 +304,7 @@ def best_per_source(idx: np.ndarray, FV: np.ndarray, F: np.ndarray):
     src : ndarray of int
         Their sources (distinct).
     """
-    better = np.flatnonzero(FV < F[idx])
+    better = (FV < F[idx]).nonzero()[0]
     if better.size == 0:
         return better, better
     order = better[np.lexsort((FV[better], idx[better]))]
@@ -479,8 +482,8 @@ class IBSO(Optimizer):
         # onlooker rank weights (N - k) / (N (N + 1) / 2), cumulated once
         cum_w = np.cumsum(np.arange(n, 0, -1, dtype=float)) / (n * (n + 1) / 2)
         cum_w[-1] = 1.0
-        rows = np.arange(n)
         hybrid = self.preset == "hybrid"
+        levy_steps = levy_sampler(self.beta)
 
         X = initial_population(problem, n, rng)
         F = yield X
@@ -496,16 +499,25 @@ class IBSO(Optimizer):
                 B = random_directions(rng, n, dim)
                 S = step_schedule(self.step0, p, self.n_iter, None, self.eta) * B
                 half = (0.5 * self.d0 * self.eta**self.n_iter) * B
-            XLR = _into_box(np.concatenate((X + half, X - half)), lb, ub)
+            XLR = np.empty((2 * n, dim))
+            np.add(X, half, out=XLR[:n])
+            np.subtract(X, half, out=XLR[n:])
+            _into_box(XLR, lb, ub)
             XL, XR = XLR[:n], XLR[n:]
             FLR = yield XLR
             FL, FR = FLR[:n], FLR[n:]
             # 2. the beetle move: x + step sign (b (x) L) + r step b
             g = toward_better(FL, FR)
-            Xm = X + (g * S) * levy(rng, (n, dim), self.beta) if self.levy else X + g * S
+            if self.levy:
+                Xm = g * S
+                Xm *= levy_steps(rng, (n, dim))
+                Xm += X
+            else:
+                Xm = X + g * S
             if self.disturbance:
-                amp = disturbance_amplitude(p, self.omega)
-                Xm += (amp * rng.standard_normal(n))[:, None] * S
+                r = rng.standard_normal(n)
+                r *= disturbance_amplitude(p, self.omega)
+                Xm += r[:, None] * S
             Xm = repair(Xm, X, lb, ub, self.repair)
             FM = yield Xm
             if hybrid and self.greedy and self.antenna_select:
@@ -518,13 +530,13 @@ class IBSO(Optimizer):
                 X, F = Xm, FM
             # 3. employed bees around every beetle, greedy per source
             if self.bee_search:
-                best = X[int(np.argmin(F))] if self.elite else None
-                V = _into_box(neighbour_search(X, rng, rows, best), lb, ub)
+                best = X[F.argmin()] if self.elite else None
+                V = _into_box(neighbour_search(X, rng, None, best), lb, ub)
                 FV = yield V
                 X, F, _ = greedy_select(X, F, V, FV)
             # 4. onlookers around good beetles (by rank); several at one source: the best wins
             if self.onlooker:
-                order = np.argsort(F, kind="stable")
+                order = F.argsort(kind="stable")
                 idx = onlooker_sources(order, cum_w, rng)
                 best = X[order[0]] if self.elite else None
                 V = _into_box(neighbour_search(X, rng, idx, best), lb, ub)

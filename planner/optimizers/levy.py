@@ -22,12 +22,13 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Callable
 
 import numpy as np
 
 from kernel.files import InputError
 
-__all__ = ["levy", "mantegna_sigma", "check_beta"]
+__all__ = ["levy", "levy_sampler", "mantegna_sigma", "check_beta"]
 
 
 def check_beta(beta) -> float:
@@ -90,18 +91,30 @@ def levy(rng: np.random.Generator, size, beta: float = 1.5, raw: bool = False) -
     ndarray of shape ``size``
         Finite steps.
     """
+    shape = (size,) if np.ndim(size) == 0 else tuple(size)
+    return levy_sampler(beta, raw)(rng, shape)
+
+
+@functools.lru_cache(maxsize=32)
+def levy_sampler(beta: float, raw: bool = False) -> Callable[[np.random.Generator, tuple], np.ndarray]:
+    """``sample(rng, shape)``: :func:`levy` with ``beta`` checked and ``sigma_u`` computed once
+    (an optimizer draws a Levy matrix every iteration; the same numbers as :func:`levy`)."""
     b = check_beta(beta)
     if b == 2.0 and not raw:
-        return rng.standard_normal(size)
-    shape = (size,) if np.ndim(size) == 0 else tuple(size)
-    u, v = rng.standard_normal((2,) + shape)  # one draw for both
-    # |v|^(-1/beta) with |v| floored at 1e-300 (v == 0 has probability 0): at most 1e300^(1/beta)
-    # times a normal draw, finite for beta >= 1; the clip keeps smaller betas finite too
-    np.abs(v, out=v)
-    np.maximum(v, 1e-300, out=v)
-    np.power(v, -1.0 / b, out=v)
-    u *= mantegna_sigma(b, raw)
-    u *= v
-    if b < 1.0:
-        np.clip(u, -1e300, 1e300, out=u)
-    return u
+        return lambda rng, shape: rng.standard_normal(shape)
+    sigma, expo = mantegna_sigma(b, raw), -1.0 / b
+
+    def sample(rng: np.random.Generator, shape: tuple) -> np.ndarray:
+        u, v = rng.standard_normal((2,) + shape)  # one draw for both
+        # |v|^(-1/beta) with |v| floored at 1e-300 (v == 0 has probability 0): at most
+        # 1e300^(1/beta) times a normal draw, finite for beta >= 1; the clip keeps smaller betas finite
+        np.abs(v, out=v)
+        np.maximum(v, 1e-300, out=v)
+        np.power(v, expo, out=v)
+        u *= sigma
+        u *= v
+        if b < 1.0:
+            np.clip(u, -1e300, 1e300, out=u)
+        return u
+
+    return sample
