@@ -51,13 +51,17 @@ DEFAULT_OUT = REPO / "results" / "bbob"
 
 #: registry optimizers: label -> (registry name, hyper-parameters)
 OURS = {"ibso": ("ibso", {}), "ibso-paper": ("ibso", {"preset": "paper"}),
-        "ibso-no-restart": ("ibso", {"restart": None}), "pso": ("pso", {}),
+        "ibso-no-restart": ("ibso", {"restart": None}),
+        "ibso-ds0.3": ("ibso", {"diff_scale": 0.3}), "ibso-ds0.5": ("ibso", {"diff_scale": 0.5}),
+        "pso": ("pso", {}),
         "abc": ("abc", {}), "stoa": ("stoa", {}), "alo": ("alo", {}),
         "bas-swarm": ("bas-swarm", {})}
 PEERS = ("de", "ipop-cma-es", "mealpy-pso")
 ALL = tuple(OURS) + PEERS
-#: what --optimizers all runs (ibso-no-restart is an ablation row, asked for by name)
-DEFAULT = tuple(o for o in ALL if o != "ibso-no-restart")
+#: ablation rows, run only when asked for by name (the default's diff_scale chosen on bbob)
+ABLATION = ("ibso-no-restart", "ibso-ds0.3", "ibso-ds0.5")
+#: what --optimizers all runs
+DEFAULT = tuple(o for o in ALL if o not in ABLATION)
 #: COCO's five bbob function groups
 GROUPS = {"separable": range(1, 6), "moderate": range(6, 10), "ill-conditioned": range(10, 15),
           "multimodal": range(15, 20), "weakly-structured": range(20, 25)}
@@ -180,7 +184,8 @@ def run_task(seed: int, optimizer: str, dim: int, function: int, instances: list
         suite = cocoex.Suite("bbob", "", f"dimensions:{dim} function_indices:{function} "
                                          f"instance_indices:{','.join(map(str, instances))}")
         observer = cocoex.Observer("bbob", f"result_folder: {key} algorithm_name: {optimizer} "
-                                           f"algorithm_info: \"ibso-planner bench_bbob\"")
+                                           f"algorithm_info: \"ibso-planner bench_bbob "
+                                           f"budget_per_dim={int(budget_per_dim)}\"")
         for cp, ss in zip(suite, seeds):
             cp.observe_with(observer)
             problem = CocoProblem(cp, budget)
@@ -224,6 +229,65 @@ def solved_fraction(trace, budgets) -> np.ndarray:
     return np.array(out)
 
 
+def records_from_coco(data_dir: Path, have: set) -> list[dict]:
+    """Records rebuilt from COCO's own files for the (optimizer, D, function) cells that have
+    no ``runs/`` record (e.g. an archive kept from an earlier session).
+
+    The ``.dat`` file of a run logs the evaluation at which each of COCO's fine target levels
+    was first reached (20 per decade, a superset of the 51 targets here), so the trace rebuilt
+    from it gives the same solved fractions as the run's own trace.  ``cpu_s`` is unknown
+    (``None``); ``budget_per_dim`` is read from the ``budget_per_dim=`` the runner writes into
+    the ``.info`` comment, or for older data the evaluations spent / D rounded up to 1, 2 or 5
+    x 10^k (scipy's DE can stop before its budget when its population has collapsed).
+    """
+    out = []
+    for info in sorted(data_dir.glob("*/*/*.info")):
+        opt = info.parent.parent.name
+        if opt.startswith("."):
+            continue
+        text = info.read_text(encoding="utf-8").splitlines()
+        head = [ln for ln in text if ln.startswith("suite")]
+        rows = [ln for ln in text if ln and not ln.startswith(("suite", "%"))]
+        if not head or not rows:
+            continue
+        fields = dict(kv.split(" = ", 1) for kv in head[0].split(", "))
+        fn, dim = int(fields["funcId"]), int(fields["DIM"])
+        if (opt, dim, fn) in have:
+            continue
+        dat_name, *runs = [t.strip() for t in rows[0].split(",")]
+        said = [ln.split("budget_per_dim=")[1].split()[0] for ln in text if "budget_per_dim=" in ln]
+        ids = [int(r.split(":")[0]) for r in runs]
+        spent = [int(r.split(":")[1].split("|")[0]) for r in runs]
+        blocks, cur = [], None
+        for ln in (info.parent / dat_name).read_text(encoding="utf-8").splitlines():
+            if ln.startswith("%"):
+                cur = []
+                blocks.append(cur)
+            elif ln.strip() and cur is not None:
+                cols = ln.split()
+                cur.append((int(cols[0]), float(cols[2])))
+        if len(blocks) != len(ids):
+            raise InputError(f"bench_bbob: {info}: {len(ids)} runs listed, {len(blocks)} in {dat_name}")
+        inst = {str(i): {"evals": e, "cpu_s": None, "trace": tr,
+                         "best_minus_fopt": min((d for _, d in tr), default=np.inf)}
+                for i, e, tr in zip(ids, spent, blocks)}
+        out.append({"key": info.parent.name, "from_coco": True,
+                    "kwargs": {"optimizer": opt, "dim": dim, "function": fn, "instances": ids,
+                               "budget_per_dim": int(said[0]) if said else _nice_ceil(max(spent) / dim)},
+                    "result": {"instances": inst}})
+    return out
+
+
+def _nice_ceil(x: float) -> int:
+    """The smallest of 1, 2, 5, 10, 20, 50, ... that is >= ``x``."""
+    k = 1
+    while True:
+        for m in (1, 2, 5):
+            if m * k >= x - 1e-9:
+                return m * k
+        k *= 10
+
+
 def ecdf_table(records, dims, optimizers, multipliers, functions=None):
     """{dim: {optimizer: fraction at each budget multiplier}} over functions and instances."""
     table = {}
@@ -240,13 +304,105 @@ def ecdf_table(records, dims, optimizers, multipliers, functions=None):
     return table
 
 
+#: the checkpoints of the tables: budgets 10^3 D and 10^4 D
+CHECKPOINTS = (1000, 10000)
+#: points per decade of the log-budget grid (ECDF area, "every budget past 10^3 D")
+PER_DECADE = 10
+
+
+def log_grid(top: float) -> np.ndarray:
+    """Budget multipliers ``10^(i / PER_DECADE)`` from 1 to ``top`` (``top`` included)."""
+    k = int(np.floor(np.log10(top) * PER_DECADE + 1e-9))
+    return np.unique(np.append(10.0 ** (np.arange(k + 1) / PER_DECADE), top))
+
+
+def ecdf_area(curve: np.ndarray, mults: np.ndarray) -> float:
+    """Area under the ECDF over log10(budget / D) from 1 D to ``mults[-1]`` D, divided by its
+    width: the fraction solved averaged over log-uniform budgets (1: everything at 1 D)."""
+    x = np.log10(mults)
+    return float(np.sum(0.5 * (curve[1:] + curve[:-1]) * np.diff(x)) / (x[-1] - x[0]))
+
+
+def checkpoint_tables(records, dim, opts, budget) -> tuple[list[str], dict]:
+    """Fraction solved and ECDF area at 10^3 D and 10^4 D, over all functions and per group."""
+    cols = {"all": None, **{g: list(fs) for g, fs in GROUPS.items()}}
+    res: dict = {}
+    for o in opts:
+        res[o] = {}
+        for c, fs in cols.items():
+            res[o][c] = {}
+            for m in CHECKPOINTS:
+                if m > budget[o, dim]:
+                    continue
+                grid = log_grid(m)
+                t = ecdf_table(records, [dim], [o], list(grid), fs)[dim]
+                if o in t:
+                    res[o][c][m] = {"solved": float(t[o][-1]), "area": ecdf_area(t[o], grid)}
+
+    def cell(o, c, what):
+        v = [res[o][c].get(m, {}).get(what) for m in CHECKPOINTS]
+        return " / ".join("-" if x is None else f"{x:.3f}" for x in v)
+
+    key = {o: max((res[o]["all"].get(m, {}).get("area", -1) for m in CHECKPOINTS)) for o in opts}
+    order = sorted(opts, key=lambda o: -key[o])
+    lines = []
+    for what, title in (("solved", "fraction of (function, instance, target) triples solved"),
+                        ("area", "ECDF area (the fraction solved averaged over log-uniform "
+                                 "budgets from 1 D)")):
+        lines += [f"Checkpoints (D = {dim}): {title}, at 10^3 D / 10^4 D (`-`: past that "
+                  "optimizer's budget):", "",
+                  "| optimizer | " + " | ".join(cols) + " |", "|---|" + "---|" * len(cols)]
+        lines += [f"| {o} | " + " | ".join(cell(o, c, what) for c in cols) + " |" for o in order]
+        lines.append("")
+    return lines, res
+
+
+def target_lines(records, dim, opts, budget, checkpoints) -> tuple[list[str], dict]:
+    """The issue's two bbob targets at ``dim``, each stated as met or missed."""
+    if "ibso" not in opts:
+        return [], {}
+    top = budget["ibso", dim]
+    grid = [m for m in log_grid(top) if m >= 1000]
+    out: dict = {"budgets": [float(grid[0]), float(grid[-1])] if grid else [], "ahead_of": {}}
+    lines = []
+    if grid:
+        t = ecdf_table(records, [dim], [o for o in opts if budget[o, dim] >= top], grid)[dim]
+        for r in ECDF_RIVALS:
+            if r in t and "ibso" in t:
+                gap = t["ibso"] - t[r]
+                out["ahead_of"][r] = {"ahead": bool(gap.min() > 0), "min_gap": float(gap.min())}
+        missing = [r for r in ECDF_RIVALS if r not in out["ahead_of"]]
+        ok = bool(out["ahead_of"]) and not missing and all(v["ahead"] for v in out["ahead_of"].values())
+        detail = ", ".join(f"{r} {'yes' if v['ahead'] else '**no**'} (smallest lead {v['min_gap']:+.3f})"
+                           for r, v in out["ahead_of"].items())
+        lines.append(f"* Target (D = {dim}): IBSO's ECDF strictly above PSO, ABC, STOA, ALO and DE "
+                     f"at every budget from 10^3 D to {top:g} D ({len(grid)} log-spaced budgets): "
+                     f"**{'met' if ok else 'missed'}**; {detail}"
+                     + (f"; not run to that budget: {', '.join(missing)}" if missing else "") + ".")
+    cma = {}
+    for m in CHECKPOINTS:
+        if m <= top and ("ipop-cma-es", dim) in budget and budget["ipop-cma-es", dim] >= m:
+            cma[m] = [g for g in GROUPS
+                      if checkpoints["ibso"][g].get(m, {}).get("solved", -1)
+                      > checkpoints["ipop-cma-es"][g].get(m, {}).get("solved", 2)]
+    out["groups_ibso_ahead_of_cma"] = {str(m): v for m, v in cma.items()}
+    if cma:
+        met = any(cma.values())
+        lines.append(f"* Target (D = {dim}): IBSO ahead of IPOP-CMA-ES (fraction solved) on at least "
+                     f"one of the five function groups: **{'met' if met else 'missed'}**; "
+                     + "; ".join(f"at {m:g} D: {', '.join(v) or 'none'}" for m, v in cma.items()) + ".")
+    return lines + [""], out
+
+
 def summary_markdown(records, args) -> tuple[str, dict]:
     """Tables from every stored task: ECDF per dimension, per function group, targets, CPU time."""
     order = {o: i for i, o in enumerate(ALL)}
     opts = sorted({r["kwargs"]["optimizer"] for r in records}, key=lambda o: order.get(o, 99))
     dims = sorted({r["kwargs"]["dim"] for r in records})
-    budget = {(r["kwargs"]["optimizer"], r["kwargs"]["dim"]): r["kwargs"]["budget_per_dim"]
-              for r in records}
+    budget: dict = {}
+    for r in records:  # the largest budget a cell of (optimizer, D) was run with
+        k = (r["kwargs"]["optimizer"], r["kwargs"]["dim"])
+        budget[k] = max(budget.get(k, 0), r["kwargs"]["budget_per_dim"])
     lines = ["# bbob through COCO: what was run", "",
              f"Machine: {platform.machine()}, {os.cpu_count()} logical CPUs shared with other "
              f"jobs; Python {platform.python_version()}, numpy {np.__version__}; summary written "
@@ -262,7 +418,7 @@ def summary_markdown(records, args) -> tuple[str, dict]:
     lines += ["", "Fraction of (function, instance, target) triples solved, targets "
               "f - f_opt <= 10^k for k = 2, 1.8, ..., -8 (51, COCO's), against the evaluations "
               "spent / D (`-`: past that optimizer's budget).", ""]
-    result = {"ecdf": {}, "groups": {}, "targets": {}, "runs": {}}
+    result: dict = {"ecdf": {}, "groups": {}, "checkpoints": {}, "targets": {}, "runs": {}}
     for dim in dims:
         top = max(b for (o, d), b in budget.items() if d == dim)
         mults = [m for m in (1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000, 10000) if m <= top]
@@ -288,26 +444,20 @@ def summary_markdown(records, args) -> tuple[str, dict]:
             lines.append(f"| {o} | " + " | ".join(
                 f"{groups[g][o][0]:.3f}" if o in groups[g] else "-" for g in GROUPS) + " |")
         lines.append("")
-        if "ibso" in t:
-            past = [i for i, m in enumerate(mults) if m > 1000 and m <= budget["ibso", dim]]
-            past = past or [max(i for i, m in enumerate(mults) if m <= budget["ibso", dim])]
-            ahead = {r: bool(all(t["ibso"][i] > t[r][i] for i in past))
-                     for r in ECDF_RIVALS if r in t and all(mults[i] <= budget[r, dim] for i in past)}
-            cma = [g for g in GROUPS if "ipop-cma-es" in groups[g] and "ibso" in groups[g]
-                   and groups[g]["ibso"][0] > groups[g]["ipop-cma-es"][0]]
-            result["targets"][dim] = {"ibso_ahead_of": ahead, "budgets": [mults[i] for i in past],
-                                      "groups_ibso_ahead_of_cma": cma}
-            lines += [f"Target (D = {dim}): IBSO's ECDF strictly above each rival at "
-                      + ", ".join(f"{mults[i]}D" for i in past) + ": "
-                      + ", ".join(f"{r} {'yes' if v else '**no**'}" for r, v in ahead.items())
-                      + "; groups where IBSO is above IPOP-CMA-ES: " + (", ".join(cma) or "**none**")
-                      + ".", ""]
+        ck_lines, ck = checkpoint_tables(records, dim, here, budget)
+        result["checkpoints"][dim] = ck
+        lines += ck_lines
+        tl, tr = target_lines(records, dim, here, budget, ck)
+        result["targets"][dim] = tr
+        lines += tl
     lines += ["CPU time per evaluation, COCO's own call included (process time; the machine was "
               "shared, so compare within this table only):", "",
               "| optimizer | evaluations | CPU s | us / evaluation |", "|---|---|---|---|"]
     for o in opts:
-        inst = [i for r in records if r["kwargs"]["optimizer"] == o
+        inst = [i for r in records if r["kwargs"]["optimizer"] == o and not r.get("from_coco")
                 for i in r["result"]["instances"].values()]
+        if not inst:
+            continue
         ev, cs = sum(i["evals"] for i in inst), sum(i["cpu_s"] for i in inst)
         result["runs"][o] = {"evals": ev, "cpu_s": cs, "n_runs": len(inst)}
         lines.append(f"| {o} | {ev} | {cs:.1f} | {1e6 * cs / max(ev, 1):.2f} |")
@@ -346,6 +496,16 @@ def run_cocopp(data_dir: Path, out_dir: Path, optimizers) -> tuple[list[str], st
     made = sorted((p for p in out_dir.iterdir() if p.is_dir() and p.name not in before),
                   key=lambda p: p.stat().st_mtime)
     return folders, (made[-1].name if made else None)
+
+
+def unpack_archives(data_dir: Path) -> None:
+    """Unpack ``data/<optimizer>.tgz`` into ``data/<optimizer>/`` where that folder is missing."""
+    import tarfile
+
+    for tgz in sorted(data_dir.glob("*.tgz")) if data_dir.is_dir() else []:
+        if not (data_dir / tgz.name[: -len(".tgz")]).is_dir():
+            with tarfile.open(tgz) as tar:
+                tar.extractall(data_dir, filter="data")
 
 
 def archive_data(data_dir: Path, optimizers) -> list[str]:
@@ -489,6 +649,9 @@ def main(argv=None) -> int:
         run_batch(tasks, out / "runs", jobs=args.jobs, scheduler=args.scheduler)
     # the summary covers every task stored, from this and earlier invocations
     records = load_records(out / "runs") if (out / "runs").is_dir() else []
+    unpack_archives(data_dir)  # a fresh checkout has only data/<optimizer>.tgz
+    records += records_from_coco(data_dir, {(r["kwargs"]["optimizer"], r["kwargs"]["dim"],
+                                             r["kwargs"]["function"]) for r in records})
     if not records:
         raise InputError(f"bench_bbob: no stored tasks under {out / 'runs'}")
     md, result = summary_markdown(records, args)

@@ -444,6 +444,28 @@ def markdown(summary: dict, args) -> str:
     return "\n".join(lines)
 
 
+def rival_lines(table, functions, stat: str) -> list[str]:
+    """Per function, IBSO against the best of the target rivals: who, by how much."""
+    rows = []
+    for fn in functions:
+        t = table.get(fn, {})
+        rivals = {o: t[o][stat] for o in TARGET_RIVALS if o in t}
+        if "ibso" not in t or not rivals:
+            continue
+        best = min(rivals, key=lambda o: rivals[o])
+        mine, theirs = t["ibso"][stat], rivals[best]
+        ratio = "tie" if mine == theirs else (f"{mine / theirs:.3g}" if theirs > 0 else "inf")
+        verdict = "first" if mine <= theirs else "behind"
+        rows.append(f"| {get_function(fn).alias} {fn} | {mine:.2e} | {best} | {theirs:.2e} | "
+                    f"{ratio} | {verdict} |")
+    if not rows:
+        return []
+    return [f"IBSO against the best target rival per function ({stat}s; ratio = IBSO / rival, "
+            "below 1 is better):", "",
+            "| function | ibso | best rival | its " + stat + " | ratio | ibso |",
+            "|---|---|---|---|---|---|"] + rows + [""]
+
+
 def overview(summary: dict, args) -> str:
     """Compact tables: mean final best (rank) per function and optimizer, per protocol."""
     md = markdown(summary, args)
@@ -468,6 +490,7 @@ def overview(summary: dict, args) -> str:
         rest = part.split("\n", 1)[1]
         targets_lines = [ln for ln in rest.splitlines() if ln.startswith("Target")]
         lines += [""] + targets_lines + [""]
+        lines += rival_lines(table, args.functions, st)
     if "## Speed" in md:
         lines.append("## Speed" + md.split("## Speed", 1)[1].split("\nSkipped", 1)[0])
     return "\n".join(lines).rstrip() + "\n"

@@ -6,6 +6,7 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 pytest.importorskip("cocoex")  # the bench extra; CI installs only the test extra
@@ -67,3 +68,29 @@ def test_bad_arguments_are_one_line_errors(tmp_path, capsys):
     assert bench.main(["--instances", "0-3", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 3 and all(e.startswith("ibso: error: bench_bbob") for e in err)
+
+
+def test_records_rebuilt_from_coco_data_give_the_same_solved_fractions(tiny):
+    """The summary of an archive without runs/ (COCO's .dat files alone) is the runs' summary."""
+    runs = bench.load_records(tiny / "runs")
+    rebuilt = bench.records_from_coco(tiny / "data", set())
+    assert {r["key"] for r in rebuilt} == {r["key"] for r in runs}
+    by_key = {r["key"]: r for r in rebuilt}
+    budgets = [1, 2, 5, 10, 20]
+    for rec in runs:
+        dim = rec["kwargs"]["dim"]
+        other = by_key[rec["key"]]
+        assert other["kwargs"]["budget_per_dim"] == rec["kwargs"]["budget_per_dim"]
+        for i, inst in rec["result"]["instances"].items():
+            mine = bench.solved_fraction(inst["trace"], [m * dim for m in budgets])
+            theirs = bench.solved_fraction(other["result"]["instances"][i]["trace"],
+                                           [m * dim for m in budgets])
+            assert np.array_equal(mine, theirs)
+
+
+def test_ecdf_area_is_the_mean_fraction_over_log_budgets():
+    grid = bench.log_grid(1000)
+    assert grid[0] == 1 and grid[-1] == 1000 and len(grid) == 31
+    assert bench.ecdf_area(np.full(grid.size, 0.4), grid) == pytest.approx(0.4)
+    step = (grid >= 10).astype(float)  # everything solved from 10 D on: 2 of 3 decades
+    assert bench.ecdf_area(step, grid) == pytest.approx(2 / 3, abs=0.02)
