@@ -189,6 +189,7 @@ def neighbour_search(
     idx: np.ndarray | None = None,
     best: np.ndarray | None = None,
     psi_max: float = 1.5,
+    box: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
     """Bee candidates: one random coordinate of each source moves relative to a partner.
 
@@ -202,6 +203,9 @@ def neighbour_search(
     idx : ndarray of int, shape (M,), optional
         Which sources to search around (default: all, ``M = N``); onlookers repeat indices.
     best : ndarray, shape (D,), optional
+    box : (lb, ub), optional
+        Clip the moved coordinate into the box (the other coordinates are the sources' own,
+        inside it when the sources are).
 
     Returns
     -------
@@ -221,6 +225,9 @@ def neighbour_search(
     vij = xij + (2.0 * R[2] - 1.0) * (xij - X.reshape(-1)[k * dim + j])
     if best is not None:
         vij += (psi_max * R[3]) * (best[j] - xij)
+    if box is not None:
+        np.maximum(vij, box[0][j], out=vij)
+        np.minimum(vij, box[1][j], out=vij)
     Vf[at] = vij
     return V
 
@@ -531,7 +538,7 @@ class IBSO(Optimizer):
             # 3. employed bees around every beetle, greedy per source
             if self.bee_search:
                 best = X[F.argmin()] if self.elite else None
-                V = _into_box(neighbour_search(X, rng, None, best), lb, ub)
+                V = neighbour_search(X, rng, None, best, box=(lb, ub))  # the swarm is in the box
                 FV = yield V
                 X, F, _ = greedy_select(X, F, V, FV)
             # 4. onlookers around good beetles (by rank); several at one source: the best wins
@@ -539,7 +546,7 @@ class IBSO(Optimizer):
                 order = F.argsort(kind="stable")
                 idx = onlooker_sources(order, cum_w, rng)
                 best = X[order[0]] if self.elite else None
-                V = _into_box(neighbour_search(X, rng, idx, best), lb, ub)
+                V = neighbour_search(X, rng, idx, best, box=(lb, ub))
                 FV = yield V
                 sel, src = best_per_source(idx, FV, F)
                 if sel.size:
