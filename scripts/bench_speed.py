@@ -9,9 +9,10 @@ the same machine load, on the sphere in D = 30 with the same evaluation budget (
 call it with a Python objective).  Per run: CPU seconds (``time.process_time``) and wall
 seconds per evaluation, and the final best, so speed and quality are read together.
 ``--before REV`` also runs IBSO as it was at git revision ``REV`` (its module loaded from
-``git show``, registered as ``ibso-before``), so a speed-up is measured against the code it
-replaces in the same process.  Writes ``OUT/speed.md``, ``OUT/speed.json`` and
-``OUT/manifest.json``.
+``git show``, registered as ``ibso-before``; the shared base loop is today's), so a speed-up is
+measured against the code it replaces in the same process.  ``--profile`` adds cProfile's
+top functions (by own time) of three default-IBSO runs to ``OUT/profile.txt``.  Writes
+``OUT/speed.md``, ``OUT/speed.json`` and ``OUT/manifest.json``.
 """
 from __future__ import annotations
 
@@ -56,6 +57,25 @@ def load_before(rev: str) -> None:
     OPTIMIZERS["ibso-before"] = ("ibso-before", {})
 
 
+def profile_ibso(dim: int, evals: int, seed: int, top: int = 25) -> str:
+    """cProfile of three default-IBSO runs on the sphere: the top functions by own time."""
+    import cProfile
+    import io
+    import pstats
+
+    problem = get_function("sphere").problem(dim)
+    prof = cProfile.Profile()
+    prof.enable()
+    for s in range(3):
+        minimize(problem, "ibso", evals, rng=seed + s)
+    prof.disable()
+    buf = io.StringIO()
+    pstats.Stats(prof, stream=buf).strip_dirs().sort_stats("tottime").print_stats(top)
+    return (f"# cProfile: default IBSO, sphere, D = {dim}, {evals} evaluations, 3 runs "
+            f"(seeds {seed}-{seed + 2}); cProfile's own overhead inflates the times\n\n"
+            + buf.getvalue())
+
+
 def one_run(label: str, dim: int, evals: int, seed: int) -> dict:
     problem = get_function("sphere").problem(dim)
     c0, w0 = time.process_time(), time.perf_counter()
@@ -79,6 +99,7 @@ def main(argv=None) -> int:
     ap.add_argument("--evals", type=int, default=80_000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--optimizers", default=",".join(OPTIMIZERS))
+    ap.add_argument("--profile", action="store_true", help="also write OUT/profile.txt (cProfile)")
     ap.add_argument("--before", default=None, metavar="REV",
                     help="also time IBSO as of this git revision (label ibso-before)")
     args = ap.parse_args(argv)
@@ -127,6 +148,8 @@ def main(argv=None) -> int:
                      f"{'met' if r >= 25 else '**missed**'} ({r:.1f}x).")
         lines.append("")
     args.out.mkdir(parents=True, exist_ok=True)
+    if args.profile:
+        atomic_write_text(args.out / "profile.txt", profile_ibso(args.dim, args.evals, args.seed))
     atomic_write_text(args.out / "speed.md", "\n".join(lines))
     atomic_write_json(args.out / "speed.json", {"load_start": load, "load_end": load_end, **stats})
     write_manifest(args.out, "scripts/bench_speed.py", {k: str(v) for k, v in vars(args).items()},
