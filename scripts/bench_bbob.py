@@ -450,7 +450,7 @@ def summary_markdown(records, args) -> tuple[str, dict]:
         tl, tr = target_lines(records, dim, here, budget, ck)
         result["targets"][dim] = tr
         lines += tl
-    lines += ["CPU time per evaluation, COCO's own call included (process time; the machine was "
+    lines += ["## CPU time", "", "CPU time per evaluation, COCO's own call included (process time; the machine was "
               "shared, so compare within this table only):", "",
               "| optimizer | evaluations | CPU s | us / evaluation |", "|---|---|---|---|"]
     for o in opts:
