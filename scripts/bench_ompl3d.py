@@ -1,82 +1,105 @@
-"""OMPL's asymptotically optimal planners against IBSO on 3D worlds -> results/path3d/ompl3d.*
+"""OMPL's asymptotically optimal planners against IBSO on worlds of the set -> results/path3d/ompl3d.*
 
-Set up as an OMPL user would: ``RealVectorStateSpace(3)`` over the box, the path-length
-objective, a cheap per-state validity check (the fast field ``worlds.field``, a pure-Python
-trilinear lookup plus closed-form threats, a few hundred thousand checks/s) and OMPL's discrete
-motion check at resolution ``r``.  The Lipschitz rule makes that sound: a state is valid when
-its field clearance is ``>= d_s + r / 2 + e``, ``e`` the field's optimistic bound at ``d_s``
-(clearance is 1-Lipschitz, and every point of an edge is within ``r / 2`` of a checked state).
-Every returned path is re-certified with the exact clearance (``polyline_feasible``); only
-certified paths count.  Planners: InformedRRT*, BIT*, RRT*, SORRT* (PRM* grows its roadmap in a second thread, which
-deadlocks on the Python termination callback; the binding has no
-ABIT*/AIT*/EIT*); limits of 1, 5, 20 s of CPU time (a termination condition on
-``time.process_time``; the machine is shared, so wall time would measure other users' load).
+Issue 11, deliverable 3.  OMPL is set up as its users would: ``RealVectorStateSpace(3)`` over
+the box, the path-length objective, a per-state validity check on the clearance field
+(:meth:`worlds.field.ClearanceField.point_checker`, pure-Python floats), OMPL's discrete motion
+check at resolution ``r``, and OMPL's ``PathSimplifier`` afterwards (a variant of every planner:
+the same run, its path simplified, the simplification's CPU time added).  The Lipschitz rule makes
+the check sound: a state is valid when its field clearance is ``>= d_s + r/2 + e``, ``e`` the
+field's optimistic bound at ``d_s``, so every point of an edge checked at spacing ``r`` keeps
+``d_s`` (clearance is 1-Lipschitz; ``tests/scripts/test_bench_ompl3d.py`` checks it).  Every
+returned path is re-certified with the exact clearance (``polyline_feasible``); only certified
+paths count.  Limits are CPU seconds of the process (a termination condition on
+``time.process_time``): the machine is shared, a wall-clock limit would measure the others' load.
 
-IBSO is run on the same worlds at budgets 1000, 3000 (the default) and 10000 evaluations with
-the same field in its cost.  Gaps are against the reference: ``results/path3d/reference.json``
-for case1/case2 (certified), else the shortest certified path any method found here (stated).
+IBSO is run as ``ibso plan path3d`` runs it (default budget, control points and every stage),
+10 seeds per world; its CPU time per plan excludes the clearance field, whose build (once per
+world, cached) is reported apart.  Gaps are against the set's certified references
+(``results/path3d/worldset``), beside the proven lower bounds.
 
-    nice .venv/bin/python scripts/bench_ompl3d.py --out results/path3d
+Worlds: a subset of the 40-world set, fixed by a rule before any run (set order: the first 6
+``max`` worlds, which are case1, case2 and 4 generated ones, and the first 6 ``sum`` worlds) for 1 s
+and 5 s; the first 2 of each rule for 20 s.  Runs go in priority order (InformedRRT* 5 s first,
+then every planner at 1 s, InformedRRT* at 20 s, the others at 5 s, then at 20 s) into a jsonl file; a chunk stops at
+``--max-cpu-min`` and the next call resumes.
+
+    nice .venv/bin/python scripts/bench_ompl3d.py --part checks   # validity-check costs
+    nice .venv/bin/python scripts/bench_ompl3d.py --part ompl --max-cpu-min 25   # repeat until done
+    nice .venv/bin/python scripts/bench_ompl3d.py --part ibso
+    .venv/bin/python scripts/bench_ompl3d.py --part report
 """
+
 from __future__ import annotations
 
 import argparse
 import json
 import os
 import platform
+import subprocess
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))
 
 from kernel.files import atomic_write, atomic_write_json, atomic_write_text  # noqa: E402
 
 PLANNERS = ("InformedRRTstar", "BITstar", "RRTstar", "SORRTstar")
+SHORT = {"InformedRRTstar": "InformedRRT*", "BITstar": "BIT*", "RRTstar": "RRT*", "SORRTstar": "SORRT*"}
+TIMES = (1.0, 5.0, 20.0)
 RESOLUTION_M = 1.0
+SIMPLIFY_MAX_S = 1.0
+N_PER_RULE, N_LONG_PER_RULE = 6, 2
+WORLDSET = REPO / "results" / "path3d" / "worldset"
 
 
-def world_specs(n_gen: int):
-    specs = [{"case": "case1"}, {"case": "case2"}]
-    for i in range(n_gen):
-        specs.append({"gen": {"n_peaks": 12, "n_threats": 4, "seed": 100 + i,
-                              "combine": "max" if i % 2 == 0 else "sum"}})
-    return specs
+# ------------------------------------------------------------------------------ worlds
+def set_worlds(worldset: Path = WORLDSET) -> list[dict]:
+    """The set's worlds in order: label, file, combine, reference and proven lower bound."""
+    man = json.loads((worldset / "manifest.json").read_text())
+    out = []
+    for w in man["worlds"]:
+        ref = worldset / "refs" / f"{w['label']}.json"
+        if not ref.exists():
+            continue
+        out.append({"label": w["label"], "file": str(worldset / w["file"]), "combine": w["combine"],
+                    "reference_m": float(json.loads(ref.read_text())["length_m"]),
+                    "proven_lower_m": float(w["proven_lower_m"])})
+    return out
 
 
-def make_world(spec):
-    import worlds
-    from worlds.generate import generate_peaks3d
-
-    if "case" in spec:
-        return worlds.case(spec["case"])
-    g = spec["gen"]
-    return generate_peaks3d(g["n_peaks"], g["n_threats"], g["seed"], combine=g["combine"])
-
-
-def label(spec):
-    if "case" in spec:
-        return spec["case"]
-    g = spec["gen"]
-    return f"gen-{g['combine']}-p{g['n_peaks']}-t{g['n_threats']}-s{g['seed']}"
+def subset(worlds_: list[dict], n_per_rule: int = N_PER_RULE) -> list[dict]:
+    """The first ``n_per_rule`` worlds of each combine rule, in set order (a rule fixed before
+    any result was seen)."""
+    out, count = [], {"max": 0, "sum": 0}
+    for w in worlds_:
+        if count[w["combine"]] < n_per_rule:
+            count[w["combine"]] += 1
+            out.append(w)
+    return out
 
 
-def run_ompl(w, planner: str, time_s: float, seed: int) -> dict:
+# ------------------------------------------------------------------------------ validity
+def validity(world, field):
+    """``(ok(x, y, z) -> bool, threshold_m)``: field clearance ``>= d_s + r/2 + e(d_s)``."""
+    d_s = float(world.safe_distance_m)
+    need = d_s + RESOLUTION_M / 2 + field.optimistic_bound_at(d_s)
+    return field.point_checker(need), need
+
+
+def setup(world, field, planner: str, seed: int):
+    """A ``SimpleSetup`` as an OMPL user writes it (seeded OMPL RNG)."""
     from ompl import base as ob
     from ompl import geometric as og
     from ompl import util as ou
 
-    from planner.paths.reference3d import polyline_feasible
-    from worlds.field import field_for
-
     ou.setLogLevel(ou.LOG_NONE)
     ou.RNG.setSeed(int(seed) + 1)
-    f = field_for(w)
-    need = w.safe_distance_m + RESOLUTION_M / 2 + f.optimistic_bound_at(w.safe_distance_m)
-    ok = f.point_checker(need)
-    lo, hi = np.asarray(w.bounds_min, float), np.asarray(w.bounds_max, float)
+    ok, _ = validity(world, field)
+    lo, hi = np.asarray(world.bounds_min, float), np.asarray(world.bounds_max, float)
     space = ob.RealVectorStateSpace(3)
     bounds = ob.RealVectorBounds(3)
     for i in range(3):
@@ -86,195 +109,447 @@ def run_ompl(w, planner: str, time_s: float, seed: int) -> dict:
     ss = og.SimpleSetup(space)
     ss.setStateValidityChecker(lambda s: ok(s[0], s[1], s[2]))
     si = ss.getSpaceInformation()
+    # OMPL's resolution is a fraction of the space's extent: r metres between checked states
     si.setStateValidityCheckingResolution(RESOLUTION_M / space.getMaximumExtent())
     start, goal = space.allocState(), space.allocState()
     for i in range(3):
-        start[i], goal[i] = float(w.start[i]), float(w.goal[i])
+        start[i], goal[i] = float(world.start[i]), float(world.goal[i])
     ss.setStartAndGoalStates(start, goal, 1e-6)
     ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
-    ss.setPlanner(getattr(og, planner)(si))
-    # the limit is CPU time of this process (the machine is shared: wall time would measure
-    # the other users' load); IBSO is timed the same way
-    t0, c0 = time.perf_counter(), time.process_time()
+    if planner:
+        ss.setPlanner(getattr(og, planner)(si))
+    return ss
+
+
+def path_points(path) -> np.ndarray:
+    return np.array([[path.getState(i)[k] for k in range(3)] for i in range(path.getStateCount())])
+
+
+def certify_points(world, pts: np.ndarray) -> tuple[float, bool, float]:
+    """(length, certified by the exact clearance, proven clearance lower bound)."""
+    from planner.paths.reference3d import polyline_feasible
+
+    ok, lb = polyline_feasible(world, pts)
+    return float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum()), bool(ok), float(lb)
+
+
+def run_ompl(world, field, planner: str, time_s: float, seed: int) -> dict:
+    """One run: solve under a CPU-time limit, then ``PathSimplifier.simplify`` on a copy."""
+    from ompl import base as ob
+    from ompl import geometric as og
+
+    ss = setup(world, field, planner, seed)
+    si = ss.getSpaceInformation()
+    c0 = time.process_time()
+    t0 = time.perf_counter()
     ptc = ob.PlannerTerminationCondition(lambda: time.process_time() - c0 >= time_s)
     status = ss.solve(ptc)
-    rec = {"planner": planner, "time_s": time_s, "seed": seed,
-           "wall_s": time.perf_counter() - t0, "cpu_s": time.process_time() - c0,
+    cpu = time.process_time() - c0
+    rec = {"planner": planner, "time_s": time_s, "seed": seed, "cpu_s": cpu,
+           "wall_s": time.perf_counter() - t0, "motions": int(si.getCheckedMotionCount()),
            "solved": bool(status) and bool(ss.haveExactSolutionPath())}
     if not rec["solved"]:
-        return {**rec, "length_m": None, "feasible": False}
+        return rec
     path = ss.getSolutionPath()
-    pts = np.array([[path.getState(i)[k] for k in range(3)] for i in range(path.getStateCount())])
-    okc, lb = polyline_feasible(w, pts)
-    return {**rec, "length_m": float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum()),
-            "feasible": bool(okc), "clearance_lower_bound_m": float(lb)}
+    L, ok, lb = certify_points(world, path_points(path))
+    rec.update(length_m=L, certified=ok, clearance_lb_m=lb, states=int(path.getStateCount()))
+    pdef = ss.getProblemDefinition()
+    simp = og.PathGeometric(path)
+    c1 = time.process_time()
+    ps = og.PathSimplifier(si, pdef.getGoal(), pdef.getOptimizationObjective())
+    ps.simplify(simp, SIMPLIFY_MAX_S)
+    rec["simplify_cpu_s"] = time.process_time() - c1
+    L, ok, lb = certify_points(world, path_points(simp))
+    rec.update(simp_length_m=L, simp_certified=ok, simp_clearance_lb_m=lb)
+    return rec
 
 
-def run_ibso(w, evals: int, seed: int) -> dict:
-    from planner.paths.path3d import plan_path
+def run_ibso(world, seed: int) -> dict:
+    """One plan as ``ibso plan path3d`` makes it (defaults, every stage), field timed apart."""
+    from planner.paths.path3d import DEFAULT_EVALS, DEFAULT_N_CTRL, plan_path
     from worlds.field import field_for
 
-    field_for(w)                                   # built once per world, not timed
-    t0, c0 = time.perf_counter(), time.process_time()
-    plan = plan_path(w, "ibso", evals=evals, rng=seed)
-    return {"planner": "IBSO", "evals": evals, "seed": seed, "wall_s": time.perf_counter() - t0,
-            "cpu_s": time.process_time() - c0, "solved": True, "length_m": plan.length_m,
-            "feasible": plan.feasible}
+    c0 = time.process_time()
+    field_for(world)  # cached per world: only the first plan of a world pays it
+    field_cpu = time.process_time() - c0
+    c0, t0 = time.process_time(), time.perf_counter()
+    plan = plan_path(world, "ibso", evals=DEFAULT_EVALS, rng=seed, n_ctrl=DEFAULT_N_CTRL, stages=None)
+    return {"planner": "IBSO", "seed": seed, "cpu_s": time.process_time() - c0,
+            "wall_s": time.perf_counter() - t0, "field_cpu_s": field_cpu, "solved": True,
+            "length_m": float(plan.length_m), "certified": bool(plan.feasible)}
 
 
-def references(path: Path) -> dict:
-    if path.exists():
-        d = json.loads(path.read_text())
-        return {k: v["length_m"] for k, v in d.items() if isinstance(v, dict) and "length_m" in v}
-    return {}
+# ------------------------------------------------------------------------------ jobs
+def ompl_jobs(short: list[dict], long_: list[dict], runs: int) -> list[tuple[str, dict, str, float, int]]:
+    """(key, world, planner, time, seed) in priority order."""
+    first = [("InformedRRTstar", 5.0)] + [(p, 1.0) for p in PLANNERS]
+    irrt_long = [("InformedRRTstar", 20.0)]
+    others = [(p, 5.0) for p in ("SORRTstar", "BITstar", "RRTstar")]
+    late = [(p, 20.0) for p in ("SORRTstar", "BITstar", "RRTstar")]
+    out = []
+    for group, ws in ((first, short), (irrt_long, long_), (others, short), (late, long_)):
+        for pl, t in group:
+            for w in ws:
+                for s in range(runs):
+                    out.append((f"{w['label']}|{pl}|{t:g}|{s}", w, pl, t, s))
+    return out
 
 
-def summarize(records, refs):
-    """Per world and method: runs, certified, median/p95/worst gap, median time."""
-    best_known = {}
-    for r in records:
-        if r["feasible"]:
-            best_known[r["world"]] = min(best_known.get(r["world"], np.inf), r["length_m"])
+def read_rows(path: Path) -> list[dict]:
+    if not path.exists():
+        return []
+    return [json.loads(ln) for ln in path.read_text().splitlines() if ln.strip()]
+
+
+def append_row(path: Path, row: dict) -> None:
+    with path.open("a") as fh:
+        fh.write(json.dumps(row) + "\n")
+
+
+def commit() -> str:
+    try:
+        return subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
+                              capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def part_ompl(args, short, long_) -> None:
+    import worlds
+    from worlds.field import field_for
+
+    raw = args.out / "ompl3d_runs.jsonl"
+    done = {r["key"] for r in read_rows(raw)}
+    c_start = time.process_time()
+    loaded: dict = {}
+    for key, wd, pl, t, s in ompl_jobs(short, long_, args.runs):
+        if key in done:
+            continue
+        if time.process_time() - c_start + t > 60 * args.max_cpu_min:
+            print("chunk limit reached; run again to resume", flush=True)
+            return
+        if wd["label"] not in loaded:
+            loaded.clear()  # one world at a time in memory
+            w = worlds.load(wd["file"])
+            loaded[wd["label"]] = (w, field_for(w))
+        w, f = loaded[wd["label"]]
+        r = {**run_ompl(w, f, pl, t, s), "world": wd["label"], "key": key, "commit": commit()}
+        append_row(raw, r)
+        print(key, r.get("length_m"), r.get("certified"), r.get("simp_length_m"), flush=True)
+
+
+def part_ibso(args, short) -> None:
+    import worlds
+
+    raw = args.out / "ompl3d_ibso.jsonl"
+    done = {r["key"] for r in read_rows(raw)}
+    for wd in short:
+        w = None
+        for s in range(args.runs):
+            key = f"{wd['label']}|IBSO|{s}"
+            if key in done:
+                continue
+            w = w or worlds.load(wd["file"])
+            r = {**run_ibso(w, s), "world": wd["label"], "key": key, "commit": commit()}
+            append_row(raw, r)
+            print(key, r["length_m"], r["certified"], f"{r['cpu_s']:.2f}s", flush=True)
+
+
+# ------------------------------------------------------------------------------ checks
+def part_checks(args, short) -> None:
+    """What the validity check costs from Python, per world of the 20 s group."""
+    from ompl import base as ob
+
+    import worlds
+    from worlds.field import field_for
+
     rows = []
-    keys = []
-    for r in records:
-        k = (r["world"], r["method"])
-        if k not in keys:
-            keys.append(k)
-    for wk, m in keys:
-        rs = [r for r in records if (r["world"], r["method"]) == (wk, m)]
-        ref = refs.get(wk, best_known.get(wk))
-        src = "reference" if wk in refs else "best found"
-        L = np.array([r["length_m"] for r in rs if r["feasible"]])
-        gap = 100 * (L / ref - 1) if L.size else np.array([])
-        t = np.array([r["cpu_s"] for r in rs])
-        rows.append({"world": wk, "method": m, "runs": len(rs),
-                     "solved": int(sum(r["solved"] for r in rs)),
-                     "certified": int(L.size),
-                     "median_m": float(np.median(L)) if L.size else None,
-                     "gap_median_pct": float(np.median(gap)) if L.size else None,
-                     "gap_p95_pct": float(np.percentile(gap, 95)) if L.size else None,
-                     "gap_worst_pct": float(gap.max()) if L.size else None,
-                     "time_median_s": float(np.median(t)), "yardstick": src,
-                     "yardstick_m": float(ref) if ref is not None else None})
-    return rows
+    for wd in short:
+        w = worlds.load(wd["file"])
+        c0 = time.process_time()
+        f = field_for(w)
+        build = time.process_time() - c0
+        ok, _ = validity(w, f)
+        lo, hi = np.asarray(w.bounds_min, float), np.asarray(w.bounds_max, float)
+        P = lo + np.random.default_rng(0).random((100_000, 3)) * (hi - lo)
+        pl = P.tolist()
+        c0 = time.process_time()
+        for x, y, z in pl:
+            ok(x, y, z)
+        scalar = len(pl) / (time.process_time() - c0)
+        # the same checks called by OMPL (C++ -> Python callback per state)
+        ss = setup(w, f, "", 0)
+        si = ss.getSpaceInformation()
+        st = si.allocState()
+        n_cb = 20_000
+        c0 = time.process_time()
+        for x, y, z in pl[:n_cb]:
+            st[0], st[1], st[2] = x, y, z
+            si.isValid(st)
+        via_py = n_cb / (time.process_time() - c0)
+        # an edge check with numpy: one vectorised call per 50-state edge
+        c0 = time.process_time()
+        for a in range(0, len(P), 50):
+            f.clearance(P[a:a + 50])
+        vec50 = len(P) / (time.process_time() - c0)
+        c0 = time.process_time()
+        f.clearance(P)
+        bulk = len(P) / (time.process_time() - c0)
+        # how much of a 5 s InformedRRT* run is the Python check: count the checks
+        count = [0]
+
+        def counted(s, _ok=ok, count=count):
+            count[0] += 1
+            return _ok(s[0], s[1], s[2])
+
+        ss = setup(w, f, "InformedRRTstar", 0)
+        ss.setStateValidityChecker(counted)
+        c0 = time.process_time()
+        ss.solve(ob.PlannerTerminationCondition(lambda c0=c0: time.process_time() - c0 >= 5.0))
+        cpu = time.process_time() - c0
+        rows.append({"world": wd["label"], "field_build_cpu_s": build,
+                     "scalar_checks_per_s": scalar, "scalar_checks_per_s_via_ompl": via_py,
+                     "numpy_50_point_edges_points_per_s": vec50, "numpy_bulk_points_per_s": bulk,
+                     "irrt_5s_checks": count[0],
+                     "irrt_5s_check_share_pct": 100 * count[0] / scalar / cpu})
+        print(rows[-1], flush=True)
+    atomic_write_json(args.out / "ompl3d_checks.json",
+                      {"date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+                       "commit": commit(), "rows": rows})
 
 
-def md_table(rows):
-    cols = list(rows[0])
-    out = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+# ------------------------------------------------------------------------------ report
+def cells(ompl_rows: list[dict], ibso_rows: list[dict], worlds_: list[dict]) -> list[dict]:
+    """One row per world, method and time: runs, certified, gap distribution, CPU."""
+    ref = {w["label"]: w for w in worlds_}
+    groups: dict[tuple, list] = {}
+    for r in ompl_rows:
+        for simp in (False, True):
+            name = SHORT[r["planner"]] + (" + simplify" if simp else "")
+            groups.setdefault((r["world"], name, r["time_s"]), []).append((r, simp))
+    for r in ibso_rows:
+        groups.setdefault((r["world"], "IBSO", None), []).append((r, False))
+    out = []
+    for (wk, name, t), rs in groups.items():
+        L, cpu, n_solved = [], [], 0
+        for r, simp in rs:
+            c = r["cpu_s"] + (r.get("simplify_cpu_s", 0.0) if simp else 0.0)
+            cpu.append(c)
+            if not r["solved"]:
+                continue
+            n_solved += 1
+            if r["simp_certified" if simp else "certified"]:
+                L.append(r["simp_length_m" if simp else "length_m"])
+        L_ = np.array(L)
+        g = 100 * (L_ / ref[wk]["reference_m"] - 1)
+        lo = 100 * (L_ / ref[wk]["proven_lower_m"] - 1)
+        row = {"world": wk, "combine": ref[wk]["combine"], "method": name, "limit_s": t,
+               "runs": len(rs), "solved": n_solved, "certified": len(L),
+               "gap_median_pct": float(np.median(g)) if len(L) else None,
+               "gap_p95_pct": float(np.percentile(g, 95)) if len(L) else None,
+               "gap_worst_pct": float(g.max()) if len(L) else None,
+               "gap_best_pct": float(g.min()) if len(L) else None,
+               "over_lower_median_pct": float(np.median(lo)) if len(L) else None,
+               "cpu_median_s": float(np.median(cpu)), "cpu_worst_s": float(np.max(cpu))}
+        if name == "IBSO":
+            row["field_cpu_s"] = float(max(r["field_cpu_s"] for r, _ in rs))
+        out.append(row)
+    order = {w["label"]: i for i, w in enumerate(worlds_)}
+    mo = ["IBSO"] + [SHORT[p] + s for p in PLANNERS for s in ("", " + simplify")]
+    out.sort(key=lambda r: (order[r["world"]], r["limit_s"] or 0, mo.index(r["method"])))
+    return out
+
+
+def fmt(v, nd=2) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.{nd}f}"
+    return str(v)
+
+
+def table(rows: list[dict], cols: list[str], heads: list[str] | None = None) -> str:
+    heads = heads or cols
+    out = ["| " + " | ".join(heads) + " |", "|" + "---|" * len(cols)]
     for r in rows:
-        out.append("| " + " | ".join("-" if r[c] is None else (f"{r[c]:.2f}" if isinstance(r[c], float)
-                                                              else str(r[c])) for c in cols) + " |")
+        out.append("| " + " | ".join(fmt(r.get(c)) for c in cols) + " |")
     return "\n".join(out) + "\n"
 
 
-def plot(rows, out: Path):
+def verdicts(cell_rows: list[dict], worlds_: list[dict]) -> list[dict]:
+    """Per world: IBSO's median against InformedRRT*'s (raw and simplified) at 5 s."""
+    get = {(r["world"], r["method"], r["limit_s"]): r for r in cell_rows}
+    out = []
+    for w in worlds_:
+        ib = get.get((w["label"], "IBSO", None))
+        ir = get.get((w["label"], "InformedRRT*", 5.0))
+        irs = get.get((w["label"], "InformedRRT* + simplify", 5.0))
+        if ib is None or ir is None:
+            continue
+        best5 = min((r for r in cell_rows if r["world"] == w["label"] and r["limit_s"] == 5.0
+                     and r["gap_median_pct"] is not None), key=lambda r: r["gap_median_pct"])
+        fast = ib["cpu_median_s"] <= 2.0
+        def cmp(o, ib=ib):
+            if o is None or o["gap_median_pct"] is None or ib["gap_median_pct"] is None:
+                return "-"
+            return "met" if ib["gap_median_pct"] <= o["gap_median_pct"] else "**not met**"
+        out.append({"world": w["label"], "combine": w["combine"],
+                    "ibso_gap": ib["gap_median_pct"], "ibso_cpu": ib["cpu_median_s"],
+                    "ibso_cpu_worst": ib["cpu_worst_s"], "field_cpu": ib.get("field_cpu_s"),
+                    "ibso_cert": f"{ib['certified']}/{ib['runs']}",
+                    "irrt5": ir["gap_median_pct"], "irrt5s": irs["gap_median_pct"] if irs else None,
+                    "irrt_cert": f"{ir['certified']}/{ir['runs']}",
+                    "best5": f"{best5['method']} {fmt(best5['gap_median_pct'])}",
+                    "vs_irrt": cmp(ir) + ("" if fast else " (IBSO > 2 s)"),
+                    "vs_irrt_simplify": cmp(irs)})
+    return out
+
+
+def group_rows(cell_rows: list[dict], worlds_: list[dict], labels: list[str]) -> list[dict]:
+    """Per method and limit over the worlds in ``labels``: median and worst of the per-world
+    medians, pooled certified count."""
+    out = []
+    keys = []
+    for r in cell_rows:
+        k = (r["method"], r["limit_s"])
+        if r["world"] in labels and k not in keys:
+            keys.append(k)
+    for m, t in keys:
+        rs = [r for r in cell_rows if r["world"] in labels and (r["method"], r["limit_s"]) == (m, t)]
+        med = [r["gap_median_pct"] for r in rs if r["gap_median_pct"] is not None]
+        out.append({"method": m, "limit_s": t, "worlds": len(rs),
+                    "certified": f"{sum(r['certified'] for r in rs)}/{sum(r['runs'] for r in rs)}",
+                    "median_of_medians": float(np.median(med)) if med else None,
+                    "worst_median": float(np.max(med)) if med else None,
+                    "worst_run": float(max(r["gap_worst_pct"] for r in rs if r["gap_worst_pct"] is not None))
+                    if med else None,
+                    "cpu_median_s": float(np.median([r["cpu_median_s"] for r in rs]))})
+    return out
+
+
+def plot(cell_rows: list[dict], panels: list[tuple[str, list[str]]], out: Path) -> None:
+    """Gap against CPU time: per panel (world group) and method, the median over the group's
+    worlds of the per-world median gap, with a bar from the best to the worst world."""
     import matplotlib
 
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
 
-    worlds_ = []
-    for r in rows:
-        if r["world"] not in worlds_:
-            worlds_.append(r["world"])
-    fig = Figure(figsize=(4.2 * min(3, len(worlds_)), 3.4 * int(np.ceil(len(worlds_) / 3))))
-    for n, wk in enumerate(worlds_):
-        ax = fig.add_subplot(int(np.ceil(len(worlds_) / 3)), min(3, len(worlds_)), n + 1)
-        rs = [r for r in rows if r["world"] == wk and r["gap_median_pct"] is not None]
-        methods = []
-        for r in rs:
-            base = r["method"].split(" ")[0]
-            if base not in methods:
-                methods.append(base)
-        for m in methods:
-            pts = sorted((r["time_median_s"], r["gap_median_pct"]) for r in rs
-                         if r["method"].split(" ")[0] == m)
-            x, y = zip(*pts)
-            ax.plot(x, np.maximum(y, 1e-3), "o-" if m != "IBSO" else "s-", lw=2 if m == "IBSO" else 1,
-                    label=m)
+    fig = Figure(figsize=(4.6 * len(panels), 4.0))
+    styles = {"IBSO": ("k", "s", "-")}
+    colours = dict(zip(PLANNERS, ("tab:blue", "tab:orange", "tab:green", "tab:red")))
+    for pl in PLANNERS:
+        styles[SHORT[pl]] = (colours[pl], "o", "-")
+        styles[SHORT[pl] + " + simplify"] = (colours[pl], "^", ":")
+    floor = 0.005
+    for n, (title, labels) in enumerate(panels):
+        ax = fig.add_subplot(1, len(panels), n + 1)
+        for m, (c, mk, ls) in styles.items():
+            pts = []
+            for t in sorted({r["limit_s"] for r in cell_rows if r["method"] == m}, key=lambda v: v or 0):
+                rs = [r for r in cell_rows if r["method"] == m and r["limit_s"] == t and r["world"] in labels
+                      and r["gap_median_pct"] is not None]
+                if len(rs) < len(labels):
+                    continue  # a point only where every world of the panel has the cell
+                g = np.maximum([r["gap_median_pct"] for r in rs], floor)
+                x = float(np.median([r["cpu_median_s"] for r in rs]))
+                pts.append((x, float(np.median(g)), float(g.min()), float(g.max())))
+            if not pts:
+                continue
+            x, y, lo, hi = map(np.array, zip(*pts))
+            ax.errorbar(x, y, yerr=[y - lo, hi - y], color=c, marker=mk, ls=ls, lw=2 if m == "IBSO" else 1,
+                        ms=5, capsize=2, label=m)
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlabel("CPU time per run (s, median)")
-        ax.set_ylabel("median gap (%)")
-        ax.set_title(wk, fontsize=8)
+        ax.set_xlabel("CPU time per run (s, median over worlds)")
+        ax.set_ylabel("gap over certified reference (%)")
+        ax.set_title(title, fontsize=9)
         ax.grid(True, which="both", lw=0.3)
+        ax.axvline(2.0, color="grey", lw=0.6, ls="--")
         if n == 0:
-            ax.legend(fontsize=6)
+            ax.legend(fontsize=6, loc="upper right")
+    fig.suptitle(f"median over worlds of per-world median gap; bars: best to worst world; "
+                 f"gaps below {floor} % drawn at {floor} %", fontsize=8)
     fig.tight_layout()
     atomic_write(out, lambda p: fig.savefig(p, format="png", dpi=100))
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", type=Path, default=Path("results/path3d"))
-    ap.add_argument("--runs", type=int, default=10)
-    ap.add_argument("--times", type=float, nargs="+", default=[1.0, 5.0, 20.0])
-    ap.add_argument("--long-worlds", type=int, default=2,
-                    help="worlds (first ones) that get the times above 5 s")
-    ap.add_argument("--long-runs", type=int, default=10, help="runs of the times above 5 s")
-    ap.add_argument("--gen", type=int, default=2, help="generated worlds besides case1/case2")
-    ap.add_argument("--planners", nargs="+", default=list(PLANNERS))
-    ap.add_argument("--only", nargs="+", default=None, help="world labels to run (default all)")
-    ap.add_argument("--long-planners", nargs="+", default=None,
-                    help="planners of the times above 1 s (default all)")
-    ap.add_argument("--ibso-evals", type=int, nargs="+", default=[1000, 3000, 10000])
-    args = ap.parse_args(argv)
-    import ompl  # noqa: F401  (fails early: pip install '.[ompl]')
-
-    args.out.mkdir(parents=True, exist_ok=True)
-    raw = args.out / "ompl3d_runs.jsonl"
-    done = set()
-    records = []
-    if raw.exists():
-        for line in raw.read_text().splitlines():
-            r = json.loads(line)
-            records.append(r)
-            done.add(r["key"])
-    specs = world_specs(args.gen)
-    t_all = time.perf_counter()
-    for wi, spec in enumerate(specs):
-        wk = label(spec)
-        if args.only and wk not in args.only:
-            continue
-        w = make_world(spec)
-        jobs = []
-        for ev in args.ibso_evals:
-            for s in range(args.runs):
-                jobs.append((f"{wk}|IBSO {ev}|{s}", lambda s=s, ev=ev, w=w: run_ibso(w, ev, s), f"IBSO {ev}"))
-        for t in args.times:
-            if t > 5 and wi >= args.long_worlds:
-                continue
-            n = args.runs if t <= 5 else args.long_runs
-            for pl in args.planners:
-                if t > 1 and args.long_planners and pl not in args.long_planners:
-                    continue
-                for s in range(n):
-                    jobs.append((f"{wk}|{pl} {t:g}s|{s}",
-                                 lambda s=s, pl=pl, t=t, w=w: run_ompl(w, pl, t, s), f"{pl} {t:g}s"))
-        for key, fn, method in jobs:
-            if key in done:
-                continue
-            r = {**fn(), "world": wk, "method": method, "key": key}
-            records.append(r)
-            with raw.open("a") as fh:
-                fh.write(json.dumps(r) + "\n")
-            print(key, r.get("length_m"), r["feasible"], f"{r['wall_s']:.2f}s", flush=True)
-    refs = references(args.out / "reference.json")
-    rows = summarize(records, refs)
-    res = {"date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
-           "machine": f"{platform.machine()}, Python {platform.python_version()}, load "
-                      f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores",
-           "resolution_m": RESOLUTION_M, "rows": rows, "wall_s": time.perf_counter() - t_all}
-    atomic_write_json(args.out / "ompl3d.json", res)
-    atomic_write_text(args.out / "ompl3d.md",
-                      f"# OMPL vs IBSO, fast validity check\n\n{res['date']}, {res['machine']}; "
-                      f"motion-check resolution {RESOLUTION_M} m; lengths of certified paths; "
-                      "times are CPU seconds per run (median).\n\n## Gaps\n\n" + md_table(rows))
-    plot(rows, args.out / "ompl3d_gap_time.png")
+def part_report(args, worlds_, short, long_) -> None:
+    ompl_rows = read_rows(args.out / "ompl3d_runs.jsonl")
+    ibso_rows = read_rows(args.out / "ompl3d_ibso.jsonl")
+    cr = cells(ompl_rows, ibso_rows, worlds_)
+    ver = verdicts(cr, short)
+    max_l = [w["label"] for w in short if w["combine"] == "max"]
+    sum_l = [w["label"] for w in short if w["combine"] == "sum"]
+    long_l = [w["label"] for w in long_]
+    commits = sorted({r.get("commit", "?") for r in ompl_rows}), sorted({r.get("commit", "?") for r in ibso_rows})
+    checks = json.loads((args.out / "ompl3d_checks.json").read_text()) if (args.out / "ompl3d_checks.json").exists() else None
+    md = ["# OMPL against IBSO on 12 worlds of the set (issue 11.3)\n",
+          f"Written {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} by `scripts/bench_ompl3d.py`; "
+          f"{platform.machine()}, Python {platform.python_version()}, {os.cpu_count()} cores shared by the team. "
+          f"OMPL runs at commit(s) {', '.join(commits[0])}, IBSO at {', '.join(commits[1])}. "
+          f"Gaps in % over the set's certified reference; CPU seconds per run "
+          f"(IBSO: per plan, without the clearance field, whose build is the `field_cpu` column). "
+          f"Motion-check resolution {RESOLUTION_M} m; `+ simplify` = OMPL's `PathSimplifier.simplify` "
+          f"(at most {SIMPLIFY_MAX_S} s) on the same run's path.\n",
+          "## Worlds\n",
+          table([{**w, "in_20s": "yes" if w["label"] in long_l else "no"} for w in short],
+                ["label", "combine", "reference_m", "proven_lower_m", "in_20s"]),
+          "\n## Verdict\n",
+          "IBSO (10 seeds, `ibso plan path3d` defaults) against InformedRRT* at 5 s (10 runs): median gaps.\n",
+          table(ver, ["world", "combine", "ibso_gap", "ibso_cpu", "ibso_cpu_worst", "field_cpu", "ibso_cert",
+                      "irrt5", "irrt5s", "irrt_cert", "best5", "vs_irrt", "vs_irrt_simplify"],
+                ["world", "combine", "IBSO gap", "IBSO cpu s", "IBSO cpu worst", "field cpu s", "IBSO cert",
+                 "IRRT* 5 s gap", "IRRT*+simpl. 5 s gap", "IRRT* cert", "best at 5 s", "IBSO <= IRRT* 5 s",
+                 "IBSO <= IRRT*+simpl. 5 s"]),
+          "\n## Groups\n"]
+    cols = ["method", "limit_s", "worlds", "certified", "median_of_medians", "worst_median", "worst_run",
+            "cpu_median_s"]
+    for title, labels in ((f"{len(max_l)} max worlds", max_l), (f"{len(sum_l)} sum worlds", sum_l),
+                          (f"{len(long_l)} worlds with 20 s cells", long_l)):
+        md += [f"\n### {title}\n", table(group_rows(cr, worlds_, labels), cols)]
+    md += ["\n## Cells\n",
+           table(cr, ["world", "method", "limit_s", "runs", "solved", "certified", "gap_median_pct",
+                      "gap_p95_pct", "gap_worst_pct", "gap_best_pct", "over_lower_median_pct",
+                      "cpu_median_s", "cpu_worst_s"])]
+    if checks:
+        md += ["\n## Validity check\n",
+               f"Measured {checks['date']} at {checks['commit']}: the per-state check in Python; "
+               "the same through OMPL's `SpaceInformation.isValid` (C++ -> Python); the field's numpy "
+               "query on 50-point edges and in bulk; the checks of one 5 s InformedRRT* run and the "
+               "share of its CPU time they take (checks / scalar rate / CPU).\n",
+               table(checks["rows"], list(checks["rows"][0]))]
+    atomic_write_text(args.out / "ompl3d.md", "\n".join(md))
+    atomic_write_json(args.out / "ompl3d.json", {"cells": cr, "verdict": ver,
+                                                "worlds": short, "long": long_l})
+    plot(cr, [(f"{len(max_l)} max worlds (1 s, 5 s)", max_l), (f"{len(sum_l)} sum worlds (1 s, 5 s)", sum_l),
+              (f"{len(long_l)} worlds with 20 s cells", long_l)], args.out / "ompl3d_gap_time.png")
     print("wrote", args.out / "ompl3d.md")
 
 
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=REPO / "results" / "path3d")
+    ap.add_argument("--part", choices=("ompl", "ibso", "checks", "report"), required=True)
+    ap.add_argument("--runs", type=int, default=10)
+    ap.add_argument("--max-cpu-min", type=float, default=25.0, help="CPU minutes per call (ompl part)")
+    args = ap.parse_args(argv)
+    worlds_ = set_worlds()
+    short = subset(worlds_)
+    long_ = subset(short, N_LONG_PER_RULE)
+    args.out.mkdir(parents=True, exist_ok=True)
+    if args.part == "ompl":
+        import ompl  # noqa: F401  (fails early: pip install '.[ompl]')
+
+        part_ompl(args, short, long_)
+    elif args.part == "ibso":
+        part_ibso(args, short)
+    elif args.part == "checks":
+        part_checks(args, long_)
+    else:
+        part_report(args, worlds_, short, long_)
+    return 0
+
+
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -7,12 +7,12 @@ Sections (``--sections``, default all, run in this order):
 * ``b``   equal evaluation budgets for every registry optimizer (default budget);
 * ``ref`` reference optimum per case (:mod:`planner.paths.reference3d`), cached in reference.json;
           the band starts from the grid route and from the best routes of sections a and b;
-* ``c``   OMPL InformedRRT*, BIT*, RRT* at 1 s and 5 s (validity: our analytic clearance),
-          their paths re-checked by our segment certification;
 * ``d``   generated worlds (fixed seeds);
 * ``e``   scaling: plan time, evaluations to feasibility and success against peaks, threats and
           control points;
 * ``f``   larger budgets (10 000 and 20 000 evaluations) for IBSO and PSO on both cases.
+
+The OMPL comparison (once section ``c`` here) is ``scripts/bench_ompl3d.py``.
 
 Every plan run is one task of ``scripts/batchrun.py`` (one JSON per run under ``runs/``, so an
 interrupted benchmark resumes).  Run niced; ``--runs``/``--worlds`` shrink the protocol when CPU
@@ -40,7 +40,6 @@ from kernel.files import atomic_write, atomic_write_json, atomic_write_text
 log = logging.getLogger("bench_path3d")
 
 PAPER_OPTIMIZERS = ("ibso", "pso", "aco-r")
-OMPL_PLANNERS = ("InformedRRTstar", "BITstar", "RRTstar")
 PRECISE = {"reference_m", "relaxed_lower_m", "bracket_m"}   # columns printed with 2 decimals
 
 
@@ -86,65 +85,6 @@ def run_plan(seed: int, world: dict, optimizer: str, evals: int | None = None,
             "evals_to_feasible": plan.extra["evals_to_feasible"],
             "history": d["history"], "route": np.round(route, 3).tolist(),
             "control_points": d["control_points"]}
-
-
-def run_ompl(seed: int, world: dict, planner: str, time_s: float, resolution_m: float = 2.0) -> dict:
-    """One OMPL run: RealVectorStateSpace(3) over the box, states valid when our analytic
-    clearance >= d_s + resolution/2 (so the discretized motion check is Lipschitz-sound), path
-    length objective; the returned path is re-certified segment by segment."""
-    from ompl import base as ob, geometric as og, util as ou
-
-    from planner.paths.reference3d import polyline_feasible
-    from worlds.geometry import clearance
-
-    ou.setLogLevel(ou.LOG_NONE)
-    ou.RNG.setSeed(int(seed) % (2 ** 31 - 1) + 1)
-    w = make_world(world)
-    lo, hi = np.asarray(w.bounds_min, float), np.asarray(w.bounds_max, float)
-    space = ob.RealVectorStateSpace(3)
-    bounds = ob.RealVectorBounds(3)
-    for i in range(3):
-        bounds.setLow(i, float(lo[i]))
-        bounds.setHigh(i, float(hi[i]))
-    space.setBounds(bounds)
-    ss = og.SimpleSetup(space)
-    need = w.safe_distance_m + resolution_m / 2
-
-    def valid(state) -> bool:
-        p = np.array([[state[0], state[1], state[2]]])
-        return bool(clearance(w, p, max_distance=need + 1.0)[0] >= need)
-
-    ss.setStateValidityChecker(valid)
-    si = ss.getSpaceInformation()
-    si.setStateValidityCheckingResolution(resolution_m / space.getMaximumExtent())
-    start, goal = space.allocState(), space.allocState()
-    for i in range(3):
-        start[i], goal[i] = float(w.start[i]), float(w.goal[i])
-    ss.setStartAndGoalStates(start, goal, 1e-6)
-    ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
-    ss.setPlanner(getattr(og, planner)(si))
-    t0 = time.perf_counter()
-    status = ss.solve(float(time_s))
-    wall = time.perf_counter() - t0
-    rec = {"world": world_label(world), "planner": planner, "time_s": time_s, "seed": seed,
-           "wall_time_s": wall, "solved": bool(status) and ss.haveExactSolutionPath()}
-    if not rec["solved"]:
-        return {**rec, "length_m": None, "feasible": False, "route": None}
-    path = ss.getSolutionPath()
-    pts = np.array([[path.getState(i)[k] for k in range(3)] for i in range(path.getStateCount())])
-    dense = _densify(pts, 1.0)
-    ok, lb = polyline_feasible(w, dense)
-    return {**rec, "length_m": float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum()),
-            "feasible": bool(ok), "clearance_lower_bound_m": lb,
-            "route": np.round(pts, 3).tolist()}
-
-
-def _densify(pts: np.ndarray, step: float) -> np.ndarray:
-    out = [pts[:1]]
-    for a, b in zip(pts[:-1], pts[1:]):
-        n = max(1, int(np.ceil(np.linalg.norm(b - a) / step)))
-        out.append(a + np.linspace(0, 1, n + 1)[1:, None] * (b - a))
-    return np.vstack(out)
 
 
 # ------------------------------------------------------------------------------ tables
@@ -214,7 +154,7 @@ def save_fig(fig, path: Path) -> None:
 def section_tasks(args) -> dict[str, list]:
     """(key, func, kwargs, stream) specs per section."""
     cases = [{"case": c} for c in ("case1", "case2")]
-    specs: dict[str, list] = {"a": [], "b": [], "c": [], "d": [], "e": [], "f": []}
+    specs: dict[str, list] = {"a": [], "b": [], "d": [], "e": [], "f": []}
     for c in cases:
         for opt in PAPER_OPTIMIZERS:
             for r in range(args.runs):
@@ -231,11 +171,6 @@ def section_tasks(args) -> dict[str, list]:
                 for r in range(args.runs_f):
                     specs["f"].append((f"f-{c['case']}-{opt}-{ev}-r{r}", run_plan,
                                        {"world": c, "optimizer": opt, "evals": ev}, 600 + r))
-        for pl in OMPL_PLANNERS:
-            for t in (1.0, 5.0):
-                for r in range(args.runs_ompl):
-                    specs["c"].append((f"c-{c['case']}-{pl}-{t:g}s-r{r}", run_ompl,
-                                       {"world": c, "planner": pl, "time_s": t}, 200 + r))
     for s in range(args.worlds):
         wspec = {"gen": {"n_peaks": 10, "n_threats": 4, "seed": 1000 + s}}
         specs["d"].append((f"d-{world_label(wspec)}-ibso", run_plan,
@@ -323,10 +258,9 @@ def compute_reference(recs: list[dict], out: Path, force: bool) -> dict:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--out", type=Path, default=Path("results/path3d"))
-    p.add_argument("--sections", default="a,b,ref,c,d,e,f")
+    p.add_argument("--sections", default="a,b,ref,d,e,f")
     p.add_argument("--runs", type=int, default=20, help="runs per optimizer in (a)")
     p.add_argument("--runs-b", type=int, default=3, help="runs per optimizer in (b)")
-    p.add_argument("--runs-ompl", type=int, default=5, help="runs per planner and time in (c)")
     p.add_argument("--worlds", type=int, default=20, help="generated worlds in (d)")
     p.add_argument("--runs-e", type=int, default=3, help="seeds per point in (e)")
     p.add_argument("--runs-f", type=int, default=3, help="runs per budget in (f)")
@@ -344,8 +278,8 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     sections = args.sections.split(",")
     specs = section_tasks(args)
-    tasks = make_tasks([s for k in "abcdef" for s in specs[k]], seed=args.seed)
-    by_sec = {k: [t for t in tasks if t.key.startswith(f"{k}-")] for k in "abcdef"}
+    tasks = make_tasks([s for k in "abdef" for s in specs[k]], seed=args.seed)
+    by_sec = {k: [t for t in tasks if t.key.startswith(f"{k}-")] for k in "abdef"}
     results: dict[str, list] = {}
     md = [f"## 3D path benchmarks\n\nMachine: {platform.processor() or platform.machine()}, "
           f"Python {platform.python_version()}, 2 shared cores; "
@@ -361,12 +295,6 @@ def main(argv=None) -> int:
             md.append(write_table(rows, out, "reference", "Reference optimum"))
             continue
         t0 = time.perf_counter()
-        if sec == "c":
-            try:
-                import ompl  # noqa: F401
-            except ImportError:
-                md.append("### (c) OMPL\n\nompl is not installed: section skipped.\n")
-                continue
         if sec in ("d", "e"):
             try:
                 import worlds.generate  # noqa: F401
@@ -388,12 +316,6 @@ def main(argv=None) -> int:
         elif sec == "b":
             md.append(write_table(summarize(recs, ("world", "optimizer"), ref), out,
                                   "equal_budget", f"(b) Equal budgets: {args.evals} evaluations"))
-        elif sec == "c":
-            for r in recs:
-                r["optimizer"] = f"{r['planner']} {r['time_s']:g}s"
-            md.append(write_table(summarize(recs, ("world", "optimizer"), ref), out, "ompl",
-                                  "(c) OMPL, validity = analytic clearance >= d_s + 1 m, "
-                                  "paths re-certified"))
         elif sec == "d":
             rows = summarize(recs, ("optimizer",))
             per = [{"world": r["world"], "length_m": r["length_m"], "feasible": r["feasible"],
