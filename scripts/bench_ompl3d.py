@@ -84,10 +84,28 @@ def subset(worlds_: list[dict], n_per_rule: int = N_PER_RULE) -> list[dict]:
 
 # ------------------------------------------------------------------------------ validity
 def validity(world, field):
-    """``(ok(x, y, z) -> bool, threshold_m)``: field clearance ``>= d_s + r/2 + e(d_s)``."""
+    """``(ok(x, y, z) -> bool, threshold_m)``: field clearance ``>= d_s + r/2 + e(d_s)``.
+
+    The start and goal are also valid when their *exact* clearance is ``>= d_s + r/2`` (the
+    same Lipschitz rule without the field's error): the field test is sufficient, not necessary,
+    and a start a few centimetres short of ``need`` would otherwise make the problem unsolvable
+    for OMPL (as on s20266), which is not what a user would accept.
+    """
+    from worlds.geometry import clearance
+
     d_s = float(world.safe_distance_m)
     need = d_s + RESOLUTION_M / 2 + field.optimistic_bound_at(d_s)
-    return field.point_checker(need), need
+    ok = field.point_checker(need)
+    ends = np.array([world.start, world.goal], float)
+    exact = clearance(world, ends)
+    extra = {tuple(map(float, p)) for p, c in zip(ends, exact) if c >= d_s + RESOLUTION_M / 2 and not ok(*p)}
+    if not extra:
+        return ok, need
+
+    def ok_or_end(x: float, y: float, z: float) -> bool:
+        return ok(x, y, z) or (x, y, z) in extra
+
+    return ok_or_end, need
 
 
 def setup(world, field, planner: str, seed: int):
