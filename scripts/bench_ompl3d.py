@@ -452,43 +452,51 @@ def plot(cell_rows: list[dict], panels: list[tuple[str, list[str]]], out: Path) 
 
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
+    from matplotlib.ticker import FixedLocator, NullFormatter, ScalarFormatter
 
-    fig = Figure(figsize=(4.6 * len(panels), 4.0))
+    fig = Figure(figsize=(4.4 * len(panels), 4.4))
     styles = {"IBSO": ("k", "s", "-")}
     colours = dict(zip(PLANNERS, ("tab:blue", "tab:orange", "tab:green", "tab:red")))
     for pl in PLANNERS:
         styles[SHORT[pl]] = (colours[pl], "o", "-")
         styles[SHORT[pl] + " + simplify"] = (colours[pl], "^", ":")
     floor = 0.005
+    handles: dict = {}
     for n, (title, labels) in enumerate(panels):
         ax = fig.add_subplot(1, len(panels), n + 1)
-        for m, (c, mk, ls) in styles.items():
+        for mi, (m, (c, mk, ls)) in enumerate(styles.items()):
             pts = []
-            for t in sorted({r["limit_s"] for r in cell_rows if r["method"] == m}, key=lambda v: v or 0):
-                rs = [r for r in cell_rows if r["method"] == m and r["limit_s"] == t and r["world"] in labels
-                      and r["gap_median_pct"] is not None]
+            for t in sorted({r["limit_s"] or 0 for r in cell_rows if r["method"] == m}):
+                rs = [r for r in cell_rows if r["method"] == m and (r["limit_s"] or 0) == t
+                      and r["world"] in labels and r["gap_median_pct"] is not None]
                 if len(rs) < len(labels):
                     continue  # a point only where every world of the panel has the cell
                 g = np.maximum([r["gap_median_pct"] for r in rs], floor)
-                x = float(np.median([r["cpu_median_s"] for r in rs]))
+                # methods side by side around their time (the bars would hide each other)
+                x = float(np.median([r["cpu_median_s"] for r in rs])) * 1.035 ** (mi - 4)
                 pts.append((x, float(np.median(g)), float(g.min()), float(g.max())))
             if not pts:
                 continue
             x, y, lo, hi = map(np.array, zip(*pts))
-            ax.errorbar(x, y, yerr=[y - lo, hi - y], color=c, marker=mk, ls=ls, lw=2 if m == "IBSO" else 1,
-                        ms=5, capsize=2, label=m)
+            h = ax.errorbar(x, y, yerr=[y - lo, hi - y], color=c, marker=mk, ls=ls,
+                            lw=2 if m == "IBSO" else 1, ms=5, capsize=2, label=m)
+            handles[m] = h
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlabel("CPU time per run (s, median over worlds)")
+        ax.set_xlim(0.4, 30)
+        ax.xaxis.set_major_locator(FixedLocator([0.5, 1, 2, 5, 10, 20]))
+        ax.xaxis.set_major_formatter(ScalarFormatter())
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_xlabel("CPU s per run (IBSO: per plan, field apart)")
         ax.set_ylabel("gap over certified reference (%)")
         ax.set_title(title, fontsize=9)
         ax.grid(True, which="both", lw=0.3)
         ax.axvline(2.0, color="grey", lw=0.6, ls="--")
-        if n == 0:
-            ax.legend(fontsize=6, loc="upper right")
-    fig.suptitle(f"median over worlds of per-world median gap; bars: best to worst world; "
+    fig.legend([handles[m] for m in styles if m in handles], [m for m in styles if m in handles],
+               loc="lower center", ncol=5, fontsize=7)
+    fig.suptitle("median over the worlds of each world's median gap; bars: best to worst world; "
                  f"gaps below {floor} % drawn at {floor} %", fontsize=8)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.1, 1, 0.96))
     atomic_write(out, lambda p: fig.savefig(p, format="png", dpi=100))
 
 
