@@ -1,4 +1,4 @@
-"""The Python examples and source paths in README.md and docs/*.md name things that exist.
+"""The Python examples, source paths and links in README.md and docs/*.md name things that exist.
 
 Code moves (the house issue moved ``planner.path3d`` to ``planner.paths.path3d``); an example that
 still imports the old name fails here instead of failing a reader.  Only the import lines run:
@@ -60,3 +60,13 @@ _SOURCE_PATH = re.compile(r"`((?:kernel|worlds|planner|sim|ibso|scripts|tests)/[
 def test_every_source_file_a_page_names_exists(page):
     named = set(_SOURCE_PATH.findall(page.read_text(encoding="utf-8")))
     assert not [f for f in sorted(named) if not (ROOT / f).is_file()], page.name
+
+
+_LINK = re.compile(r"\]\(([^)\s]+)\)")
+
+
+@pytest.mark.parametrize("page", PAGES, ids=[p.name for p in PAGES])
+def test_every_relative_link_of_a_page_resolves(page):
+    links = [u.split("#")[0] for u in _LINK.findall(page.read_text(encoding="utf-8"))]
+    local = [u for u in links if u and not re.match(r"[a-z]+:", u)]
+    assert not [u for u in local if not (page.parent / u).exists()], page.name
