@@ -28,22 +28,34 @@ How nodes are computed
     highest for ``sum``, then the exact height) move it onto the surface.  Every node value
     above the terrain is the distance to a point on or under the surface, so it is an upper
     bound of the true distance; below the surface the sampled value (deeper than the truth) is
-    kept.  The error left (``node_tol_m``) is measured against the exact method by
-    ``scripts/bench_field.py``: below 1e-5 m at almost every node, larger (a wrong basin near a
-    medial surface, where two foot points are almost equally near) at a few in 10^4.
+    kept.  On ``max`` terrain a node's pass minimum can land in the wrong basin (near a medial
+    surface, where two foot points are almost equally near, or on a steep wall, where the samples
+    are far apart): 0.1-0.2 % of the band nodes were off by up to 3 m on the benchmark set (8 m
+    on crowded steep test worlds).  So the feet are then propagated: a node's distance to a
+    face neighbour's foot point (also on or under the surface, so also an upper bound) replaces
+    its value where smaller, polished by Newton from that foot, repeated from the changed nodes
+    (``_propagate_feet``; values only decrease; +5-10 % build time).  The error left, measured
+    at every relevant band node against the exact method by ``scripts/field_nodes.py``
+    (``results/worlds/field_nodes.md``): below 1e-5 m at almost every node; at most 0.30 m at
+    nodes ``>= h sqrt 3`` from the terrain (:data:`NODE_TOL_M` = 0.35 m), at most 1.9 m at a
+    few in 10^5 nodes nearer (steep walls within a cell of the node; :data:`NODE_TOL_NEAR_M`
+    = 2.5 m).  ``sum`` terrain: below 1e-4 m at the sampled nodes.
 
 Query and error bound
     Trilinear interpolation of the node values (weights ``w_i >= 0``, ``sum w_i c_i = p``,
     ``sum w_i |c_i - p|^2 <= 3 h^2 / 4``).  Let ``F`` be the field value and ``D`` the clipped
-    exact terrain distance at a point in the box, and ``e`` the node error.  Because ``D`` is
+    exact terrain distance at a point in the box, and ``e`` the node error (``node_tol_m`` where
+    ``d >= 2 h sqrt 3``, since every corner of the point's cell is then ``>= h sqrt 3`` from
+    the terrain; ``node_tol_near_m`` nearer).  Because ``D`` is
     1-Lipschitz, ``|F - D| <= h sqrt(3) / 2 + e`` everywhere.  Above the terrain the distance
     is *semiconcave*: each ``|p - q|`` (``q`` a surface point) has Hessian ``<= I / |p - q|``, so on
     a cell where ``d >= rho > 0`` the function ``d - |p|^2 / (2 rho)`` is concave, and the
     interpolant can exceed the truth (the unsafe side) by at most
     ``3 h^2 / (8 rho) + e``, with ``rho >= d(p) - h sqrt(3)`` (every corner lies within
-    ``h sqrt(3)`` of ``p``).  So at the clearance a planner tests (``d ~ d_s = 10 m``, ``h = 2 m``)
-    the field is at most 0.23 m + ``e`` too optimistic and at most 1.73 m + ``e`` too
-    pessimistic; :meth:`ClearanceField.error_bound` returns both sides per point.  The
+    ``h sqrt(3)`` of ``p``).  So at the clearance a planner tests (``d ~ d_s = 10 m``, ``h = 2.5
+    m``) the field is at most 0.41 m + 0.35 m too optimistic (``optimistic_bound_at(10)`` = 0.76
+    m; it was stated as 0.46 m with ``e`` = 0.05 m, which those wrong-basin nodes broke) and at
+    most 2.17 m + ``e`` too pessimistic; :meth:`ClearanceField.error_bound` returns both sides per point.  The
     pessimistic side is reached only at the medial surfaces (points with two nearest surface
     points), where interpolation cuts the corner.
 
@@ -63,13 +75,25 @@ import numpy as np
 
 from worlds.model import Cylinder, World3D
 
-__all__ = ["ClearanceField", "field_for", "grid_shape", "DEFAULT_MAX_NODES", "NODE_TOL_M"]
+__all__ = [
+    "ClearanceField",
+    "field_for",
+    "grid_shape",
+    "DEFAULT_MAX_NODES",
+    "NODE_TOL_M",
+    "NODE_TOL_NEAR_M",
+]
 
 #: largest number of grid nodes before the spacing is coarsened (float32: 4 bytes per node)
 DEFAULT_MAX_NODES = 40_000_000
-#: node error of the separable transform, the value the error bound uses (measured: see
-#: scripts/bench_field.py and results/worlds/field.md; the property tests check the bound)
-NODE_TOL_M = 0.05
+#: node error (optimistic side) the error bound uses at nodes at least ``h sqrt 3`` from the
+#: terrain, i.e. for every point at ``d >= 2 h sqrt 3`` (all its cell's corners are such
+#: nodes), which covers the planner's ``d_s``; measured worst on the benchmark set and the test
+#: worlds plus a margin: scripts/field_nodes.py -> results/worlds/field_nodes.md
+NODE_TOL_M = 0.35
+#: node error the bound uses nearer the terrain (steep walls, a node within a cell of the
+#: surface: its own foot estimate and its neighbours' can all miss the nearest basin)
+NODE_TOL_NEAR_M = 2.5
 _SQRT3 = float(np.sqrt(3.0))
 _CHUNK = 65536
 
@@ -119,8 +143,9 @@ class ClearanceField:
     n_band : int
         Nodes computed by the transform (the rest are constant).
     build_time_s : float
-    node_tol_m : float
-        Node error the bound assumes (:data:`NODE_TOL_M`).
+    node_tol_m, node_tol_near_m : float
+        Node error the bound assumes at ``d >= 2 h sqrt 3`` (:data:`NODE_TOL_M`) and nearer
+        the terrain (:data:`NODE_TOL_NEAR_M`).
     """
 
     def __init__(
@@ -160,6 +185,7 @@ class ClearanceField:
         self._flat = self.values.reshape(-1)
         self._threats = _threats(world)
         self.node_tol_m = NODE_TOL_M
+        self.node_tol_near_m = max(NODE_TOL_NEAR_M, NODE_TOL_M)
         self.build_time_s = time.perf_counter() - t0
 
     # ------------------------------------------------------------------------------ build
@@ -176,6 +202,8 @@ class ClearanceField:
         Zf = Zp.astype(np.float32).reshape(-1)
         out_flat = out.reshape(-1)
         n_band = 0
+        feet_at: list = []  # nodes and foot points of the polished nodes (max), to propagate
+        feet_xyz: list = []
         slab = 8  # x columns per slab: keeps every temporary in cache
         for i0 in range(0, nx, slab):
             i1 = min(nx, i0 + slab)
@@ -183,10 +211,19 @@ class ClearanceField:
             if il.size == 0:
                 continue
             G, GX = self._pass_x(Zf, klo1[i0:i1], khi1[i0:i1], i0, ny + 2 * W, nz, W)
-            d, zc, zk = self._pass_y(Zp, G, GX, top, il, jj, k, i0, nz, W)
+            d, zc, zk, feet = self._pass_y(Zp, G, GX, top, il, jj, k, i0, nz, W)
             sign = np.where(zk < zc, -1.0, 1.0)
-            out_flat[((i0 + il) * ny + jj) * nz + k] = np.clip(sign * d, -below, cap)
+            flat = ((i0 + il) * ny + jj) * nz + k
+            out_flat[flat] = np.clip(sign * d, -below, cap)
+            if feet is not None:
+                has = np.isfinite(feet[:, 0])
+                feet_at.append(flat[has])
+                feet_xyz.append(feet[has])
             n_band += il.size
+        if feet_at:
+            self._propagate_feet(
+                out_flat, np.concatenate(feet_at), np.concatenate(feet_xyz), top, Zp.shape, W
+            )
         self.n_band = n_band
         return out
 
@@ -244,32 +281,94 @@ class ClearanceField:
         d = np.sqrt(np.maximum(d2, 0.0))
         p = np.column_stack([lo_xy[0] + h * (i0 + il), lo_xy[1] + h * jj, zk])
         live = (d < cap + h) & (zk >= zc) & (top is not None)
+        feet = np.full((d.size, 3), np.nan) if self.world.combine == "max" else None
         if live.any():
             foot = np.column_stack([p[live, 0] + h * fx[live], p[live, 1] + h * fy[live]])
-            d[live] = np.minimum(d[live], self._polished_distance(p[live], foot, top, Zp.shape, W))
-        return d, zc, zk
+            if feet is None:
+                d[live] = np.minimum(d[live], self._polished_distance(p[live], foot, top, Zp.shape, W))
+            else:
+                dn, fp = self._polished_distance(p[live], foot, top, Zp.shape, W, feet=True)
+                sl = np.flatnonzero(live)
+                won = dn < d[sl]
+                d[sl[won]] = dn[won]
+                feet[sl[won]] = fp[won]
+        return d, zc, zk, feet
 
-    def _polished_distance(
-        self, p: np.ndarray, foot: np.ndarray, top: np.ndarray, shape, W: int
-    ) -> np.ndarray:
+    def _propagate_feet(self, out_flat, src, Fs, top, shape, W: int, sweeps: int = 6):
+        """Foot propagation (``max``): a node's distance to a neighbour's foot point (on or
+        under the surface, so an upper bound of its distance too) replaces its value where
+        smaller, polished again by Newton from that foot.  This repairs nodes whose own pass
+        minimum landed in the wrong basin (near a medial surface, or on a steep wall where the
+        samples are far apart); values only decrease, and stay upper bounds above the terrain.
+        ``src`` are flat node indices with foot points ``Fs (K, 3)``; each sweep starts from the
+        nodes changed in the last one."""
+        nx, ny, nz = self.shape
+        h, cap = self.h, self.cap_m
+        o0 = self.origin
+        # (flat offset, axis, sign): the six face neighbours
+        steps = ((ny * nz, 0, 1), (-ny * nz, 0, -1), (nz, 1, 1), (-nz, 1, -1), (1, 2, 1), (-1, 2, -1))
+        n_axis = (nx, ny, nz)
+        for _ in range(sweeps):
+            best_t, best_s = [], []
+            for a in range(0, src.size, _CHUNK):  # chunks: temporaries stay in cache
+                sc = src[a : a + _CHUNK]
+                col, k = np.divmod(sc, nz)
+                i, j = np.divmod(col, ny)
+                ijk = (i, j, k)
+                F = Fs[a : a + _CHUNK]
+                r = (o0[0] + h * i - F[:, 0], o0[1] + h * j - F[:, 1], o0[2] + h * k - F[:, 2])
+                base = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + h * h
+                for off, ax, sg in steps:
+                    m = ijk[ax] + sg
+                    ok = (m >= 0) & (m < n_axis[ax])
+                    # |p + sg h e_ax - foot|^2 = |p - foot|^2 + 2 sg h (p - foot)_ax + h^2
+                    dd2 = base + (2.0 * sg * h) * r[ax]
+                    t = np.where(ok, sc + off, 0)
+                    cur = out_flat[t]
+                    imp = np.flatnonzero(ok & (cur > 0) & (dd2 < (cur - 1e-3) ** 2))
+                    if imp.size:
+                        best_t.append(t[imp])
+                        best_s.append(a + imp)
+            if not best_t:
+                break
+            t, s = np.concatenate(best_t), np.concatenate(best_s)
+            col, k = np.divmod(t, nz)
+            i, j = np.divmod(col, ny)
+            q = o0 + h * np.column_stack([i, j, k])
+            F = Fs[s].astype(np.float64)
+            dd = np.sqrt(((q - F) ** 2).sum(axis=1))
+            o = np.lexsort((dd, t))  # per target, the nearest neighbour foot
+            o = o[np.r_[True, t[o][1:] != t[o][:-1]]]
+            t, q, F, dd = t[o], q[o], F[o], dd[o]
+            dn, fp = self._polished_distance(q, F[:, :2], top, shape, W, feet=True)
+            won = dn < dd
+            dnew = np.where(won, dn, dd)
+            better = dnew < out_flat[t] - 1e-3
+            t, dnew = t[better], dnew[better]
+            out_flat[t] = np.minimum(dnew, cap)
+            src, Fs = t, np.where(won[better, None], fp[better], F[better])
+
+    def _polished_distance(self, p: np.ndarray, foot: np.ndarray, top: np.ndarray, shape, W: int, feet=False):
         """Distance from ``p (K, 3)`` to the surface point that Newton steps on the exact
         terrain reach from the foot estimates ``foot (K, 2)``: on the columns' Taylor jets for
         ``sum`` (``top`` from :func:`_column_jets`), on the highest peaks one at a time for
-        ``max`` (``top`` from :func:`_top_peaks`: the second only near a crease)."""
+        ``max`` (``top`` from :func:`_top_peaks`: the second only near a crease).  With
+        ``feet`` (``max`` only), also the points reached ``(K, 3)``."""
         h, lo_xy = self.h, self.origin[:2]
         if self.world.combine == "sum":
             return _newton_distance_jets(self.world, p, foot, top, lo_xy - W * h, h)
         ci = np.clip(np.rint((foot[:, 0] - lo_xy[0]) / h) + W, 0, shape[0] - 1)
         cj = np.clip(np.rint((foot[:, 1] - lo_xy[1]) / h) + W, 0, shape[1] - 1)
         near = top[ci.astype(np.int64), cj.astype(np.int64)]
-        dn = _newton_distance(self.world, p, foot, near[:, :1], h)
+        dn, fp = _newton_distance(self.world, p, foot, near[:, :1], h, feet=True)
         for c in range(1, near.shape[1]):
             s2 = np.flatnonzero(near[:, c] >= 0)  # near a crease only
             if s2.size:
-                dn[s2] = np.minimum(
-                    dn[s2], _newton_distance(self.world, p[s2], foot[s2], near[s2, c : c + 1], h)
-                )
-        return dn
+                d2, f2 = _newton_distance(self.world, p[s2], foot[s2], near[s2, c : c + 1], h, feet=True)
+                better = d2 < dn[s2]
+                dn[s2[better]] = d2[better]
+                fp[s2[better]] = f2[better]
+        return (dn, fp) if feet else dn
 
     # ------------------------------------------------------------------------------ query
     def terrain(self, points) -> np.ndarray:
@@ -400,13 +499,14 @@ class ClearanceField:
         ``-pessimistic <= F - clip(d, -below_m, cap_m) <= optimistic``.
 
         ``pessimistic = h sqrt(3)/2 + e``; ``optimistic = min(h sqrt(3)/2, 3 h^2 / (8 rho)) + e``
-        with ``rho = d - h sqrt(3)`` where positive (semiconcavity, see the module text)."""
+        with ``rho = d - h sqrt(3)`` where positive (semiconcavity, see the module text), and
+        ``e = node_tol_m`` where ``d >= 2 h sqrt 3``, ``node_tol_near_m`` nearer."""
         d = np.asarray(d, float)
         lip = self.h * _SQRT3 / 2.0
         rho = d - self.h * _SQRT3
         semi = np.where(rho > 0, 3.0 * self.h**2 / (8.0 * np.where(rho > 0, rho, 1.0)), np.inf)
-        e = self.node_tol_m
-        return np.full(d.shape, lip + e), np.minimum(lip, semi) + e
+        e = np.where(d >= 2.0 * self.h * _SQRT3, self.node_tol_m, self.node_tol_near_m)
+        return lip + e, np.minimum(lip, semi) + e
 
     def optimistic_bound_at(self, d: float) -> float:
         """How far the field can read *above* the truth at distance ``d`` (m)."""
@@ -506,8 +606,14 @@ def _as_points(points) -> np.ndarray:
 
 
 def _newton_distance(
-    world: World3D, p: np.ndarray, foot: np.ndarray, peaks: np.ndarray, h: float, n_iter: int = 3
-) -> np.ndarray:
+    world: World3D,
+    p: np.ndarray,
+    foot: np.ndarray,
+    peaks: np.ndarray,
+    h: float,
+    n_iter: int = 3,
+    feet: bool = False,
+):
     """Distance from ``p (K, 3)`` (above the terrain) to the surface point reached by damped
     Newton steps on ``|(u, Z'(u)) - p|^2`` from the foot estimate ``foot (K, 2)``.
 
@@ -515,7 +621,8 @@ def _newton_distance(
     point in ``peaks (K, m)`` (the ones that shape the terrain near the estimate).  The result
     is the distance to ``(u, Z(u))`` (``sum``: a surface point) or to ``(u, Z_i(u))`` (``max``:
     on or under the terrain, so the segment to it crosses the surface); either way it is never
-    below the true distance.  Steps are at most ``h`` long."""
+    below the true distance.  Steps are at most ``h`` long.  With ``feet``, also that point
+    ``(K, 3)``."""
     from worlds.geometry import _peaks
 
     pk = _peaks(world)
@@ -549,7 +656,8 @@ def _newton_distance(
         Z = terrain_height(world, u)
     else:
         Z = red(heights(ux, uy)[2])
-    return np.sqrt((u[:, 0] - p[:, 0]) ** 2 + (u[:, 1] - p[:, 1]) ** 2 + (Z - p[:, 2]) ** 2)
+    d = np.sqrt((u[:, 0] - p[:, 0]) ** 2 + (u[:, 1] - p[:, 1]) ** 2 + (Z - p[:, 2]) ** 2)
+    return (d, np.column_stack([u, Z])) if feet else d
 
 
 def _foot_step(p, ux, uy, e, zx, zy, zxx, zyy, zxy, h: float):

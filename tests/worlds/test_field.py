@@ -42,7 +42,7 @@ def test_terrain_field_is_within_its_bound_of_the_exact_distance(fields, combine
     F = f.terrain(p)
     D = np.clip(exact, -f.below_m, f.cap_m)
     pess, opt = f.error_bound(exact)
-    lip = f.h * np.sqrt(3) / 2 + f.node_tol_m
+    lip = f.h * np.sqrt(3) / 2 + f.node_tol_near_m
     # everywhere (above, near and below the terrain): never optimistic by more than the
     # Lipschitz bound; inside, the exact value's magnitude is only a lower bound of the depth,
     # so the truth (and the field) may be deeper than it
@@ -61,6 +61,43 @@ def test_semiconcave_bound_is_tighter_than_lipschitz_near_the_safe_distance(fiel
     f = fields["max"]
     pess, opt = f.error_bound(np.array([f.h * 5, f.h * 10]))
     assert opt[0] < pess[0] and opt[1] < opt[0]
+
+
+def steep_max_world(seed: int):
+    """A 160 m box crowded with 14 steep, close peaks (``max``): many medial surfaces and steep
+    walls, where a node's own foot estimate lands in the wrong basin."""
+    return generate_peaks3d(14, 0, seed, combine="max", bounds_max=(160.0, 160.0, 200.0),
+                            height_m=(60.0, 160.0), sigma_m=(8.0, 25.0),
+                            threat_top_m=(80.0, 170.0), safe_distance_m=10.0)
+
+
+@pytest.mark.parametrize("seed", [2])
+def test_band_nodes_are_upper_bounds_within_the_stated_node_error(seed):
+    f = ClearanceField(steep_max_world(seed))
+    v = f.values.reshape(-1)
+    nx, ny, nz = f.shape
+    idx = np.flatnonzero((v > 0) & (v < f.cap_m - 1e-3))
+    i, r = np.divmod(idx, ny * nz)
+    j, k = np.divmod(r, nz)
+    exact = geometry.terrain_clearance(f.world, f.origin + f.h * np.column_stack([i, j, k]),
+                                       max_distance=f.cap_m + 1.0)[0]
+    keep = exact < f.cap_m
+    e, d = v[idx][keep] - exact[keep], exact[keep]
+    assert np.all(e >= -2e-3)  # a distance to a point on or under the surface (exact: 1e-3)
+    far = d >= f.h * np.sqrt(3)
+    near_ds = np.abs(d - f.world.safe_distance_m) <= f.h * np.sqrt(3)
+    assert near_ds.sum() > 10_000 and (~far).sum() > 10_000
+    assert e[far].max() <= f.node_tol_m
+    assert e[~far].max() <= f.node_tol_near_m
+    # and the points a planner tests at d_s are within the stated bound
+    rng = np.random.default_rng(seed)
+    w = f.world
+    xy = rng.random((20000, 2)) * 160.0
+    z = geometry.terrain_height(w, xy) + rng.uniform(0.0, 20.0, xy.shape[0])
+    p = np.column_stack([xy, z])[z <= 200.0]
+    ex = geometry.terrain_clearance(w, p)[0]
+    s = np.abs(ex - w.safe_distance_m) <= 1.0
+    assert np.all(f.terrain(p[s]) - ex[s] <= f.error_bound(ex[s])[1] + 1e-6)
 
 
 def test_threats_are_exact_and_combined_by_min(fields):
