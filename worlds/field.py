@@ -30,15 +30,16 @@ How nodes are computed
     bound of the true distance; below the surface the sampled value (deeper than the truth) is
     kept.  On ``max`` terrain a node's pass minimum can land in the wrong basin (near a medial
     surface, where two foot points are almost equally near, or on a steep wall, where the samples
-    are far apart): 0.1-0.2 % of the band nodes were off by up to 3 m on the benchmark set (8 m
-    on crowded steep test worlds).  So the feet are then propagated: a node's distance to a
-    face neighbour's foot point (also on or under the surface, so also an upper bound) replaces
-    its value where smaller, polished by Newton from that foot, repeated from the changed nodes
-    (``_propagate_feet``; values only decrease; +5-10 % build time).  The error left, measured
-    at every relevant band node against the exact method by ``scripts/field_nodes.py``
-    (``results/worlds/field_nodes.md``): below 1e-5 m at almost every node; at most 0.30 m at
-    nodes ``>= h sqrt 3`` from the terrain (:data:`NODE_TOL_M` = 0.35 m), at most 1.9 m at a
-    few in 10^5 nodes nearer (steep walls within a cell of the node; :data:`NODE_TOL_NEAR_M`
+    are far apart): 0.03-0.12 % of the relevant band nodes were off by more than 0.05 m, by
+    up to 4.6 m, on the benchmark set (8 m on crowded steep test worlds).  So the feet are then
+    propagated: a node's distance to a face neighbour's foot point (also on or under the
+    surface, so also an upper bound) replaces its value where smaller, polished by Newton from
+    that foot, repeated from the changed nodes (``_propagate_feet``; values only decrease;
+    about +10 % build time on ``max``).  The error left, measured at every relevant band node
+    against the exact method by ``scripts/field_nodes.py`` (``results/worlds/field_nodes.md``):
+    below 1e-5 m at almost every node; at most 0.30 m at nodes ``>= h sqrt 3`` from the terrain
+    (:data:`NODE_TOL_M` = 0.35 m), at most 1.9 m at a few in 10^5 nodes nearer (steep walls
+    within a cell of the node; :data:`NODE_TOL_NEAR_M`
     = 2.5 m).  ``sum`` terrain: below 1e-4 m at the sampled nodes.
 
 Query and error bound
