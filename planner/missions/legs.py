@@ -49,10 +49,11 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-#: evaluation budget of one planned leg (chosen on 24 generated missions by the tune part of
-#: scripts/bench_missions.py: 3000 without polish was as short as any configuration tried, at
-#: the least CPU among those; docs/missions.md)
-DEFAULT_LEG_EVALS = 3000
+#: evaluation budget of one planned leg.  The tune part of scripts/bench_missions.py (24
+#: generated missions) found 3000 0.4 % shorter (median), but at 3000 the quadrotor failed to
+#: track 3 of the 5 target missions (steep dives after slow turns) and passed all three at
+#: 1500 (docs/missions.md), so the default stays 1500
+DEFAULT_LEG_EVALS = 1500
 #: a pinned control point sits min(LEAD_CHORD * chord, LEAD_DS * d_s) from its end
 LEAD_CHORD, LEAD_DS = 0.15, 1.0
 
