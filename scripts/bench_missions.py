@@ -338,6 +338,28 @@ def _tune_table(tune: list[dict]) -> list[str]:
     return lines
 
 
+def _sets(rows: list[dict]) -> list[tuple[str, list[dict]]]:
+    return [("all", rows),
+            ("min-sum", [r for r in rows if r["objective"] == "minsum"]),
+            ("min-max", [r for r in rows if r["objective"] == "minmax"]),
+            ("min-sum, open", [r for r in rows if r["objective"] == "minsum" and _open(r)]),
+            ("min-sum, terrain binds", [r for r in rows if r["objective"] == "minsum" and not _open(r)]),
+            ("built-in worlds", [r for r in rows if r["world"].startswith("case")]),
+            ("generated worlds", [r for r in rows if r["world"].startswith("gen")])]
+
+
+def _tune_gaps(tune: list[dict]) -> list[str]:
+    """The gap distribution of the tune missions at the default configuration (plan only)."""
+    sel = [r for r in tune if (int(r["leg_evals"]), bool(r["leg_polish"]),
+                               int(r.get("smooth_evals") or r["leg_evals"])) == TUNE_REFERENCE]
+    lines = ["## Tune missions at the default configuration: gap (median / p95 / worst)", "",
+             "| set | missions | gap % | plan CPU s |", "|---|---|---|---|"]
+    for label, rows in _sets(sel):
+        lines.append(f"| {label} | {len(rows)} | " + (f"{_dist([_gap(r) for r in rows])} | "
+                     f"{_dist([r['plan_cpu_s'] for r in rows])} |" if rows else "- | - |"))
+    return lines
+
+
 def _value(r: dict) -> float:
     return r["total_length_m"] if r["objective"] == "minsum" else r["longest_m"]
 
@@ -364,7 +386,8 @@ def summarize(records: list[dict], out: Path) -> None:
                   key=lambda r: (r["world"], r["targets"], r["objective"]))
     lines += _missions_table(grid) + [""] + _distributions_table(grid) + [""]
     lines += _target_table([r for r in rows if r["key"].startswith("target_")]) + [""]
-    lines += _tune_table([r for r in rows if r["key"].startswith("tune_")])
+    tune = [r for r in rows if r["key"].startswith("tune_")]
+    lines += _tune_table(tune) + [""] + _tune_gaps(tune)
     atomic_write_text(out / "summary.md", "\n".join(lines) + "\n")
 
 
