@@ -495,23 +495,28 @@ class ClearanceField:
         use = dv < tv
         return np.where(use, dv, tv), np.where(use[:, None], dg, tg)
 
-    def error_bound(self, d) -> tuple[np.ndarray, np.ndarray]:
+    def error_bound(self, d, nodes: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Bounds ``(pessimistic, optimistic)`` of the terrain error at true distance ``d``:
         ``-pessimistic <= F - clip(d, -below_m, cap_m) <= optimistic``.
 
         ``pessimistic = h sqrt(3)/2 + e``; ``optimistic = min(h sqrt(3)/2, 3 h^2 / (8 rho)) + e``
         with ``rho = d - h sqrt(3)`` where positive (semiconcavity, see the module text), and
-        ``e = node_tol_m`` where ``d >= 2 h sqrt 3``, ``node_tol_near_m`` nearer."""
+        ``e = node_tol_m`` where ``d >= 2 h sqrt 3``, ``node_tol_near_m`` nearer.  With
+        ``nodes=False``, ``e = 0``: the interpolation's bound alone, which holds wherever the
+        cell's nodes are exact (all but about 2 in 10^4 band nodes, see the module text)."""
         d = np.asarray(d, float)
         lip = self.h * _SQRT3 / 2.0
         rho = d - self.h * _SQRT3
         semi = np.where(rho > 0, 3.0 * self.h**2 / (8.0 * np.where(rho > 0, rho, 1.0)), np.inf)
         e = np.where(d >= 2.0 * self.h * _SQRT3, self.node_tol_m, self.node_tol_near_m)
+        if not nodes:
+            e = np.zeros_like(e)
         return lip + e, np.minimum(lip, semi) + e
 
-    def optimistic_bound_at(self, d: float) -> float:
-        """How far the field can read *above* the truth at distance ``d`` (m)."""
-        return float(self.error_bound(np.array([d]))[1][0])
+    def optimistic_bound_at(self, d: float, nodes: bool = True) -> float:
+        """How far the field can read *above* the truth at distance ``d`` (m); ``nodes=False``:
+        the interpolation's part only (:meth:`error_bound`)."""
+        return float(self.error_bound(np.array([d]), nodes=nodes)[1][0])
 
     def point_checker(self, threshold_m: float):
         """A scalar test ``ok(x, y, z) -> bool``: clearance ``>= threshold_m`` by the field

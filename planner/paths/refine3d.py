@@ -155,9 +155,11 @@ def polish(
         Stop when no sample is more than this below ``d_s + margin_m``.
     field : object or None
         A fast clearance with ``clearance_and_gradient(points)`` and
-        ``optimistic_bound_at(d)`` (e.g. ``worlds.field.ClearanceField``); the target is then
-        raised by the field's optimistic error at the target, so that the exact clearance
-        meets ``d_s + margin_m`` where the field meets its target.  ``None``: exact clearance.
+        ``optimistic_bound_at(d, nodes)`` (e.g. ``worlds.field.ClearanceField``); the target
+        is then raised by the field's optimistic interpolation error at the target, so that the
+        exact clearance meets ``d_s + margin_m`` where the field meets its target and its
+        nodes are exact (the exact certification of every kept curve covers the rare node that
+        is not).  ``None``: exact clearance.
 
     Returns
     -------
@@ -174,7 +176,11 @@ def polish(
     hi = np.tile(np.asarray(world.bounds_max, float), k - 2)
     need = float(world.safe_distance_m) + float(margin_m)
     if field is not None:
-        need += float(field.optimistic_bound_at(need))
+        # the interpolation's bound, not the node tolerance: node errors are rare (about 2 in
+        # 10^4 band nodes) and every kept curve is certified by the exact rule (and repaired
+        # with it), whereas the worst-case node tolerance would push every polished path 0.35 m
+        # further out and some polishes (a start close to its d_s) off their feasible region
+        need += float(field.optimistic_bound_at(need, nodes=False))
     prob = _PolishProblem(world, ctrl, spline.design(u), need + 2.0 * spacing_m + 1.0, field)
     # augmented Lagrangian (Powell-Hestenes-Rockafellar) for g_j = need - d_j <= 0, each
     # subproblem by a small projected L-BFGS in numpy (scipy's SLSQP and L-BFGS-B were measured

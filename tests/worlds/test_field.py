@@ -163,3 +163,12 @@ def test_the_scalar_checker_agrees_with_the_vectorized_query(fields):
         decided = np.abs(c - thr) > 1e-6          # float32 ties aside
         got = np.array([ok(*q) for q in p])
         np.testing.assert_array_equal(got[decided], (c >= thr)[decided])
+
+
+def test_the_interpolation_bound_leaves_out_exactly_the_node_tolerance(fields):
+    f = fields["max"]
+    d = np.array([2.0, 10.0, 30.0])
+    full, part = f.error_bound(d)[1], f.error_bound(d, nodes=False)[1]
+    e = np.where(d >= 2 * f.h * np.sqrt(3), f.node_tol_m, f.node_tol_near_m)
+    np.testing.assert_allclose(full - part, e)
+    assert f.optimistic_bound_at(10.0, nodes=False) == pytest.approx(part[1])
