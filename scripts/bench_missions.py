@@ -117,10 +117,10 @@ def run_mission(seed: int, world: str, targets: int, vehicles: int, objective: s
 
 def _plan_record(mission, seed: int, jobs: int, leg_evals, polish, smooth_evals=None) -> tuple[dict, dict]:
     from planner.missions import plan_mission
-    from planner.missions.legs import shared_field
+    from worlds.field import field_for
 
     t0 = time.process_time()
-    shared_field(mission.world)
+    field_for(mission.world)
     field_cpu = time.process_time() - t0
     opts = {k: v for k, v in (("leg_evals", leg_evals), ("polish", polish), ("smooth_evals", smooth_evals))
             if v is not None}

@@ -68,6 +68,7 @@ Memory and build time
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import time
 from dataclasses import dataclass
@@ -79,6 +80,7 @@ from worlds.model import Cylinder, World3D
 __all__ = [
     "ClearanceField",
     "field_for",
+    "field_key",
     "grid_shape",
     "DEFAULT_MAX_NODES",
     "NODE_TOL_M",
@@ -861,9 +863,18 @@ def _cached(world: World3D, spacing_m, cap_m, below_m) -> ClearanceField:
     return ClearanceField(world, spacing_m=spacing_m, cap_m=cap_m, below_m=below_m)
 
 
+def field_key(world: World3D) -> World3D:
+    """``world`` without what a field does not read (name, start, goal): worlds that differ only
+    there (a mission's legs, many start/goal pairs on one map) share one cached field."""
+    x, y, z = (float(v) for v in world.bounds_min)
+    lo = (x, y, z)
+    return dataclasses.replace(world, name="", start=lo, goal=lo)
+
+
 def field_for(
     world: World3D, spacing_m: float | None = None, cap_m: float | None = None, below_m: float | None = None
 ) -> ClearanceField:
-    """A :class:`ClearanceField` of ``world``, built once per (world, parameters) and cached
-    (the last 4)."""
-    return _cached(world, spacing_m, cap_m, below_m)
+    """A :class:`ClearanceField` of ``world``'s terrain and threats, built once per (geometry,
+    parameters) and cached (the last 4; the key is :func:`field_key`, so the start and goal do
+    not count).  Built in a parent process, it is inherited by forked workers."""
+    return _cached(field_key(world), spacing_m, cap_m, below_m)

@@ -34,6 +34,7 @@ from planner.missions.mission import xyz
 from planner.paths.bspline import ClampedBSpline
 from planner.paths.path3d import DEGREE, Path3DProblem, certify, plan_path
 from planner.paths.plan import BSplinePlan
+from worlds.field import field_for
 from worlds.model import World3D
 
 __all__ = [
@@ -43,7 +44,6 @@ __all__ = [
     "plan_leg",
     "reverse_leg",
     "run_tasks",
-    "shared_field",
     "DEFAULT_LEG_EVALS",
 ]
 
@@ -90,12 +90,7 @@ class LegProblem(Path3DProblem):
         warm=None,
         **kw,
     ):
-        shared = kw.get("clearance", "field") == "field" and not kw.get("field_options")
-        if shared:  # the world's one field, not one per leg (see shared_field)
-            kw["clearance"] = "exact"
-        super().__init__(world, **kw)
-        if shared:
-            self.clearance, self.field = "field", shared_field(world)
+        super().__init__(world, **kw)  # the field is the world's one (field_for ignores start/goal)
         chord = float(np.linalg.norm(self.goal - self.start))
         lead = min(LEAD_CHORD * chord, LEAD_DS * self.d_s) if lead_m is None else float(lead_m)
         self.head = (
@@ -142,22 +137,6 @@ class LegProblem(Path3DProblem):
         if self.warm is not None and n:
             X[0] = np.clip(self.warm, self.lo, self.hi).reshape(-1)
         return X
-
-
-def field_key(world: World3D) -> World3D:
-    """The world with its start and goal dropped: what a clearance field depends on."""
-    lo = xyz(world.bounds_min)
-    return dataclasses.replace(world, name="", start=lo, goal=lo)
-
-
-def shared_field(world: World3D):
-    """The :class:`worlds.field.ClearanceField` of ``world``'s terrain and threats, built once
-    per process for every leg (:func:`worlds.field.field_for` caches per world, and a leg world
-    differs from the mission world by its start and goal only).  Built in the parent before the
-    leg workers fork, it is inherited by them."""
-    from worlds.field import field_for
-
-    return field_for(field_key(world))
 
 
 def _unit(v) -> np.ndarray:
@@ -233,7 +212,7 @@ def _polished(plan: BSplinePlan) -> BSplinePlan:
 
     w = plan.world
     ctrl, reports, cert = refine3d.run_stages(
-        w, plan.control_points, certify, ("polish",), field=shared_field(w)
+        w, plan.control_points, certify, ("polish",), field=field_for(w)
     )
     if not cert.feasible or np.array_equal(ctrl, plan.control_points):
         return plan  # nothing certified, or the search's own curve

@@ -15,7 +15,7 @@ Steps of :func:`plan_mission` (``K`` targets, node 0 the depot, node ``i`` targe
    ``INFEASIBLE_FACTOR`` times the largest straight distance, so tours avoid it where they can.
    With ``polish`` a planned leg is the search followed by the 3D planner's ``polish`` stage;
    every leg uses the world's one clearance field, built before the leg workers fork
-   (:func:`planner.missions.legs.shared_field`).
+   (:func:`worlds.field.field_for` keys its cache on the geometry alone).
 3. **Routes** from the last tour.
 4. **Smooth routes.**  Each leg of a route is planned again with its end tangents pinned to the
    pass-through tangents at its targets (:func:`planner.missions.routes.target_tangents`),
@@ -34,12 +34,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.missions.legs import DEFAULT_LEG_EVALS, reverse_leg, run_tasks, shared_field
+from planner.missions.legs import DEFAULT_LEG_EVALS, reverse_leg, run_tasks
 from planner.missions.mission import Mission
 from planner.missions.planfile import MissionPlan
 from planner.missions.routes import join_legs, route_edges, solve_routes, target_tangents
 from planner.missions.schedule import Schedule, deconflict, timed_route
 from planner.paths.plan import BSplinePlan
+from worlds.field import field_for
 
 __all__ = ["plan_mission", "MissionPlan", "leg_seed", "INFEASIBLE_FACTOR"]
 
@@ -167,7 +168,7 @@ def plan_mission(
     leg in step 4 (default :data:`SMOOTH_FACTOR` times ``leg_evals``)."""
     t0 = time.perf_counter()
     cpu0 = time.process_time()
-    shared_field(mission.world)  # once, before any worker forks (they inherit it)
+    field_for(mission.world)  # once, before any worker forks (they inherit it)
     t_field = time.perf_counter()
     runner = (jobs, scheduler)
     costs = lazy_leg_costs(

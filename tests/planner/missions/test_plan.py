@@ -7,13 +7,14 @@ import numpy as np
 import pytest
 
 import worlds
-from planner.missions.legs import LegProblem, field_key, leg_world, plan_leg, run_tasks, straight_leg
+from planner.missions.legs import LegProblem, leg_world, plan_leg, run_tasks, straight_leg
 from planner.missions.planfile import MissionPlan
 from planner.missions.routes import join_legs
 from planner.missions.schedule import deconflict, min_separation
 from planner.paths.bspline import basis_matrix
 from planner.paths.path3d import certify
 from planner.paths.trajectory import SplinePath, Trajectory
+from worlds.field import field_key
 
 
 @pytest.fixture(scope="module")
