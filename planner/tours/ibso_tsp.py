@@ -263,7 +263,7 @@ class MinMaxSpace:
         accel: str = "auto",
         **ls_options,
     ):
-        _use_numba(accel)  # checked; the route-set search has no compiled path yet
+        fast = _use_numba(accel)  # the route-set search's compiled moves (same results)
         ls_options.pop("kick", None)
         ls_options.pop("slack", None)
         self.p_ruin, self.p_route, self.p_longest = p_ruin, p_route, p_longest
@@ -272,7 +272,7 @@ class MinMaxSpace:
         self.m, self.depot = m, depot
         self.tsp = LocalSearch(D, **ls_options)
         self.mm = MinMaxSearch(D, depot, np.asarray(self.tsp.neigh2))
-        self.rs = RouteSearch(D, depot, objective, balance=balance)
+        self.rs = RouteSearch(D, depot, objective, balance=balance, fast=fast)
 
     @staticmethod
     def key(s):

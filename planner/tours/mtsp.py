@@ -181,19 +181,6 @@ class MinMaxSearch:
         return s
 
     # ----------------------------------------------------------------- inter-route moves
-    @staticmethod
-    def _best_insertion(D, dep, r, u):
-        """Cheapest insertion of ``u`` into route ``r``: (delta, index)."""
-        best, where = None, 0
-        prev = dep
-        for q in range(len(r) + 1):
-            nxt = r[q] if q < len(r) else dep
-            delta = D[prev][u] + D[u][nxt] - D[prev][nxt]
-            if best is None or delta < best:
-                best, where = delta, q
-            prev = nxt
-        return best, where
-
     def perturb(
         self, routes: list, rng: np.random.Generator, n_moves: int, changed: set | None = None
     ) -> list:
@@ -248,11 +235,17 @@ class MinMaxSearch:
                 removed.append(c)
         lens = [self.route_len(r) for r in routes]
         removed.sort(key=lambda c: -D[dep][c])
+        Dnp = self.Dnp
         for c in removed:
             top = float("inf") if minsum else max(lens)
             best = None
             for S, r in enumerate(routes):
-                delta, where = self._best_insertion(D, dep, r, c)
+                # cheapest insertion of c into r (the first of equal ones), vectorized
+                prev = np.array([dep, *r], dtype=np.intp)
+                nxt = np.array([*r, dep], dtype=np.intp)
+                deltas = Dnp[prev, c] + Dnp[c, nxt] - Dnp[prev, nxt]
+                where = int(np.argmin(deltas))
+                delta = int(deltas[where])
                 new = lens[S] + delta
                 key = (0, delta) if new <= top else (1, new)
                 if best is None or key < best[0]:

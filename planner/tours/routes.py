@@ -28,9 +28,11 @@ from __future__ import annotations
 
 from collections import deque
 from itertools import accumulate
+from typing import Any
 
 import numpy as np
 
+from planner.tours import kernels, route_kernels
 from planner.tours.local_search import LocalSearch, neighbour_lists
 
 __all__ = ["RouteSearch"]
@@ -67,6 +69,10 @@ class RouteSearch:
         Neighbour-list lengths of the intra-route 2-opt and Or-opt.
     balance : bool
         Min-max: after lowering the longest route, shorten the total below it (phase 2).
+    fast : bool
+        Price the moves (:meth:`scan`) and re-optimize the changed routes with the compiled
+        kernels of :mod:`~planner.tours.route_kernels` and :mod:`~planner.tours.kernels` (needs
+        numba); the same moves as the Python path, so the same results.
     """
 
     def __init__(
@@ -79,6 +85,7 @@ class RouteSearch:
         k_2opt: int = 8,
         k_or: int = 6,
         balance: bool = True,
+        fast: bool = False,
     ):
         if objective not in ("minmax", "minsum"):
             raise ValueError(f"objective must be minmax or minsum, got {objective!r}")
@@ -100,10 +107,49 @@ class RouteSearch:
         self.n_moves = 0  # accepted inter-route moves (all calls), for profiling
         self._pos = [0] * self.n  # scratch positions for the intra-route search
         self._K = 4 * (int(self.Dnp.max()) + 1) * (self.n + 1)  # > any sum of two routes
+        self.fast = bool(fast)
+        self.owner: Any = []  # per city: its route (-1: depot); a list, or an int64 array when fast
+        self.idx: Any = []
+        self.RT = np.zeros((0, 0), np.int64)
+        self._last_touched: list = []
+        if self.fast:
+            self._setup_fast(k)
+
+    def _setup_fast(self, k: int) -> None:
+        n = self.n
+        self.D64 = np.ascontiguousarray(self.Dnp, dtype=np.int64)
+        self.NB = np.zeros((n, max(1, k)), np.int64)
+        self.nbc = np.zeros(n, np.int64)
+        for c, row in enumerate(self.neigh):
+            self.NB[c, : len(row)] = row
+            self.nbc[c] = len(row)
+        self.LONG = np.ascontiguousarray(np.asarray(self.long, dtype=np.int64).reshape(n, -1))
+        self.N2 = np.zeros((n, self.k_2opt), np.int64)
+        self.NO = np.zeros((n, self.k_or), np.int64)
+        self.POS = np.zeros(n, np.int64)
+        self._queue = np.zeros(8 * n + 64, np.int64)
+        self._inq = np.zeros(n, np.uint8)
+        self._buf = np.zeros(n, np.int64)
+        self._X0, self._J0, self._j0 = np.zeros((0, 2)), np.zeros((0, 3), np.int64), np.zeros(2, np.int64)
+        self._best = np.zeros(9, np.int64)
 
     # ------------------------------------------------------------------ state
     def _start(self, routes) -> None:
         self.routes = [list(r) for r in routes]
+        if self.fast:
+            m, n = len(self.routes), self.n
+            if self.RT.shape[0] != m:
+                self.RT = np.zeros((m, n), np.int64)
+                self.PREF = np.zeros((m, n + 1), np.int64)
+                self.cnt = np.zeros(m, np.int64)
+                self.LENS = np.zeros(m, np.int64)
+                self.owner = np.full(n, -1, np.int64)
+                self.idx = np.zeros(n, np.int64)
+            self.owner.fill(-1)
+            self.lens = [0] * m
+            for R in range(m):
+                self._refresh(R)
+            return
         self.owner = [-1] * self.n
         self.idx = [0] * self.n
         self.pref: list[list[int]] = [[] for _ in self.routes]
@@ -114,6 +160,14 @@ class RouteSearch:
     def _refresh(self, R: int) -> None:
         """Recompute route ``R``'s owner/index entries, prefix lengths and length."""
         r, D, dep = self.routes[R], self.D, self.depot
+        if self.fast:
+            self.RT[R, : len(r)] = r
+            self.cnt[R] = len(r)
+            route_kernels.refresh(
+                self.RT, self.cnt, self.PREF, self.LENS, self.owner, self.idx, self.D64, R, dep
+            )
+            self.lens[R] = int(self.LENS[R])
+            return
         own, idx = self.owner, self.idx
         for q, c in enumerate(r):
             own[c], idx[c] = R, q
@@ -186,8 +240,10 @@ class RouteSearch:
         if minmax is None:
             minmax = self.objective == "minmax"
         R = self.owner[u]
-        at = self._around(u)
         bk = self.threshold(R, minmax) if bound is None else bound  # keys must beat this
+        if self.fast and record is None:
+            return self._scan_fast(u, prune, bk, minmax, cap)
+        at = self._around(u)
         best = None
         owner = self.owner
         for v in self.neigh[u]:
@@ -201,6 +257,19 @@ class RouteSearch:
             self._swap_and_2opt_star(u, v, at, at_v, prune, moves)
             bk, best = self._pick(moves, S, self.lens[S], bk, best, prune, minmax, cap, record)
         return None if best is None else (bk, best)
+
+    def _scan_fast(self, u, prune, bk, minmax, cap):
+        big = route_kernels.BIG
+        best = self._best
+        route_kernels.scan(
+            u, big if prune == float("inf") else int(prune), int(bk), bool(minmax),
+            big if cap == float("inf") else int(cap), self.RT, self.cnt, self.PREF, self.LENS, self.owner,
+            self.idx, self.D64, self.NB, self.nbc, self.max_segment, self._K, self.depot, best,
+        )  # fmt: skip
+        if not best[8]:
+            return None
+        b = best.tolist()
+        return b[0], (b[1], b[2], b[3], b[4], b[5], bool(b[6]), bool(b[7]))
 
     def _around(self, u: int) -> tuple:
         """What the moves at ``u`` need of its route: (i, r, PR, LR, p, nx, head_u, tail_nx,
@@ -373,6 +442,9 @@ class RouteSearch:
                     self.routes[R] = list(best)
                     self._refresh(R)
             return
+        if self.fast:
+            self._reoptimize_fast(R, dirty)
+            return
         cyc = [dep] + r
         pos = self._pos
         for q, c in enumerate(cyc):
@@ -389,6 +461,33 @@ class RouteSearch:
         if gain:
             z = pos[dep]
             self.routes[R] = cyc[z + 1 :] + cyc[:z]
+            self._refresh(R)
+
+    def _reoptimize_fast(self, R: int, dirty) -> None:
+        """:meth:`reoptimize` through :func:`planner.tours.kernels.improve` (same moves)."""
+        r, dep = self.routes[R], self.depot
+        rr = np.asarray(r, dtype=np.int64)
+        cyc = np.concatenate(([dep], rr)).astype(np.int64)
+        self.POS[cyc] = np.arange(len(cyc))
+        dep_list = rr[np.argsort(self.D64[dep, rr], kind="stable")[: max(self.k_2opt, self.k_or)]]
+        route_kernels.route_lists(
+            cyc, self.owner, R, dep, self.LONG, self.D64, dep_list, self.k_2opt, self.k_or, self.N2, self.NO
+        )
+        if dirty is None:
+            d = cyc
+        else:
+            own = self.owner
+            d = np.asarray([c for c in dirty if c == dep or own[c] == R], dtype=np.int64)
+        if len(self._queue) < len(d) + self.n + 1:
+            self._queue = np.zeros(len(d) + self.n + 64, np.int64)
+        ms = max(0, min(self._ls_segment, len(cyc) - 4))
+        gain = kernels.improve(
+            cyc, self.POS, self.D64, self._X0, self.N2, self.NO, ms, True, d, self._queue, self._inq, self._buf,
+            self._J0, self._j0,
+        )  # fmt: skip
+        if gain:
+            z = int(self.POS[dep])
+            self.routes[R] = np.concatenate((cyc[z + 1 :], cyc[:z])).tolist()
             self._refresh(R)
 
     def kick_route(
@@ -456,7 +555,8 @@ class RouteSearch:
         the cities whose edges changed: slack in the other routes for the next balancing moves.
         """
         touched = list(range(self.n)) if dirty is None else list(dirty)
-        self._quiet = [-1] * self.n  # c -> the longest route when c had no move (don't-look bit)
+        # c -> the longest route when c had no move (don't-look bit)
+        self._quiet = np.full(self.n, -1, np.int64) if self.fast else [-1] * self.n
         while True:
             touched += self._lower_longest()
             if not self.balance or not self._minsum(touched, cap=max(self.lens)):
@@ -473,6 +573,8 @@ class RouteSearch:
                 quiet[x] = -1
 
     def _lower_longest(self) -> list:
+        if self.fast:
+            return self._lower_longest_fast()
         lens, touched, quiet_bits = self.lens, [], self._quiet
         R = max(range(len(lens)), key=lens.__getitem__)
         q, quiet = 0, 0
@@ -498,11 +600,60 @@ class RouteSearch:
             quiet = 0
         return touched
 
+    def _lower_longest_fast(self) -> list:
+        """:meth:`_lower_longest` with the scan of the longest route in a compiled loop."""
+        lens, touched, best = self.lens, [], self._best
+        R = max(range(len(lens)), key=lens.__getitem__)
+        st = np.zeros(2, np.int64)  # scan index, quiet cities in a row
+        args = (self.RT, self.cnt, self.PREF, self.LENS, self.owner, self.idx, self.D64, self.NB, self.nbc,
+                self.max_segment, self._K, self.depot, best)  # fmt: skip
+        while route_kernels.next_longest_move(R, st, self._quiet, *args):
+            b = best.tolist()
+            changed = self._apply_and_reoptimize(R, (b[1], b[2], b[3], b[4], b[5], bool(b[6]), bool(b[7])))
+            self._wake(changed)
+            touched += changed
+            newR = max(range(len(lens)), key=lens.__getitem__)
+            if newR != R:
+                R, st[0] = newR, 0
+            st[1] = 0
+        return touched
+
+    def _minsum_fast(self, dirty, cap: float) -> int:
+        """:meth:`_minsum` with the queue popped and scanned in a compiled loop."""
+        n, dep = self.n, self.depot
+        Q, qs, inq = np.zeros(n + 1, np.int64), np.zeros(3, np.int64), np.zeros(n, np.uint8)
+        first = [c for r in self.routes for c in r] if dirty is None else list(dict.fromkeys(dirty))
+        own = self.owner
+        route_kernels.push(
+            Q, qs, inq, np.asarray([c for c in first if c != dep and own[c] >= 0], np.int64), dep
+        )
+        big = route_kernels.BIG
+        capi = big if cap == float("inf") else int(cap)
+        best = self._best
+        args = (self.RT, self.cnt, self.PREF, self.LENS, self.owner, self.idx, self.D64, self.NB, self.nbc,
+                self.max_segment, self._K, dep, best)  # fmt: skip
+        moves, touched = 0, []
+        while True:
+            u = route_kernels.next_minsum_move(Q, qs, inq, capi, *args)
+            if u < 0:
+                break
+            moves += 1
+            b = best.tolist()
+            changed = self._apply_and_reoptimize(
+                int(own[u]), (b[1], b[2], b[3], b[4], b[5], bool(b[6]), bool(b[7]))
+            )
+            touched += changed
+            route_kernels.push(Q, qs, inq, np.asarray(changed + [u], np.int64), dep)
+        self._last_touched = touched
+        return moves
+
     def _minsum(self, dirty, cap: float = float("inf")) -> int:
         """Shorten the total by moves that keep both routes below ``cap``; returns the move count.
 
         Driven by a queue of cities (don't-look bits), started from ``dirty`` (None: all).
         """
+        if self.fast:
+            return self._minsum_fast(dirty, cap)
         queue = (
             deque(c for r in self.routes for c in r)
             if dirty is None

@@ -52,6 +52,41 @@ def test_incremental_move_lengths_equal_full_recomputation(n, m, seed, objective
     assert priced > 0
 
 
+@settings(max_examples=30, deadline=None)
+@given(st.integers(5, 40), st.integers(2, 6), st.integers(0, 2**31 - 1))
+def test_compiled_scan_picks_the_python_scans_move(n, m, seed):
+    # route_kernels.scan (numba, or plain Python without it) against RouteSearch's Python scan:
+    # the same best move and key for every city, both objectives, with and without bounds
+    m = min(m, n - 2)
+    D, routes = _instance(n, m, seed)
+    py, nb = RouteSearch(D, 0, "minmax"), RouteSearch(D, 0, "minmax", fast=True)
+    py._start(routes)
+    nb._start(routes)
+    found = 0
+    for u in range(1, n):
+        R = py.owner[u]
+        for minmax, prune, cap in ((True, py.lens[R], float("inf")), (False, float("inf"), float("inf")),
+                                   (False, max(py.lens), max(py.lens)), (True, py.lens[R] - 1, float("inf"))):
+            a = py.scan(u, prune, minmax=minmax, cap=cap)
+            assert nb.scan(u, prune, minmax=minmax, cap=cap) == a
+            found += a is not None
+    assert found > 0
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(6, 40), st.integers(2, 5), st.integers(0, 2**31 - 1),
+       st.sampled_from(["minmax", "minsum"]))
+def test_compiled_improve_ends_in_the_same_routes(n, m, seed, objective):
+    m = min(m, n - 2)
+    D, routes = _instance(n, m, seed)
+    out_py = RouteSearch(D, 0, objective).improve(routes)
+    assert RouteSearch(D, 0, objective, fast=True).improve(routes) == out_py
+    # from a kicked route, re-optimizing only it (the antenna's path)
+    rs = RouteSearch(D, 0, objective)
+    kicked, dirty = rs.kick_route(out_py[0], 0, np.random.default_rng(seed), 2, 3)
+    assert RouteSearch(D, 0, objective, fast=True).improve(kicked, {0}, dirty) == rs.improve(kicked, {0}, dirty)
+
+
 @settings(max_examples=25, deadline=None)
 @given(st.integers(6, 40), st.integers(2, 5), st.integers(0, 2**31 - 1),
        st.sampled_from(["minmax", "minsum"]))
