@@ -119,7 +119,7 @@ def _specs(args, names, dims, sh) -> list:
                     for pr in ([None] if obj == "minsum" else [float(v) for v in args.p_route.split(",")]):
                         hyper = None if pr is None else {"p_route": pr}
                         tag = "" if pr is None else f"_p{pr:g}"
-                        for r in range(args.mtsp_runs):
+                        for r in range(_mtsp_runs(args, obj)):
                             specs.append((f"f_{name}_m{m}_{obj}{tag}_t{t:g}_r{r}", task_solve,
                                           dict(shared=sh, name=name, optimizer="ibso", salesmen=m, objective=obj,
                                                time_limit_s=t, hyper=hyper), r))
@@ -133,6 +133,11 @@ def _specs(args, names, dims, sh) -> list:
                 specs.append((f"w_{name}_ortools_t{T:g}", task_ortools_trace,
                               dict(shared=sh, name=name, time_limit_s=T), 0))
     return specs
+
+
+def _mtsp_runs(args, objective: str) -> int:
+    """Runs per MTSP case: ``--mtsp-runs``, for min-sum ``--minsum-runs`` when given."""
+    return args.mtsp_runs if objective == "minmax" or args.minsum_runs is None else args.minsum_runs
 
 
 def _runs(by_key, prefix, runs):
@@ -219,7 +224,7 @@ def _table_f(by_key, names, dims, args):
                 ref = known_value(name, m, obj)
                 for pr in ([None] if obj == "minsum" else prs):
                     tag = "" if pr is None else f"_p{pr:g}"
-                    recs = _runs(by_key, f"f_{name}_m{m}_{obj}{tag}_t{t:g}", args.mtsp_runs)
+                    recs = _runs(by_key, f"f_{name}_m{m}_{obj}{tag}_t{t:g}", _mtsp_runs(args, obj))
                     if not recs:
                         continue
                     v = _vals(recs)
@@ -248,8 +253,11 @@ def _summary_f(rows, args):
                     g = [r["median_gap_%"] for r in sel]
                     worst = max(sel, key=lambda r: r["median_gap_%"])
                     out.append({"objective": obj, "p_route": pr, "m": m, "n": f"{lo}-{hi}" if hi < 10**6 else f">{lo - 1}",
-                                "cases": len(sel), "within_0.5%": sum(x <= 0.5 for x in g),
-                                "within_1%": sum(x <= 1.0 for x in g), "median_gap_%": float(np.median(g)),
+                                "cases": len(sel), "runs": sum(r["runs"] for r in sel),
+                                "within_0.5%": sum(x <= 0.5 for x in g), "within_1%": sum(x <= 1.0 for x in g),
+                                "worst_run_within_0.5%": sum(r["worst_gap_%"] <= 0.5 for r in sel),
+                                "worst_run_within_1%": sum(r["worst_gap_%"] <= 1.0 for r in sel),
+                                "median_gap_%": float(np.median(g)),
                                 "p95_gap_%": float(np.percentile(g, 95)), "worst_gap_%": worst["median_gap_%"],
                                 "worst_instance": worst["instance"]})
     return out
@@ -280,7 +288,7 @@ def _growth(by_key, names, dims, args, out: Path):
                 refm = known_value(name, m, obj)
                 t = T if n <= 150 else args.long_time
                 tag = "" if obj == "minsum" else f"_p{float(args.p_route.split(',')[0]):g}"
-                recs = _runs(by_key, f"f_{name}_m{m}_{obj}{tag}_t{t:g}", args.mtsp_runs)
+                recs = _runs(by_key, f"f_{name}_m{m}_{obj}{tag}_t{t:g}", _mtsp_runs(args, obj))
                 if refm is None or not recs:
                     continue
                 for pct in (1.0, 0.5):
@@ -341,6 +349,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--runs", type=int, default=3)
     p.add_argument("--python-runs", type=int, default=1)
     p.add_argument("--mtsp-runs", type=int, default=1)
+    p.add_argument("--minsum-runs", type=int, default=None, help="min-sum MTSP runs (default: --mtsp-runs)")
     p.add_argument("--small-max-n", type=int, default=280)
     p.add_argument("--mtsp-max-n", type=int, default=442)
     p.add_argument("--m", default="2,3,5,10,20")
@@ -382,14 +391,28 @@ def main(argv=None) -> int:
     h_rows, h_md = _table_h(by_key, all_names, all_dims, args)
     f_rows = _table_f(by_key, all_names, all_dims, args)
     f_sum = _summary_f(f_rows, args)
+    files = ["scale.md"]
     for stem, rows in (("tsp_large", g_rows), ("tsp_small", h_rows), ("mtsp", f_rows), ("mtsp_summary", f_sum)):
-        atomic_write_text(out / f"{stem}.csv", _csv(rows))
-    sections += [g_md, h_md]
+        if rows:
+            atomic_write_text(out / f"{stem}.csv", _csv(rows))
+            files.append(f"{stem}.csv")
+    sections += [md for rows, md in ((g_rows, g_md), (h_rows, h_md)) if rows]  # parts this folder holds
     if f_rows:
-        sections.append(f"## (f) MTSP against LKH-3: summary\n\n{args.mtsp_runs} run(s) per case, {args.time:g} s up "
+        runs_txt = (f"{args.mtsp_runs} run(s) per case" if args.minsum_runs is None else
+                    f"{args.mtsp_runs} run(s) per min-max case, {args.minsum_runs} per min-sum case")
+        sections.append(f"## (f) MTSP against LKH-3: summary\n\n{runs_txt}, {args.time:g} s up "
                         f"to 150 cities, {args.long_time:g} s above; gap of the median over LKH-3's best known "
                         f"(`../shared/mtsp/BEST_KNOWN.md`).\n\n{_md(f_sum)}")
         sections.append(f"## (f) MTSP against LKH-3: every case\n\n{_md(f_rows)}")
+    if any(k.startswith(("g_", "h_", "w_")) for k in by_key):  # no TSP runs here: no growth plot
+        files += _write_growth(by_key, all_names, all_dims, args, out, sections)
+    atomic_write_text(out / "scale.md", "\n".join(sections))
+    write_manifest(out, "scripts/bench_tours_scale.py", vars(args), args.seed, {"files": files})
+    print(f"wrote {out / 'scale.md'}")
+    return 0
+
+
+def _write_growth(by_key, all_names, all_dims, args, out: Path, sections: list) -> list:
     w_rows = _growth(by_key, all_names, all_dims, args, out)
     atomic_write_text(out / "growth.csv", _csv(w_rows))
     sections.append("## (w) Cost of growth\n\nWall seconds to 1 % / 0.5 % over the best known (`growth.png`); "
@@ -398,12 +421,7 @@ def main(argv=None) -> int:
                     "solution-callback time within the gap, one run.\n\n"
                     + _md([{k: v for k, v in r.items() if k not in ("m", "objective", "ibso_mtsp_s")}
                            for r in w_rows if r["m"] == 1]))
-    atomic_write_text(out / "scale.md", "\n".join(sections))
-    write_manifest(out, "scripts/bench_tours_scale.py", vars(args), args.seed,
-                   {"files": ["scale.md", "tsp_large.csv", "tsp_small.csv", "mtsp.csv", "mtsp_summary.csv",
-                              "growth.csv", "growth.png"]})
-    print(f"wrote {out / 'scale.md'}")
-    return 0
+    return ["growth.csv", "growth.png"]
 
 
 if __name__ == "__main__":

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner.tours.kernels import HAVE_NUMBA, _jit
+from planner.tours.kernels import HAVE_NUMBA, _jit, improve
 
 __all__ = [
     "scan",
@@ -36,6 +36,7 @@ __all__ = [
     "next_longest_move",
     "next_minsum_move",
     "push",
+    "reoptimize",
     "warm_up",
     "BIG",
     "HAVE_NUMBA",
@@ -324,3 +325,49 @@ def warm_up() -> float:
             [list(range(1, 6)), list(range(6, 10)), [10, 11, 12, 13]]
         )
     return time.perf_counter() - t0
+
+
+@_jit
+def reoptimize(
+    R, RT, cnt, PREF, lens, owner, idx, D, LONG, k2, ko, max_seg, N2, NO, dirty, all_dirty, dep, ws
+):
+    """``RouteSearch.reoptimize`` of a route of more than 3 cities in one call: the cycle (depot
+    first), its neighbour lists (:func:`route_lists`), the 2-opt + Or-opt of
+    :func:`planner.tours.kernels.improve` from the ``dirty`` cities of this route (all of them
+    when ``all_dirty``), the route written back from the depot on and refreshed; the gain.
+    ``ws = (POS, queue, inq, buf, X0, J0, j0)`` is work space."""
+    POS, queue, inq, buf, X0, J0, j0 = ws
+    k = cnt[R]
+    cyc = np.empty(k + 1, np.int64)
+    cyc[0] = dep
+    for q in range(k):
+        cyc[q + 1] = RT[R, q]
+    for q in range(k + 1):
+        POS[cyc[q]] = q
+    dd = np.empty(k, np.int64)
+    for q in range(k):
+        dd[q] = D[dep, cyc[q + 1]]
+    order = np.argsort(dd, kind="mergesort")
+    kd = min(k, max(k2, ko))
+    dep_list = np.empty(kd, np.int64)
+    for q in range(kd):
+        dep_list[q] = cyc[order[q] + 1]
+    route_lists(cyc, owner, R, dep, LONG, D, dep_list, k2, ko, N2, NO)
+    if all_dirty:
+        d = cyc
+    else:
+        d = np.empty(dirty.shape[0], np.int64)
+        nd = 0
+        for c in dirty:
+            if c == dep or owner[c] == R:
+                d[nd] = c
+                nd += 1
+        d = d[:nd]
+    ms = max(0, min(max_seg, k + 1 - 4))
+    gain = improve(cyc, POS, D, X0, N2, NO, ms, True, d, queue, inq, buf, J0, j0)
+    if gain:
+        z = POS[dep]
+        for q in range(k):
+            RT[R, q] = cyc[(z + 1 + q) % (k + 1)]
+        refresh(RT, cnt, PREF, lens, owner, idx, D, R, dep)
+    return gain

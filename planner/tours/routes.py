@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from planner.tours import kernels, route_kernels
+from planner.tours import route_kernels
 from planner.tours.local_search import LocalSearch, neighbour_lists
 
 __all__ = ["RouteSearch"]
@@ -132,6 +132,7 @@ class RouteSearch:
         self._buf = np.zeros(n, np.int64)
         self._X0, self._J0, self._j0 = np.zeros((0, 2)), np.zeros((0, 3), np.int64), np.zeros(2, np.int64)
         self._best = np.zeros(9, np.int64)
+        self._no_dirty = np.zeros(0, np.int64)
 
     # ------------------------------------------------------------------ state
     def _start(self, routes) -> None:
@@ -464,31 +465,19 @@ class RouteSearch:
             self._refresh(R)
 
     def _reoptimize_fast(self, R: int, dirty) -> None:
-        """:meth:`reoptimize` through :func:`planner.tours.kernels.improve` (same moves)."""
-        r, dep = self.routes[R], self.depot
-        rr = np.asarray(r, dtype=np.int64)
-        cyc = np.concatenate(([dep], rr)).astype(np.int64)
-        self.POS[cyc] = np.arange(len(cyc))
-        dep_list = rr[np.argsort(self.D64[dep, rr], kind="stable")[: max(self.k_2opt, self.k_or)]]
-        route_kernels.route_lists(
-            cyc, self.owner, R, dep, self.LONG, self.D64, dep_list, self.k_2opt, self.k_or, self.N2, self.NO
-        )
-        if dirty is None:
-            d = cyc
-        else:
-            own = self.owner
-            d = np.asarray([c for c in dirty if c == dep or own[c] == R], dtype=np.int64)
-        if len(self._queue) < len(d) + self.n + 1:
-            self._queue = np.zeros(len(d) + self.n + 64, np.int64)
-        ms = max(0, min(self._ls_segment, len(cyc) - 4))
-        gain = kernels.improve(
-            cyc, self.POS, self.D64, self._X0, self.N2, self.NO, ms, True, d, self._queue, self._inq, self._buf,
-            self._J0, self._j0,
+        """:meth:`reoptimize` in one compiled call (:func:`route_kernels.reoptimize`, same moves)."""
+        k = len(self.routes[R])
+        if len(self._queue) < (0 if dirty is None else len(dirty)) + self.n + 1:
+            self._queue = np.zeros((0 if dirty is None else len(dirty)) + self.n + 64, np.int64)
+        ws = (self.POS, self._queue, self._inq, self._buf, self._X0, self._J0, self._j0)
+        gain = route_kernels.reoptimize(
+            R, self.RT, self.cnt, self.PREF, self.LENS, self.owner, self.idx, self.D64, self.LONG, self.k_2opt,
+            self.k_or, self._ls_segment, self.N2, self.NO, self._no_dirty if dirty is None else
+            np.asarray(dirty, np.int64), dirty is None, self.depot, ws,
         )  # fmt: skip
         if gain:
-            z = int(self.POS[dep])
-            self.routes[R] = np.concatenate((cyc[z + 1 :], cyc[:z])).tolist()
-            self._refresh(R)
+            self.routes[R] = self.RT[R, :k].tolist()
+            self.lens[R] = int(self.LENS[R])
 
     def kick_route(
         self, routes, R: int, rng: np.random.Generator, n_kicks: int, max_len: int
