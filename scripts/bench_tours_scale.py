@@ -113,7 +113,7 @@ def _specs(args, names, dims, sh) -> list:
             for m in (int(v) for v in args.m.split(",")):
                 if m > dims[name] - 2 or (dims[name] > args.mtsp_max_n):
                     continue
-                for obj in ("minsum", "minmax"):
+                for obj in args.objectives.split(","):
                     if m != 2 and known_value(name, m, obj) is None:
                         continue
                     for pr in ([None] if obj == "minsum" else [float(v) for v in args.p_route.split(",")]):
@@ -349,6 +349,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--runs", type=int, default=3)
     p.add_argument("--python-runs", type=int, default=1)
     p.add_argument("--mtsp-runs", type=int, default=1)
+    p.add_argument("--objectives", default="minsum,minmax", help="(f) MTSP objectives to run")
     p.add_argument("--minsum-runs", type=int, default=None, help="min-sum MTSP runs (default: --mtsp-runs)")
     p.add_argument("--small-max-n", type=int, default=280)
     p.add_argument("--mtsp-max-n", type=int, default=442)

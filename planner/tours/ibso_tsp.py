@@ -7,7 +7,8 @@ continuous mechanisms are carried into permutation space as the project's spec (
 [decide]) says:
 
 * **swarm**: ``pop_size`` beetles, each a locally optimal tour; a beetle that fails to improve for
-  ``limit`` iterations is re-seeded from the global best with a large kick (scout);
+  ``limit`` iterations is re-seeded from the global best with a large kick (scout), or, with
+  probability ``scout_fresh`` (min-max route sets: 0.3), from a new initial solution;
 * **antennae**: each iteration a beetle smells two candidate moves (left and right antenna): two
   independently kicked and locally re-optimized copies of itself, and takes the better one;
 * **step** (decaying): the move size is the longest segment a kick may displace, decaying
@@ -65,6 +66,7 @@ IBSO_DEFAULTS = dict(
     omega=2.0,
     limit=60,
     scout_kicks=6,
+    scout_fresh=None,
     walk=None,
     levy=True,
     disturbance=True,
@@ -87,6 +89,9 @@ SPACE_DEFAULTS = dict(
 )
 TOUR_STEP = (50, 8)
 MINMAX_STEP = (8, 2)
+#: ``scout_fresh`` None: the chance that a stalled beetle restarts from a new initial solution
+#: instead of the kicked best - 0.3 on min-max route sets (issue 16, third pass), 0 on tours
+MINMAX_SCOUT_FRESH = 0.3
 
 
 class TourSpace:
@@ -376,6 +381,7 @@ class TourIBSO(TourSolver):
         self.beta, self.levy_scale, self.max_kicks = float(p["beta"]), p["levy_scale"], p["max_kicks"]
         self.accept0, self.omega = float(p["accept0"]), float(p["omega"])
         self.limit, self.scout_kicks = int(p["limit"]), int(p["scout_kicks"])
+        self.scout_fresh = p["scout_fresh"]
         self.walk = None if p["walk"] is None else max(1, int(p["walk"]))
         self.levy, self.disturbance = bool(p["levy"]), bool(p["disturbance"])
         self.bee_search, self.scout = bool(p["bee_search"]), bool(p["scout"])
@@ -390,6 +396,8 @@ class TourIBSO(TourSolver):
         else:
             step0 = min(TOUR_STEP[0] if self.step0 is None else self.step0, max(2, space.n // 4))
             step_min = TOUR_STEP[1] if self.step_min is None else self.step_min
+        fresh = self.scout_fresh
+        self._fresh = float((MINMAX_SCOUT_FRESH if on_routes else 0.0) if fresh is None else fresh)
         best = self._swarm(space, rng, float(step0), max(1.0, min(float(step_min), step0)))
         if on_routes:
             return best[0]
@@ -457,7 +465,10 @@ class TourIBSO(TourSolver):
         """A beetle stalled for more than ``limit`` iterations restarts from the best, kicked."""
         for i in range(len(beetles)):
             if stall[i] > self.limit and not self.done:
-                beetles[i] = self._eval(space, space.neighbour(self.best, rng, self.scout_kicks, step0))
+                if self._fresh and rng.random() < self._fresh:  # a new start, elsewhere
+                    beetles[i] = self._eval(space, space.initial(rng, i))
+                else:
+                    beetles[i] = self._eval(space, space.neighbour(self.best, rng, self.scout_kicks, step0))
                 stall[i] = 0
 
     def _kick_counts(self, rng, size: int) -> np.ndarray:
