@@ -116,9 +116,9 @@ def _specs(args, names, dims, sh) -> list:
                 for obj in args.objectives.split(","):
                     if m != 2 and known_value(name, m, obj) is None:
                         continue
-                    for pr in ([None] if obj == "minsum" else [float(v) for v in args.p_route.split(",")]):
-                        hyper = None if pr is None else {"p_route": pr}
-                        tag = "" if pr is None else f"_p{pr:g}"
+                    for pr, sf in _variants(args, obj):
+                        hyper = None if pr is None else {"p_route": pr, **({} if sf is None else {"scout_fresh": sf})}
+                        tag = _tag(pr, sf)
                         for r in range(_mtsp_runs(args, obj)):
                             specs.append((f"f_{name}_m{m}_{obj}{tag}_t{t:g}_r{r}", task_solve,
                                           dict(shared=sh, name=name, optimizer="ibso", salesmen=m, objective=obj,
@@ -133,6 +133,18 @@ def _specs(args, names, dims, sh) -> list:
                 specs.append((f"w_{name}_ortools_t{T:g}", task_ortools_trace,
                               dict(shared=sh, name=name, time_limit_s=T), 0))
     return specs
+
+
+def _variants(args, objective: str) -> list:
+    """(p_route, scout_fresh) of the min-max runs (None: the default); min-sum: one, (None, None)."""
+    if objective == "minsum":
+        return [(None, None)]
+    sfs = [None if v == "-" else float(v) for v in args.scout_fresh.split(",")]
+    return [(float(p), sf) for p in args.p_route.split(",") for sf in sfs]
+
+
+def _tag(pr, sf) -> str:
+    return ("" if pr is None else f"_p{pr:g}") + ("" if sf is None else f"_sf{sf:g}")
 
 
 def _mtsp_runs(args, objective: str) -> int:
@@ -216,21 +228,22 @@ def _table_h(by_key, names, dims, args):
 
 
 def _table_f(by_key, names, dims, args):
-    rows, prs = [], [float(v) for v in args.p_route.split(",")]
+    rows = []
     for name in names:
         t = args.time if dims[name] <= 150 else args.long_time
         for m in (int(v) for v in args.m.split(",")):
             for obj in ("minsum", "minmax"):
                 ref = known_value(name, m, obj)
-                for pr in ([None] if obj == "minsum" else prs):
-                    tag = "" if pr is None else f"_p{pr:g}"
+                for pr, sf in _variants(args, obj):
+                    tag = _tag(pr, sf)
                     recs = _runs(by_key, f"f_{name}_m{m}_{obj}{tag}_t{t:g}", _mtsp_runs(args, obj))
                     if not recs:
                         continue
                     v = _vals(recs)
                     g = _dist([_gap(x, ref) for x in v]) if ref else {"median": None, "worst": None}
                     rows.append({"instance": name, "n": dims[name], "m": m, "objective": obj,
-                                 "p_route": pr, "time_s": t, "lkh3": ref, "runs": len(v), "best": min(v),
+                                 "p_route": pr, "scout_fresh": "-" if sf is None else sf, "time_s": t, "lkh3": ref,
+                                 "runs": len(v), "best": min(v),
                                  "median": float(np.median(v)), "median_gap_%": g["median"],
                                  "worst_gap_%": g["worst"],
                                  "time_to_1%_s": _median_time(recs, ref, 1.0) if ref else None,
@@ -243,16 +256,19 @@ def _table_f(by_key, names, dims, args):
 def _summary_f(rows, args):
     out = []
     for obj in ("minsum", "minmax"):
-        for pr in ([None] if obj == "minsum" else [float(v) for v in args.p_route.split(",")]):
+        for pr, sf in _variants(args, obj):
+            sft = "-" if sf is None else sf
             for m in (int(v) for v in args.m.split(",")):
                 for lo, hi in ((0, 150), (151, 10**6)):
                     sel = [r for r in rows if r["objective"] == obj and r["p_route"] == pr and r["m"] == m
+                           and r["scout_fresh"] == sft
                            and lo <= r["n"] <= hi and r["median_gap_%"] is not None]
                     if not sel:
                         continue
                     g = [r["median_gap_%"] for r in sel]
                     worst = max(sel, key=lambda r: r["median_gap_%"])
-                    out.append({"objective": obj, "p_route": pr, "m": m, "n": f"{lo}-{hi}" if hi < 10**6 else f">{lo - 1}",
+                    out.append({"objective": obj, "p_route": pr, "scout_fresh": sft, "m": m,
+                                "n": f"{lo}-{hi}" if hi < 10**6 else f">{lo - 1}",
                                 "cases": len(sel), "runs": sum(r["runs"] for r in sel),
                                 "within_0.5%": sum(x <= 0.5 for x in g), "within_1%": sum(x <= 1.0 for x in g),
                                 "worst_run_within_0.5%": sum(r["worst_gap_%"] <= 0.5 for r in sel),
@@ -355,6 +371,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mtsp-max-n", type=int, default=442)
     p.add_argument("--m", default="2,3,5,10,20")
     p.add_argument("--p-route", default="0.2,0.5", help="min-max p_route values (first: the default)")
+    p.add_argument("--scout-fresh", default="-",
+                   help="min-max scout_fresh values, '-' the default (each a full set of runs)")
     p.add_argument("--ladder", default=",".join(f"{t:g}" for t in LADDER),
                    help="(w) fast-tsp time limits, comma list")
     p.add_argument("--instances", default=None)
