@@ -67,12 +67,12 @@ def _thin(hist, k: int = 150) -> dict:
 
 
 def task_solve(seed, shared, name, optimizer, salesmen, objective, time_limit_s, evals=None, hyper=None):
-    from planner.tours import kernels, route_kernels
+    from planner.tours import kernels, routes
 
     inst = _instance(shared, name)
     trace: list = []
     # numba compiles (or loads from its disk cache) before the clock starts: reported apart
-    compile_s = kernels.warm_up() + route_kernels.warm_up() if kernels.available() else None
+    compile_s = kernels.warm_up() + routes.warm_up() if kernels.available() else None
 
     def record(solver):  # (wall s, CPU s, best) whenever the best improves
         if not trace or solver.best_f < trace[-1][2]:

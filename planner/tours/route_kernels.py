@@ -37,7 +37,6 @@ __all__ = [
     "next_minsum_move",
     "push",
     "reoptimize",
-    "warm_up",
     "BIG",
     "HAVE_NUMBA",
 ]
@@ -308,23 +307,6 @@ def push(Q, qs, inq, cities, dep):
             Q[qs[1]] = c
             qs[1] = qs[1] + 1 if qs[1] + 1 < n_q else 0
             qs[2] += 1
-
-
-def warm_up() -> float:
-    """Compile (or load from the disk cache) the route kernels on a small instance; seconds."""
-    import time
-
-    from planner.tours.routes import RouteSearch
-
-    t0 = time.perf_counter()
-    rng = np.random.default_rng(0)
-    xy = rng.uniform(0, 100, (14, 2))
-    D = np.rint(np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))).astype(np.int64)
-    for objective in ("minmax", "minsum"):
-        RouteSearch(D, 0, objective, fast=True).improve(
-            [list(range(1, 6)), list(range(6, 10)), [10, 11, 12, 13]]
-        )
-    return time.perf_counter() - t0
 
 
 @_jit

@@ -35,7 +35,7 @@ import numpy as np
 from planner.tours import route_kernels
 from planner.tours.local_search import LocalSearch, neighbour_lists
 
-__all__ = ["RouteSearch"]
+__all__ = ["RouteSearch", "warm_up"]
 
 
 class _InRoute(dict):
@@ -670,3 +670,17 @@ class RouteSearch:
                     queue.append(c)
         self._last_touched = touched
         return moves
+
+
+def warm_up() -> float:
+    """Compile (or load from numba's disk cache) the route kernels on a small instance; seconds."""
+    import time
+
+    t0 = time.perf_counter()
+    xy = np.random.default_rng(0).uniform(0, 100, (14, 2))
+    D = np.rint(np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))).astype(np.int64)
+    for objective in ("minmax", "minsum"):
+        RouteSearch(D, 0, objective, fast=True).improve(
+            [list(range(1, 6)), list(range(6, 10)), [10, 11, 12, 13]]
+        )
+    return time.perf_counter() - t0
