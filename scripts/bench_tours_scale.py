@@ -249,6 +249,8 @@ def _table_f(by_key, names, dims, args):
                                  "time_to_1%_s": _median_time(recs, ref, 1.0) if ref else None,
                                  "time_to_0.5%_s": _median_time(recs, ref, 0.5) if ref else None,
                                  "cpu_s": float(np.mean([r["result"]["cpu_s"] for r in recs])),
+                                 "evals_per_cpu_s": float(np.mean([r["result"]["n_evals"] / r["result"]["cpu_s"]
+                                                                   for r in recs])),
                                  "valid": all(r["result"]["valid"] for r in recs)})
     return rows
 
