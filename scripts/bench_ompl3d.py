@@ -164,6 +164,7 @@ def run_ompl(world, field, planner: str, time_s: float, seed: int) -> dict:
     status = ss.solve(ptc)
     cpu = time.process_time() - c0
     rec = {"planner": planner, "time_s": time_s, "seed": seed, "cpu_s": cpu,
+           "node_tol_m": float(field.node_tol_m), "threshold_m": float(validity(world, field)[1]),
            "wall_s": time.perf_counter() - t0, "motions": int(si.getCheckedMotionCount()),
            "solved": bool(status) and bool(ss.haveExactSolutionPath())}
     if not rec["solved"]:
@@ -198,17 +199,32 @@ def run_ibso(world, seed: int) -> dict:
 
 
 # ------------------------------------------------------------------------------ jobs
-def ompl_jobs(short: list[dict], long_: list[dict], runs: int) -> list[tuple[str, dict, str, float, int]]:
-    """(key, world, planner, time, seed) in priority order."""
-    first = [("InformedRRTstar", 5.0)] + [(p, 1.0) for p in PLANNERS]
-    irrt_long = [("InformedRRTstar", 20.0)]
-    others = [(p, 5.0) for p in ("SORRTstar", "BITstar", "RRTstar")]
-    late = [(p, 20.0) for p in ("SORRTstar", "BITstar", "RRTstar")]
+# Cell groups in the order they run (fixed before the runs of each round): (a) the target's cell,
+# InformedRRT* at 5 s, on every world; (b) the other planners at 5 s on the first 12 worlds;
+# (c) every planner at 1 s on every world; (d) InformedRRT* at 20 s, then the others, on 4 worlds.
+GROUPS = {
+    "a": ("all", [("InformedRRTstar", 5.0)]),
+    "b": ("first", [(p, 5.0) for p in ("SORRTstar", "BITstar", "RRTstar")]),
+    "c": ("all", [(p, 1.0) for p in PLANNERS]),
+    "d": ("long", [("InformedRRTstar", 20.0)] + [(p, 20.0) for p in ("SORRTstar", "BITstar", "RRTstar")]),
+}
+
+
+def ompl_jobs(
+    sets: dict[str, list[dict]], runs: int, runs_long: int, groups: str = "abcd", shard: tuple[int, int] = (0, 1)
+) -> list[tuple[str, dict, str, float, int]]:
+    """(key, world, planner, time, seed) in priority order; ``sets`` maps "all", "first" and
+    "long" to their worlds; ``shard = (k, n)`` keeps the worlds whose index in "all" is k mod n
+    (so two processes never share a world)."""
+    index = {w["label"]: i for i, w in enumerate(sets["all"])}
     out = []
-    for group, ws in ((first, short), (irrt_long, long_), (others, short), (late, long_)):
-        for pl, t in group:
-            for w in ws:
-                for s in range(runs):
+    for g in groups:
+        which, cells_ = GROUPS[g]
+        for pl, t in cells_:
+            for w in sets[which]:
+                if index[w["label"]] % shard[1] != shard[0]:
+                    continue
+                for s in range(runs_long if t >= 20.0 else runs):
                     out.append((f"{w['label']}|{pl}|{t:g}|{s}", w, pl, t, s))
     return out
 
@@ -232,7 +248,7 @@ def commit() -> str:
         return "unknown"
 
 
-def part_ompl(args, short, long_) -> None:
+def part_ompl(args, sets) -> None:
     import worlds
     from worlds.field import field_for
 
@@ -240,7 +256,8 @@ def part_ompl(args, short, long_) -> None:
     done = {r["key"] for r in read_rows(raw)}
     c_start = time.process_time()
     loaded: dict = {}
-    for key, wd, pl, t, s in ompl_jobs(short, long_, args.runs):
+    k, n = (int(v) for v in args.shard.split("/"))
+    for key, wd, pl, t, s in ompl_jobs(sets, args.runs, args.runs_long, args.groups, (k, n)):
         if key in done:
             continue
         if time.process_time() - c_start + t > 60 * args.max_cpu_min:
@@ -256,12 +273,15 @@ def part_ompl(args, short, long_) -> None:
         print(key, r.get("length_m"), r.get("certified"), r.get("simp_length_m"), flush=True)
 
 
-def part_ibso(args, short) -> None:
+def part_ibso(args, worlds_) -> None:
     import worlds
 
     raw = args.out / "ompl3d_ibso.jsonl"
     done = {r["key"] for r in read_rows(raw)}
-    for wd in short:
+    k, n = (int(v) for v in args.shard.split("/"))
+    for i, wd in enumerate(worlds_):
+        if i % n != k:
+            continue
         w = None
         for s in range(args.runs):
             key = f"{wd['label']}|IBSO|{s}"
@@ -560,18 +580,22 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=REPO / "results" / "path3d")
     ap.add_argument("--part", choices=("ompl", "ibso", "checks", "report"), required=True)
     ap.add_argument("--runs", type=int, default=10)
+    ap.add_argument("--runs-long", type=int, default=10, help="runs per 20 s cell (fewer are said in the tables)")
+    ap.add_argument("--groups", default="abcd", help="cell groups to run, in this order (see GROUPS)")
+    ap.add_argument("--shard", default="0/1", help="k/n: only the worlds whose set index is k mod n")
     ap.add_argument("--max-cpu-min", type=float, default=25.0, help="CPU minutes per call (ompl part)")
     args = ap.parse_args(argv)
     worlds_ = set_worlds()
     short = subset(worlds_)
     long_ = subset(short, N_LONG_PER_RULE)
+    sets = {"all": worlds_, "first": short, "long": long_}
     args.out.mkdir(parents=True, exist_ok=True)
     if args.part == "ompl":
         import ompl  # noqa: F401  (fails early: pip install '.[ompl]')
 
-        part_ompl(args, short, long_)
+        part_ompl(args, sets)
     elif args.part == "ibso":
-        part_ibso(args, short)
+        part_ibso(args, worlds_)
     elif args.part == "checks":
         part_checks(args, long_)
     else:
