@@ -17,11 +17,15 @@ IBSO is run as ``ibso plan path3d`` runs it (default budget, control points and 
 world, cached) is reported apart.  Gaps are against the set's certified references
 (``results/path3d/worldset``), beside the proven lower bounds.
 
-Worlds: a subset of the 40-world set, fixed by a rule before any run (set order: the first 6
-``max`` worlds, which are case1, case2 and 4 generated ones, and the first 6 ``sum`` worlds) for 1 s
-and 5 s; the first 2 of each rule for 20 s.  Runs go in priority order (InformedRRT* 5 s first,
-then every planner at 1 s, InformedRRT* at 20 s, the others at 5 s, then at 20 s) into a jsonl file; a chunk stops at
-``--max-cpu-min`` and the next call resumes.
+Worlds: the 40 worlds of the set.  The cells run in groups (:data:`GROUPS`), in an order fixed
+before the runs: (a) InformedRRT* at 5 s on all 40 (the target's cell); (b) SORRT*, BIT* and
+RRT* at 5 s on the first 12 (set order: the first 6 ``max`` worlds, which are case1, case2 and 4
+generated ones, and the first 6 ``sum`` worlds); (c) every planner at 1 s on all 40; (d) the 20 s
+cells on the first 2 of each rule (``--runs-long`` runs each, said in the tables).  Runs go into
+a jsonl file; a chunk stops at ``--max-cpu-min`` and the next call resumes; ``--shard k/n``
+splits the worlds between processes.  Every OMPL row records the field's node tolerance and the
+validity threshold it ran with (rows without them ran before f53b02d with 0.05 m, see
+:data:`OLD_NODE_TOL_M`); the tables say per cell how many runs there are at which tolerance.
 
     nice .venv/bin/python scripts/bench_ompl3d.py --part checks   # validity-check costs
     nice .venv/bin/python scripts/bench_ompl3d.py --part ompl --max-cpu-min 25   # repeat until done
@@ -53,6 +57,9 @@ TIMES = (1.0, 5.0, 20.0)
 RESOLUTION_M = 1.0
 SIMPLIFY_MAX_S = 1.0
 N_PER_RULE, N_LONG_PER_RULE = 6, 2
+# rows written before they carried ``node_tol_m`` ran at commits before f53b02d, whose field
+# assumed a 0.05 m node error everywhere (validity threshold ~0.3 m lower than with 0.35 m)
+OLD_NODE_TOL_M = 0.05
 WORLDSET = REPO / "results" / "path3d" / "worldset"
 
 
@@ -370,6 +377,7 @@ def cells(ompl_rows: list[dict], ibso_rows: list[dict], worlds_: list[dict]) -> 
     out = []
     for (wk, name, t), rs in groups.items():
         L, cpu, n_solved = [], [], 0
+        tols = sorted({float(r.get("node_tol_m", OLD_NODE_TOL_M)) for r, _ in rs})
         for r, simp in rs:
             c = r["cpu_s"] + (r.get("simplify_cpu_s", 0.0) if simp else 0.0)
             cpu.append(c)
@@ -383,6 +391,7 @@ def cells(ompl_rows: list[dict], ibso_rows: list[dict], worlds_: list[dict]) -> 
         lo = 100 * (L_ / ref[wk]["proven_lower_m"] - 1)
         row = {"world": wk, "combine": ref[wk]["combine"], "method": name, "limit_s": t,
                "runs": len(rs), "solved": n_solved, "certified": len(L),
+               "node_tol_m": "/".join(f"{v:g}" for v in tols) if name != "IBSO" else "-",
                "gap_median_pct": float(np.median(g)) if len(L) else None,
                "gap_p95_pct": float(np.percentile(g, 95)) if len(L) else None,
                "gap_worst_pct": float(g.max()) if len(L) else None,
@@ -414,33 +423,89 @@ def table(rows: list[dict], cols: list[str], heads: list[str] | None = None) -> 
     return "\n".join(out) + "\n"
 
 
+def runs_at(cell: dict | None) -> str:
+    """``"10 @0.35 m"``: a cell's run count and the field node tolerance it ran with."""
+    if cell is None:
+        return "not run"
+    return f"{cell['runs']} @{cell['node_tol_m']} m"
+
+
 def verdicts(cell_rows: list[dict], worlds_: list[dict]) -> list[dict]:
-    """Per world: IBSO's median against InformedRRT*'s (raw and simplified) at 5 s."""
+    """Per world: IBSO's median against InformedRRT*'s (raw and simplified) at 5 s; the time
+    half (IBSO's median CPU per plan, and with the world's field build) beside it."""
     get = {(r["world"], r["method"], r["limit_s"]): r for r in cell_rows}
     out = []
     for w in worlds_:
         ib = get.get((w["label"], "IBSO", None))
         ir = get.get((w["label"], "InformedRRT*", 5.0))
         irs = get.get((w["label"], "InformedRRT* + simplify", 5.0))
-        if ib is None or ir is None:
-            continue
-        best5 = min((r for r in cell_rows if r["world"] == w["label"] and r["limit_s"] == 5.0
-                     and r["gap_median_pct"] is not None), key=lambda r: r["gap_median_pct"])
-        fast = ib["cpu_median_s"] <= 2.0
+        five = [r for r in cell_rows if r["world"] == w["label"] and r["limit_s"] == 5.0
+                and r["gap_median_pct"] is not None]
+        best5 = min(five, key=lambda r: r["gap_median_pct"]) if five else None
+
         def cmp(o, ib=ib):
-            if o is None or o["gap_median_pct"] is None or ib["gap_median_pct"] is None:
+            if o is None or ib is None:
+                return "not run"
+            if o["gap_median_pct"] is None or ib["gap_median_pct"] is None:
                 return "-"
             return "met" if ib["gap_median_pct"] <= o["gap_median_pct"] else "**not met**"
-        out.append({"world": w["label"], "combine": w["combine"],
-                    "ibso_gap": ib["gap_median_pct"], "ibso_cpu": ib["cpu_median_s"],
-                    "ibso_cpu_worst": ib["cpu_worst_s"], "field_cpu": ib.get("field_cpu_s"),
-                    "ibso_cpu_cold": ib["cpu_median_s"] + (ib.get("field_cpu_s") or 0.0),
-                    "ibso_cert": f"{ib['certified']}/{ib['runs']}",
-                    "irrt5": ir["gap_median_pct"], "irrt5s": irs["gap_median_pct"] if irs else None,
-                    "irrt_cert": f"{ir['certified']}/{ir['runs']}",
-                    "best5": f"{best5['method']} {fmt(best5['gap_median_pct'])}",
-                    "vs_irrt": cmp(ir) + ("" if fast else " (IBSO > 2 s)"),
-                    "vs_irrt_simplify": cmp(irs)})
+
+        row = {"world": w["label"], "combine": w["combine"], "time_2s": "not run",
+               "irrt_runs": runs_at(ir), "vs_irrt": cmp(ir), "vs_irrt_simplify": cmp(irs),
+               "best5": f"{best5['method']} {fmt(best5['gap_median_pct'])}" if best5 else "not run"}
+        if ib is not None:
+            cold = ib["cpu_median_s"] + (ib.get("field_cpu_s") or 0.0)
+            row.update(ibso_gap=ib["gap_median_pct"], ibso_cpu=ib["cpu_median_s"], ibso_cpu_worst=ib["cpu_worst_s"],
+                       field_cpu=ib.get("field_cpu_s"), ibso_cpu_cold=cold,
+                       ibso_cert=f"{ib['certified']}/{ib['runs']}",
+                       time_2s=("met" if cold <= 2.0 else "**not met**" if ib["cpu_median_s"] > 2.0
+                                else "**not met** with the field, met without"))
+        if ir is not None:
+            row.update(irrt5=ir["gap_median_pct"], irrt_cert=f"{ir['certified']}/{ir['runs']}",
+                       irrt5s=irs["gap_median_pct"] if irs else None)
+            if ib is not None and ir["gap_median_pct"] is not None and ib["gap_median_pct"] is not None:
+                row["margin"] = ir["gap_median_pct"] - ib["gap_median_pct"]
+                if irs is not None and irs["gap_median_pct"] is not None:
+                    row["margin_s"] = irs["gap_median_pct"] - ib["gap_median_pct"]
+        out.append(row)
+    return out
+
+
+def verdict_counts(ver: list[dict]) -> list[dict]:
+    """How many worlds meet each half of the target, of how many measured."""
+    n = len(ver)
+    out = []
+    for key, what in (("vs_irrt", "IBSO median <= InformedRRT* 5 s median"),
+                      ("vs_irrt_simplify", "IBSO median <= InformedRRT* + simplify 5 s median"),
+                      ("time_2s", "IBSO median CPU per plan + field build <= 2 s")):
+        vals = [v.get(key, "not run") for v in ver]
+        out.append({"criterion": what, "worlds": n, "measured": sum(x != "not run" for x in vals),
+                    "met": sum(x == "met" for x in vals), "not_met": sum(x.startswith("**not met") for x in vals),
+                    "not_run": sum(x == "not run" for x in vals)})
+    m = [v["margin"] for v in ver if "margin" in v]
+    ms = [v["margin_s"] for v in ver if "margin_s" in v]
+    ibt = [v["ibso_cpu"] for v in ver if "ibso_cpu" in v]
+    out.append({"criterion": "smallest margin, InformedRRT* 5 s gap - IBSO gap (points of %)",
+                "worlds": n, "measured": len(m), "met": fmt(min(m)) if m else "-", "not_met": "", "not_run": ""})
+    out.append({"criterion": "smallest margin, InformedRRT* + simplify 5 s gap - IBSO gap (points of %)",
+                "worlds": n, "measured": len(ms), "met": fmt(min(ms)) if ms else "-", "not_met": "", "not_run": ""})
+    out.append({"criterion": "IBSO median CPU per plan <= 2 s (field cached)", "worlds": n, "measured": len(ibt),
+                "met": sum(t <= 2.0 for t in ibt), "not_met": sum(t > 2.0 for t in ibt), "not_run": n - len(ibt)})
+    return out
+
+
+def coverage(cell_rows: list[dict], worlds_: list[dict]) -> list[dict]:
+    """Per world and cell: runs and node tolerance (raw rows; the simplified share them)."""
+    get = {(r["world"], r["method"], r["limit_s"]): r for r in cell_rows}
+    out = []
+    for w in worlds_:
+        row = {"world": w["label"], "combine": w["combine"]}
+        for pl in PLANNERS:
+            for t in TIMES:
+                row[f"{SHORT[pl]} {t:g} s"] = runs_at(get.get((w["label"], SHORT[pl], t)))
+        ib = get.get((w["label"], "IBSO", None))
+        row["IBSO"] = "not run" if ib is None else f"{ib['runs']} seeds"
+        out.append(row)
     return out
 
 
@@ -475,7 +540,9 @@ def plot(cell_rows: list[dict], panels: list[tuple[str, list[str]]], out: Path) 
     from matplotlib.figure import Figure
     from matplotlib.ticker import FixedLocator, NullFormatter, ScalarFormatter
 
-    fig = Figure(figsize=(4.4 * len(panels), 4.4))
+    cols = 2 if len(panels) > 2 else len(panels)
+    rows = -(-len(panels) // cols)
+    fig = Figure(figsize=(4.8 * cols, 4.2 * rows + 0.6))
     styles = {"IBSO": ("k", "s", "-")}
     colours = dict(zip(PLANNERS, ("tab:blue", "tab:orange", "tab:green", "tab:red")))
     for pl in PLANNERS:
@@ -484,7 +551,7 @@ def plot(cell_rows: list[dict], panels: list[tuple[str, list[str]]], out: Path) 
     floor = 0.005
     handles: dict = {}
     for n, (title, labels) in enumerate(panels):
-        ax = fig.add_subplot(1, len(panels), n + 1)
+        ax = fig.add_subplot(rows, cols, n + 1)
         for mi, (m, (c, mk, ls)) in enumerate(styles.items()):
             pts = []
             for t in sorted({r["limit_s"] or 0 for r in cell_rows if r["method"] == m}):
@@ -517,7 +584,7 @@ def plot(cell_rows: list[dict], panels: list[tuple[str, list[str]]], out: Path) 
                loc="lower center", ncol=5, fontsize=7)
     fig.suptitle("median over the worlds of each world's median gap; bars: best to worst world; "
                  f"gaps below {floor} % drawn at {floor} %", fontsize=8)
-    fig.tight_layout(rect=(0, 0.1, 1, 0.96))
+    fig.tight_layout(rect=(0, 0.1 / rows, 1, 1 - 0.04 / rows))
     atomic_write(out, lambda p: fig.savefig(p, format="png", dpi=100))
 
 
@@ -525,39 +592,65 @@ def part_report(args, worlds_, short, long_) -> None:
     ompl_rows = read_rows(args.out / "ompl3d_runs.jsonl")
     ibso_rows = read_rows(args.out / "ompl3d_ibso.jsonl")
     cr = cells(ompl_rows, ibso_rows, worlds_)
-    ver = verdicts(cr, short)
-    max_l = [w["label"] for w in short if w["combine"] == "max"]
-    sum_l = [w["label"] for w in short if w["combine"] == "sum"]
+    ver = verdicts(cr, worlds_)
+    max_l = [w["label"] for w in worlds_ if w["combine"] == "max"]
+    sum_l = [w["label"] for w in worlds_ if w["combine"] == "sum"]
+    first_l = [w["label"] for w in short]
     long_l = [w["label"] for w in long_]
     commits = sorted({r.get("commit", "?") for r in ompl_rows}), sorted({r.get("commit", "?") for r in ibso_rows})
+    tol_n: dict = {}
+    for r in ompl_rows:
+        k = float(r.get("node_tol_m", OLD_NODE_TOL_M))
+        tol_n[k] = tol_n.get(k, 0) + 1
+    thr = sorted({round(r["threshold_m"] - 10.0, 2) for r in ompl_rows if "threshold_m" in r})
     checks = json.loads((args.out / "ompl3d_checks.json").read_text()) if (args.out / "ompl3d_checks.json").exists() else None
-    md = ["# OMPL against IBSO on 12 worlds of the set (issue 11.3)\n",
+    md = [f"# OMPL against IBSO on the {len(worlds_)} worlds of the set (issue 11.3)\n",
           f"Written {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} by `scripts/bench_ompl3d.py`; "
           f"{platform.machine()}, Python {platform.python_version()}, {os.cpu_count()} cores shared by the team. "
           f"OMPL runs at commit(s) {', '.join(commits[0])}, IBSO at {', '.join(commits[1])}. "
           f"Gaps in % over the set's certified reference; CPU seconds per run "
           f"(IBSO: per plan, without the clearance field, whose build is the `field_cpu` column). "
           f"Motion-check resolution {RESOLUTION_M} m; `+ simplify` = OMPL's `PathSimplifier.simplify` "
-          f"(at most {SIMPLIFY_MAX_S} s) on the same run's path.\n",
+          f"(at most {SIMPLIFY_MAX_S} s) on the same run's path. "
+          "Field node tolerance of the OMPL runs (it sets the validity threshold `d_s + r/2 + e`): "
+          + ", ".join(f"{n} runs at {k:g} m" for k, n in sorted(tol_n.items()))
+          + f" (rows recording it: threshold - d_s = {', '.join(f'{v:g}' for v in thr) or '-'} m; the 0.05 m rows "
+          "ran before f53b02d, with a threshold ~0.3 m lower, which can only shorten OMPL's paths). "
+          "`not run` = the cell was not run (machine time).\n",
           "## Worlds\n",
-          table([{**w, "in_20s": "yes" if w["label"] in long_l else "no"} for w in short],
-                ["label", "combine", "reference_m", "proven_lower_m", "in_20s"]),
+          table([{**w, "first_12": "yes" if w["label"] in first_l else "no",
+                  "in_20s": "yes" if w["label"] in long_l else "no"} for w in worlds_],
+                ["label", "combine", "reference_m", "proven_lower_m", "first_12", "in_20s"]),
+          "\n## Verdict counts\n",
+          "The target: IBSO's median (10 seeds, `ibso plan path3d` defaults) no longer than InformedRRT*'s "
+          "median at 5 s (10 runs), on every world; and IBSO at <= 2 s.\n",
+          table(verdict_counts(ver), ["criterion", "worlds", "measured", "met", "not_met", "not_run"]),
           "\n## Verdict\n",
-          "IBSO (10 seeds, `ibso plan path3d` defaults) against InformedRRT* at 5 s (10 runs): median gaps.\n",
+          "Per world: median gaps; `IRRT* runs` = runs of the 5 s cell and the node tolerance they ran with; "
+          "`margin` = InformedRRT*'s median gap minus IBSO's (points of %); `2 s` = IBSO's median CPU per "
+          "plan plus the world's field build (once per world, cached after).\n",
           table(ver, ["world", "combine", "ibso_gap", "ibso_cpu", "ibso_cpu_worst", "field_cpu", "ibso_cpu_cold",
-                      "ibso_cert", "irrt5", "irrt5s", "irrt_cert", "best5", "vs_irrt", "vs_irrt_simplify"],
+                      "ibso_cert", "irrt_runs", "irrt5", "irrt5s", "irrt_cert", "margin", "margin_s", "best5",
+                      "vs_irrt", "vs_irrt_simplify", "time_2s"],
                 ["world", "combine", "IBSO gap", "IBSO cpu s", "IBSO cpu worst", "field cpu s",
-                 "IBSO cpu + field s", "IBSO cert",
-                 "IRRT* 5 s gap", "IRRT*+simpl. 5 s gap", "IRRT* cert", "best at 5 s", "IBSO <= IRRT* 5 s",
-                 "IBSO <= IRRT*+simpl. 5 s"]),
-          "\n## Groups\n"]
+                 "IBSO cpu + field s", "IBSO cert", "IRRT* runs",
+                 "IRRT* 5 s gap", "IRRT*+simpl. 5 s gap", "IRRT* cert", "margin", "margin simpl.",
+                 "best at 5 s", "IBSO <= IRRT* 5 s", "IBSO <= IRRT*+simpl. 5 s", "2 s"]),
+          "\n## Coverage\n",
+          "Runs per world and cell and the field node tolerance they ran with (`+ simplify` rows are the "
+          "same runs).\n"]
+    cov = coverage(cr, worlds_)
+    md += [table(cov, list(cov[0])), "\n## Groups\n",
+           "Per method and limit over a group of worlds: the number of worlds the cell was run on, the "
+           "pooled certified count, the median and worst of the per-world median gaps, the worst run.\n"]
     cols = ["method", "limit_s", "worlds", "certified", "median_of_medians", "worst_median", "worst_run",
             "cpu_median_s"]
     for title, labels in ((f"{len(max_l)} max worlds", max_l), (f"{len(sum_l)} sum worlds", sum_l),
+                          (f"The first {len(first_l)} worlds", first_l),
                           (f"{len(long_l)} worlds with 20 s cells", long_l)):
         md += [f"\n### {title}\n", table(group_rows(cr, worlds_, labels), cols)]
     md += ["\n## Cells\n",
-           table(cr, ["world", "method", "limit_s", "runs", "solved", "certified", "gap_median_pct",
+           table(cr, ["world", "method", "limit_s", "runs", "node_tol_m", "solved", "certified", "gap_median_pct",
                       "gap_p95_pct", "gap_worst_pct", "gap_best_pct", "over_lower_median_pct",
                       "cpu_median_s", "cpu_worst_s"])]
     if checks:
@@ -568,10 +661,11 @@ def part_report(args, worlds_, short, long_) -> None:
                "share of its CPU time they take (checks / scalar rate / CPU).\n",
                table(checks["rows"], list(checks["rows"][0]))]
     atomic_write_text(args.out / "ompl3d.md", "\n".join(md))
-    atomic_write_json(args.out / "ompl3d.json", {"cells": cr, "verdict": ver,
-                                                "worlds": short, "long": long_l})
-    plot(cr, [(f"{len(max_l)} max worlds (1 s, 5 s)", max_l), (f"{len(sum_l)} sum worlds (1 s, 5 s)", sum_l),
-              (f"{len(long_l)} worlds with 20 s cells", long_l)], args.out / "ompl3d_gap_time.png")
+    atomic_write_json(args.out / "ompl3d.json", {"cells": cr, "verdict": ver, "counts": verdict_counts(ver),
+                                                "worlds": worlds_, "first": first_l, "long": long_l})
+    plot(cr, [(f"{len(max_l)} max worlds", max_l), (f"{len(sum_l)} sum worlds", sum_l),
+              (f"the first {len(first_l)} worlds", first_l), (f"{len(long_l)} worlds with 20 s cells", long_l)],
+         args.out / "ompl3d_gap_time.png")
     print("wrote", args.out / "ompl3d.md")
 
 

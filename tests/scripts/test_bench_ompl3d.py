@@ -89,3 +89,45 @@ def test_an_edge_the_motion_check_passes_keeps_the_safe_distance(fields):
         else:
             n_fail += 1
     assert n_pass > 50 and n_fail > 50
+
+
+def fake_worlds(n):
+    return [{"label": f"w{i}", "combine": ("max", "sum")[i % 2], "reference_m": 100.0, "proven_lower_m": 99.0}
+            for i in range(n)]
+
+
+def test_shards_split_the_worlds_and_keep_the_cell_order():
+    ws = fake_worlds(7)
+    sets = {"all": ws, "first": ws[:4], "long": ws[:2]}
+    whole = bench.ompl_jobs(sets, 3, 2)
+    parts = [bench.ompl_jobs(sets, 3, 2, shard=(k, 2)) for k in range(2)]
+    assert sorted(j[0] for j in whole) == sorted(j[0] for p in parts for j in p)
+    assert not {j[1]["label"] for j in parts[0]} & {j[1]["label"] for j in parts[1]}
+    # the target's cell (InformedRRT* at 5 s, every world) comes first, the 20 s cells last
+    first = [j for j in whole if (j[2], j[3]) == ("InformedRRTstar", 5.0)]
+    assert whole[: len(first)] == first and len(first) == 7 * 3
+    assert all(j[3] == 20.0 for j in whole[-2 * 2 * 4:])
+    assert sum(j[3] == 20.0 for j in whole) == 2 * 2 * 4  # runs_long runs on the 2 long worlds
+
+
+def test_the_verdict_says_not_met_and_not_run():
+    ws = fake_worlds(3)
+
+    def orow(w, L, tol=None):
+        r = {"world": w, "planner": "InformedRRTstar", "time_s": 5.0, "cpu_s": 5.0, "solved": True,
+             "length_m": L, "certified": True, "simp_length_m": L - 0.5, "simp_certified": True,
+             "simplify_cpu_s": 0.02}
+        return r if tol is None else {**r, "node_tol_m": tol}
+
+    def irow(w, L):
+        return {"world": w, "cpu_s": 0.5, "field_cpu_s": 1.0, "length_m": L, "certified": True, "solved": True}
+
+    ompl = [orow("w0", 101.0), orow("w1", 100.2, 0.35)]
+    ibso = [irow("w0", 100.1), irow("w1", 100.4), irow("w2", 100.0)]
+    ver = {v["world"]: v for v in bench.verdicts(bench.cells(ompl, ibso, ws), ws)}
+    assert ver["w0"]["vs_irrt"] == "met" and ver["w0"]["irrt_runs"] == "1 @0.05 m"
+    assert ver["w1"]["vs_irrt"].startswith("**not met") and ver["w1"]["irrt_runs"] == "1 @0.35 m"
+    assert ver["w2"]["vs_irrt"] == "not run" and ver["w2"]["irrt_runs"] == "not run"
+    assert ver["w0"]["time_2s"] == "met"  # 0.5 s plan + 1.0 s field
+    counts = bench.verdict_counts(list(ver.values()))[0]
+    assert (counts["measured"], counts["met"], counts["not_met"], counts["not_run"]) == (2, 1, 1, 1)
