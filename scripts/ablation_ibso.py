@@ -43,12 +43,13 @@ from planner.optimizers.levy import mantegna_sigma
 #: name -> (preset, overrides, what it tests); every `hybrid` row changes one thing from the
 #: default `hybrid`, every `paper` row one thing from `paper`
 CONFIGS: dict[str, tuple[str, dict, str]] = {
-    "hybrid": ("hybrid", {}, "the default (DE/bee-colony hybrid)"),
+    "hybrid": ("hybrid", {}, "the default (DE/bee-colony swarm, then the ES end phase)"),
     "paper": ("paper", {}, "the reconstruction of the paper (beta = 2 as the Gaussian limit, "
               "onlooker bees on)"),
     "paper-no-onlooker": ("paper", {"onlooker": False}, "the paper without the onlooker bees "
                           "(employed bees only)"),
     "paper-beta1.5": ("paper", {"beta": 1.5}, "the paper with Mantegna's beta = 1.5"),
+    "no-local": ("hybrid", {"local": 0.0}, "no ES end phase: the swarm spends the whole budget"),
     "no-restart": ("hybrid", {"restart": None}, "never restart a stalled swarm"),
     "restart10": ("hybrid", {"restart": 10}, "restart after 10 stalled iterations (default 40)"),
     "no-levy": ("hybrid", {"levy": False}, "no Levy factor (plain BAS move)"),

@@ -50,16 +50,19 @@ REPO = Path(__file__).resolve().parents[1]
 DEFAULT_OUT = REPO / "results" / "bbob"
 
 #: registry optimizers: label -> (registry name, hyper-parameters)
+#: (the ``-no-restart`` and ``-ds0.5`` rows were run before the local phase existed: they are the
+#: swarm alone, ``local=0``, as their hyper-parameters say)
 OURS = {"ibso": ("ibso", {}), "ibso-paper": ("ibso", {"preset": "paper"}),
-        "ibso-no-restart": ("ibso", {"restart": None}),
-        "ibso-ds0.3": ("ibso", {"diff_scale": 0.3}), "ibso-ds0.5": ("ibso", {"diff_scale": 0.5}),
+        "ibso-no-local": ("ibso", {"local": 0.0}),
+        "ibso-no-restart": ("ibso", {"restart": None, "local": 0.0}),
+        "ibso-ds0.5": ("ibso", {"diff_scale": 0.5, "local": 0.0}),
         "pso": ("pso", {}),
         "abc": ("abc", {}), "stoa": ("stoa", {}), "alo": ("alo", {}),
         "bas-swarm": ("bas-swarm", {})}
 PEERS = ("de", "ipop-cma-es", "mealpy-pso")
 ALL = tuple(OURS) + PEERS
-#: ablation rows, run only when asked for by name (the default's diff_scale chosen on bbob)
-ABLATION = ("ibso-no-restart", "ibso-ds0.3", "ibso-ds0.5")
+#: ablation rows, run only when asked for by name (the swarm alone; its diff_scale and restart)
+ABLATION = ("ibso-no-local", "ibso-no-restart", "ibso-ds0.5")
 #: what --optimizers all runs
 DEFAULT = tuple(o for o in ALL if o not in ABLATION)
 #: COCO's five bbob function groups

@@ -363,6 +363,28 @@ def _fmt(v) -> str:
     return f"{v:.3e}" if isinstance(v, float) else str(v)
 
 
+def kept_rows(path: Path, protocols, rerun) -> list[dict]:
+    """Rows of ``path`` (an earlier ``runs.csv``) for the optimizers this batch does not run, in
+    the batch's protocols (``--keep-others``: re-run one optimizer, keep its rivals' runs).
+    Their histories are not in the file, so plots need every optimizer re-run."""
+    if not path.is_file():
+        raise InputError(f"bench_functions: {path}: --keep-others needs an earlier runs.csv there")
+    rows = []
+    with path.open(newline="", encoding="utf-8") as fh:
+        for i, r in enumerate(csv.DictReader(fh), start=2):
+            if r.get("protocol") not in protocols or r.get("optimizer") in rerun:
+                continue
+            try:
+                rows.append({"protocol": r["protocol"], "optimizer": r["optimizer"],
+                             "function": r["function"], "run": int(r["run"]), "seed": int(r["seed"]),
+                             "best": float(r["best"]), "evals": int(r["evals"]),
+                             "n_iter": int(r["n_iter"]) if r["n_iter"] else None,
+                             "seconds": float(r["seconds"]), "history": None})
+            except (KeyError, TypeError, ValueError) as exc:
+                raise InputError(f"bench_functions: {path}: line {i}: {exc}") from None
+    return rows
+
+
 def write_csv(rows, path: Path) -> None:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
@@ -560,6 +582,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="smoke test: sphere and rastrigin, ibso and pso (+de), 2 runs, D = 10, "
                         "2000 evaluations, paper protocol 20 x 10 iterations")
     p.add_argument("--no-plots", action="store_true", help="tables only")
+    p.add_argument("--keep-others", action="store_true",
+                   help="keep the runs of the optimizers not in --optimizers from OUT/runs.csv "
+                        "(re-run one optimizer's rows; implies --no-plots)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     add_batch_arguments(p)
     return p
@@ -618,8 +643,14 @@ def main(argv=None) -> int:
     if not tasks:
         raise InputError("bench_functions: nothing to run (check --protocol and --optimizers)")
     t0 = time.perf_counter()
+    kept = kept_rows(out / "runs.csv", args.protocols, set(args.optimizers)) if args.keep_others else []
     records = run_batch(tasks, out / "runs", jobs=args.jobs, scheduler=args.scheduler)
-    rows = rows_of(records)
+    rows = rows_of(records) + kept
+    if kept:  # the tables list every optimizer present, ours first as in OURS / PEERS
+        order = list(OURS) + list(PEERS)
+        have = set(args.optimizers) | {r["optimizer"] for r in kept}
+        args.optimizers = [o for o in order if o in have]
+        args.no_plots = True
     summary = {}
     for protocol in args.protocols:
         table = summarize(rows, protocol, args.functions, args.optimizers)

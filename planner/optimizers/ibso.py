@@ -28,7 +28,13 @@ direction and the step come from the difference of two other random beetles
 (``step = diff_scale ||x_r1 - x_r2||``, DE's scale-free mutation), the beetle keeps the best
 of {old position, move, better antenna} (greedy acceptance), the bees are pulled towards the
 best beetle (gbest guidance), bound repair goes half-way back to the crossed bound, and the
-whole swarm restarts when its best has not improved for ``restart`` iterations.
+whole swarm restarts when its best has not improved for ``restart`` iterations.  The last
+``local`` share of the budget (0.25) is an end phase that is no beetle swarm: a ``(mu/mu_w,
+lambda)`` evolution strategy with cumulative step-size adaptation (:class:`CSA`) from the run's
+best point, its first step the swarm's spread, restarted IPOP-style (a random point, twice the
+offspring) when it has converged.  The swarm moves along difference vectors of too few beetles
+to span the space (``N <= D`` at most budgets) and its bees move one coordinate at a time, so
+on rotated ill-conditioned functions it stalls where a step-adapted isotropic search does not.
 
 Schedules use the base loop's ``progress()`` (fraction of the budget used) as ``t / T``,
 so the same code runs under an evaluation, iteration or time budget.
@@ -49,6 +55,9 @@ from planner.optimizers.registry import register
 __all__ = [
     "IBSO",
     "PRESETS",
+    "CSA",
+    "local_offspring",
+    "swarm_only",
     "random_directions",
     "difference_vectors",
     "difference_directions",
@@ -232,6 +241,61 @@ def neighbour_search(
     return V
 
 
+class CSA:
+    """A ``(mu/mu_w, lambda)`` evolution strategy with cumulative step-size adaptation
+    (Hansen & Ostermeier 2001; the parameter settings of Hansen's tutorial, arXiv:1604.00772,
+    without the covariance matrix): the hybrid's local phase.
+
+    ``ask`` gives ``lambda`` points ``m + sigma z``, ``z ~ N(0, I)``, clipped into the box;
+    ``tell`` moves the mean to the weighted mean of the best ``mu`` (the clipped steps) and
+    scales ``sigma`` by ``exp((c_s / d_s)(||p_s|| / E||N(0, I)|| - 1))``.  ``converged``: its
+    best has not improved (relative 1e-12) for ``10 + 30 D / lambda`` iterations (pycma's
+    ``tolstagnation`` horizon, shortened) or ``sigma`` is below ``tol_sigma``.
+    """
+
+    def __init__(self, mean: np.ndarray, sigma: float, lam: int):
+        dim = mean.size
+        self.m, self.sigma, self.lam = mean.astype(float).copy(), float(sigma), int(lam)
+        mu = self.lam // 2
+        w = math.log(mu + 0.5) - np.log(np.arange(1, mu + 1))
+        self.w = w / w.sum()
+        self.mueff = 1.0 / float(self.w @ self.w)
+        self.cs = (self.mueff + 2) / (dim + self.mueff + 5)
+        self.ds = 1 + 2 * max(0.0, math.sqrt((self.mueff - 1) / (dim + 1)) - 1) + self.cs
+        self.chi = math.sqrt(dim) * (1 - 1 / (4 * dim) + 1 / (21 * dim * dim))
+        self.ps = np.zeros(dim)
+        self._c = math.sqrt(self.cs * (2 - self.cs) * self.mueff)
+        self.best, self.stale = math.inf, 0
+        self._patience = 10 + 30 * dim / self.lam
+
+    def ask(self, rng: np.random.Generator, lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
+        Y = rng.standard_normal((self.lam, self.m.size))
+        Y *= self.sigma
+        Y += self.m
+        return _into_box(Y, lb, ub)
+
+    def tell(self, Y: np.ndarray, FY: np.ndarray) -> None:
+        top = np.argsort(FY, kind="stable")[: self.w.size]
+        zm = self.w @ (Y[top] - self.m) / self.sigma
+        self.m = self.m + self.sigma * zm
+        self.ps *= 1 - self.cs
+        self.ps += self._c * zm
+        self.sigma *= math.exp((self.cs / self.ds) * (math.sqrt(float(self.ps @ self.ps)) / self.chi - 1))
+        f = float(FY[top[0]])
+        if f < self.best - 1e-12 * abs(self.best) or not math.isfinite(self.best):
+            self.best, self.stale = f, 0
+        else:
+            self.stale += 1
+
+    def converged(self, tol_sigma: float) -> bool:
+        return self.stale > self._patience or self.sigma < tol_sigma
+
+
+def local_offspring(dim: int) -> int:
+    """Offspring per iteration of the local phase: ``4 + floor(3 ln D)`` (Hansen's default)."""
+    return 4 + int(3 * math.log(dim))
+
+
 def greedy_select(X: np.ndarray, F: np.ndarray, V: np.ndarray, FV: np.ndarray):
     """Keep ``V`` where it is strictly better.
 
@@ -345,6 +409,7 @@ PRESETS: dict[str, dict] = {
         elite=True,
         repair="midpoint",
         restart=40,
+        local=0.25,
     ),
     "paper": dict(
         pop_size=100,
@@ -361,6 +426,19 @@ PRESETS: dict[str, dict] = {
 }
 #: older name of the default preset, still accepted
 ALIASES = {"tuned": "hybrid"}
+
+
+def swarm_only(optimizer, hyper: dict) -> dict:
+    """``hyper`` with the hybrid's ES end phase switched off (``local=0``) when ``optimizer`` is
+    the registry's ``ibso`` under the default preset and the caller did not choose ``local``.
+
+    The path planners call this: their figures (docs/path3d.md, docs/path2d.md) were measured
+    with the swarm alone, and the end phase was chosen on benchmark functions, not on paths.
+    """
+    preset = hyper.get("preset", "hybrid")
+    if optimizer != "ibso" or "local" in hyper or ALIASES.get(preset, preset) != "hybrid":
+        return hyper
+    return {**hyper, "local": 0.0}
 
 
 @register("ibso")
@@ -403,6 +481,11 @@ class IBSO(Optimizer):
         hybrid: re-draw the whole swarm when its best has not improved (by more than
         ``RESTART_TOL`` relative) for this many iterations; ``None``: never.  The run's
         best is kept by the loop.  ``n_restarts`` counts them.
+    local : float
+        hybrid: share of the budget (``progress()`` from ``1 - local`` on) spent by the ES end
+        phase, in ``[0, 1)``; 0: the swarm spends it all.  Each ES iteration costs
+        :func:`local_offspring` evaluations (twice as many after each of its restarts,
+        counted by ``n_local_restarts``).
     """
 
     # switches set in __init__ from the preset (via setattr)
@@ -454,10 +537,13 @@ class IBSO(Optimizer):
                 raise InputError(f"ibso: repair must be 'clip' or 'midpoint', got {p['repair']!r}")
             self.repair = p["repair"]
             self.restart = None if p["restart"] is None else _int_at_least("restart", p["restart"], 1)
-        self.n_restarts = 0
+            self.local = float(p["local"])
+            if not (0.0 <= self.local < 1.0):
+                raise InputError(f"ibso: local must be in [0, 1), got {p['local']!r}")
+        self.n_restarts = self.n_local_restarts = 0
 
     def evals_per_iteration(self) -> int:
-        """Evaluations one full iteration costs (restarts excluded)."""
+        """Evaluations one full swarm iteration costs (restarts and the local phase excluded)."""
         return self.swarm_size() * (3 + self.bee_search + self.onlooker)
 
     def swarm_size(self) -> int:
@@ -497,6 +583,8 @@ class IBSO(Optimizer):
         ref, stale = np.inf, 0
         while True:
             p = self.progress()
+            if hybrid and self.local > 0 and p >= 1.0 - self.local:
+                break
             # 1. antennae
             if hybrid:  # direction and step from the difference of two other beetles
                 U = difference_vectors(X, rng)
@@ -565,6 +653,21 @@ class IBSO(Optimizer):
                     F = yield X
                     ref, stale = np.inf, 0
                     self.n_restarts += 1
+        # 6. the local phase (hybrid): an evolution strategy from the run's best, its step the
+        # swarm's spread; when it has converged, IPOP-style restarts from a random point with
+        # twice the offspring
+        width = float(np.mean(ub - lb))
+        es = CSA(
+            self.best_x, max(math.sqrt(float(X.var(axis=0).mean())), 1e-12 * width), local_offspring(dim)
+        )
+        while True:
+            Y = es.ask(rng, lb, ub)
+            FY = yield Y
+            es.tell(Y, FY)
+            self._end_iteration(FY)
+            if es.converged(1e-14 * width):
+                es = CSA(lb + rng.random(dim) * (ub - lb), 0.25 * width, 2 * es.lam)
+                self.n_local_restarts += 1
 
 
 def _positive(name: str, value) -> float:

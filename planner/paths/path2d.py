@@ -712,6 +712,7 @@ def plan_path2d(
         Optimizer hyper-parameters (``pop_size``, ``step0``, ``d0``, ``preset``, ...).
     """
     from planner import minimize
+    from planner.optimizers.ibso import swarm_only
 
     if evals is None:
         evals = DEFAULT_EVALS
@@ -724,12 +725,14 @@ def plan_path2d(
     if settings is not None:
         from planner.paths.corridors2d import corridor_search
 
-        cs = corridor_search(problem, optimizer, int(evals), rng=gen, settings=settings, **hyper)
+        cs = corridor_search(
+            problem, optimizer, int(evals), rng=gen, settings=settings, **swarm_only(optimizer, hyper)
+        )
         res, x, polish_evals = cs.result, cs.x, cs.polish_evals
         polish_result = settings.polish
         hyper = {**hyper, "corridors": {**settings.to_dict(), "stages": cs.stages}}
     else:
-        res = minimize(problem, optimizer, int(evals), rng=gen, **hyper)
+        res = minimize(problem, optimizer, int(evals), rng=gen, **swarm_only(optimizer, hyper))
     if seed is not None:  # minimize saw a Generator; record the integer seed the user gave
         res = _with_seed(res, seed)
     log.info(

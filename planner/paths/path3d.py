@@ -548,6 +548,7 @@ def plan_path(
     """
     from planner import minimize
     from planner.optimizers.base import normalize_rng
+    from planner.optimizers.ibso import swarm_only
     from planner.paths import refine3d
 
     budget = _budget(evals)
@@ -555,7 +556,7 @@ def plan_path(
     problem, stages = _search_problem(world, n_ctrl, problem_options, problem, stages)
     gen, seed = normalize_rng(rng)
     c0 = time.process_time()
-    res = minimize(problem, optimizer, budget, rng=gen, **hyper)
+    res = minimize(problem, optimizer, budget, rng=gen, **swarm_only(optimizer, hyper))
     search = {
         "name": "search",
         "wall_time_s": time.perf_counter() - t0,

@@ -8,7 +8,10 @@ from planner import FunctionProblem, Termination, minimize
 from planner.core.functions import get_function
 from planner.optimizers import create
 from planner.optimizers.ibso import (
+    CSA,
     IBSO,
+    local_offspring,
+    swarm_only,
     PRESETS,
     antennae,
     bas_move,
@@ -36,7 +39,8 @@ def test_sphere_30d_below_1e6_within_80k_evaluations(seed):
 #: a value different from the default for every public knob of the default preset
 CHANGED = {"pop_size": 12, "diff_scale": 0.5, "antenna": 1.0, "beta": 1.9, "omega": 1.0,
            "levy": False, "disturbance": False, "bee_search": False, "onlooker": False,
-           "greedy": False, "antenna_select": False, "elite": False, "repair": "clip", "restart": 5}
+           "greedy": False, "antenna_select": False, "elite": False, "repair": "clip", "restart": 5,
+           "local": 0.0}
 
 
 def test_every_knob_of_the_default_preset_is_listed_here():
@@ -55,11 +59,12 @@ def _runs_differ(problem, budget, knob):
 
 @pytest.mark.parametrize("knob", sorted(CHANGED))
 def test_every_knob_changes_a_run_under_the_default_preset(knob):
-    # D = 2 rastrigin with 10 beetles stalls within 3,000 evaluations, so the restart acts;
+    # D = 2 rastrigin with 10 beetles stalls within the 4,500 evaluations of the swarm phase, so
+    # the restart acts;
     # a sphere centred on a corner of the box sends moves out of it, so the repair acts
     stalls = get_function("rastrigin").problem(2)
     corner = FunctionProblem(lambda X: ((X - 0.999) ** 2).sum(axis=1), -np.ones(4), np.ones(4))
-    assert _runs_differ(stalls, 3_000, knob) or _runs_differ(corner, 2_000, knob)
+    assert _runs_differ(stalls, 6_000, knob) or _runs_differ(corner, 2_000, knob)
 
 
 def test_hyper_reports_only_what_is_in_effect():
@@ -82,7 +87,7 @@ def test_knobs_that_would_change_nothing_are_refused(knob):
 
 def test_the_restart_fires_on_a_stalled_swarm():
     flat = FunctionProblem(lambda X: np.ones(X.shape[0]), -np.ones(3), np.ones(3), name="flat")
-    opt = create("ibso", pop_size=4, restart=5)
+    opt = create("ibso", pop_size=4, restart=5, local=0.0)
     res = opt.run(flat, Termination(max_iter=23), rng=0)
     # no improvement ever: iteration 1 sets the reference, 2-6 stall and iteration 6 restarts;
     # then again after iterations 12 and 18 (23 iterations: 3 restarts)
@@ -147,8 +152,12 @@ def test_paper_preset_runs_with_its_values_and_the_onlooker_bees():
 
 def test_iteration_and_time_budgets_drive_the_schedules():
     p = get_function("sphere").problem(5)
-    res = minimize(p, "ibso", Termination(max_iter=30), rng=0, restart=None)
+    res = minimize(p, "ibso", Termination(max_iter=30), rng=0, restart=None, local=0.0)
     assert res.n_iter == 30 and res.n_evals == 20 + 30 * 100
+    # the local phase takes the last quarter of the iterations: 22 swarm iterations (22 x 100
+    # evaluations: progress 22/30 < 0.75), then 8 of the ES (8 x 8: lambda = 4 + floor(3 ln 5))
+    res = minimize(p, "ibso", Termination(max_iter=30), rng=0, restart=None)
+    assert res.n_iter == 30 and res.n_evals == 20 + 23 * 100 + 7 * local_offspring(5)
     res = minimize(p, "ibso", Termination(max_time_s=0.2), rng=0)
     assert res.stop_reason == "max_time"
 
@@ -156,7 +165,8 @@ def test_iteration_and_time_budgets_drive_the_schedules():
 @pytest.mark.parametrize("bad", [{"preset": "nope"}, {"foo": 1}, {"beta": 3.0}, {"pop_size": 1},
                                  {"preset": "paper", "eta": 1.5}, {"preset": "paper", "step0": -1},
                                  {"repair": "wrap"}, {"omega": 0}, {"restart": 0},
-                                 {"diff_scale": 0}, {"preset": "paper", "restart": 5}])
+                                 {"diff_scale": 0}, {"preset": "paper", "restart": 5},
+                                 {"local": 1.0}, {"local": -0.1}, {"preset": "paper", "local": 0.2}])
 def test_bad_hyper_parameters_rejected(bad):
     with pytest.raises(ValueError, match="ibso"):
         IBSO(**bad)
@@ -276,3 +286,40 @@ def test_best_per_source_keeps_one_winner_per_source():
     FV = np.array([0.4, 0.3, 9.0, 0.8, 0.1])
     sel, src = best_per_source(idx, FV, np.array([1.0, 1.0, 0.5]))
     assert dict(zip(src.tolist(), sel.tolist())) == {0: 1, 2: 4}  # source 1's candidate is worse
+
+
+def test_csa_converges_on_a_sphere_and_lengthens_its_step_on_a_slope():
+    rng = np.random.default_rng(0)
+    lb, ub = np.full(10, -1e9), np.full(10, 1e9)
+    es = CSA(np.ones(10), 1.0, 10)
+    for _ in range(400):
+        Y = es.ask(rng, lb, ub)
+        es.tell(Y, (Y**2).sum(axis=1))
+    assert (es.m**2).sum() < 1e-12 and es.sigma < 1e-5  # linear convergence, the step with it
+    es = CSA(np.zeros(10), 1.0, 10)
+    for _ in range(100):
+        Y = es.ask(rng, lb, ub)
+        es.tell(Y, Y[:, 0])
+    assert es.sigma > 100.0 and es.m[0] < -100.0  # a slope: the step grows, the mean runs down it
+
+
+def test_the_local_phase_takes_its_share_of_the_budget_and_restarts_when_converged():
+    p = get_function("sphere").problem(5)
+    opt = create("ibso", local=0.25)  # 8,000 evaluations: 10 beetles, 50 per swarm iteration
+    res = opt.run(p, 8_000, rng=3)
+    steps = np.diff(res.history.n_evals)
+    lam = local_offspring(5)
+    first = int(np.argmax(steps == lam))  # the first ES iteration
+    assert np.all(steps[first:-1] % lam == 0) and not np.any(steps[:first] == lam)
+    assert 0.75 * 8_000 <= res.history.n_evals[first] < 0.75 * 8_000 + 50  # no earlier than 3/4
+    assert res.f < 1e-20  # the sphere to its floor; after it, restarts with doubled offspring
+    assert opt.n_local_restarts >= 1 and lam * 2 in steps[first:]
+    assert create("ibso", local=0.0).run(p, 8_000, rng=3).n_iter == 8_000 // 50 - 1  # swarm only
+
+
+def test_swarm_only_pins_the_path_planners_to_the_swarm():
+    assert swarm_only("ibso", {}) == {"local": 0.0}
+    assert swarm_only("ibso", {"preset": "tuned", "pop_size": 9}) == {"preset": "tuned", "pop_size": 9, "local": 0.0}
+    assert swarm_only("ibso", {"local": 0.3}) == {"local": 0.3}  # the caller's choice stands
+    assert swarm_only("ibso", {"preset": "paper"}) == {"preset": "paper"}
+    assert swarm_only("pso", {}) == {}

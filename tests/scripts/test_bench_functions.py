@@ -173,3 +173,21 @@ def test_quick_mode_is_tiny():
     assert args.optimizers[:2] == ["ibso", "pso"] and len(args.optimizers) <= 3
     assert (args.runs, args.evals, args.dim, args.peer_runs) == (2, 2000, 10, 1)
     assert args.paper_pop * args.paper_iters <= 200 and args.protocols == ["paper", "fair"]
+
+
+def test_keep_others_reruns_one_optimizer_and_keeps_the_rivals_runs(tmp_path):
+    import shutil
+
+    args = ["--functions", "sphere", "--runs", "2", "--dim", "4", "--evals", "600",
+            "--protocol", "rotated", "--speed-runs", "0", "--no-plots", "--quiet"]
+    out = tmp_path / "rot"
+    assert bench.main(args + ["--optimizers", "pso,bas", "--out", str(out)]) == 0
+    before = {(r["optimizer"], r["run"]): r["best"] for r in read_csv(out / "runs.csv")}
+    shutil.rmtree(out / "runs")  # as in the repository: runs.csv only
+    assert bench.main(args + ["--optimizers", "pso", "--keep-others", "--out", str(out)]) == 0
+    after = {(r["optimizer"], r["run"]): r["best"] for r in read_csv(out / "runs.csv")}
+    assert after == before  # pso re-run (same seeds, same runs), bas kept from the file
+    table = json.loads((out / "summary.json").read_text())["rotated"]["table"]["sphere"]
+    assert set(table) == {"pso", "bas"}
+    with pytest.raises(bench.InputError, match="runs.csv"):
+        bench.kept_rows(tmp_path / "missing.csv", ["rotated"], {"pso"})
