@@ -29,7 +29,7 @@ direction and the step come from the difference of two other random beetles
 of {old position, move, better antenna} (greedy acceptance), the bees are pulled towards the
 best beetle (gbest guidance), bound repair goes half-way back to the crossed bound, and the
 whole swarm restarts when its best has not improved for ``restart`` iterations.  The last
-``local`` share of the budget (0.25) is an end phase that is no beetle swarm: a ``(mu/mu_w,
+``local`` share of the budget is an end phase that is no beetle swarm: a ``(mu/mu_w,
 lambda)`` evolution strategy with cumulative step-size adaptation (:class:`CSA`) from the run's
 best point, its first step the swarm's spread, restarted IPOP-style (a random point, twice the
 offspring) when it has converged.  The swarm moves along difference vectors of too few beetles
@@ -409,7 +409,7 @@ PRESETS: dict[str, dict] = {
         elite=True,
         repair="midpoint",
         restart=40,
-        local=0.25,
+        local=0.0,
     ),
     "paper": dict(
         pop_size=100,

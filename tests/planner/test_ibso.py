@@ -40,7 +40,7 @@ def test_sphere_30d_below_1e6_within_80k_evaluations(seed):
 CHANGED = {"pop_size": 12, "diff_scale": 0.5, "antenna": 1.0, "beta": 1.9, "omega": 1.0,
            "levy": False, "disturbance": False, "bee_search": False, "onlooker": False,
            "greedy": False, "antenna_select": False, "elite": False, "repair": "clip", "restart": 5,
-           "local": 0.0}
+           "local": 0.5}
 
 
 def test_every_knob_of_the_default_preset_is_listed_here():
@@ -156,7 +156,7 @@ def test_iteration_and_time_budgets_drive_the_schedules():
     assert res.n_iter == 30 and res.n_evals == 20 + 30 * 100
     # the local phase takes the last quarter of the iterations: 22 swarm iterations (22 x 100
     # evaluations: progress 22/30 < 0.75), then 8 of the ES (8 x 8: lambda = 4 + floor(3 ln 5))
-    res = minimize(p, "ibso", Termination(max_iter=30), rng=0, restart=None)
+    res = minimize(p, "ibso", Termination(max_iter=30), rng=0, restart=None, local=0.25)
     assert res.n_iter == 30 and res.n_evals == 20 + 23 * 100 + 7 * local_offspring(5)
     res = minimize(p, "ibso", Termination(max_time_s=0.2), rng=0)
     assert res.stop_reason == "max_time"
