@@ -58,7 +58,7 @@ RESOLUTION_M = 1.0
 SIMPLIFY_MAX_S = 1.0
 N_PER_RULE, N_LONG_PER_RULE = 6, 2
 # rows written before they carried ``node_tol_m`` ran at commits before f53b02d, whose field
-# assumed a 0.05 m node error everywhere (validity threshold ~0.3 m lower than with 0.35 m)
+# assumed a 0.05 m node error everywhere (validity threshold 0.3-0.5 m lower than with 0.35 m)
 OLD_NODE_TOL_M = 0.05
 WORLDSET = REPO / "results" / "path3d" / "worldset"
 
@@ -377,7 +377,10 @@ def cells(ompl_rows: list[dict], ibso_rows: list[dict], worlds_: list[dict]) -> 
     out = []
     for (wk, name, t), rs in groups.items():
         L, cpu, n_solved = [], [], 0
-        tols = sorted({float(r.get("node_tol_m", OLD_NODE_TOL_M)) for r, _ in rs})
+        tol_n: dict[float, int] = {}
+        for r, _ in rs:
+            t_ = float(r.get("node_tol_m", OLD_NODE_TOL_M))
+            tol_n[t_] = tol_n.get(t_, 0) + 1
         for r, simp in rs:
             c = r["cpu_s"] + (r.get("simplify_cpu_s", 0.0) if simp else 0.0)
             cpu.append(c)
@@ -391,7 +394,8 @@ def cells(ompl_rows: list[dict], ibso_rows: list[dict], worlds_: list[dict]) -> 
         lo = 100 * (L_ / ref[wk]["proven_lower_m"] - 1)
         row = {"world": wk, "combine": ref[wk]["combine"], "method": name, "limit_s": t,
                "runs": len(rs), "solved": n_solved, "certified": len(L),
-               "node_tol_m": "/".join(f"{v:g}" for v in tols) if name != "IBSO" else "-",
+               "node_tol_m": "/".join(f"{v:g}" for v in sorted(tol_n)) if name != "IBSO" else "-",
+               "runs_at_tol": " + ".join(f"{n} @{v:g}" for v, n in sorted(tol_n.items())) + " m",
                "gap_median_pct": float(np.median(g)) if len(L) else None,
                "gap_p95_pct": float(np.percentile(g, 95)) if len(L) else None,
                "gap_worst_pct": float(g.max()) if len(L) else None,
@@ -427,7 +431,7 @@ def runs_at(cell: dict | None) -> str:
     """``"10 @0.35 m"``: a cell's run count and the field node tolerance it ran with."""
     if cell is None:
         return "not run"
-    return f"{cell['runs']} @{cell['node_tol_m']} m"
+    return cell["runs_at_tol"]
 
 
 def verdicts(cell_rows: list[dict], worlds_: list[dict]) -> list[dict]:
@@ -615,7 +619,7 @@ def part_report(args, worlds_, short, long_) -> None:
           "Field node tolerance of the OMPL runs (it sets the validity threshold `d_s + r/2 + e`): "
           + ", ".join(f"{n} runs at {k:g} m" for k, n in sorted(tol_n.items()))
           + f" (rows recording it: threshold - d_s = {', '.join(f'{v:g}' for v in thr) or '-'} m; the 0.05 m rows "
-          "ran before f53b02d, with a threshold ~0.3 m lower, which can only shorten OMPL's paths). "
+          "ran before f53b02d, with a threshold 0.3-0.5 m lower (2.5 m or 2 m field), which can only shorten OMPL's paths). "
           "`not run` = the cell was not run (machine time).\n",
           "## Worlds\n",
           table([{**w, "first_12": "yes" if w["label"] in first_l else "no",
