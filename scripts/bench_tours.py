@@ -56,7 +56,28 @@ PAPER = ("burma14", "bayg29", "dantzig42")
 
 
 def _instance(shared: str, name: str):
+    if name.startswith("gen-"):
+        return generated_instance(name)
     return read_tsp(Path(shared) / "tsplib" / f"{name}.tsp")
+
+
+def generated_instance(name: str):
+    """``gen-KIND-N-sSEED``: ``uniform`` (integer points in [0, 10^4]^2) or ``clustered`` (DIMACS
+    challenge style: n/10 centres uniform in the square, points normal around a random centre with
+    sigma 10^4 / sqrt(n), clipped, rounded); fixed by the name."""
+    from planner.tours.tsplib import Instance
+
+    _, kind, n, seed = name.split("-")
+    n, rng = int(n), np.random.default_rng(int(seed[1:]))
+    if kind == "uniform":
+        xy = rng.uniform(0, 10**4, (n, 2))
+    elif kind == "clustered":
+        centres = rng.uniform(0, 10**4, (max(1, n // 10), 2))
+        xy = centres[rng.integers(len(centres), size=n)] + rng.normal(0, 10**4 / np.sqrt(n), (n, 2))
+        xy = np.clip(xy, 0, 10**4)
+    else:
+        raise InputError(f"{name}: unknown generated instance kind {kind!r}")
+    return Instance.from_coords(xy.round(), name=name)
 
 
 def _thin(hist, k: int = 150) -> dict:

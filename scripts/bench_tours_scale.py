@@ -13,7 +13,18 @@ Parts (``--parts g,h,f,w``), every run one resumable JSON under ``OUT/runs/`` (`
     over every instance and m);
 (w) cost of growth: fast-tsp at a ladder of time limits and OR-Tools (guided local search on the
     distance matrix, ``RegisterTransitMatrix``, with a solution callback for its trace) on every
-    shared TSP instance; IBSO's times come from the traces of (g), (h) and (f).
+    shared TSP instance; IBSO's times come from the traces of (g), (h) and (f);
+(c) the TSP local search's design choices (the 3-opt move ``or3``, the kick, the neighbour-list
+    length) at a fixed CPU budget (``--choice-cpu`` s of process time per run, ``--choice-runs``
+    seeds) on generated instances (``--tune``: uniform and clustered, 1,000-2,500 cities), gaps to
+    the best tour any run found there; the defaults are chosen here;
+(u) an instance nobody tuned on (``--unseen``, generated): IBSO, IBSO without ``or3`` and
+    fast-tsp, ``--runs`` runs of ``--time`` s each, and fast-tsp once at ``--ref-time`` s as part
+    of the reference (the best tour any run found).
+
+(g) also runs IBSO without the 3-opt move (``or3=False``, the ablation) at the same time.  A part
+whose runs are not in ``OUT/runs/`` keeps its previous table (``OUT/*.csv``), so parts can be
+refreshed one at a time from different checkouts.
 
 Writes ``OUT/scale.md`` (tables), ``OUT/*.csv`` and ``OUT/growth.png``.  Run it niced, in chunks
 (``--instances``) if needed::
@@ -41,6 +52,33 @@ from planner.tours.validate import known_value
 log = logging.getLogger("bench_tours_scale")
 REPO = Path(__file__).resolve().parents[1]
 LADDER = (0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0)
+TUNE = "gen-uniform-1000-s1,gen-uniform-2000-s2,gen-clustered-1200-s3,gen-clustered-2500-s4"
+#: (c): label -> IBSO options, every choice spelled out (independent of the shipped defaults)
+VARIANTS = {
+    "2-opt + Or-opt, swap kick, 8 neighbours (before)": {"or3": False, "kick": "swap", "k_2opt": 8},
+    "+ or3, swap kick, 8": {"or3": True, "kick": "swap", "k_2opt": 8},
+    "+ or3, swap kick, 12": {"or3": True, "kick": "swap", "k_2opt": 12},
+    "+ or3, bridge kick, 8": {"or3": True, "kick": "bridge", "k_2opt": 8},
+    "+ or3, bridge kick, 12": {"or3": True, "kick": "bridge", "k_2opt": 12},
+    "+ or3, bridge kick, 16": {"or3": True, "kick": "bridge", "k_2opt": 16},
+    "+ or3, near kick, 12": {"or3": True, "kick": "near", "k_2opt": 12},
+    "2-opt + Or-opt, bridge kick, 12 (no or3)": {"or3": False, "kick": "bridge", "k_2opt": 12},
+}
+
+
+def task_cpu(seed, shared, name, cpu_s, hyper):
+    """One IBSO TSP run stopped after ``cpu_s`` of process time (the machine's load matters less)."""
+    from planner.tours import kernels
+    from planner.tours.solve import solve
+
+    inst = _instance(shared, name)
+    if kernels.available():
+        kernels.warm_up()
+    cpu0 = time.process_time()
+    r = solve(inst, "ibso", 1, "minsum", rng=seed, evals=10**9,
+              callback=lambda s: time.process_time() - cpu0 >= cpu_s, **hyper)
+    return {"value": r.value, "n_evals": r.n_evals, "cpu_s": time.process_time() - cpu0,
+            "wall_time_s": r.wall_time_s, "valid": sorted(c for x in r.routes for c in x) == list(range(1, inst.dimension))}
 
 
 def task_fasttsp(seed, shared, name, time_limit_s):
@@ -98,6 +136,7 @@ def _specs(args, names, dims, sh) -> list:
     if "g" in parts:
         for name in large:
             tsp(f"g_{name}_numba_t{T:g}", name, args.runs)
+            tsp(f"g_{name}_noor3_t{T:g}", name, args.runs, {"or3": False})
             tsp(f"g_{name}_python_t{T:g}", name, args.python_runs, {"accel": "python"})
             if _available("fast_tsp"):
                 for r in range(args.runs):
@@ -123,6 +162,21 @@ def _specs(args, names, dims, sh) -> list:
                             specs.append((f"f_{name}_m{m}_{obj}{tag}_t{t:g}_r{r}", task_solve,
                                           dict(shared=sh, name=name, optimizer="ibso", salesmen=m, objective=obj,
                                                time_limit_s=t, hyper=hyper), r))
+    if "c" in parts:
+        for name in args.tune.split(","):
+            for v, hyper in enumerate(VARIANTS.values()):
+                for r in range(args.choice_runs):
+                    specs.append((f"c_{name}_v{v}_cpu{args.choice_cpu:g}_r{r}", task_cpu,
+                                  dict(shared=sh, name=name, cpu_s=args.choice_cpu, hyper=hyper), r))
+    if "u" in parts:
+        name = args.unseen
+        tsp(f"u_{name}_numba_t{T:g}", name, args.runs)
+        tsp(f"u_{name}_noor3_t{T:g}", name, args.runs, {"or3": False})
+        if _available("fast_tsp"):
+            for r in range(args.runs):
+                specs.append((f"u_{name}_fasttsp_t{T:g}_r{r}", task_fasttsp, dict(shared=sh, name=name, time_limit_s=T), r))
+            specs.append((f"u_{name}_fasttsp_t{args.ref_time:g}_r0", task_fasttsp,
+                          dict(shared=sh, name=name, time_limit_s=args.ref_time), 0))
     if "w" in parts:
         for name in names:
             if _available("fast_tsp"):
@@ -172,11 +226,13 @@ def _table_g(by_key, names, dims, args):
     for name in (n for n in names if dims[n] >= 1000):
         ref = known_value(name)
         nb = _runs(by_key, f"g_{name}_numba_t{T:g}", args.runs)
+        no3 = _runs(by_key, f"g_{name}_noor3_t{T:g}", args.runs)
         py = _runs(by_key, f"g_{name}_python_t{T:g}", args.python_runs)
         ft = _runs(by_key, f"g_{name}_fasttsp_t{T:g}", args.runs)
         if not nb:
             continue
         g = _dist([_gap(v, ref) for v in _vals(nb)])
+        g3 = _dist([_gap(v, ref) for v in _vals(no3)])
         gp = _dist([_gap(v, ref) for v in _vals(py)])
         gf = _dist([_gap(v, ref) for v in _vals(ft)])
         ev_nb = np.mean([r["result"]["n_evals"] / r["result"]["cpu_s"] for r in nb])
@@ -188,6 +244,7 @@ def _table_g(by_key, names, dims, args):
             "numba_median_gap_%": g["median"], "numba_worst_gap_%": g["worst"],
             "numba_evals_per_cpu_s": float(ev_nb),
             "numba_cpu_s": float(np.mean([r["result"]["cpu_s"] for r in nb])),
+            "without_or3_median_gap_%": g3["median"], "without_or3_worst_gap_%": g3["worst"],
             "compile_s": float(np.max([r["result"].get("compile_s") or 0.0 for r in nb])),
             "python_runs": len(py), "python_median_gap_%": gp["median"],
             "python_evals": float(np.mean([r["result"]["n_evals"] for r in py])) if py else None,
@@ -200,7 +257,8 @@ def _table_g(by_key, names, dims, args):
             "valid": all(r["result"]["valid"] for r in nb + py)})
     ok = sum(r["numba_median_gap_%"] <= 0.5 for r in rows)
     cmp_ = [r for r in rows if r["numba<=fasttsp"] is not None]
-    note = (f"IBSO {args.runs} runs x {T:g} s wall with numba, {args.python_runs} on the Python fallback; "
+    note = (f"IBSO {args.runs} runs x {T:g} s wall with numba (`without_or3`: the same without the 3-opt move), "
+            f"{args.python_runs} on the Python fallback; "
             f"fast-tsp {args.runs} runs x {T:g} s (1 thread); same invocation, machine shared (`*_cpu_s`: CPU "
             f"a run got). `speed_up`: evaluations per CPU second, numba over Python (none when the fallback did not get "
             f"past its first local optimum). `compile_s`: the first `warm_up()` of the invocation, before the clock "
@@ -255,6 +313,85 @@ def _table_f(by_key, names, dims, args):
     return rows
 
 
+def _table_c(by_key, args):
+    """(c): per generated instance and variant, the median gap to the best tour any run found."""
+    rows = []
+    for name in args.tune.split(","):
+        recs = {v: _runs(by_key, f"c_{name}_v{v}_cpu{args.choice_cpu:g}", args.choice_runs)
+                for v in range(len(VARIANTS))}
+        allv = [x for rs in recs.values() for x in _vals(rs)]
+        if not allv:
+            continue
+        ref = min(allv)
+        for v, label in enumerate(VARIANTS):
+            if not recs[v]:
+                continue
+            g = _dist([_gap(x, ref) for x in _vals(recs[v])])
+            rows.append({"instance": name, "variant": label, "runs": len(recs[v]), "median_gap_%": g["median"],
+                         "worst_gap_%": g["worst"],
+                         "evals_per_cpu_s": float(np.mean([r["result"]["n_evals"] / r["result"]["cpu_s"]
+                                                           for r in recs[v]])),
+                         "cpu_s": float(np.mean([r["result"]["cpu_s"] for r in recs[v]])),
+                         "wall_s": float(np.mean([r["result"]["wall_time_s"] for r in recs[v]]))})
+    summary = []
+    for label in VARIANTS:
+        sel = [r for r in rows if r["variant"] == label]
+        if sel:
+            gaps = [r["median_gap_%"] for r in sel]
+            summary.append({"variant": label, "instances": len(sel), "mean_of_median_gaps_%": float(np.mean(gaps)),
+                            "worst_median_gap_%": float(np.max(gaps)),
+                            "evals_per_cpu_s": float(np.mean([r["evals_per_cpu_s"] for r in sel]))})
+    return rows, summary
+
+
+def _table_u(by_key, args):
+    """(u): the unseen instance; the reference is the best tour any run there found."""
+    name, T = args.unseen, args.time
+    groups = {"IBSO": f"u_{name}_numba_t{T:g}", "IBSO without or3": f"u_{name}_noor3_t{T:g}",
+              "fast-tsp": f"u_{name}_fasttsp_t{T:g}"}
+    recs = {k: _runs(by_key, v, args.runs) for k, v in groups.items()}
+    long = by_key.get(f"u_{name}_fasttsp_t{args.ref_time:g}_r0")
+    allv = [x for rs in recs.values() for x in _vals(rs)] + ([long["result"]["value"]] if long else [])
+    if not allv:
+        return []
+    ref = min(allv)
+    rows = []
+    for label, rs in recs.items():
+        if rs:
+            g = _dist([_gap(x, ref) for x in _vals(rs)])
+            rows.append({"instance": name, "solver": label, "time_s": T, "runs": len(rs), "reference": ref,
+                         "median_gap_%": g["median"], "worst_gap_%": g["worst"],
+                         "cpu_s": float(np.mean([r["result"]["cpu_s"] for r in rs]))})
+    if long:
+        rows.append({"instance": name, "solver": "fast-tsp", "time_s": args.ref_time, "runs": 1, "reference": ref,
+                     "median_gap_%": _gap(long["result"]["value"], ref), "worst_gap_%": _gap(long["result"]["value"], ref),
+                     "cpu_s": long["result"]["cpu_s"]})
+    return rows
+
+
+def _load_csv(path: Path) -> list[dict]:
+    """Rows of a table written earlier (numbers and booleans parsed back; empty cells None)."""
+    import csv
+
+    if not path.is_file():
+        return []
+
+    def parse(v):
+        if v == "":
+            return None
+        if v in ("True", "False"):
+            return v == "True"
+        for f in (int, float):
+            try:
+                return f(v)
+            except ValueError:
+                pass
+        return v
+
+    with path.open() as fh:
+        return [{k: parse(v) for k, v in row.items()} for row in csv.DictReader(fh)]
+
+
 def _summary_f(rows, args):
     out = []
     for obj in ("minsum", "minmax"):
@@ -281,8 +418,9 @@ def _summary_f(rows, args):
     return out
 
 
-def _growth(by_key, names, dims, args, out: Path):
-    """Time to 1 % and 0.5 % over the best known against n, per solver; rows + the plot."""
+def _growth(by_key, names, dims, args, out: Path, old: list):
+    """Time to 1 % and 0.5 % over the best known against n, per solver; rows + the plot.  A cell
+    without runs here keeps its value from ``old`` (the stored growth table), rows too."""
     rows, T = [], args.time
     for name in names:
         ref = known_value(name)
@@ -315,6 +453,18 @@ def _growth(by_key, names, dims, args, out: Path):
                                  "ibso_mtsp_s": _median_time(recs, refm, pct)})
     rows = [r for r in rows if any(r[k] is not None for k in ("ibso_s", "fasttsp_s", "ortools_s", "ibso_mtsp_s"))
             or (r["m"] == 1 and by_key.get(f"w_{r['instance']}_ortools_t{T:g}"))]
+
+    def key(r):
+        return (r["instance"], int(r["m"]), r["objective"], float(r["pct"]))
+
+    stored = {key(r): r for r in old}
+    for r in rows:
+        for col, v in stored.get(key(r), {}).items():
+            if r.get(col) is None and v is not None:
+                r[col] = v
+    have = {key(r) for r in rows}
+    rows += [dict(r) for k, r in stored.items() if k not in have]
+    rows.sort(key=lambda r: (r["n"], r["instance"], r["m"], r["objective"], -r["pct"]))
     _plot_growth(rows, out / "growth.png", T)
     return rows
 
@@ -378,6 +528,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ladder", default=",".join(f"{t:g}" for t in LADDER),
                    help="(w) fast-tsp time limits, comma list")
     p.add_argument("--instances", default=None)
+    p.add_argument("--tune", default=TUNE, help="(c) generated instances, comma list")
+    p.add_argument("--choice-cpu", type=float, default=6.0, help="(c) CPU s per run")
+    p.add_argument("--choice-runs", type=int, default=2)
+    p.add_argument("--unseen", default="gen-clustered-1500-s99", help="(u) generated instance")
+    p.add_argument("--ref-time", type=float, default=60.0, help="(u) fast-tsp's long run, s")
     p.add_argument("--seed", type=int, default=2027)
     p.add_argument("--quiet", action="store_true")
     return p
@@ -412,12 +567,37 @@ def main(argv=None) -> int:
     h_rows, h_md = _table_h(by_key, all_names, all_dims, args)
     f_rows = _table_f(by_key, all_names, all_dims, args)
     f_sum = _summary_f(f_rows, args)
-    files = ["scale.md"]
-    for stem, rows in (("tsp_large", g_rows), ("tsp_small", h_rows), ("mtsp", f_rows), ("mtsp_summary", f_sum)):
+    c_rows, c_sum = _table_c(by_key, args)
+    u_rows = _table_u(by_key, args)
+    files, kept = ["scale.md"], []
+    for stem, rows in (("tsp_large", g_rows), ("tsp_small", h_rows), ("mtsp", f_rows), ("mtsp_summary", f_sum),
+                       ("tsp_choices", c_rows), ("tsp_choices_summary", c_sum), ("tsp_unseen", u_rows)):
         if rows:
             atomic_write_text(out / f"{stem}.csv", _csv(rows))
             files.append(f"{stem}.csv")
+        elif _load_csv(out / f"{stem}.csv"):  # no runs of that part here: its stored table stays
+            kept.append(stem)
+            files.append(f"{stem}.csv")
+    if "tsp_large" in kept:  # the stored table (its note is not stored: counts only)
+        g_rows = _load_csv(out / "tsp_large.csv")
+        g_md = f"## (g) TSP past 1,000 cities ({args.time:g} s)\n\n(kept from `tsp_large.csv`)\n\n{_md(g_rows)}"
+    if "tsp_small" in kept:
+        h_rows = _load_csv(out / "tsp_small.csv")
+        h_md = f"## (h) TSP up to {args.small_max_n} cities ({args.time:g} s)\n\n(kept from `tsp_small.csv`)\n\n" + _md(
+            h_rows)
+    if "mtsp" in kept:
+        f_rows, f_sum = _load_csv(out / "mtsp.csv"), _load_csv(out / "mtsp_summary.csv")
+    c_rows = c_rows or _load_csv(out / "tsp_choices.csv")
+    c_sum = c_sum or _load_csv(out / "tsp_choices_summary.csv")
+    u_rows = u_rows or _load_csv(out / "tsp_unseen.csv")
     sections += [md for rows, md in ((g_rows, g_md), (h_rows, h_md)) if rows]  # parts this folder holds
+    if c_rows:
+        sections.append(f"## (c) TSP design choices on generated instances\n\nIBSO stopped at {args.choice_cpu:g} s "
+                        f"of CPU time, {args.choice_runs} seeds per cell; gap of the median run to the best tour any "
+                        f"run found on that instance.\n\n{_md(c_sum)}\n{_md(c_rows)}")
+    if u_rows:
+        sections.append(f"## (u) TSP on an instance nobody tuned on\n\nGap to the best tour any run found there "
+                        f"(fast-tsp's {args.ref_time:g} s run included); same invocation.\n\n{_md(u_rows)}")
     if f_rows:
         runs_txt = (f"{args.mtsp_runs} run(s) per case" if args.minsum_runs is None else
                     f"{args.mtsp_runs} run(s) per min-max case, {args.minsum_runs} per min-sum case")
@@ -425,16 +605,17 @@ def main(argv=None) -> int:
                         f"to 150 cities, {args.long_time:g} s above; gap of the median over LKH-3's best known "
                         f"(`../shared/mtsp/BEST_KNOWN.md`).\n\n{_md(f_sum)}")
         sections.append(f"## (f) MTSP against LKH-3: every case\n\n{_md(f_rows)}")
-    if any(k.startswith(("g_", "h_", "w_")) for k in by_key):  # no TSP runs here: no growth plot
+    if any(k.startswith(("g_", "h_", "w_")) for k in by_key) or (out / "growth.csv").is_file():
         files += _write_growth(by_key, all_names, all_dims, args, out, sections)
     atomic_write_text(out / "scale.md", "\n".join(sections))
-    write_manifest(out, "scripts/bench_tours_scale.py", vars(args), args.seed, {"files": files})
+    write_manifest(out, "scripts/bench_tours_scale.py", vars(args), args.seed,
+                   {"files": files, "kept_from_earlier_runs": kept})
     print(f"wrote {out / 'scale.md'}")
     return 0
 
 
 def _write_growth(by_key, all_names, all_dims, args, out: Path, sections: list) -> list:
-    w_rows = _growth(by_key, all_names, all_dims, args, out)
+    w_rows = _growth(by_key, all_names, all_dims, args, out, _load_csv(out / "growth.csv"))
     atomic_write_text(out / "growth.csv", _csv(w_rows))
     sections.append("## (w) Cost of growth\n\nWall seconds to 1 % / 0.5 % over the best known (`growth.png`); "
                     "IBSO: median over its runs of (g)/(h) (None if a run never got there); fast-tsp: the shortest "

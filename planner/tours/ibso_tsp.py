@@ -86,6 +86,7 @@ SPACE_DEFAULTS = dict(
     accel="auto",
     kick="swap",
     slack=0.0,
+    or3=None,
 )
 TOUR_STEP = (50, 8)
 MINMAX_STEP = (8, 2)
@@ -110,8 +111,8 @@ class TourSpace:
         slack: float = 0.0,
         **ls_options,
     ):
-        if kick not in ("swap", "bridge"):
-            raise InputError(f"kick must be swap or bridge, got {kick!r}")
+        if kick not in ("swap", "bridge", "near"):
+            raise InputError(f"kick must be swap, bridge or near, got {kick!r}")
         self.kick, self.slack = kick, float(slack)
         self.fast = _use_numba(accel)
         self.ls: Any = (
@@ -167,8 +168,16 @@ class TourSpace:
 
     def draw_kicks(self, rng, counts, step: float) -> np.ndarray:
         """Rows ``(i, l1, l2, l3)`` for ``sum(counts)`` kicks: segment swaps (``l3 = 0``), or with
-        ``kick = "bridge"`` double bridges, segments uniform in ``1 .. step``."""
+        ``kick = "bridge"`` double bridges, segments uniform in ``1 .. step``; with ``kick =
+        "near"`` double bridges cut after four cities near in space (row ``(c1, h1, h2, -1 - h3)``,
+        hops uniform over the 2-opt neighbour lists; the step is not used)."""
         n, k = self.n, int(np.sum(counts))
+        if self.kick == "near":
+            K = len(self.ls.neigh2[0])
+            kicks = rng.integers(0, K, size=(k, 4))
+            kicks[:, 0] = rng.integers(n, size=k)
+            kicks[:, 3] = -1 - kicks[:, 3]
+            return kicks.astype(np.int64)
         parts = 3 if self.kick == "bridge" else 2
         cap = max(1, min(max(1, int(step)), (n - 2) // parts))
         lens = rng.integers(1, cap + 1, size=(k, parts))
@@ -198,7 +207,9 @@ class TourSpace:
         """A kicked and re-optimized copy of ``(t, pos)`` (the Python path); its length."""
         ct, cp, dirty, delta = list(t), list(pos), [], 0
         for i, l1, l2, l3 in kicks:
-            if l3:
+            if l3 < 0:
+                touched, d = self.ls.near_bridge_at(ct, cp, i, l1, l2, -1 - l3)
+            elif l3:
                 touched, d = self.ls.double_bridge_at(ct, cp, i, l1, l2, l3)
             else:
                 touched, d = self.ls.segment_swap_at(ct, cp, i, l1, l2)
@@ -271,6 +282,7 @@ class MinMaxSpace:
         fast = _use_numba(accel)  # the route-set search's compiled moves (same results)
         ls_options.pop("kick", None)
         ls_options.pop("slack", None)
+        ls_options.pop("or3", None)
         self.p_ruin, self.p_route, self.p_longest = p_ruin, p_route, p_longest
         self.minsum = objective == "minsum"
         self.Dnp = np.asarray(D)
@@ -357,6 +369,8 @@ def make_space(problem, **space_options):
     opts.pop("p_route")
     opts.pop("p_longest")
     opts.pop("balance")
+    if opts["or3"] is None:  # the 3-opt move: on for the TSP; the min-sum graph was measured without
+        opts["or3"] = problem.salesmen == 1
     if problem.salesmen > 1:
         return TourSpace(transform(problem.D, problem.salesmen, problem.depot), **opts)
     return TourSpace(problem.D, coords=problem.euc2d_coords, **opts)

@@ -224,8 +224,103 @@ def or_opt(t, pos, D, X, NO, max_segment, buf, a, touched, J, jn):
 
 
 @_jit
-def improve(t, pos, D, X, N2, NO, max_segment, use_or, dirty, queue, inq, buf, J, jn):
-    """2-opt (+ Or-opt) to a local optimum from the queue ``dirty``, in place; the total gain.
+def rev_path(t, pos, a, b, x, J, jn):
+    """Reverse the tour path from ``a`` to ``b``, ``x`` being the tour neighbour of ``a`` outside it
+    (so the direction of the path is known whichever way the array runs)."""
+    n = t.shape[0]
+    ia = pos[a]
+    if t[ia - 1 if ia > 0 else n - 1] == x:
+        reverse(t, pos, ia, pos[b], J, jn)
+    else:
+        reverse(t, pos, pos[b], ia, J, jn)
+
+
+@_jit
+def swap_blocks(t, pos, buf, i, l1, l2, J, jn):
+    """``A B -> B A`` for the adjacent blocks at positions ``i .. i+l1-1`` and ``i+l1 .. i+l1+l2-1``,
+    moving the shorter block (``move_segment`` then rewrites the cheaper side: O(n - longest))."""
+    n = t.shape[0]
+    if l1 <= l2:
+        move_segment(t, pos, buf, i, l1, t[(i + l1 + l2 - 1) % n], False, J, jn)
+    else:
+        move_segment(t, pos, buf, (i + l1) % n, l2, t[(i - 1 + n) % n], False, J, jn)
+
+
+@_jit
+def _six(out, a, b, c, d, e, f):
+    out[0], out[1], out[2], out[3], out[4], out[5] = a, b, c, d, e, f
+
+
+@_jit
+def or3(t, pos, D, X, N, buf, t1, touched, J, jn):
+    """The first improving sequential 3-opt move from ``t1`` (a depth-3 Lin-Kernighan step; made);
+    its gain, 0 if none.  See :meth:`planner.tours.local_search.LocalSearch._or3` (the same
+    search on lists) for the cases."""
+    n = t.shape[0]
+    K = N.shape[1]
+    for dr in (1, -1):
+        i2 = (pos[t1] + dr + n) % n
+        t2 = t[i2]
+        d12 = _d(D, X, t1, t2)
+        for q in range(K):
+            t3 = N[t2, q]
+            g1 = d12 - _d(D, X, t2, t3)
+            if g1 <= 0:
+                break
+            r3 = ((pos[t3] - i2) * dr) % n
+            if r3 < 2 or r3 == n - 1:
+                continue
+            for choice in range(2):
+                r4 = r3 - 1 if choice == 0 else r3 + 1
+                if r4 == n - 1:
+                    continue
+                t4 = t[(i2 + dr * r4) % n]
+                g1b = g1 + _d(D, X, t3, t4)
+                for q2 in range(K):
+                    t5 = N[t4, q2]
+                    g2 = g1b - _d(D, X, t4, t5)
+                    if g2 <= 0:
+                        break
+                    r5 = ((pos[t5] - i2) * dr) % n
+                    if choice == 0:  # 2-opt (t2 .. t4 reversed), then a second 2-opt from t4
+                        nr5 = r4 - r5 if r5 <= r4 else r5
+                        if nr5 < 2 or nr5 == n - 1:
+                            continue
+                        m = nr5 - 1
+                        t6 = t[(i2 + dr * (r4 - m if m <= r4 else m)) % n]
+                        gain = g2 + _d(D, X, t5, t6) - _d(D, X, t6, t1)
+                        if gain > 0:
+                            rev_path(t, pos, t2, t4, t1, J, jn)
+                            rev_path(t, pos, t4, t6, t1, J, jn)
+                            _six(touched, t1, t2, t3, t4, t5, t6)
+                            return gain
+                        continue
+                    if r5 >= r3:  # t5 must lie on the cycle t2 .. t3 (and not be t3)
+                        continue
+                    t6 = t[(i2 + dr * (r5 + 1)) % n]  # t6 = next t5: the blocks exchanged as they are
+                    gain = g2 + _d(D, X, t5, t6) - _d(D, X, t6, t1)
+                    if gain > 0:
+                        if dr == 1:
+                            swap_blocks(t, pos, buf, i2, r5 + 1, r3 - r5, J, jn)
+                        else:
+                            swap_blocks(t, pos, buf, pos[t3], r3 - r5, r5 + 1, J, jn)
+                        _six(touched, t1, t2, t3, t4, t5, t6)
+                        return gain
+                    if r5 > 0:  # t6 = prev t5: both blocks reversed in place
+                        t6 = t[(i2 + dr * (r5 - 1)) % n]
+                        gain = g2 + _d(D, X, t5, t6) - _d(D, X, t6, t1)
+                        if gain > 0:
+                            rev_path(t, pos, t2, t6, t1, J, jn)
+                            rev_path(t, pos, t5, t3, t2, J, jn)
+                            _six(touched, t1, t2, t3, t4, t5, t6)
+                            return gain
+    return 0
+
+
+@_jit
+def improve(t, pos, D, X, N2, NO, max_segment, use_or, use_or3, dirty, queue, inq, buf, J, jn):
+    """2-opt (+ Or-opt, + the 3-opt move :func:`or3` when ``use_or3``) to a local optimum from the
+    queue ``dirty``, in place; the total gain.
 
     ``queue`` is a ring buffer (capacity >= len(dirty) + n + 1), ``inq`` a zeroed flag per city
     (left zeroed on return)."""
@@ -253,6 +348,9 @@ def improve(t, pos, D, X, N2, NO, max_segment, use_or, dirty, queue, inq, buf, J
         k = 4
         if gain == 0 and use_or and max_segment:
             gain = or_opt(t, pos, D, X, NO, max_segment, buf, a, touched, J, jn)
+            k = 6
+        if gain == 0 and use_or3:
+            gain = or3(t, pos, D, X, N2, buf, a, touched, J, jn)
             k = 6
         if gain:
             total += gain
@@ -327,9 +425,39 @@ def double_bridge(t, pos, D, X, buf, i, l1, l2, l3, out, J, jn):
 
 
 @_jit
-def kick_improve(t, pos, D, X, N2, NO, max_segment, kicks, queue, inq, buf, J, jn):
-    """Apply the kicks (rows ``i, l1, l2, l3``: a segment swap if ``l3 = 0``, else a double
-    bridge), then improve from their cities.  Returns (length change of the kicks, gain)."""
+def near_bridge(t, pos, D, X, N, buf, c1, h1, h2, h3, out, J, jn):
+    """The double bridge cut after four cities near in space, wherever they are in the tour: ``c1``,
+    ``c2 = N[c1, h1]``, ``c3 = N[c2, h2]``, ``c4 = N[c3, h3]`` (a random walk on the neighbour
+    lists; Applegate, Cook, Rohe 2003).  The four cuts make segments ``W X Y Z`` (cyclic), which
+    become ``W Z Y X``; the longest is left in place, so the cost is n minus its length.  If two of
+    the cities coincide, the local double bridge after ``c1`` with segments ``1 + h % cap``
+    (``cap = (n - 2) // 3``) instead.  The length change; ``out[:8]`` receives the cities whose edges changed."""
+    n = t.shape[0]
+    c2 = N[c1, h1]
+    c3 = N[c2, h2]
+    c4 = N[c3, h3]
+    p = np.empty(4, np.int64)
+    p[0], p[1], p[2], p[3] = pos[c1], pos[c2], pos[c3], pos[c4]
+    p.sort()
+    if p[0] == p[1] or p[1] == p[2] or p[2] == p[3]:
+        cap = max(1, (n - 2) // 3)
+        i, l1, l2, l3 = pos[c1], 1 + h1 % cap, 1 + h2 % cap, 1 + h3 % cap
+    else:  # segment k = positions (p[k], p[k+1]], the last one wrapping round; the longest stays
+        lens = np.empty(4, np.int64)
+        lens[0], lens[1], lens[2], lens[3] = p[1] - p[0], p[2] - p[1], p[3] - p[2], n - p[3] + p[0]
+        o = 0
+        for k in range(1, 4):
+            if lens[k] > lens[o]:
+                o = k
+        i, l1, l2, l3 = p[(o + 1) % 4], lens[(o + 1) % 4], lens[(o + 2) % 4], lens[(o + 3) % 4]
+    return double_bridge(t, pos, D, X, buf, i, l1, l2, l3, out, J, jn)
+
+
+@_jit
+def kick_improve(t, pos, D, X, N2, NO, max_segment, use_or3, kicks, queue, inq, buf, J, jn):
+    """Apply the kicks (rows ``i, l1, l2, l3``: a segment swap if ``l3 = 0``, a double bridge if
+    ``l3 > 0``, else :func:`near_bridge` from city ``i`` with hops ``l1, l2, -1 - l3``), then
+    improve from their cities.  Returns (length change of the kicks, gain)."""
     nk = kicks.shape[0]
     dirty = np.empty(8 * nk, np.int64)
     delta = 0
@@ -338,12 +466,29 @@ def kick_improve(t, pos, D, X, N2, NO, max_segment, kicks, queue, inq, buf, J, j
         if kicks[r, 3] == 0:
             delta += segment_swap(t, pos, D, X, buf, kicks[r, 0], kicks[r, 1], kicks[r, 2], dirty[nd:], J, jn)
             nd += 6
-        else:
+        elif kicks[r, 3] > 0:
             delta += double_bridge(
                 t, pos, D, X, buf, kicks[r, 0], kicks[r, 1], kicks[r, 2], kicks[r, 3], dirty[nd:], J, jn
             )
             nd += 8
-    gain = improve(t, pos, D, X, N2, NO, max_segment, True, dirty[:nd], queue, inq, buf, J, jn)
+        else:  # l3 = -1 - h3: the double bridge near in space
+            delta += near_bridge(
+                t,
+                pos,
+                D,
+                X,
+                N2,
+                buf,
+                kicks[r, 0],
+                kicks[r, 1],
+                kicks[r, 2],
+                -1 - kicks[r, 3],
+                dirty[nd:],
+                J,
+                jn,
+            )
+            nd += 8
+    gain = improve(t, pos, D, X, N2, NO, max_segment, True, use_or3, dirty[:nd], queue, inq, buf, J, jn)
     return delta, gain
 
 
@@ -371,11 +516,11 @@ def _apply(t, pos, J, jn, saved_t, saved_p):
 def _candidate(t, pos, L, ctx, kicks, J, jn, gbest, out):
     """One antenna made in place (journaled in ``J``); its length and the best length seen (the
     candidate copied to ``out`` if it is a new best).  ``ctx`` = (D, X, N2, NO, max_segment,
-    queue, inq, buf)."""
-    D, X, N2, NO, max_segment, queue, inq, buf = ctx
+    use_or3, queue, inq, buf)."""
+    D, X, N2, NO, max_segment, use_or3, queue, inq, buf = ctx
     jn[0] = 0
     jn[1] = 0
-    delta, gain = kick_improve(t, pos, D, X, N2, NO, max_segment, kicks, queue, inq, buf, J, jn)
+    delta, gain = kick_improve(t, pos, D, X, N2, NO, max_segment, use_or3, kicks, queue, inq, buf, J, jn)
     v = L + delta - gain
     if v < gbest:
         gbest = v
@@ -463,8 +608,11 @@ class FastLocalSearch:
         k_or: int = 6,
         max_segment: int = 3,
         coords: np.ndarray | None = None,
+        or3: bool = False,
     ):
         D = np.asarray(D)
+        #: also the sequential 3-opt move (:func:`or3`, over the 2-opt neighbour lists)
+        self.or3 = bool(or3)
         #: EUC_2D coordinates: distances computed in the kernels instead of read from ``D``
         self.X = np.zeros((0, 2)) if coords is None else np.ascontiguousarray(coords, dtype=float)
         self.n = n = len(D)
@@ -493,7 +641,7 @@ class FastLocalSearch:
         dirty = np.arange(self.n, dtype=np.int64) if dirty is None else np.asarray(dirty, np.int64)
         if len(self._queue) < len(dirty) + self.n + 1:
             self._queue = np.zeros(len(dirty) + self.n + 64, np.int64)
-        args = (self.D, self.X, self.neigh2, self.neigh_or, self.max_segment, use_or_opt)
+        args = (self.D, self.X, self.neigh2, self.neigh_or, self.max_segment, use_or_opt, self.or3)
         return int(improve(t, pos, *args, dirty, self._queue, self._inq, self._buf, self._J0, self._j0))
 
     def draw_kicks(self, rng: np.random.Generator, n_kicks: int, max_len: int) -> np.ndarray:
@@ -513,7 +661,7 @@ class FastLocalSearch:
         if len(self._queue) < need:
             self._queue = np.zeros(need + 64, np.int64)
         delta, gain = kick_improve(
-            t, pos, self.D, self.X, self.neigh2, self.neigh_or, self.max_segment, kicks, self._queue, self._inq,
+            t, pos, self.D, self.X, self.neigh2, self.neigh_or, self.max_segment, self.or3, kicks, self._queue, self._inq,
             self._buf, self._J0, self._j0,
         )  # fmt: skip
         return int(delta - gain)
@@ -535,6 +683,7 @@ class FastLocalSearch:
             self.neigh2,
             self.neigh_or,
             self.max_segment,
+            self.or3,
             self._queue,
             self._inq,
             self._work[4],
@@ -556,8 +705,8 @@ def warm_up() -> float:
     rng = np.random.default_rng(0)
     xy = rng.uniform(0, 100, (12, 2))
     D = np.rint(np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))).astype(np.int64)
-    for coords in (None, xy):
-        ls = FastLocalSearch(D, coords=coords)
+    for coords, or3 in ((None, False), (xy, True)):
+        ls = FastLocalSearch(D, coords=coords, or3=or3)
         t = np.arange(12, dtype=np.int64)
         pos = ls.make_pos(t)
         ls.improve(t, pos)

@@ -88,9 +88,15 @@ class LocalSearch:
         Neighbour-list lengths for 2-opt and for Or-opt insertions.
     max_segment : int
         Longest segment Or-opt moves (3 = the classical Or-opt).
+    or3 : bool
+        Also the sequential 3-opt move of :meth:`_or3` (over the 2-opt neighbour lists) when 2-opt
+        and Or-opt find nothing at a city.
     """
 
-    def __init__(self, D: np.ndarray, k_2opt: int = 8, k_or: int = 6, max_segment: int = 3):
+    def __init__(
+        self, D: np.ndarray, k_2opt: int = 8, k_or: int = 6, max_segment: int = 3, or3: bool = False
+    ):
+        self.or3 = bool(or3)
         self.n = n = len(D)
         self.D = np.asarray(D).astype(np.int64).tolist()
         k = max(k_2opt, k_or)
@@ -207,6 +213,95 @@ class LocalSearch:
                                 return gain, (p, nx, s1, s2, c, x)
         return 0, ()
 
+    def _rev_path(self, t, pos, a, b, x):
+        """Reverse the tour path from ``a`` to ``b``; ``x`` is the neighbour of ``a`` outside it."""
+        ia = pos[a]
+        if t[ia - 1] == x:
+            self._reverse(t, pos, ia, pos[b])
+        else:
+            self._reverse(t, pos, pos[b], ia)
+
+    def _swap_blocks(self, t, pos, i, l1, l2):
+        """``A B -> B A`` for the adjacent blocks of ``l1`` and ``l2`` cities from position ``i``."""
+        n = len(t)
+        if l1 <= l2:
+            self._move_segment(t, pos, i, l1, t[(i + l1 + l2 - 1) % n], False)
+        else:
+            self._move_segment(t, pos, (i + l1) % n, l2, t[i - 1], False)
+
+    def _or3(self, t, pos, t1):
+        """The first improving sequential 3-opt move from ``t1``: a depth-3 Lin-Kernighan step.
+
+        For ``t2`` either tour neighbour of ``t1`` (``dr`` the direction from ``t1`` to ``t2``;
+        ``r(x)`` the index of ``x`` along it, ``t2`` at 0 and ``t1`` at n - 1): remove
+        ``(t1, t2)``, add ``(t2, t3)`` for a near neighbour ``t3`` of ``t2`` (gain criterion
+        ``g1 = d12 - d23 > 0``), remove ``(t3, t4)``, add ``(t4, t5)`` for a near neighbour ``t5``
+        of ``t4`` (``g2 = g1 + d34 - d45 > 0``), remove ``(t5, t6)`` and close with ``(t6, t1)``:
+
+        * ``t4`` before ``t3``: the 2-opt move ``t2 .. t4`` reversed, then a second 2-opt from
+          ``t4`` (``t6`` before ``t5`` in the new tour): the two 3-opt cases with one reversal;
+        * ``t4`` after ``t3``: ``t2 .. t3`` would close a cycle, so ``t5`` is on it and ``t6`` next
+          to ``t5`` there: after ``t5``, the two blocks ``t2 .. t5`` and ``t6 .. t3`` exchange places
+          as they are (the Or-opt move for segments of any length, "or-3opt"); before ``t5``, both
+          blocks are reversed in place.
+
+        Both directions and all those cases are the sequential 3-opt neighbourhood on neighbour
+        lists; a move costs its reversals / the shorter blocks, O(segment)."""
+        D, n, N = self.D, len(t), self.neigh2
+        for dr in (1, -1):
+            i2 = (pos[t1] + dr) % n
+            t2 = t[i2]
+            d12 = D[t1][t2]
+            for t3 in N[t2]:
+                g1 = d12 - D[t2][t3]
+                if g1 <= 0:
+                    break
+                r3 = ((pos[t3] - i2) * dr) % n
+                if r3 < 2 or r3 == n - 1:
+                    continue
+                for choice in (0, 1):
+                    r4 = r3 - 1 if choice == 0 else r3 + 1
+                    if r4 == n - 1:
+                        continue
+                    t4 = t[(i2 + dr * r4) % n]
+                    g1b = g1 + D[t3][t4]
+                    D4 = D[t4]
+                    for t5 in N[t4]:
+                        g2 = g1b - D4[t5]
+                        if g2 <= 0:
+                            break
+                        r5 = ((pos[t5] - i2) * dr) % n
+                        if choice == 0:
+                            nr5 = r4 - r5 if r5 <= r4 else r5
+                            if nr5 < 2 or nr5 == n - 1:
+                                continue
+                            m = nr5 - 1
+                            t6 = t[(i2 + dr * (r4 - m if m <= r4 else m)) % n]
+                            gain = g2 + D[t5][t6] - D[t6][t1]
+                            if gain > 0:
+                                self._rev_path(t, pos, t2, t4, t1)
+                                self._rev_path(t, pos, t4, t6, t1)
+                                return gain, (t1, t2, t3, t4, t5, t6)
+                            continue
+                        if r5 >= r3:
+                            continue
+                        t6 = t[(i2 + dr * (r5 + 1)) % n]
+                        gain = g2 + D[t5][t6] - D[t6][t1]
+                        if gain > 0:
+                            if dr == 1:
+                                self._swap_blocks(t, pos, i2, r5 + 1, r3 - r5)
+                            else:
+                                self._swap_blocks(t, pos, pos[t3], r3 - r5, r5 + 1)
+                            return gain, (t1, t2, t3, t4, t5, t6)
+                        if r5 > 0:
+                            t6 = t[(i2 + dr * (r5 - 1)) % n]
+                            gain = g2 + D[t5][t6] - D[t6][t1]
+                            if gain > 0:
+                                self._rev_path(t, pos, t2, t6, t1)
+                                self._rev_path(t, pos, t5, t3, t2)
+                                return gain, (t1, t2, t3, t4, t5, t6)
+        return 0, ()
+
     # ------------------------------------------------------------------ drivers
     def improve(self, t: list, pos: list, dirty=None, use_or_opt: bool = True) -> int:
         """Run 2-opt (+ Or-opt) to a local optimum, in place.
@@ -241,6 +336,8 @@ class LocalSearch:
             gain, touched = two_opt(t, pos, a)
             if not gain and use_or_opt and self.max_segment:
                 gain, touched = or_opt(t, pos, a)
+            if not gain and self.or3:
+                gain, touched = self._or3(t, pos, a)
             if gain:
                 total += gain
                 for c in touched:
@@ -296,6 +393,24 @@ class LocalSearch:
             t[p] = v
             pos[v] = p
         return (a, xs[0], xs[-1], ys[0], ys[-1], zs[0], zs[-1], b), delta
+
+    def near_bridge_at(self, t: list, pos: list, c1: int, h1: int, h2: int, h3: int) -> tuple:
+        """The double bridge cut after ``c1`` and three cities reached from it by hops ``h1, h2,
+        h3`` on the 2-opt neighbour lists (as :func:`planner.tours.kernels.near_bridge`); the
+        eight cities whose edges changed and the length change."""
+        n, N = len(t), self.neigh2
+        c2 = N[c1][h1]
+        c3 = N[c2][h2]
+        c4 = N[c3][h3]
+        p = sorted((pos[c1], pos[c2], pos[c3], pos[c4]))
+        if p[0] == p[1] or p[1] == p[2] or p[2] == p[3]:
+            cap = max(1, (n - 2) // 3)
+            return self.double_bridge_at(t, pos, pos[c1], 1 + h1 % cap, 1 + h2 % cap, 1 + h3 % cap)
+        lens = [p[1] - p[0], p[2] - p[1], p[3] - p[2], n - p[3] + p[0]]
+        o = lens.index(max(lens))  # the longest segment stays, the three after it are reordered
+        return self.double_bridge_at(
+            t, pos, p[(o + 1) % 4], lens[(o + 1) % 4], lens[(o + 2) % 4], lens[(o + 3) % 4]
+        )
 
     def kick(
         self, t: list, pos: list, rng: np.random.Generator, n_kicks: int, max_len: int
