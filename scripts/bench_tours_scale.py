@@ -57,10 +57,8 @@ TUNE = "gen-uniform-1000-s1,gen-uniform-2000-s2,gen-clustered-1200-s3,gen-cluste
 VARIANTS = {
     "2-opt + Or-opt, swap kick, 8 neighbours (before)": {"or3": False, "kick": "swap", "k_2opt": 8},
     "+ or3, swap kick, 8": {"or3": True, "kick": "swap", "k_2opt": 8},
-    "+ or3, swap kick, 12": {"or3": True, "kick": "swap", "k_2opt": 12},
     "+ or3, bridge kick, 8": {"or3": True, "kick": "bridge", "k_2opt": 8},
-    "+ or3, bridge kick, 12": {"or3": True, "kick": "bridge", "k_2opt": 12},
-    "+ or3, bridge kick, 16": {"or3": True, "kick": "bridge", "k_2opt": 16},
+    "+ or3, bridge kick, 12 (the default)": {"or3": True, "kick": "bridge", "k_2opt": 12},
     "+ or3, near kick, 12": {"or3": True, "kick": "near", "k_2opt": 12},
     "2-opt + Or-opt, bridge kick, 12 (no or3)": {"or3": False, "kick": "bridge", "k_2opt": 12},
 }

@@ -75,7 +75,7 @@ IBSO_DEFAULTS = dict(
 )
 #: options of the local search / the spaces
 SPACE_DEFAULTS = dict(
-    k_2opt=8,
+    k_2opt=None,
     k_or=6,
     max_segment=3,
     p_ruin=1.0,
@@ -84,10 +84,14 @@ SPACE_DEFAULTS = dict(
     routes=False,
     balance=True,
     accel="auto",
-    kick="swap",
+    kick=None,
     slack=0.0,
     or3=None,
 )
+#: the defaults of the options left None above: (single-vehicle TSP, MTSP); the TSP's were chosen
+#: on generated instances of 1,000-2,500 cities (``bench_tours_scale.py --parts c``), the MTSP's
+#: are the values its tables were measured with
+TSP_VS_MTSP = dict(k_2opt=(12, 8), kick=("bridge", "swap"), or3=(True, False))
 TOUR_STEP = (50, 8)
 MINMAX_STEP = (8, 2)
 #: ``scout_fresh`` None: the chance that a stalled beetle restarts from a new initial solution
@@ -362,6 +366,9 @@ class MinMaxSpace:
 def make_space(problem, **space_options):
     """The search space of a :class:`~planner.tours.problem.TourProblem`."""
     opts = {**SPACE_DEFAULTS, **space_options}
+    for k, (tsp, mtsp) in TSP_VS_MTSP.items():
+        if opts[k] is None:
+            opts[k] = tsp if problem.salesmen == 1 else mtsp
     on_routes = opts.pop("routes")
     if problem.objective == "minmax" or (on_routes and problem.salesmen > 1):
         return MinMaxSpace(problem.D, problem.salesmen, problem.depot, objective=problem.objective, **opts)
@@ -369,8 +376,6 @@ def make_space(problem, **space_options):
     opts.pop("p_route")
     opts.pop("p_longest")
     opts.pop("balance")
-    if opts["or3"] is None:  # the 3-opt move: on for the TSP; the min-sum graph was measured without
-        opts["or3"] = problem.salesmen == 1
     if problem.salesmen > 1:
         return TourSpace(transform(problem.D, problem.salesmen, problem.depot), **opts)
     return TourSpace(problem.D, coords=problem.euc2d_coords, **opts)
