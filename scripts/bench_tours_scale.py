@@ -22,7 +22,7 @@ Parts (``--parts g,h,f,w``), every run one resumable JSON under ``OUT/runs/`` (`
     fast-tsp, ``--runs`` runs of ``--time`` s each, and fast-tsp once at ``--ref-time`` s as part
     of the reference (the best tour any run found).
 
-(g) also runs IBSO without the 3-opt move (``or3=False``, the ablation) at the same time.  A part
+(g) also runs IBSO without the 3-opt move (``or3=False, lk=0``: 2-opt + Or-opt only, the ablation) at the same time.  A part
 whose runs are not in ``OUT/runs/`` keeps its previous table (``OUT/*.csv``), so parts can be
 refreshed one at a time from different checkouts.
 
@@ -55,12 +55,13 @@ LADDER = (0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0)
 TUNE = "gen-uniform-1000-s1,gen-uniform-2000-s2,gen-clustered-1200-s3,gen-clustered-2500-s4"
 #: (c): label -> IBSO options, every choice spelled out (independent of the shipped defaults)
 VARIANTS = {
-    "2-opt + Or-opt, swap kick, 8 neighbours (before)": {"or3": False, "kick": "swap", "k_2opt": 8},
-    "+ or3, swap kick, 8": {"or3": True, "kick": "swap", "k_2opt": 8},
-    "+ or3, bridge kick, 8": {"or3": True, "kick": "bridge", "k_2opt": 8},
-    "+ or3, bridge kick, 12 (the default)": {"or3": True, "kick": "bridge", "k_2opt": 12},
-    "+ or3, near kick, 12": {"or3": True, "kick": "near", "k_2opt": 12},
-    "2-opt + Or-opt, bridge kick, 12 (no or3)": {"or3": False, "kick": "bridge", "k_2opt": 12},
+    "2-opt + Or-opt, swap kick, 8 neighbours (before)": {"or3": False, "lk": 0, "kick": "swap", "k_2opt": 8},
+    "+ or3, swap kick, 8": {"or3": True, "lk": 0, "kick": "swap", "k_2opt": 8},
+    "+ or3, bridge kick, 8": {"or3": True, "lk": 0, "kick": "bridge", "k_2opt": 8},
+    "+ or3, bridge kick, 12": {"or3": True, "lk": 0, "kick": "bridge", "k_2opt": 12},
+    "+ or3 + lk 6, bridge kick, 12 (the default)": {"or3": True, "lk": 6, "kick": "bridge", "k_2opt": 12},
+    "+ or3 + lk 6, near kick, 12": {"or3": True, "lk": 6, "kick": "near", "k_2opt": 12},
+    "2-opt + Or-opt, bridge kick, 12 (no or3, no lk)": {"or3": False, "lk": 0, "kick": "bridge", "k_2opt": 12},
 }
 
 
@@ -134,7 +135,7 @@ def _specs(args, names, dims, sh) -> list:
     if "g" in parts:
         for name in large:
             tsp(f"g_{name}_numba_t{T:g}", name, args.runs)
-            tsp(f"g_{name}_noor3_t{T:g}", name, args.runs, {"or3": False})
+            tsp(f"g_{name}_noor3_t{T:g}", name, args.runs, {"or3": False, "lk": 0})
             tsp(f"g_{name}_python_t{T:g}", name, args.python_runs, {"accel": "python"})
             if _available("fast_tsp"):
                 for r in range(args.runs):
@@ -169,7 +170,7 @@ def _specs(args, names, dims, sh) -> list:
     if "u" in parts:
         name = args.unseen
         tsp(f"u_{name}_numba_t{T:g}", name, args.runs)
-        tsp(f"u_{name}_noor3_t{T:g}", name, args.runs, {"or3": False})
+        tsp(f"u_{name}_noor3_t{T:g}", name, args.runs, {"or3": False, "lk": 0})
         if _available("fast_tsp"):
             for r in range(args.runs):
                 specs.append((f"u_{name}_fasttsp_t{T:g}_r{r}", task_fasttsp, dict(shared=sh, name=name, time_limit_s=T), r))
@@ -255,7 +256,7 @@ def _table_g(by_key, names, dims, args):
             "valid": all(r["result"]["valid"] for r in nb + py)})
     ok = sum(r["numba_median_gap_%"] <= 0.5 for r in rows)
     cmp_ = [r for r in rows if r["numba<=fasttsp"] is not None]
-    note = (f"IBSO {args.runs} runs x {T:g} s wall with numba (`without_or3`: the same without the 3-opt move), "
+    note = (f"IBSO {args.runs} runs x {T:g} s wall with numba (`without_or3`: the same without the 3-opt move and the LK chains), "
             f"{args.python_runs} on the Python fallback; "
             f"fast-tsp {args.runs} runs x {T:g} s (1 thread); same invocation, machine shared (`*_cpu_s`: CPU "
             f"a run got). `speed_up`: evaluations per CPU second, numba over Python (none when the fallback did not get "
@@ -345,7 +346,7 @@ def _table_c(by_key, args):
 def _table_u(by_key, args):
     """(u): the unseen instance; the reference is the best tour any run there found."""
     name, T = args.unseen, args.time
-    groups = {"IBSO": f"u_{name}_numba_t{T:g}", "IBSO without or3": f"u_{name}_noor3_t{T:g}",
+    groups = {"IBSO": f"u_{name}_numba_t{T:g}", "IBSO without or3 and lk": f"u_{name}_noor3_t{T:g}",
               "fast-tsp": f"u_{name}_fasttsp_t{T:g}"}
     recs = {k: _runs(by_key, v, args.runs) for k, v in groups.items()}
     long = by_key.get(f"u_{name}_fasttsp_t{args.ref_time:g}_r0")

@@ -87,11 +87,12 @@ SPACE_DEFAULTS = dict(
     kick=None,
     slack=0.0,
     or3=None,
+    lk=None,
 )
 #: the defaults of the options left None above: (single-vehicle TSP, MTSP); the TSP's were chosen
 #: on generated instances of 1,000-2,500 cities (``bench_tours_scale.py --parts c``), the MTSP's
 #: are the values its tables were measured with
-TSP_VS_MTSP = dict(k_2opt=(12, 8), kick=("bridge", "swap"), or3=(True, False))
+TSP_VS_MTSP = dict(k_2opt=(12, 8), kick=("bridge", "swap"), or3=(True, False), lk=(6, 0))
 TOUR_STEP = (50, 8)
 MINMAX_STEP = (8, 2)
 #: ``scout_fresh`` None: the chance that a stalled beetle restarts from a new initial solution
@@ -287,6 +288,7 @@ class MinMaxSpace:
         ls_options.pop("kick", None)
         ls_options.pop("slack", None)
         ls_options.pop("or3", None)
+        ls_options.pop("lk", None)
         self.p_ruin, self.p_route, self.p_longest = p_ruin, p_route, p_longest
         self.minsum = objective == "minsum"
         self.Dnp = np.asarray(D)

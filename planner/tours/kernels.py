@@ -318,7 +318,73 @@ def or3(t, pos, D, X, N, buf, t1, touched, J, jn):
 
 
 @_jit
-def improve(t, pos, D, X, N2, NO, max_segment, use_or, use_or3, dirty, queue, inq, buf, J, jn):
+def lk(t, pos, D, X, N, t1, depth, fl, chain, touched, J, jn):
+    """A Lin-Kernighan chain of up to ``depth`` 2-opt steps from ``t1`` (breadth 1: each step takes
+    the neighbour with the largest partial gain), searched without touching the tour and made only
+    if closing it at some level gains; (gain, number of cities written to ``touched``).
+
+    Relative to ``t1`` (``t2`` at 0, ``t1`` at n - 1) every step reverses a prefix ``0 .. m`` of the
+    current order, so a city's current index is its index with the steps' flips applied (O(depth));
+    ``fl`` and ``chain`` (int64, >= depth and >= 3 depth) are work space.  See
+    :meth:`planner.tours.local_search.LocalSearch._lk`."""
+    n = t.shape[0]
+    K = N.shape[1]
+    for dr in (1, -1):
+        i2 = (pos[t1] + dr + n) % n
+        last = t[i2]
+        g = _d(D, X, t1, last)
+        best = 0
+        best_k = 0
+        k = 0
+        while k < depth:
+            bc = -1
+            bd = -1
+            bm = 0
+            bval = 0
+            for q in range(K):
+                c = N[last, q]
+                g1 = g - _d(D, X, last, c)
+                if g1 <= 0:
+                    break
+                r = ((pos[c] - i2) * dr) % n
+                for j in range(k):
+                    if r <= fl[j]:
+                        r = fl[j] - r
+                if r < 2 or r == n - 1:
+                    continue
+                q1 = r - 1
+                for j in range(k - 1, -1, -1):
+                    if q1 <= fl[j]:
+                        q1 = fl[j] - q1
+                dc = t[(i2 + dr * q1) % n]
+                val = g1 + _d(D, X, c, dc)
+                if bc < 0 or val > bval:
+                    bc, bd, bm, bval = c, dc, r - 1, val
+            if bc < 0:
+                break
+            fl[k] = bm
+            chain[3 * k], chain[3 * k + 1], chain[3 * k + 2] = last, bc, bd
+            g = bval
+            k += 1
+            close = g - _d(D, X, bd, t1)
+            if close > best:
+                best, best_k = close, k
+            last = bd
+        if best > 0:
+            touched[0] = t1
+            for j in range(best_k):
+                rev_path(t, pos, chain[3 * j], chain[3 * j + 2], t1, J, jn)
+                touched[1 + 3 * j], touched[2 + 3 * j], touched[3 + 3 * j] = (
+                    chain[3 * j],
+                    chain[3 * j + 1],
+                    chain[3 * j + 2],
+                )
+            return best, 1 + 3 * best_k
+    return 0, 0
+
+
+@_jit
+def improve(t, pos, D, X, N2, NO, max_segment, use_or, use_or3, lk_depth, dirty, queue, inq, buf, J, jn):
     """2-opt (+ Or-opt, + the 3-opt move :func:`or3` when ``use_or3``) to a local optimum from the
     queue ``dirty``, in place; the total gain.
 
@@ -335,7 +401,9 @@ def improve(t, pos, D, X, N2, NO, max_segment, use_or, use_or3, dirty, queue, in
         tail += 1
         inq[c] = 1
     size = tail
-    touched = np.empty(6, np.int64)
+    touched = np.empty(8 + 3 * lk_depth, np.int64)
+    fl = np.empty(lk_depth + 1, np.int64)
+    chain = np.empty(3 * lk_depth + 3, np.int64)
     total = 0
     while size:
         a = queue[head]
@@ -352,6 +420,8 @@ def improve(t, pos, D, X, N2, NO, max_segment, use_or, use_or3, dirty, queue, in
         if gain == 0 and use_or3:
             gain = or3(t, pos, D, X, N2, buf, a, touched, J, jn)
             k = 6
+        if gain == 0 and lk_depth:
+            gain, k = lk(t, pos, D, X, N2, a, lk_depth, fl, chain, touched, J, jn)
         if gain:
             total += gain
             for r in range(k):
@@ -454,7 +524,7 @@ def near_bridge(t, pos, D, X, N, buf, c1, h1, h2, h3, out, J, jn):
 
 
 @_jit
-def kick_improve(t, pos, D, X, N2, NO, max_segment, use_or3, kicks, queue, inq, buf, J, jn):
+def kick_improve(t, pos, D, X, N2, NO, max_segment, use_or3, lk_depth, kicks, queue, inq, buf, J, jn):
     """Apply the kicks (rows ``i, l1, l2, l3``: a segment swap if ``l3 = 0``, a double bridge if
     ``l3 > 0``, else :func:`near_bridge` from city ``i`` with hops ``l1, l2, -1 - l3``), then
     improve from their cities.  Returns (length change of the kicks, gain)."""
@@ -488,7 +558,9 @@ def kick_improve(t, pos, D, X, N2, NO, max_segment, use_or3, kicks, queue, inq, 
                 jn,
             )
             nd += 8
-    gain = improve(t, pos, D, X, N2, NO, max_segment, True, use_or3, dirty[:nd], queue, inq, buf, J, jn)
+    gain = improve(
+        t, pos, D, X, N2, NO, max_segment, True, use_or3, lk_depth, dirty[:nd], queue, inq, buf, J, jn
+    )
     return delta, gain
 
 
@@ -516,11 +588,13 @@ def _apply(t, pos, J, jn, saved_t, saved_p):
 def _candidate(t, pos, L, ctx, kicks, J, jn, gbest, out):
     """One antenna made in place (journaled in ``J``); its length and the best length seen (the
     candidate copied to ``out`` if it is a new best).  ``ctx`` = (D, X, N2, NO, max_segment,
-    use_or3, queue, inq, buf)."""
-    D, X, N2, NO, max_segment, use_or3, queue, inq, buf = ctx
+    use_or3, lk_depth, queue, inq, buf)."""
+    D, X, N2, NO, max_segment, use_or3, lk_depth, queue, inq, buf = ctx
     jn[0] = 0
     jn[1] = 0
-    delta, gain = kick_improve(t, pos, D, X, N2, NO, max_segment, use_or3, kicks, queue, inq, buf, J, jn)
+    delta, gain = kick_improve(
+        t, pos, D, X, N2, NO, max_segment, use_or3, lk_depth, kicks, queue, inq, buf, J, jn
+    )
     v = L + delta - gain
     if v < gbest:
         gbest = v
@@ -609,10 +683,13 @@ class FastLocalSearch:
         max_segment: int = 3,
         coords: np.ndarray | None = None,
         or3: bool = False,
+        lk: int = 0,
     ):
         D = np.asarray(D)
         #: also the sequential 3-opt move (:func:`or3`, over the 2-opt neighbour lists)
         self.or3 = bool(or3)
+        #: and Lin-Kernighan chains of up to ``lk`` steps (:func:`lk`; 0: none)
+        self.lk = max(0, int(lk))
         #: EUC_2D coordinates: distances computed in the kernels instead of read from ``D``
         self.X = np.zeros((0, 2)) if coords is None else np.ascontiguousarray(coords, dtype=float)
         self.n = n = len(D)
@@ -641,7 +718,7 @@ class FastLocalSearch:
         dirty = np.arange(self.n, dtype=np.int64) if dirty is None else np.asarray(dirty, np.int64)
         if len(self._queue) < len(dirty) + self.n + 1:
             self._queue = np.zeros(len(dirty) + self.n + 64, np.int64)
-        args = (self.D, self.X, self.neigh2, self.neigh_or, self.max_segment, use_or_opt, self.or3)
+        args = (self.D, self.X, self.neigh2, self.neigh_or, self.max_segment, use_or_opt, self.or3, self.lk)
         return int(improve(t, pos, *args, dirty, self._queue, self._inq, self._buf, self._J0, self._j0))
 
     def draw_kicks(self, rng: np.random.Generator, n_kicks: int, max_len: int) -> np.ndarray:
@@ -661,7 +738,7 @@ class FastLocalSearch:
         if len(self._queue) < need:
             self._queue = np.zeros(need + 64, np.int64)
         delta, gain = kick_improve(
-            t, pos, self.D, self.X, self.neigh2, self.neigh_or, self.max_segment, self.or3, kicks, self._queue, self._inq,
+            t, pos, self.D, self.X, self.neigh2, self.neigh_or, self.max_segment, self.or3, self.lk, kicks, self._queue, self._inq,
             self._buf, self._J0, self._j0,
         )  # fmt: skip
         return int(delta - gain)
@@ -684,6 +761,7 @@ class FastLocalSearch:
             self.neigh_or,
             self.max_segment,
             self.or3,
+            self.lk,
             self._queue,
             self._inq,
             self._work[4],
@@ -706,7 +784,7 @@ def warm_up() -> float:
     xy = rng.uniform(0, 100, (12, 2))
     D = np.rint(np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))).astype(np.int64)
     for coords, or3 in ((None, False), (xy, True)):
-        ls = FastLocalSearch(D, coords=coords, or3=or3)
+        ls = FastLocalSearch(D, coords=coords, or3=or3, lk=6 * or3)
         t = np.arange(12, dtype=np.int64)
         pos = ls.make_pos(t)
         ls.improve(t, pos)

@@ -91,12 +91,21 @@ class LocalSearch:
     or3 : bool
         Also the sequential 3-opt move of :meth:`_or3` (over the 2-opt neighbour lists) when 2-opt
         and Or-opt find nothing at a city.
+    lk : int
+        Then Lin-Kernighan chains of up to ``lk`` 2-opt steps (:meth:`_lk`; 0: none).
     """
 
     def __init__(
-        self, D: np.ndarray, k_2opt: int = 8, k_or: int = 6, max_segment: int = 3, or3: bool = False
+        self,
+        D: np.ndarray,
+        k_2opt: int = 8,
+        k_or: int = 6,
+        max_segment: int = 3,
+        or3: bool = False,
+        lk: int = 0,
     ):
         self.or3 = bool(or3)
+        self.lk = max(0, int(lk))
         self.n = n = len(D)
         self.D = np.asarray(D).astype(np.int64).tolist()
         k = max(k_2opt, k_or)
@@ -302,6 +311,61 @@ class LocalSearch:
                                 return gain, (t1, t2, t3, t4, t5, t6)
         return 0, ()
 
+    def _lk(self, t, pos, t1):
+        """A Lin-Kernighan chain of up to ``lk`` 2-opt steps from ``t1``, made if it gains.
+
+        For ``t2`` either neighbour of ``t1``: remove ``(t1, t2)``; at each step the open end
+        ``last`` (``t2`` first) takes the near neighbour ``c`` (gain criterion ``g - d(last, c) >
+        0``, ``c`` not next to ``last``) that maximizes ``g - d(last, c) + d(c, d)``, where ``d`` is
+        the neighbour of ``c`` towards ``last``; the step removes ``(c, d)``, adds ``(last, c)``,
+        and ``d`` is the new open end (closing edge ``(d, t1)``).  Breadth 1 (the breadth of the
+        first two levels is :meth:`_or3`'s).  Each step reverses a prefix of the order relative to
+        ``t1``, so the search keeps only the prefix lengths ``fl`` and maps indices through them;
+        the tour is touched only to make the best improving level's steps."""
+        D, n, N, depth = self.D, len(t), self.neigh2, self.lk
+        for dr in (1, -1):
+            i2 = (pos[t1] + dr) % n
+            last = t[i2]
+            g = D[t1][last]
+            best, best_k, fl, chain = 0, 0, [], []
+            while len(fl) < depth:
+                bc = bd = bm = bval = None
+                Dl = D[last]
+                for c in N[last]:
+                    g1 = g - Dl[c]
+                    if g1 <= 0:
+                        break
+                    r = ((pos[c] - i2) * dr) % n
+                    for m in fl:
+                        if r <= m:
+                            r = m - r
+                    if r < 2 or r == n - 1:
+                        continue
+                    q1 = r - 1
+                    for m in reversed(fl):
+                        if q1 <= m:
+                            q1 = m - q1
+                    dc = t[(i2 + dr * q1) % n]
+                    val = g1 + D[c][dc]
+                    if bc is None or val > bval:
+                        bc, bd, bm, bval = c, dc, r - 1, val
+                if bc is None:
+                    break
+                fl.append(bm)
+                chain.append((last, bc, bd))
+                g = bval
+                close = g - D[bd][t1]
+                if close > best:
+                    best, best_k = close, len(fl)
+                last = bd
+            if best > 0:
+                touched = [t1]
+                for a, c, d in chain[:best_k]:
+                    self._rev_path(t, pos, a, d, t1)
+                    touched += [a, c, d]
+                return best, tuple(touched)
+        return 0, ()
+
     # ------------------------------------------------------------------ drivers
     def improve(self, t: list, pos: list, dirty=None, use_or_opt: bool = True) -> int:
         """Run 2-opt (+ Or-opt) to a local optimum, in place.
@@ -338,6 +402,8 @@ class LocalSearch:
                 gain, touched = or_opt(t, pos, a)
             if not gain and self.or3:
                 gain, touched = self._or3(t, pos, a)
+            if not gain and self.lk:
+                gain, touched = self._lk(t, pos, a)
             if gain:
                 total += gain
                 for c in touched:

@@ -27,7 +27,7 @@ def _xy(n, seed):
 def _compiled_space(D, coords=None, **opts):
     """A TourSpace on the array kernels, whether or not numba is installed."""
     space = TourSpace(D, accel="python", **opts)
-    ls_opts = {k: opts[k] for k in ("or3", "k_2opt") if k in opts}
+    ls_opts = {k: opts[k] for k in ("or3", "lk", "k_2opt") if k in opts}
     space.ls, space.fast = FastLocalSearch(D, coords=coords, **ls_opts), True
     return space
 
@@ -59,7 +59,7 @@ def _walks(space, seed, rounds=6, step=6.0):
 def test_array_walk_equals_the_list_walk(n, seed, kick, slack, or3):
     xy = _xy(n, seed)
     D = distance_matrix(xy, "EUC_2D")
-    opts = dict(kick=kick, slack=0.5 if slack else 0.0, or3=or3)
+    opts = dict(kick=kick, slack=0.5 if slack else 0.0, or3=or3, lk=3 if or3 else 0)
     lists = _walks(TourSpace(D, accel="python", **opts), seed)
     arrays = _walks(_compiled_space(D, **opts), seed)
     from_coords = _walks(_compiled_space(D, coords=xy, **opts), seed)

@@ -45,15 +45,15 @@ def _improving_3opt_left(D, t) -> bool:
     return False
 
 
-def _local_optima(n, seed, or3):
+def _local_optima(n, seed, or3, lk=0):
     D, rng = _instance(n, seed)
     start = rng.permutation(n)
-    lists = LocalSearch(D, k_2opt=n - 1, k_or=n - 1, or3=or3)
+    lists = LocalSearch(D, k_2opt=n - 1, k_or=n - 1, or3=or3, lk=lk)
     t = start.tolist()
     pos = lists.make_pos(t)
     gain = lists.improve(t, pos)
     assert _length(D, start) - gain == _length(D, t) and sorted(t) == list(range(n))
-    arrays = FastLocalSearch(D, k_2opt=n - 1, k_or=n - 1, or3=or3)
+    arrays = FastLocalSearch(D, k_2opt=n - 1, k_or=n - 1, or3=or3, lk=lk)
     ta = start.astype(np.int64)
     assert arrays.improve(ta, arrays.make_pos(ta)) == gain and ta.tolist() == t
     return D, t
@@ -64,6 +64,14 @@ def _local_optima(n, seed, or3):
 def test_or3_leaves_no_improving_3opt_move(n, seed):
     D, t = _local_optima(n, seed, or3=True)
     assert not _improving_3opt_left(D, t)
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(8, 60), st.integers(0, 2**31 - 1), st.integers(1, 8))
+def test_lk_chains_report_their_gain_and_lists_equal_arrays(n, seed, lk):
+    D, t = _local_optima(n, seed, or3=False, lk=lk)  # asserts gain == length change, lists == arrays
+    ls = LocalSearch(D, or3=False, lk=lk)
+    assert ls.improve(t, ls.make_pos(t)) == 0  # a local optimum of its own moves
 
 
 def test_without_or3_improving_3opt_moves_remain():
