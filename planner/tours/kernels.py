@@ -384,7 +384,14 @@ def lk(t, pos, D, X, N, t1, depth, fl, chain, touched, J, jn):
 
 
 @_jit
-def improve(t, pos, D, X, N2, NO, max_segment, use_or, use_or3, lk_depth, dirty, queue, inq, buf, J, jn):
+def improve(t, pos, D, X, N2, NO, max_segment, use_or, dirty, queue, inq, buf, J, jn):
+    """2-opt (+ Or-opt) to a local optimum from the queue ``dirty``: :func:`improve_lk` without the
+    3-opt move and the LK chains (the signature the route kernels call)."""
+    return improve_lk(t, pos, D, X, N2, NO, max_segment, use_or, False, 0, dirty, queue, inq, buf, J, jn)
+
+
+@_jit
+def improve_lk(t, pos, D, X, N2, NO, max_segment, use_or, use_or3, lk_depth, dirty, queue, inq, buf, J, jn):
     """2-opt (+ Or-opt, + the 3-opt move :func:`or3` when ``use_or3``) to a local optimum from the
     queue ``dirty``, in place; the total gain.
 
@@ -558,7 +565,7 @@ def kick_improve(t, pos, D, X, N2, NO, max_segment, use_or3, lk_depth, kicks, qu
                 jn,
             )
             nd += 8
-    gain = improve(
+    gain = improve_lk(
         t, pos, D, X, N2, NO, max_segment, True, use_or3, lk_depth, dirty[:nd], queue, inq, buf, J, jn
     )
     return delta, gain
@@ -719,7 +726,7 @@ class FastLocalSearch:
         if len(self._queue) < len(dirty) + self.n + 1:
             self._queue = np.zeros(len(dirty) + self.n + 64, np.int64)
         args = (self.D, self.X, self.neigh2, self.neigh_or, self.max_segment, use_or_opt, self.or3, self.lk)
-        return int(improve(t, pos, *args, dirty, self._queue, self._inq, self._buf, self._J0, self._j0))
+        return int(improve_lk(t, pos, *args, dirty, self._queue, self._inq, self._buf, self._J0, self._j0))
 
     def draw_kicks(self, rng: np.random.Generator, n_kicks: int, max_len: int) -> np.ndarray:
         """Rows ``(i, l1, l2)``, drawn in ``LocalSearch.segment_swap``'s order."""
