@@ -28,7 +28,10 @@ How nodes are computed
     highest for ``sum``, then the exact height) move it onto the surface.  Every node value
     above the terrain is the distance to a point on or under the surface, so it is an upper
     bound of the true distance; below the surface the sampled value (deeper than the truth) is
-    kept.  On ``max`` terrain a node's pass minimum can land in the wrong basin (near a medial
+    kept.  (Work saved without changing a value: pass 1 skips the nodes whose every offset is
+    ``>= cap + h`` away vertically, about 40 % of them, and each pass's window ends one cell
+    past the offset-0 value's reach; the Newton steps run in float32, the distance at the
+    point they reach in float64.)  On ``max`` terrain a node's pass minimum can land in the wrong basin (near a medial
     surface, where two foot points are almost equally near, or on a steep wall, where the samples
     are far apart): 0.03-0.12 % of the relevant band nodes were off by more than 0.05 m, by
     up to 4.6 m, on the benchmark set (8 m on crowded steep test worlds).  So the feet are then
@@ -197,6 +200,8 @@ class ClearanceField:
         lo_xy = self.origin[:2]
         if self.world.combine == "sum":  # Z and its derivatives at every column, all peaks
             top = _column_jets(self.world, Zp.shape, lo_xy - W * h, h)
+            if top is not None:  # the Newton steps read them in float32
+                top = top.astype(np.float32)
         else:  # the highest peaks per column
             top = _top_peaks(self.world, Zp.shape, lo_xy - W * h, h)
         klo, khi, klo1, khi1 = self._band(Zp, nz, W)
@@ -245,6 +250,14 @@ class ClearanceField:
         klo = np.clip(np.floor((zlo - z0) / h), 0, nz).astype(np.int64)
         khi1 = _sliding(np.pad(khi, ((0, 0), (W, W)), constant_values=-1), W, np.maximum, -1)
         klo1 = _sliding(np.pad(klo, ((0, 0), (W, W)), constant_values=nz), W, np.minimum, nz)
+        # pass 1 is not needed where every offset is >= cap + h away vertically: such a value
+        # can only give a node d >= cap + h, which is clipped to cap (or -below) and not
+        # polished, whatever it is; it stays inf (about 40 % of pass 1's nodes)
+        reach = self.cap_m + h
+        zmax = _sliding(Zp.T, W, np.maximum, -np.inf).T[W:-W]  # (nx, ny + 2W), over x offsets
+        zmin = _sliding(Zp.T, W, np.minimum, np.inf).T[W:-W]
+        khi1 = np.minimum(khi1, np.floor((zmax + reach - z0) / h).astype(np.int64))
+        klo1 = np.maximum(klo1, np.ceil((zmin - reach - z0) / h).astype(np.int64))
         return klo, khi, klo1, khi1
 
     def _pass_x(self, Zf: np.ndarray, klo1, khi1, i0: int, nyp: int, nz: int, W: int):
@@ -269,29 +282,32 @@ class ClearanceField:
         coarse on steep walls).  Returns ``d`` (unsigned), the column heights and node heights."""
         h, cap, lo_xy = self.h, self.cap_m, self.origin[:2]
         nyp = G.shape[1]
-        # the foot of a band node is at most min(cap, |vertical clearance|) away, which bounds
-        # its window in y
+        # the offset 0 gives the node's own row, G[i, j, k] (<= its vertical clearance^2), so
+        # no row farther than sqrt(G[i, j, k]) can win: the window ends one row past it (the
+        # minimum and both its neighbours, which the parabola reads, stay inside; the same
+        # minimum as the full window), and at W (beyond cap nothing is needed)
         zc = Zp[W + i0 + il, W + jj]
         zk = self.origin[2] + h * k
-        win = np.minimum(W, np.ceil(np.minimum(np.abs(zk - zc), cap) / h).astype(np.int64) + 1)
         tgt = (il * nyp + jj + W) * nz + k
-        order = np.argsort(-win, kind="stable")
+        own = np.sqrt(G.reshape(-1)[tgt])
+        win = np.minimum(W, np.ceil(np.minimum(own, cap) / h).astype(np.int64) + 1)
+        order = np.argsort(-win.astype(np.int16), kind="stable")  # a radix sort (16 bits)
         inv = np.empty_like(order)
         inv[order] = np.arange(order.size)
         d2, ay, fy = _min_plus(G.reshape(-1), tgt[order], nz, h, W, win[order])
-        d2, ay, fy = d2[inv], ay[inv], fy[inv]
-        fx = GX.reshape(-1)[tgt + ay * nz].astype(np.float64)
-        d = np.sqrt(np.maximum(d2, 0.0))
-        p = np.column_stack([lo_xy[0] + h * (i0 + il), lo_xy[1] + h * jj, zk])
-        live = (d < cap + h) & (zk >= zc) & (top is not None)
+        d = np.sqrt(np.maximum(d2[inv], 0.0))
+        sl = np.flatnonzero((d < cap + h) & (zk >= zc) & (top is not None))  # to polish
         feet = np.full((d.size, 3), np.nan) if self.world.combine == "max" else None
-        if live.any():
-            foot = np.column_stack([p[live, 0] + h * fx[live], p[live, 1] + h * fy[live]])
+        if sl.size:
+            o = inv[sl]
+            fx = GX.reshape(-1)[tgt[sl] + ay[o] * nz].astype(np.float64)
+            px, py = lo_xy[0] + h * (i0 + il[sl]), lo_xy[1] + h * jj[sl]
+            p = np.column_stack([px, py, zk[sl]])
+            foot = np.column_stack([px + h * fx, py + h * fy[o]])
             if feet is None:
-                d[live] = np.minimum(d[live], self._polished_distance(p[live], foot, top, Zp.shape, W))
+                d[sl] = np.minimum(d[sl], self._polished_distance(p, foot, top, Zp.shape, W))
             else:
-                dn, fp = self._polished_distance(p[live], foot, top, Zp.shape, W, feet=True)
-                sl = np.flatnonzero(live)
+                dn, fp = self._polished_distance(p, foot, top, Zp.shape, W, feet=True)
                 won = dn < d[sl]
                 d[sl[won]] = dn[won]
                 feet[sl[won]] = fp[won]
@@ -630,42 +646,54 @@ def _newton_distance(
     is the distance to ``(u, Z(u))`` (``sum``: a surface point) or to ``(u, Z_i(u))`` (``max``:
     on or under the terrain, so the segment to it crosses the surface); either way it is never
     below the true distance.  Steps are at most ``h`` long.  With ``feet``, also that point
-    ``(K, 3)``."""
+    ``(K, 3)``.
+
+    The steps run in float32 (coordinates relative to ``p``, so a few um; three times faster
+    than float64, mostly ``exp``): they only choose ``u``.  The height at the final ``u`` and the
+    distance are evaluated in float64, so the value is the distance to a point on or under the
+    surface whatever rounding did to ``u`` (a foot off by ``delta`` along the surface changes
+    the distance by ``O(delta^2)``)."""
     from worlds.geometry import _peaks
 
     pk = _peaks(world)
-    u = foot.copy()
+    f4 = np.float32
     one = peaks.shape[1] == 1  # a single peak: 1-D arrays, no reductions
     sel = peaks[:, 0] if one else peaks
     px, py, ph, ax, by = (a[sel] for a in (pk.x, pk.y, pk.h, pk.alpha, pk.beta))
     red = (lambda a: a) if one else (lambda a: a.sum(1))
-    ux, uy = u[:, 0], u[:, 1]
-
-    def heights(ux, uy):
-        du = (ux - px) if one else (ux[:, None] - px)
-        dv = (uy - py) if one else (uy[:, None] - py)
-        return du, dv, ph * np.exp(-ax * du * du - by * dv * dv)
+    # float32 iteration in coordinates relative to p: u - p and each peak's centre - p
+    q = np.zeros((p.shape[0], 3), dtype=f4)
+    rx, ry = (foot[:, 0] - p[:, 0]).astype(f4), (foot[:, 1] - p[:, 1]).astype(f4)
+    cx = ((px - p[:, 0]) if one else (px - p[:, 0, None])).astype(f4)
+    cy = ((py - p[:, 1]) if one else (py - p[:, 1, None])).astype(f4)
+    ph4, ax4, by4 = ph.astype(f4), ax.astype(f4), by.astype(f4)
+    pz4 = p[:, 2].astype(f4)
 
     for _ in range(n_iter):
-        du, dv, w = heights(ux, uy)
-        a_du, b_dv = ax * du, by * dv
-        zx = red(-2 * a_du * w)
-        zy = red(-2 * b_dv * w)
-        zxx = red(w * (4 * a_du * a_du - 2 * ax))
-        zyy = red(w * (4 * b_dv * b_dv - 2 * by))
-        zxy = red(w * 4 * a_du * b_dv)
-        sx, sy = _foot_step(p, ux, uy, red(w) - p[:, 2], zx, zy, zxx, zyy, zxy, h)
-        ux = ux - sx
-        uy = uy - sy
-    u = np.column_stack([ux, uy])
+        du = (rx - cx) if one else (rx[:, None] - cx)
+        dv = (ry - cy) if one else (ry[:, None] - cy)
+        w = ph4 * np.exp(-ax4 * du * du - by4 * dv * dv)
+        a_du, b_dv = ax4 * du, by4 * dv
+        zx = red(f4(-2) * a_du * w)
+        zy = red(f4(-2) * b_dv * w)
+        zxx = red(w * (f4(4) * a_du * a_du - f4(2) * ax4))
+        zyy = red(w * (f4(4) * b_dv * b_dv - f4(2) * by4))
+        zxy = red(w * f4(4) * a_du * b_dv)
+        sx, sy = _foot_step(q, rx, ry, red(w) - pz4, zx, zy, zxx, zyy, zxy, h)
+        rx = rx - sx
+        ry = ry - sy
+    ux = p[:, 0] + rx.astype(np.float64)
+    uy = p[:, 1] + ry.astype(np.float64)
     if world.combine == "sum":  # the surface point itself (all peaks)
         from worlds.geometry import terrain_height
 
-        Z = terrain_height(world, u)
+        Z = terrain_height(world, np.column_stack([ux, uy]))
     else:
-        Z = red(heights(ux, uy)[2])
-    d = np.sqrt((u[:, 0] - p[:, 0]) ** 2 + (u[:, 1] - p[:, 1]) ** 2 + (Z - p[:, 2]) ** 2)
-    return (d, np.column_stack([u, Z])) if feet else d
+        du = (ux - px) if one else (ux[:, None] - px)
+        dv = (uy - py) if one else (uy[:, None] - py)
+        Z = red(ph * np.exp(-ax * du * du - by * dv * dv))
+    d = np.sqrt((ux - p[:, 0]) ** 2 + (uy - p[:, 1]) ** 2 + (Z - p[:, 2]) ** 2)
+    return (d, np.column_stack([ux, uy, Z])) if feet else d
 
 
 def _foot_step(p, ux, uy, e, zx, zy, zxx, zyy, zxy, h: float):
@@ -683,7 +711,7 @@ def _foot_step(p, ux, uy, e, zx, zy, zxx, zyy, zxy, h: float):
     det = hxx * hyy - hxy * hxy
     sx = (hyy * gx - hxy * gy) / det
     sy = (hxx * gy - hxy * gx) / det
-    scale = np.minimum(1.0, h / np.maximum(np.sqrt(sx * sx + sy * sy), 1e-300))
+    scale = np.minimum(1.0, h / np.maximum(np.sqrt(sx * sx + sy * sy), 1e-30))
     return scale * sx, scale * sy
 
 
@@ -724,19 +752,29 @@ def _newton_distance_jets(
     from worlds.geometry import terrain_height
 
     nxp, nyp = jets.shape[:2]
-    ux, uy = foot[:, 0].copy(), foot[:, 1].copy()
+    f4 = np.float32
+    J4 = jets.astype(f4) if jets.dtype != f4 else jets
+    # float32 steps in coordinates relative to p (see _newton_distance), float64 result
+    q = np.zeros((p.shape[0], 3), dtype=f4)
+    rx, ry = (foot[:, 0] - p[:, 0]).astype(f4), (foot[:, 1] - p[:, 1]).astype(f4)
+    # the column centres relative to p: origin + h c - p
+    ox, oy = (origin[0] - p[:, 0]).astype(f4), (origin[1] - p[:, 1]).astype(f4)
+    pz4 = p[:, 2].astype(f4)
+    inv, h4 = f4(1.0 / h), f4(h)
     for _ in range(n_iter):
-        ci = np.clip(np.rint((ux - origin[0]) / h), 0, nxp - 1).astype(np.intp)
-        cj = np.clip(np.rint((uy - origin[1]) / h), 0, nyp - 1).astype(np.intp)
-        J = jets[ci, cj]
-        dx, dy = ux - (origin[0] + h * ci), uy - (origin[1] + h * cj)
+        ci = np.clip(np.rint((rx - ox) * inv), 0, nxp - 1).astype(np.intp)
+        cj = np.clip(np.rint((ry - oy) * inv), 0, nyp - 1).astype(np.intp)
+        J = J4[ci, cj]
+        dx, dy = rx - (ox + h4 * ci), ry - (oy + h4 * cj)
         zxx, zyy, zxy = J[:, 3], J[:, 4], J[:, 5]
         zx = J[:, 1] + zxx * dx + zxy * dy
         zy = J[:, 2] + zxy * dx + zyy * dy
-        Z = J[:, 0] + J[:, 1] * dx + J[:, 2] * dy + 0.5 * (zxx * dx * dx + zyy * dy * dy) + zxy * dx * dy
-        sx, sy = _foot_step(p, ux, uy, Z - p[:, 2], zx, zy, zxx, zyy, zxy, h)
-        ux -= sx
-        uy -= sy
+        Z = J[:, 0] + J[:, 1] * dx + J[:, 2] * dy + f4(0.5) * (zxx * dx * dx + zyy * dy * dy) + zxy * dx * dy
+        sx, sy = _foot_step(q, rx, ry, Z - pz4, zx, zy, zxx, zyy, zxy, h)
+        rx = rx - sx
+        ry = ry - sy
+    ux = p[:, 0] + rx.astype(np.float64)
+    uy = p[:, 1] + ry.astype(np.float64)
     Z = terrain_height(world, np.column_stack([ux, uy]))
     return np.sqrt((ux - p[:, 0]) ** 2 + (uy - p[:, 1]) ** 2 + (Z - p[:, 2]) ** 2)
 
@@ -834,24 +872,33 @@ def _min_plus(
     arg = np.empty(n, np.int64)
     frac = np.empty(n)
     block = 8192  # temporaries stay in cache
+    if src.size < 2**31 - (W + 1) * stride:
+        base = base.astype(np.int32)  # half the index traffic
     for a in range(0, n, block):
         b = slice(a, min(n, a + block))
         w = int(win[b.start]) if win.size else W
-        offs = np.arange(-w, w + 1)
-        idx = base[b, None] + offs[None, :] * stride  # (B, 2w + 1)
+        offs = np.arange(-w, w + 1, dtype=base.dtype)
+        idx = offs[:, None] * stride + base[None, b]  # (2w + 1, B): one row per offset
         V = np.take(src, idx)
         if z is not None:
-            np.subtract(z[b, None], V, out=V)
+            np.subtract(z[None, b], V, out=V)
             np.square(V, out=V)
-        V += ((offs * h) ** 2).astype(np.float32)
-        j = V.argmin(axis=1)
-        rows = np.arange(V.shape[0])
-        best = V[rows, j].astype(np.float64)
-        va = V[rows, np.maximum(j - 1, 0)].astype(np.float64)
-        vc = V[rows, np.minimum(j + 1, 2 * w)].astype(np.float64)
-        curv = va - 2.0 * best + vc
-        ok = (j > 0) & (j < 2 * w) & np.isfinite(curv) & (curv > 0)
-        shift = np.where(ok, (va - vc) / (2.0 * np.where(ok, curv, 1.0)), 0.0)
+        V += ((offs * h) ** 2).astype(np.float32)[:, None]  # also turns -0.0 into +0.0
+        # the first minimum over the offsets in one integer reduction: a non-negative float32
+        # orders as its bit pattern, so (bits << sh | row) has the minimum value with the
+        # lowest row (np.argmin along the short axis is several times slower)
+        sh = int(2 * w).bit_length()
+        key = (V.view(np.int32).astype(np.int64) << sh) | np.arange(2 * w + 1, dtype=np.int64)[:, None]
+        mk = key.min(axis=0)
+        j = (mk & ((1 << sh) - 1)).astype(np.intp)
+        best = (mk >> sh).astype(np.int32).view(np.float32).astype(np.float64)
+        cols = np.arange(V.shape[1])
+        va = V[np.maximum(j - 1, 0), cols].astype(np.float64)
+        vc = V[np.minimum(j + 1, 2 * w), cols].astype(np.float64)
+        with np.errstate(invalid="ignore"):  # inf - inf where a window holds no value
+            curv = va - 2.0 * best + vc
+            ok = (j > 0) & (j < 2 * w) & np.isfinite(curv) & (curv > 0)
+            shift = np.where(ok, (va - vc) / (2.0 * np.where(ok, curv, 1.0)), 0.0)
         out[b] = best
         arg[b] = j - w
         frac[b] = (j - w) + np.clip(shift, -0.5, 0.5)
