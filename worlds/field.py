@@ -190,6 +190,18 @@ class ClearanceField:
         self.values = self._build(Zp, nx, ny, nz, W)
         self._flat = self.values.reshape(-1)
         self._threats = _threats(world)
+        c, sp = self._threats.cyl, self._threats.sph
+        # (6, M): x, y, radius, z_0, z_1, offset; cylinders then spheres (see _threat_dist)
+        self._unified = np.vstack(
+            [
+                np.concatenate([c[:, 0], sp[:, 0]]),
+                np.concatenate([c[:, 1], sp[:, 1]]),
+                np.concatenate([c[:, 2], np.zeros(sp.shape[0])]),
+                np.concatenate([c[:, 3], sp[:, 2]]),
+                np.concatenate([c[:, 4], sp[:, 2]]),
+                np.concatenate([np.zeros(c.shape[0]), sp[:, 3]]),
+            ]
+        )
         self.node_tol_m = NODE_TOL_M
         self.node_tol_near_m = max(NODE_TOL_NEAR_M, NODE_TOL_M)
         self.build_time_s = time.perf_counter() - t0
@@ -446,47 +458,45 @@ class ClearanceField:
     def _threat_dist(self, p: np.ndarray, grad: bool = False):
         """Exact distance to the nearest threat ``(N,)`` and, with ``grad``, its gradient
         ``(N, 3)``: every threat at once as ``(N, M)`` arrays (cylinders first, then spheres;
-        the first of equal distances wins)."""
+        the first of equal distances wins).
+
+        One formula for both kinds (the polish calls this thousands of times on ~100 points,
+        where the count of numpy calls is the cost): the distance to a capped cylinder
+        ``(x, y, r, z_0, z_1)`` minus ``s``; a sphere is the cylinder ``(x, y, 0, z, z)``, a
+        point, with ``s = r``."""
         n = p.shape[0]
-        T = self._threats
+        U = self._unified
         g = np.zeros((n, 3)) if grad else None
-        if T.cyl.shape[0] + T.sph.shape[0] == 0:
+        if U.shape[1] == 0:
             return np.full(n, np.inf), g
+        X, Y, R, Z0, Z1, S = U
         x, y, z = p[:, 0, None], p[:, 1, None], p[:, 2, None]
-        c = T.cyl
-        dx, dy = x - c[:, 0], y - c[:, 1]
+        dx, dy = x - X, y - Y
         rho = np.sqrt(dx * dx + dy * dy)
-        dr = rho - c[:, 2]
-        dz = np.maximum(c[:, 3] - z, z - c[:, 4])
+        dr = rho - R
+        dz = np.maximum(Z0 - z, z - Z1)
         pr, pz = np.maximum(dr, 0.0), np.maximum(dz, 0.0)
-        out_d = np.sqrt(pr * pr + pz * pz)
-        dc = np.where((dr > 0) | (dz > 0), out_d, np.maximum(dr, dz))  # (N, Mc)
-        s = T.sph
-        sv = p[:, None, :] - s[None, :, :3]  # (N, Ms, 3)
-        srho = np.sqrt(np.einsum("ijk,ijk->ij", sv, sv))
-        D = np.concatenate([dc, srho - s[:, 3]], axis=1)  # (N, M)
+        # outside (dr > 0 or dz > 0): the distance to the solid; inside: max(dr, dz) <= 0
+        D = np.sqrt(pr * pr + pz * pz) + np.minimum(np.maximum(dr, dz), 0.0) - S  # (N, M)
         j = D.argmin(axis=1)
-        rows = np.arange(n)
-        best = D[rows, j]
+        best = np.take_along_axis(D, j[:, None], axis=1)[:, 0]
         if grad:
             assert g is not None
-            mc = c.shape[0]
-            ic = np.flatnonzero(j < mc)
-            if ic.size:  # gradient of a cylinder's distance: radial and vertical parts
-                jc = j[ic]
-                a = (ic, jc)
-                inside = (dr[a] <= 0) & (dz[a] <= 0)
-                od = np.maximum(out_d[a], 1e-12)
-                wr = np.where(inside, (dr[a] >= dz[a]).astype(float), pr[a] / od)
-                wz = np.where(inside, (dz[a] > dr[a]).astype(float), pz[a] / od)
-                up = np.where(p[ic, 2] > (c[jc, 3] + c[jc, 4]) / 2, 1.0, -1.0)
-                rr = np.maximum(rho[a], 1e-12)
-                g[ic] = np.column_stack([wr * dx[a] / rr, wr * dy[a] / rr, wz * up])
-            isp = np.flatnonzero(j >= mc)
-            if isp.size:
-                js = j[isp] - mc
-                b = (isp, js)
-                g[isp] = sv[b] / np.maximum(srho[b], 1e-12)[:, None]
+            # the nearest threat's gradient, from its parameters (radial and vertical parts)
+            xj, yj, zj = p[:, 0] - X[j], p[:, 1] - Y[j], p[:, 2]
+            rj = np.sqrt(xj * xj + yj * yj)
+            drj = rj - R[j]
+            dzj = np.maximum(Z0[j] - zj, zj - Z1[j])
+            prj, pzj = np.maximum(drj, 0.0), np.maximum(dzj, 0.0)
+            od = np.maximum(np.sqrt(prj * prj + pzj * pzj), 1e-12)
+            inside = (drj <= 0) & (dzj <= 0)
+            wr = np.where(inside, (drj >= dzj).astype(float), prj / od)
+            wz = np.where(inside, (dzj > drj).astype(float), pzj / od)
+            wz = np.where(zj > (Z0[j] + Z1[j]) / 2, wz, -wz)
+            wr = wr / np.maximum(rj, 1e-12)
+            g[:, 0] = wr * xj
+            g[:, 1] = wr * yj
+            g[:, 2] = wz
         return best, g
 
     def clearance(self, points) -> np.ndarray:
