@@ -72,19 +72,23 @@ def plot_world_top(world: World3D, ax=None, levels: int = 12):
     return fig
 
 
-def plot_world_3d(world: World3D, ax=None):
-    """3D surface view of the terrain with threat volumes, start and goal."""
+def plot_world_3d(world: World3D, ax=None, facets: int = 32):
+    """3D surface view of the terrain with threat volumes, start and goal.
+
+    ``facets``: terrain quads per side (matplotlib builds and depth-sorts one path per quad,
+    most of this figure's drawing time: 32 x 32 draws in about a third of the time of its
+    default 50 x 50, and a 500 m box still shows every peak); threats get 24 around."""
     fig, ax = _figure(ax, projection="3d")
-    X, Y, Z = _terrain_grid(world, n=81)
+    X, Y, Z = _terrain_grid(world, n=facets + 1)
     ax.plot_surface(X, Y, Z, cmap="terrain", linewidth=0, antialiased=False, alpha=0.85)
-    th = np.linspace(0, 2 * np.pi, 40)
+    th = np.linspace(0, 2 * np.pi, 25)
     for t in world.threats:
         if isinstance(t, Cylinder):
             zz = np.array([t.z_min, t.z_max])
             TH, ZZ = np.meshgrid(th, zz)
             ax.plot_surface(t.x + t.r * np.cos(TH), t.y + t.r * np.sin(TH), ZZ, color="red", alpha=0.3)
         else:
-            u, v = np.meshgrid(th, np.linspace(0, np.pi, 20))
+            u, v = np.meshgrid(th, np.linspace(0, np.pi, 9))
             ax.plot_surface(
                 t.x + t.r * np.cos(u) * np.sin(v),
                 t.y + t.r * np.sin(u) * np.sin(v),

@@ -5,9 +5,14 @@ population decides which corridors it sees at all.  This module gives it one see
 of every obstacle that interferes with the straight start-goal line: left of it, right of it
 and over it (threats: cylinders and spheres; peaks: around at the height of the line, or over
 the summit), each a start -> via point -> goal polyline turned into a control polygon and lifted
-``2 d_s`` above the terrain; and one seed per *altitude slice* (:func:`slice_routes`): the exact
-2D shortest path around the obstacles' cross-sections at the line's height plus an offset
-(0, 40, 80, 140 m), which combines the choices for all obstacles at once.  The best seeds by
+``2 d_s`` above the terrain; and one seed per *altitude slice*, a route around the obstacles'
+cross-sections at the line's height plus an offset, which combines the choices for all
+obstacles at once, of two kinds (``slices="both"``, default): the exact 2D shortest path
+around one circle per obstacle at offsets 0, 40, 80, 140 m (:func:`slice_routes`), and the
+shortest lattice path through the true cross-sections at the lowest offset where start and goal
+connect and 40 and 100 m above it (:func:`grid_slice_routes`; the circles close valleys between
+elongated peaks, the lattice misses gaps narrower than a cell: each finds corridors the other
+does not).  The best seeds by
 cost replace up to half of the start population.  Nothing here decides the route: the seeds
 only widen the start, and the slice routes are also starts of the multi-start polish
 (:mod:`planner.paths.refine3d`).
@@ -28,7 +33,18 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["interfering_obstacles", "corridor_seeds", "slice_routes", "fit_route", "CorridorMixin"]
+__all__ = [
+    "interfering_obstacles",
+    "corridor_seeds",
+    "slice_routes",
+    "grid_slice_routes",
+    "fit_route",
+    "CorridorMixin",
+    "SLICES",
+]
+
+#: how the altitude-slice routes are made (:meth:`CorridorMixin.routes`)
+SLICES = ("both", "grid", "circles")
 
 
 def _line(world):
@@ -142,9 +158,14 @@ class CorridorMixin:
     encode: Callable[..., np.ndarray]
     decode: Callable[..., np.ndarray]
 
-    def __init__(self, world, n_ctrl=None, seeds: bool = True, **options):
+    def __init__(self, world, n_ctrl=None, seeds: bool = True, slices: str = "both", **options):
         super().__init__(world, n_ctrl=n_ctrl, **options)  # type: ignore[call-arg]
+        if slices not in SLICES:
+            from kernel.files import InputError
+
+            raise InputError(f"path3d: slices must be one of {', '.join(SLICES)}, got {slices!r}")
         self.use_seeds = bool(seeds)
+        self.slices = slices
         self.obstacles = interfering_obstacles(world)
         self._arch_X: list[np.ndarray] = []
         self._arch_F: list[np.ndarray] = []
@@ -153,9 +174,14 @@ class CorridorMixin:
         self._routes: list | None = None
 
     def routes(self) -> list:
-        """:func:`slice_routes` of the world (computed once)."""
+        """The world's altitude-slice routes (computed once): :func:`slice_routes` and then
+        :func:`grid_slice_routes` (``slices="both"``, default), or one of them (``"circles"``,
+        ``"grid"``)."""
         if self._routes is None:
-            self._routes = slice_routes(self.world)
+            routes = slice_routes(self.world) if self.slices in ("both", "circles") else []
+            if self.slices in ("both", "grid"):
+                routes += grid_slice_routes(self.world)
+            self._routes = routes
         return self._routes
 
     def corridor_starts(self, k: int, n_ctrl: int) -> list[np.ndarray]:
@@ -294,6 +320,147 @@ def slice_routes(world, lifts_m=(0.0, 40.0, 80.0, 140.0), spacing_m: float = 10.
         seen.add(key)
         routes.append(route)
     return routes
+
+
+def _ramp_route(world, xy: np.ndarray, lift: float) -> np.ndarray:
+    """A polyline ``xy (k, 2)`` from start to goal flown at the straight line's height plus
+    ``lift`` (ramping in and out over the first and last quarter), clipped into the box."""
+    s, g = np.asarray(world.start, float), np.asarray(world.goal, float)
+    lo, hi = np.asarray(world.bounds_min, float), np.asarray(world.bounds_max, float)
+    xy = np.clip(xy, lo[:2], hi[:2])
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))])
+    t = arc / max(arc[-1], 1e-12)
+    z = s[2] + t * (g[2] - s[2]) + lift * np.minimum(1.0, np.minimum(4 * t, 4 * (1 - t)))
+    return np.column_stack([xy, np.clip(z, lo[2], hi[2])])
+
+
+def grid_slice_routes(
+    world,
+    offsets_m=(0.0, 40.0, 100.0),
+    step_m: float = 20.0,
+    spacing_m: float = 10.0,
+    max_nodes: int = 40_000,
+) -> list:
+    """Altitude-slice routes on the true cross-sections: at a level ``lift`` above the straight
+    start-goal line (the line's height where each point projects onto it), a lattice node is
+    free when the terrain under it is at least ``d_s`` below the level and no threat grown by
+    ``d_s`` cuts the level there (a sphere's cross-section at that height, a cylinder's disc
+    within its height band); the shortest 8-connected lattice path from start to goal
+    (Dijkstra), pulled taut along lines of sight in the free lattice, flown at that level
+    (ramped as in :func:`slice_routes`).  The levels: the lowest ``lift`` (in ``step_m``
+    steps from 0) at which start and goal are connected, and that plus each of ``offsets_m``.
+
+    Unlike :func:`slice_routes`, whose circles around each peak's ellipse can close a valley
+    between elongated peaks, this reads the terrain itself, so the lowest open level is the
+    valley corridor when one exists.  Lattice spacing ``spacing_m`` (coarsened to keep at most
+    ``max_nodes`` nodes); a lattice can miss a gap narrower than a cell or see one that the
+    curve cannot use: routes are only starts, the polish and the exact certification decide.
+
+    Returns
+    -------
+    list of ndarray (k, 3)
+        Polylines from start to goal (duplicates removed); empty when no level connects them.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components, dijkstra
+
+    from worlds.geometry import terrain_height
+
+    s, g = np.asarray(world.start, float), np.asarray(world.goal, float)
+    lo, hi = np.asarray(world.bounds_min, float), np.asarray(world.bounds_max, float)
+    ds = float(world.safe_distance_m)
+    ext = hi[:2] - lo[:2]
+    h = max(float(spacing_m), float(np.sqrt(ext[0] * ext[1] / max_nodes)))
+    nx, ny = (int(v) + 1 for v in np.ceil(ext / h))
+    xs, ys = lo[0] + h * np.arange(nx), lo[1] + h * np.arange(ny)
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    Z = terrain_height(world, np.column_stack([X.ravel(), Y.ravel()])).reshape(nx, ny)
+    seg = g[:2] - s[:2]
+    t = np.clip(((X - s[0]) * seg[0] + (Y - s[1]) * seg[1]) / max(float(seg @ seg), 1e-12), 0.0, 1.0)
+    base = s[2] + t * (g[2] - s[2])  # the line's height at each node's projection
+    ends = [tuple(np.clip(np.rint((p[:2] - lo[:2]) / h).astype(int), 0, (nx - 1, ny - 1))) for p in (s, g)]
+    th = [(t_.type == "cylinder", t_) for t_ in world.threats]
+    r2 = [(X - t_.x) ** 2 + (Y - t_.y) ** 2 for _, t_ in th]
+
+    def free_at(lift: float) -> np.ndarray:
+        zl = base + lift
+        free = Z <= zl - ds
+        for (cyl, t_), d2 in zip(th, r2):
+            if cyl:
+                free &= ~((zl >= t_.z_min - ds) & (zl <= t_.z_max + ds) & (d2 < (t_.r + ds) ** 2))
+            else:
+                free &= ~(d2 < (t_.r + ds) ** 2 - (zl - t_.z) ** 2)
+        for i, j in ends:  # the ramp leaves and reaches the ends at their own heights
+            free[max(0, i - 1) : i + 2, max(0, j - 1) : j + 2] = True
+        return free
+
+    idx = np.arange(nx * ny).reshape(nx, ny)
+    src, dst = idx[ends[0]], idx[ends[1]]
+
+    def lattice(free: np.ndarray):
+        rows, cols, w = [], [], []
+        for di, dj in ((1, 0), (0, 1), (1, 1), (1, -1)):
+            j0, j1 = max(0, -dj), ny - max(0, dj)
+            ok = free[: nx - di, j0:j1] & free[di:, j0 + dj : j1 + dj]
+            rows.append(idx[: nx - di, j0:j1][ok])
+            cols.append(idx[di:, j0 + dj : j1 + dj][ok])
+            w.append(np.full(int(ok.sum()), h * np.hypot(di, dj)))
+        r, c, ww = np.concatenate(rows), np.concatenate(cols), np.concatenate(w)
+        return coo_matrix((np.r_[ww, ww], (np.r_[r, c], np.r_[c, r])), shape=(nx * ny, nx * ny)).tocsr()
+
+    top = float(hi[2] - min(s[2], g[2]))
+    first = None
+    for lift in np.arange(0.0, top + 1e-9, float(step_m)):
+        _, comp = connected_components(lattice(free_at(lift)), directed=False)
+        if comp[src] == comp[dst]:
+            first = float(lift)
+            break
+    if first is None:
+        return []
+    routes, seen = [], set()
+    for lift in (first + float(o) for o in offsets_m):
+        free = free_at(lift)
+        dist, pred = dijkstra(lattice(free), indices=src, return_predecessors=True)
+        if not np.isfinite(dist[dst]):
+            continue
+        path = [int(dst)]
+        while path[-1] != src:
+            path.append(int(pred[path[-1]]))
+        P = np.column_stack([xs[np.array(path[::-1]) // ny], ys[np.array(path[::-1]) % ny]])
+        P[0], P[-1] = s[:2], g[:2]
+        xy = _pull_taut(P, free, lo[:2], h)
+        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))])
+        u = np.linspace(0.0, arc[-1], 60)
+        xy = np.column_stack([np.interp(u, arc, xy[:, 0]), np.interp(u, arc, xy[:, 1])])
+        route = _ramp_route(world, xy, lift)
+        key = tuple(np.round(route[15::15, :2] / 20.0).astype(int).ravel())
+        if key in seen:
+            continue
+        seen.add(key)
+        routes.append(route)
+    return routes
+
+
+def _pull_taut(P: np.ndarray, free: np.ndarray, lo: np.ndarray, h: float) -> np.ndarray:
+    """Greedy line-of-sight shortcuts of the lattice path ``P (k, 2)``: from each kept vertex,
+    the farthest later one whose segment (sampled every ``h / 2``) stays on free nodes."""
+    nx, ny = free.shape
+
+    def visible(a, b) -> bool:
+        n = int(np.ceil(np.linalg.norm(b - a) / (h / 2))) + 1
+        q = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
+        i = np.clip(np.rint((q[:, 0] - lo[0]) / h).astype(int), 0, nx - 1)
+        j = np.clip(np.rint((q[:, 1] - lo[1]) / h).astype(int), 0, ny - 1)
+        return bool(free[i, j].all())
+
+    keep, k = [0], 0
+    while k < len(P) - 1:
+        m = len(P) - 1
+        while m > k + 1 and not visible(P[k], P[m]):
+            m -= 1
+        keep.append(m)
+        k = m
+    return P[keep]
 
 
 def fit_route(world, route: np.ndarray, n_ctrl: int, n_samples: int = 200) -> np.ndarray:

@@ -113,3 +113,21 @@ def test_lower_bound_of_a_full_height_cylinder_is_the_2d_detour():
     assert kind.startswith("2D") and bound == pytest.approx(np.hypot(two_d, 30.0), rel=1e-6)
     low = World3D(**{**world.__dict__, "threats": (Cylinder(100, 100, 20, 0, 90),)})
     assert proven_lower_bound(low)[1] == "straight line"       # can be overflown: no bound
+
+
+def test_grid_slice_routes_read_the_terrain_where_circles_close_a_valley():
+    # two long ridges (elongated peaks) side by side with a valley between them, the valley
+    # along the start-goal line: each ridge's circle (its ellipse's long semi-axis) covers
+    # the valley, its true cross-section does not
+    ridges = (Peak(70, 100, 150, 12, 40), Peak(130, 100, 150, 12, 40))
+    world = World3D(name="valley", bounds_min=(0, 0, 0), bounds_max=(200, 200, 200), peaks=ridges,
+                    threats=(), start=(100, 5, 20), goal=(100, 195, 20), safe_distance_m=5.0)
+    routes = seeds3d.grid_slice_routes(world)
+    assert routes and all(np.allclose(r[0], world.start) and np.allclose(r[-1], world.goal)
+                          for r in routes)
+    low = routes[0]                                    # the lowest open level comes first
+    from worlds.geometry import terrain_height
+    assert np.all(low[:, 2] - terrain_height(world, low[:, :2]) >= 0.0)
+    assert np.abs(low[:, 0] - 100).max() < 20          # through the valley, not around
+    # the circles' routes go around the ridges or over them, none through the valley
+    assert all(np.abs(r[:, 0] - 100).max() > 50 or r[:, 2].max() > 145 for r in seeds3d.slice_routes(world))
