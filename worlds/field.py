@@ -189,6 +189,8 @@ class ClearanceField:
         self.z_top = lo[2] + (nz - 1) * h
         self.values = self._build(Zp, nx, ny, nz, W)
         self._flat = self.values.reshape(-1)
+        # flat offsets of a cell's eight corners, x-major ((0,0,0), (0,0,1), (0,1,0), ...)
+        self._corners = np.array([a * ny * nz + b * nz + c for a in (0, 1) for b in (0, 1) for c in (0, 1)])
         self._threats = _threats(world)
         c, sp = self._threats.cyl, self._threats.sph
         # (6, M): x, y, radius, z_0, z_1, offset; cylinders then spheres (see _threat_dist)
@@ -411,6 +413,8 @@ class ClearanceField:
         return out
 
     def _terrain(self, p: np.ndarray, grad: bool = False):
+        if p.shape[0] <= 2048:
+            return self._terrain_few(p, grad)
         nx, ny, nz = self.shape
         inv = 1.0 / self.h
         f = (p - self.origin) * inv
@@ -448,6 +452,35 @@ class ClearanceField:
         d1 = d10 + (d11 - d10) * ty
         gz = (d0 + (d1 - d0) * tx) * inv
         g = np.column_stack([gx, gy, gz])
+        g[above] = 0.0
+        return val, g
+
+    def _terrain_few(self, p: np.ndarray, grad: bool = False):
+        """:meth:`_terrain` for a few points (a polish calls it thousands of times on ~100):
+        the eight corners in one gather and the weights as products, about half the numpy
+        calls of the lerp form (the same interpolant, rounding aside)."""
+        nx, ny, nz = self.shape
+        inv = 1.0 / self.h
+        f = (p - self.origin) * inv
+        np.clip(f, 0.0, (nx - 1.000001, ny - 1.000001, nz - 1.000001), out=f)
+        ijk = f.astype(np.intp)
+        t = f - ijk
+        C = self._flat[(ijk @ (ny * nz, nz, 1))[:, None] + self._corners]  # (N, 8), x-major
+        T = np.stack([1.0 - t, t], axis=2)  # (N, 3, 2): weights of the two cells per axis
+        Cyz = (C.reshape(-1, 2, 4) * (T[:, 1, :, None] * T[:, 2, None, :]).reshape(-1, 1, 4)).sum(axis=2)
+        val = Cyz[:, 0] + (Cyz[:, 1] - Cyz[:, 0]) * t[:, 0]  # (N,); Cyz: the x = 0, 1 faces
+        above = p[:, 2] > self.z_top
+        if above.any():
+            val = np.where(above, self.cap_m, val)
+        if not grad:
+            return val, None
+        g = np.empty((p.shape[0], 3))
+        g[:, 0] = (Cyz[:, 1] - Cyz[:, 0]) * inv
+        Cx = (C.reshape(-1, 2, 2, 2) * T[:, 0, :, None, None]).sum(axis=1)  # (N, 2, 2): y, z
+        ey = (Cx * T[:, 2, None, :]).sum(axis=2)
+        ez = (Cx * T[:, 1, :, None]).sum(axis=1)
+        g[:, 1] = (ey[:, 1] - ey[:, 0]) * inv
+        g[:, 2] = (ez[:, 1] - ez[:, 0]) * inv
         g[above] = 0.0
         return val, g
 

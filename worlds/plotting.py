@@ -75,9 +75,9 @@ def plot_world_top(world: World3D, ax=None, levels: int = 12):
 def plot_world_3d(world: World3D, ax=None, facets: int = 32):
     """3D surface view of the terrain with threat volumes, start and goal.
 
-    ``facets``: terrain quads per side (matplotlib builds and depth-sorts one path per quad,
-    most of this figure's drawing time: 32 x 32 draws in about a third of the time of its
-    default 50 x 50, and a 500 m box still shows every peak); threats get 24 around."""
+    ``facets``: terrain quads per side (matplotlib builds and depth-sorts one path per quad, the
+    largest part of this figure's drawing time: 32 x 32 is 40 % of the quads of its default
+    50 x 50, and a 500 m box still shows every peak); threats get 24 around."""
     fig, ax = _figure(ax, projection="3d")
     X, Y, Z = _terrain_grid(world, n=facets + 1)
     ax.plot_surface(X, Y, Z, cmap="terrain", linewidth=0, antialiased=False, alpha=0.85)
