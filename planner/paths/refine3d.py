@@ -64,6 +64,9 @@ STAGES = ("seeds", "polish", "multistart", "refine")
 DEFAULT_STAGES = ("seeds", "multistart", "refine")
 #: how many distinct corridors ``multistart`` polishes (the search's best included)
 N_CORRIDORS = 3
+#: a multi-start screening stops after its first round when its curve is longer than the best
+#: screened so far by this fraction (it would only lengthen in the second)
+SCREEN_GIVE_UP = 0.05
 #: interior control points of the coarse-to-fine levels after the global search
 DEFAULT_LEVELS = (6, 12)
 
@@ -135,6 +138,7 @@ def polish(
     tol_m: float = 0.02,
     ftol: float = 1e-9,
     field=None,
+    give_up_m: float | None = None,
 ) -> tuple[np.ndarray, dict]:
     """Shorten a control polygon under sampled clearance constraints (module text).
 
@@ -153,6 +157,9 @@ def polish(
         Rounds and the first penalty weight (x4 per round).
     tol_m : float
         Stop when no sample is more than this below ``d_s + margin_m``.
+    give_up_m : float or None
+        Stop after a round whose curve is longer than this (a multi-start screening that
+        cannot win; the result then keeps its violation).
     field : object or None
         A fast clearance with ``clearance_and_gradient(points)`` and
         ``optimistic_bound_at(d, nodes)`` (e.g. ``worlds.field.ClearanceField``); the target
@@ -209,6 +216,8 @@ def polish(
         lam = np.maximum(0.0, lam + mu * (need - d))
         if viol < tol_m:
             break
+        if give_up_m is not None and prob.length(x)[0] > give_up_m:
+            break  # a screening that cannot win: the rounds after it only lengthen the curve
         mu *= 4.0
     out = ctrl.copy()
     out[1:-1] = x.reshape(-1, 3)
@@ -513,6 +522,7 @@ def _multistart(world, starts: list, level: int, opts: dict):
     lens, quick = [], []
     for q in starts:
         q = refit(q, level) if q.shape[0] - 2 != level else q
+        best = min(lens, default=np.inf)
         out, info = polish(
             world,
             q,
@@ -521,6 +531,7 @@ def _multistart(world, starts: list, level: int, opts: dict):
             max_iter=60,
             max_outer=2,
             field=opts["field"],
+            give_up_m=(1.0 + SCREEN_GIVE_UP) * best if np.isfinite(best) else None,
         )
         quick.append(out)
         lens.append(_arc_length(out) if info["max_violation_m"] < 0.1 else np.inf)
