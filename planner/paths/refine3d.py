@@ -519,7 +519,8 @@ def _multistart(world, starts: list, level: int, opts: dict):
     """Screen every start with a quick, coarse polish at ``level`` interior control points;
     finish the shortest with a full one (certified by the caller, :func:`_try`)."""
     spacing_m, margin_m = opts["spacing_m"], opts["margin_m"]
-    lens, quick = [], []
+    lens: list[float] = []
+    quick: list[np.ndarray] = []
     for q in starts:
         q = refit(q, level) if q.shape[0] - 2 != level else q
         best = min(lens, default=np.inf)
