@@ -40,7 +40,7 @@ def plot_world_top(world: World3D, ax=None, levels: int = 12):
     from matplotlib.patches import Circle as CirclePatch
 
     fig, ax = _figure(ax)
-    X, Y, Z = _terrain_grid(world)
+    X, Y, Z = _terrain_grid(world, n=101)  # 5 m in a 500 m box (161: 10 % more drawing time)
     cs = ax.contourf(X, Y, Z, levels=levels, cmap="terrain")
     ax.contour(X, Y, Z, levels=levels, colors="k", linewidths=0.3)
     fig.colorbar(cs, ax=ax, label="terrain height (m)")
@@ -52,9 +52,9 @@ def plot_world_top(world: World3D, ax=None, levels: int = 12):
         )
         ax.add_patch(CirclePatch((t.x, t.y), t.r, **style))
         label = f"T{i}" + (f" z {t.z_min:.0f}-{t.z_max:.0f}" if isinstance(t, Cylinder) else f" z {t.z:.0f}")
-        ax.annotate(label, (t.x, t.y), ha="center", va="center", fontsize=7)
-    for i, p in enumerate(world.peaks):
-        ax.annotate(f"P{i} {p.h:.0f}", (p.x, p.y), fontsize=7, color="navy")
+        ax.text(t.x, t.y, label, ha="center", va="center", fontsize=7)
+    for i, p in enumerate(world.peaks):  # plain text: an annotation's arrow machinery costs
+        ax.text(p.x, p.y, f"P{i} {p.h:.0f}", fontsize=7, color="navy")
     ax.plot(*world.start[:2], "go", ms=8, label=f"start z={world.start[2]:.0f}")
     ax.plot(*world.goal[:2], "m*", ms=12, label=f"goal z={world.goal[2]:.0f}")
     ax.plot([world.start[0], world.goal[0]], [world.start[1], world.goal[1]], "k:", lw=1)
