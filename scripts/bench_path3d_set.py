@@ -334,6 +334,40 @@ def paired_rows(recs: list[dict], refs: dict, a: str, b: str) -> list[dict]:
     return rows
 
 
+def before_after_rows(recs: list[dict], refs: dict, before_csv: Path) -> list[dict]:
+    """The default configuration now against an earlier run's ``set_runs.csv`` (same worlds
+    and seeds; its gaps re-scored against today's references), paired by (world, seed)."""
+    import csv
+
+    old = {(r["world"], int(r["seed"])): r for r in csv.DictReader(before_csv.open())
+           if r["config"] == "ibso" and r["world"] in refs}
+    now = {(r["world"], int(r["seed"])): r for r in recs if r["config"] == "ibso"}
+    keys = sorted(set(old) & set(now))
+    if not keys:
+        return []
+
+    def gap(L):
+        return lambda k: 100 * (L(k) / refs[k[0]]["reference_m"] - 1)
+
+    gb = np.array([gap(lambda k: float(old[k]["length_m"]))(k) if old[k]["feasible"] == "True" else np.inf
+                   for k in keys])
+    ga = np.array([gap(lambda k: now[k]["length_m"])(k) if now[k]["feasible"] else np.inf for k in keys])
+    cb = np.array([float(old[k]["cpu_s"]) for k in keys])
+    ca = np.array([now[k]["cpu_time_s"] for k in keys])
+    d = ga - gb
+    rows = []
+    for name, g, c in (("before", gb, cb), ("now", ga, ca)):
+        rows.append({"run": name, "runs": len(keys), "feasible": int(np.isfinite(g).sum()),
+                     "gap_median_pct": float(np.median(g)), "gap_p95_pct": float(np.percentile(g, 95)),
+                     "gap_worst_pct": float(g.max()), "cpu_median_s": float(np.median(c)),
+                     "cpu_p95_s": float(np.percentile(c, 95)), "cpu_worst_s": float(c.max())})
+    worse = [f"{keys[i][0]} ({d[i]:+.2f})" for i in np.argsort(-d)[:3] if d[i] > 0.01]
+    better = [f"{keys[i][0]} ({d[i]:+.2f})" for i in np.argsort(d)[:3] if d[i] < -0.01]
+    rows[1].update({"shorter_runs": int((d < -0.01).sum()), "longer_runs": int((d > 0.01).sum()),
+                    "most_shortened": ", ".join(better) or "-", "most_lengthened": ", ".join(worse) or "-"})
+    return rows
+
+
 def _run(tasks, out: Path, args) -> list[dict]:
     """Run the tasks (resumable), or with ``--report-only`` load those already run."""
     if args.report_only:
@@ -467,6 +501,9 @@ def main(argv=None) -> int:
                    help="a second world set nobody tuned on (scripts/worldset_path3d.py "
                         "--no-cases with another --seed): section 'holdout' runs the default "
                         "configuration there, --runs seeds per world")
+    p.add_argument("--before", type=Path, default=None,
+                   help="an earlier run's set_runs.csv: section 'set' pairs the default "
+                        "configuration with it by (world, seed) (set_before_after)")
     p.add_argument("--figure-worlds", type=int, default=6,
                    help="section 'figures': worlds of the set, one fresh process each")
     p.add_argument("--seed", type=int, default=2026)
@@ -512,6 +549,14 @@ def main(argv=None) -> int:
                              "and wall time per plan (everything but PNGs and the field build)."))
         md.append(write_rows(gap_rows(recs, refs, ("config", "combine")), out,
                              "set_configs_combine", "Set: by combine rule"))
+        if args.before is not None and before_after_rows(recs, refs, args.before):
+            md.append(write_rows(before_after_rows(recs, refs, args.before), out, "set_before_after",
+                                 "Set: the default configuration against the run before",
+                                 f"Paired by (world, seed) with {args.before} (the table of the run "
+                                 "before, re-scored against the same references); gap in %, CPU "
+                                 "per plan without the field build; shorter/longer: runs whose gap "
+                                 "moved by more than 0.01 percentage points (the three largest "
+                                 "moves named)."))
         if "ibso-circle-slices" in configs and paired_rows(recs, refs, "ibso", "ibso-circle-slices"):
             md.append(write_rows(paired_rows(recs, refs, "ibso", "ibso-circle-slices"), out,
                                  "set_paired", "Set: ibso against ibso-circle-slices, paired by seed",
