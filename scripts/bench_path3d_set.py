@@ -434,13 +434,13 @@ def targets(rows: list[dict], figs: list[dict]) -> list[dict]:
             r["feasible"] == r["runs"])
         add(f"{n}: median gap <= 0.3 %", f"{r['gap_median_pct']:.2f} %", r["gap_median_pct"] <= 0.3)
         add(f"{n}: p95 gap <= 1 %", f"{r['gap_p95_pct']:.2f} %", r["gap_p95_pct"] <= 1.0)
-        add(f"{n}: one plan incl. its field build <= 2 s (p95)",
+        add(f"{n}: one plan incl. its field build <= 2 s (every run)",
             f"median {r['cpu_field_median_s']:.2f} s, p95 {r['cpu_field_p95_s']:.2f} s, "
-            f"worst {r['cpu_field_worst_s']:.2f} s", r["cpu_field_p95_s"] <= 2.0)
+            f"worst {r['cpu_field_worst_s']:.2f} s", r["cpu_field_worst_s"] <= 2.0)
         if r["field_worst_s"] is not None:
-            add(f"{n}: field build <= 1 s (500 m box)",
+            add(f"{n}: field build <= 1 s (500 m box, every world)",
                 f"median {r['field_median_s']:.2f} s, p95 {r['field_p95_s']:.2f} s, "
-                f"worst {r['field_worst_s']:.2f} s", r["field_p95_s"] <= 1.0)
+                f"worst {r['field_worst_s']:.2f} s", r["field_worst_s"] <= 1.0)
     if figs:
         first = max(r["figures_cpu_s"][0] for r in figs)
         later = max(c for r in figs for c in r["figures_cpu_s"][1:])
