@@ -409,7 +409,7 @@ PRESETS: dict[str, dict] = {
         elite=True,
         repair="midpoint",
         restart=40,
-        local=0.0,
+        local=0.25,
     ),
     "paper": dict(
         pop_size=100,
