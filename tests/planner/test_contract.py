@@ -210,7 +210,8 @@ def test_ask_tell_misuse_raises(name):
 # The permutation solvers (planner.tours.registry) keep the same contract on the same core
 # Termination / Result / History: exact budgets, seeding, history, every stop reason.
 from planner.tours.problem import TourProblem  # noqa: E402
-from planner.tours.registry import create as create_tour, names as tour_names  # noqa: E402
+from planner.tours.registry import create as create_tour  # noqa: E402
+from planner.tours.registry import names as tour_names  # noqa: E402
 
 TOUR_SOLVERS = tour_names()
 TOUR_KINDS = [(1, "minsum"), (3, "minsum"), (3, "minmax")]

@@ -7,8 +7,7 @@ import numpy as np
 import pytest
 
 from kernel.files import InputError
-from planner.paths.corridors2d import (STAGES, CorridorSettings, SideSignature,
-                                       corridor_candidates, shorten)
+from planner.paths.corridors2d import STAGES, CorridorSettings, SideSignature, corridor_candidates, shorten
 from planner.paths.exact2d import shortest_path_world
 from planner.paths.path2d import SELineProblem, check_path, plan_path2d
 from worlds.model import Circle, World2D

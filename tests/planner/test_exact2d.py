@@ -3,11 +3,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings, strategies as st
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 from scipy.sparse.csgraph import dijkstra
 
-from planner.paths.exact2d import shortest_path, shortest_path_world
 from kernel.files import InputError
+from planner.paths.exact2d import shortest_path, shortest_path_world
 from worlds.model import Circle, World2D
 
 

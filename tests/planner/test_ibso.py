@@ -10,8 +10,6 @@ from planner.optimizers import create
 from planner.optimizers.ibso import (
     CSA,
     IBSO,
-    local_offspring,
-    swarm_only,
     PRESETS,
     antennae,
     bas_move,
@@ -20,11 +18,13 @@ from planner.optimizers.ibso import (
     difference_directions,
     disturbance_amplitude,
     greedy_select,
+    local_offspring,
     neighbour_search,
     onlooker_sources,
     random_directions,
     repair,
     step_schedule,
+    swarm_only,
 )
 from planner.optimizers.levy import levy
 

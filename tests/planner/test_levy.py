@@ -1,8 +1,6 @@
 """Mantegna Levy sampler: finite, heavy tails below beta = 2, Gaussian limit at 2, validation."""
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 from scipy import stats

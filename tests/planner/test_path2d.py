@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
-from planner.paths.exact2d import shortest_path_world
-from planner.paths.path2d import (SEFrame, SELineProblem, check_path, encoding_optimum, plan_path2d)
 from kernel.files import InputError
+from planner.paths.exact2d import shortest_path_world
+from planner.paths.path2d import SEFrame, SELineProblem, check_path, plan_path2d
 from worlds.model import Circle, World2D
 
 coord = st.floats(-500, 500, allow_nan=False)

@@ -5,15 +5,15 @@ import json
 
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from worlds import geometry
 from kernel.files import InputError
-from worlds.model import Cylinder, Peak, Sphere, World3D
-
 from planner.paths.path3d import Path3DProblem, certify, plan_path, write_plan
 from planner.paths.plan import load_plan
+from worlds import geometry
+from worlds.model import Cylinder, Peak, Sphere, World3D
 
 
 def mountain_world(**kw) -> World3D:

@@ -5,12 +5,11 @@ import numpy as np
 import pytest
 
 from kernel.files import InputError
-from worlds.generate import generate_peaks3d
-from worlds.model import Cylinder, Peak, World3D
-
 from planner.paths import refine3d, seeds3d
 from planner.paths.path3d import CorridorProblem, certify, plan_path
 from planner.paths.reference3d import proven_lower_bound
+from worlds.generate import generate_peaks3d
+from worlds.model import Cylinder, Peak, World3D
 
 
 @pytest.fixture(scope="module")

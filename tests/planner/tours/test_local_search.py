@@ -8,8 +8,15 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from planner.tours.local_search import LocalSearch, nearest_neighbour_tour
-from planner.tours.mtsp import (MinMaxSearch, big_value, giant_costs, giant_to_routes, routes_to_giant,
-                                split_minmax, transform)
+from planner.tours.mtsp import (
+    MinMaxSearch,
+    big_value,
+    giant_costs,
+    giant_to_routes,
+    routes_to_giant,
+    split_minmax,
+    transform,
+)
 from planner.tours.tsplib import distance_matrix
 from planner.tours.validate import route_lengths, tour_lengths
 

@@ -7,8 +7,7 @@ import re
 import numpy as np
 import pytest
 
-from planner.tours.tsplib import (Instance, TsplibError, parse_tsp, read_tour, read_tsp,
-                                  write_tour, write_tsp)
+from planner.tours.tsplib import Instance, TsplibError, parse_tsp, read_tour, read_tsp, write_tour, write_tsp
 
 
 def _optima_table(shared_dir):

@@ -10,8 +10,14 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from planner.tours.tsplib import Instance, read_tsp, write_tour
-from planner.tours.validate import (known_value, read_solution, route_lengths, tour_lengths,
-                                    validate_routes, validate_tour)
+from planner.tours.validate import (
+    known_value,
+    read_solution,
+    route_lengths,
+    tour_lengths,
+    validate_routes,
+    validate_tour,
+)
 
 
 @pytest.fixture(scope="module")
