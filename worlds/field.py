@@ -28,10 +28,12 @@ How nodes are computed
     highest for ``sum``, then the exact height) move it onto the surface.  Every node value
     above the terrain is the distance to a point on or under the surface, so it is an upper
     bound of the true distance; below the surface the sampled value (deeper than the truth) is
-    kept.  (Work saved without changing a value: pass 1 skips the nodes whose every offset is
-    ``>= cap + h`` away vertically, about 40 % of them, and each pass's window ends one cell
-    past the offset-0 value's reach; the Newton steps run in float32, the distance at the
-    point they reach in float64.)  On ``max`` terrain a node's pass minimum can land in the wrong basin (near a medial
+    kept.  (Work saved: pass 1 skips the nodes whose every offset is ``>= cap + h`` away
+    vertically, about 40 % of them, and each pass's window ends one cell past the offset-0
+    value's reach; the Newton steps run in float32, the distance at the point they reach in
+    float64.  This moves a few node values, because a Newton start can change: 4-139 nodes by
+    more than 1 mm on case1/case2 at 4 m spacing against the build before it, by up to 2.3 m,
+    each time towards the exact distance; the figures below are measured on this build.)  On ``max`` terrain a node's pass minimum can land in the wrong basin (near a medial
     surface, where two foot points are almost equally near, or on a steep wall, where the samples
     are far apart): 0.03-0.12 % of the relevant band nodes were off by more than 0.05 m, by
     up to 4.6 m, on the benchmark set (8 m on crowded steep test worlds).  So the feet are then
