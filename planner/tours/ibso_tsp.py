@@ -403,6 +403,8 @@ class TourIBSO(TourSolver):
         self.accept0, self.omega = float(p["accept0"]), float(p["omega"])
         self.limit, self.scout_kicks = int(p["limit"]), int(p["scout_kicks"])
         self.scout_fresh = p["scout_fresh"]
+        if self.scout_fresh is not None and not 0.0 <= float(self.scout_fresh) <= 1.0:
+            raise InputError(f"IBSO scout_fresh must be in [0, 1], got {self.scout_fresh!r}")
         self.walk = None if p["walk"] is None else max(1, int(p["walk"]))
         self.levy, self.disturbance = bool(p["levy"]), bool(p["disturbance"])
         self.bee_search, self.scout = bool(p["bee_search"]), bool(p["scout"])

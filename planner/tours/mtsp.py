@@ -165,7 +165,7 @@ class MinMaxSearch:
     """
 
     def __init__(self, D: np.ndarray, depot: int, neighbours: np.ndarray):
-        self.Dnp = np.asarray(D)
+        self.Dnp = np.asarray(D).astype(np.int64, copy=False)  # integer lengths, as self.D
         self.D = self.Dnp.astype(np.int64).tolist()
         self.depot = depot
         self.neigh = np.asarray(neighbours).tolist()

@@ -107,7 +107,8 @@ class RouteSearch:
         self.n_moves = 0  # accepted inter-route moves (all calls), for profiling
         self._pos = [0] * self.n  # scratch positions for the intra-route search
         self._K = 4 * (int(self.Dnp.max()) + 1) * (self.n + 1)  # > any sum of two routes
-        self.fast = bool(fast)
+        # the compiled min-max keys are max(route) * K + ... in int64; beyond that, the Python ints
+        self.fast = bool(fast) and self._K * self._K < 2**62
         self.owner: Any = []  # per city: its route (-1: depot); a list, or an int64 array when fast
         self.idx: Any = []
         self.RT = np.zeros((0, 0), np.int64)
@@ -180,6 +181,12 @@ class RouteSearch:
         self.pref[R] = P = [0, *accumulate(steps)]  # P[q + 1]: depot -> r[q]
         self.lens[R] = P[-1] + D[r[-1]][dep]
 
+    def _prefix(self, R) -> list[int]:
+        """Route ``R``'s prefix lengths (``P[q + 1]``: depot -> ``r[q]``), from the arrays when fast."""
+        if self.fast:
+            return self.PREF[R, : int(self.cnt[R]) + 1].tolist()
+        return self.pref[R]
+
     def exchange_lengths(self, R, i1, i2, S, j1, j2, revA=False, revB=False) -> tuple[int, int]:
         """New lengths of ``R`` and ``S`` if ``R[i1:i2]`` and ``S[j1:j2]`` trade places, O(1).
 
@@ -188,7 +195,7 @@ class RouteSearch:
         """
         D, dep = self.D, self.depot
         r, s = self.routes[R], self.routes[S]
-        PR, PS = self.pref[R], self.pref[S]
+        PR, PS = self._prefix(R), self._prefix(S)
         left = r[i1 - 1] if i1 else dep
         right = r[i2] if i2 < len(r) else dep
         sl = s[j1 - 1] if j1 else dep
@@ -277,7 +284,7 @@ class RouteSearch:
         segments with ``u`` at one end, cross-exchange pieces after ``u``)."""
         D, dep, L = self.D, self.depot, self.max_segment
         R, i = self.owner[u], self.idx[u]
-        r, PR, LR = self.routes[R], self.pref[R], self.lens[R]
+        r, PR, LR = self.routes[R], self._prefix(R), self.lens[R]
         nr = len(r)
         p = r[i - 1] if i else dep
         nx = r[i + 1] if i + 1 < nr else dep
@@ -307,7 +314,7 @@ class RouteSearch:
     def _around_v(self, v: int, S: int) -> tuple:
         """(j, s, PS, LS, sp, sn, head_v, tail_sn) of ``v`` in route ``S``."""
         dep = self.depot
-        s, PS, LS = self.routes[S], self.pref[S], self.lens[S]
+        s, PS, LS = self.routes[S], self._prefix(S), self.lens[S]
         ns, j = len(s), self.idx[v]
         sp = s[j - 1] if j else dep
         sn = s[j + 1] if j + 1 < ns else dep

@@ -118,3 +118,10 @@ def test_accel_is_checked(monkeypatch):
     with pytest.raises(InputError, match="numba"):
         TourSpace(D, accel="numba")
     assert not make_space(TourProblem(D)).fast  # auto falls back
+
+
+@pytest.mark.parametrize("bad", [-0.1, 1.5])
+def test_scout_fresh_is_a_probability(bad):
+    with pytest.raises(InputError, match="scout_fresh"):
+        TourIBSO(scout_fresh=bad)
+    assert TourIBSO(scout_fresh=1.0).scout_fresh == 1.0

@@ -50,6 +50,13 @@ def test_incremental_move_lengths_equal_full_recomputation(n, m, seed, objective
             assert list(rs.exchange_lengths(R, *mv[1:3], mv[0], *mv[3:])) == full
             priced += 1
     assert priced > 0
+    fast = RouteSearch(D, 0, objective, max_segment=3, fast=True)  # its prefixes live in arrays
+    fast._start(routes)
+    for u in range(1, n):
+        record = []
+        fast.scan(u, float("inf"), record)
+        for mv, nR, nS in record:
+            assert list(fast.exchange_lengths(fast.owner[u], *mv[1:3], mv[0], *mv[3:])) == [nR, nS]
 
 
 @settings(max_examples=30, deadline=None)
