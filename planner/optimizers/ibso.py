@@ -430,13 +430,15 @@ ALIASES = {"tuned": "hybrid"}
 
 def swarm_only(optimizer, hyper: dict) -> dict:
     """``hyper`` with the hybrid's ES end phase switched off (``local=0``) when ``optimizer`` is
-    the registry's ``ibso`` under the default preset and the caller did not choose ``local``.
+    the registry's ``ibso`` (by name or class) under the default preset and the caller did not
+    choose ``local``; an optimizer instance already has its knobs and is passed through.
 
     The path planners call this: their figures (docs/path3d.md, docs/path2d.md) were measured
     with the swarm alone, and the end phase was chosen on benchmark functions, not on paths.
     """
     preset = hyper.get("preset", "hybrid")
-    if optimizer != "ibso" or "local" in hyper or ALIASES.get(preset, preset) != "hybrid":
+    is_ibso = optimizer == "ibso" or (isinstance(optimizer, type) and issubclass(optimizer, IBSO))
+    if not is_ibso or "local" in hyper or ALIASES.get(preset, preset) != "hybrid":
         return hyper
     return {**hyper, "local": 0.0}
 
@@ -569,7 +571,7 @@ class IBSO(Optimizer):
 
     # ---------------------------------------------------------------- the search
     def _search(self, problem, rng):
-        self.n_restarts = 0
+        self.n_restarts = self.n_local_restarts = 0
         n, dim = self.swarm_size(), problem.n_var
         lb, ub = problem.lb, problem.ub
         # onlooker rank weights (N - k) / (N (N + 1) / 2), cumulated once

@@ -719,20 +719,19 @@ def plan_path2d(
     if int(evals) != evals or evals < 1:
         raise InputError(f"path2d: evals must be a positive integer, got {evals!r}")
     gen, seed = normalize_rng(rng)
+    hyper = swarm_only(optimizer, hyper)  # recorded in the plan as it ran
     problem = SELineProblem(world, n_lines, mu=mu, penalty=penalty, depth_weight=depth_weight, init=init)
     t0 = time.perf_counter()
     settings = _corridor_settings(corridors, polish_result)
     if settings is not None:
         from planner.paths.corridors2d import corridor_search
 
-        cs = corridor_search(
-            problem, optimizer, int(evals), rng=gen, settings=settings, **swarm_only(optimizer, hyper)
-        )
+        cs = corridor_search(problem, optimizer, int(evals), rng=gen, settings=settings, **hyper)
         res, x, polish_evals = cs.result, cs.x, cs.polish_evals
         polish_result = settings.polish
         hyper = {**hyper, "corridors": {**settings.to_dict(), "stages": cs.stages}}
     else:
-        res = minimize(problem, optimizer, int(evals), rng=gen, **swarm_only(optimizer, hyper))
+        res = minimize(problem, optimizer, int(evals), rng=gen, **hyper)
     if seed is not None:  # minimize saw a Generator; record the integer seed the user gave
         res = _with_seed(res, seed)
     log.info(

@@ -555,8 +555,9 @@ def plan_path(
     t0 = time.perf_counter()
     problem, stages = _search_problem(world, n_ctrl, problem_options, problem, stages)
     gen, seed = normalize_rng(rng)
+    hyper = swarm_only(optimizer, hyper)  # recorded in the plan as it ran
     c0 = time.process_time()
-    res = minimize(problem, optimizer, budget, rng=gen, **swarm_only(optimizer, hyper))
+    res = minimize(problem, optimizer, budget, rng=gen, **hyper)
     search = {
         "name": "search",
         "wall_time_s": time.perf_counter() - t0,

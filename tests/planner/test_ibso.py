@@ -314,6 +314,9 @@ def test_the_local_phase_takes_its_share_of_the_budget_and_restarts_when_converg
     assert 0.75 * 8_000 <= res.history.n_evals[first] < 0.75 * 8_000 + 50  # no earlier than 3/4
     assert res.f < 1e-20  # the sphere to its floor; after it, restarts with doubled offspring
     assert opt.n_local_restarts >= 1 and lam * 2 in steps[first:]
+    again = opt.n_local_restarts
+    opt.run(p, 8_000, rng=3)  # a second run counts its own restarts, not the sum of both
+    assert opt.n_local_restarts == again
     assert create("ibso", local=0.0).run(p, 8_000, rng=3).n_iter == 8_000 // 50 - 1  # swarm only
 
 
@@ -323,3 +326,4 @@ def test_swarm_only_pins_the_path_planners_to_the_swarm():
     assert swarm_only("ibso", {"local": 0.3}) == {"local": 0.3}  # the caller's choice stands
     assert swarm_only("ibso", {"preset": "paper"}) == {"preset": "paper"}
     assert swarm_only("pso", {}) == {}
+    assert swarm_only(IBSO, {}) == {"local": 0.0}  # the class, as well as its registry name
